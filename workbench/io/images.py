@@ -1,0 +1,68 @@
+"""Images and masks on disk (PNG/JPEG via OpenCV), validated on read, deterministic on write.
+
+Images in memory are RGB ``uint8`` arrays of shape (H, W, 3); masks are ``bool`` (H, W).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from workbench.errors import InputError
+
+
+def read_image(path: str | Path, size: tuple[int, int] | None = None, field: str = "") -> np.ndarray:
+    """Read an image as RGB uint8 (H, W, 3); grey images are expanded to 3 channels.
+
+    Parameters
+    ----------
+    size : optional expected (width, height); a mismatch raises :class:`InputError`.
+    field : the rig-file field that named this image, for error messages.
+    """
+    img = _decode(path, cv2.IMREAD_COLOR, field)
+    img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+    _check_size(img, path, size, field)
+    return img
+
+
+def read_gray(path: str | Path, size: tuple[int, int] | None = None, field: str = "") -> np.ndarray:
+    """Read an image as grey uint8 (H, W)."""
+    img = _decode(path, cv2.IMREAD_GRAYSCALE, field)
+    _check_size(img, path, size, field)
+    return img
+
+
+def read_mask(path: str | Path, size: tuple[int, int] | None = None, field: str = "") -> np.ndarray:
+    """Read a mask image as bool (H, W): True where the pixel value is >= 128."""
+    return read_gray(path, size, field) >= 128
+
+
+def write_png(path: str | Path, img: np.ndarray) -> None:
+    """Write uint8 RGB (H, W, 3), grey (H, W) or bool (H, W) as PNG (fixed compression: byte-stable)."""
+    a = np.asarray(img)
+    if a.dtype == bool:
+        a = a.astype(np.uint8) * 255
+    if a.dtype != np.uint8:
+        raise ValueError(f"write_png expects uint8 or bool, got {a.dtype}")
+    if a.ndim == 3:
+        a = cv2.cvtColor(a, cv2.COLOR_RGB2BGR if a.shape[2] == 3 else cv2.COLOR_RGBA2BGRA)
+    if not cv2.imwrite(str(path), a, [cv2.IMWRITE_PNG_COMPRESSION, 6]):
+        raise OSError(f"could not write {path}")
+
+
+def _decode(path: str | Path, flag: int, field: str) -> np.ndarray:
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, field, "image file not found")
+    data = np.fromfile(str(path), dtype=np.uint8)
+    img = cv2.imdecode(data, flag) if data.size else None
+    if img is None:
+        raise InputError(path, field, "not a readable image (truncated or unknown format)")
+    return img
+
+
+def _check_size(img: np.ndarray, path: str | Path, size: tuple[int, int] | None, field: str) -> None:
+    if size is not None and (img.shape[1], img.shape[0]) != tuple(size):
+        raise InputError(path, field, f"image is {img.shape[1]}x{img.shape[0]}, the rig says {size[0]}x{size[1]}")

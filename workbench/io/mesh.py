@@ -1,0 +1,164 @@
+"""Triangle meshes on disk: OBJ (with UVs and material) and binary PLY, read and written.
+
+Meshes in memory are libigl-style arrays: ``V`` (#V, 3) float64 in mm, ``F`` (#F, 3) int32.
+Writers format numbers deterministically, so the same arrays give byte-identical files.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from workbench.errors import InputError
+
+
+def check_mesh(V: np.ndarray, F: np.ndarray, source: str | Path = "<mesh>") -> tuple[np.ndarray, np.ndarray]:
+    """Validate and normalise dtypes: finite float64 vertices, int32 in-range triangle indices."""
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F)
+    if V.ndim != 2 or V.shape[1] != 3 or len(V) == 0:
+        raise InputError(source, "vertices", f"expected a (#V, 3) array with #V > 0, got shape {V.shape}")
+    if F.ndim != 2 or F.shape[1] != 3 or len(F) == 0:
+        raise InputError(source, "faces", f"expected a (#F, 3) triangle array with #F > 0, got shape {F.shape}")
+    if not np.all(np.isfinite(V)):
+        raise InputError(source, "vertices", "contain NaN or inf")
+    if F.min() < 0 or F.max() >= len(V):
+        raise InputError(source, "faces", f"vertex index out of range 0..{len(V) - 1} (min {F.min()}, max {F.max()})")
+    return V, F.astype(np.int32)
+
+
+def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read an OBJ or PLY triangle mesh (polygons are fan-triangulated).
+
+    Returns
+    -------
+    V : (#V, 3) float64, F : (#F, 3) int32.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "", "mesh file not found")
+    suffix = path.suffix.lower()
+    if suffix == ".obj":
+        V, F, _, _ = read_obj(path)
+        return V, F
+    if suffix == ".ply":
+        import open3d as o3d
+
+        m = o3d.io.read_triangle_mesh(str(path))
+        return check_mesh(np.asarray(m.vertices), np.asarray(m.triangles), path)
+    raise InputError(path, "", f"unsupported mesh format {suffix!r} (expected .obj or .ply)")
+
+
+def read_obj(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """Read an OBJ: positions, triangles, and texture coordinates if every face has them.
+
+    Returns
+    -------
+    V : (#V, 3) float64, F : (#F, 3) int32, UV : (#T, 2) float64 or None, FUV : (#F, 3) int32 or None.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "", "mesh file not found")
+    verts, uvs, faces, fuvs = [], [], [], []
+    all_uv = True
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as e:
+        raise InputError(path, "", f"cannot read ({e.strerror})") from None
+    for lineno, line in enumerate(text.splitlines(), 1):
+        parts = line.split()
+        if not parts:
+            continue
+        tag = parts[0]
+        try:
+            if tag == "v":
+                verts.append([float(x) for x in parts[1:4]])
+            elif tag == "vt":
+                uvs.append([float(x) for x in parts[1:3]])
+            elif tag == "f":
+                idx = [p.split("/") for p in parts[1:]]
+                vi = [_obj_index(p[0], len(verts)) for p in idx]
+                ti = [_obj_index(p[1], len(uvs)) if len(p) > 1 and p[1] else -1 for p in idx]
+                all_uv &= min(ti) >= 0
+                for k in range(1, len(vi) - 1):
+                    faces.append([vi[0], vi[k], vi[k + 1]])
+                    fuvs.append([ti[0], ti[k], ti[k + 1]])
+        except (ValueError, IndexError):
+            raise InputError(path, f"line {lineno}", f"malformed {tag!r} record") from None
+    V, F = check_mesh(np.array(verts, dtype=np.float64).reshape(-1, 3), np.array(faces, dtype=np.int64).reshape(-1, 3), path)
+    if uvs and all_uv and faces:
+        UV = np.array(uvs, dtype=np.float64)
+        FUV = np.array(fuvs, dtype=np.int32)
+        if FUV.max() >= len(UV):
+            raise InputError(path, "faces", "texture coordinate index out of range")
+        return V, F, UV, FUV
+    return V, F, None, None
+
+
+def _obj_index(s: str, n: int) -> int:
+    i = int(s)
+    return i - 1 if i > 0 else n + i
+
+
+def write_obj(
+    path: str | Path,
+    V: np.ndarray,
+    F: np.ndarray,
+    UV: np.ndarray | None = None,
+    FUV: np.ndarray | None = None,
+    material: str | None = None,
+    mtllib: str | None = None,
+) -> None:
+    """Write a triangle mesh as OBJ (1-based indices, ``v/vt`` when UVs are given).
+
+    Parameters
+    ----------
+    V : (#V, 3), F : (#F, 3), UV : (#T, 2) in [0, 1] (v up, OBJ's convention), FUV : (#F, 3).
+    material, mtllib : optional ``usemtl`` name and ``mtllib`` file name.
+    """
+    lines = ["# written by the Face Rig Workbench"]
+    if mtllib:
+        lines.append(f"mtllib {mtllib}")
+    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in np.asarray(V, dtype=np.float64)]
+    F1 = np.asarray(F, dtype=np.int64) + 1
+    if UV is not None:
+        lines += [f"vt {u:.9g} {v:.9g}" for u, v in np.asarray(UV, dtype=np.float64)]
+    if material:
+        lines.append(f"usemtl {material}")
+    if UV is not None:
+        T1 = np.asarray(FUV if FUV is not None else F, dtype=np.int64) + 1
+        lines += [f"f {a}/{ta} {b}/{tb} {c}/{tc}" for (a, b, c), (ta, tb, tc) in zip(F1, T1)]
+    else:
+        lines += [f"f {a} {b} {c}" for a, b, c in F1]
+    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def write_mtl(path: str | Path, material: str, texture: str) -> None:
+    """Write a one-material MTL file whose diffuse map is ``texture`` (a path relative to the MTL)."""
+    Path(path).write_text(
+        f"newmtl {material}\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nNs 1\nillum 1\nmap_Kd {texture}\n", encoding="utf-8"
+    )
+
+
+def write_ply(path: str | Path, V: np.ndarray, F: np.ndarray, colors: np.ndarray | None = None) -> None:
+    """Write a binary little-endian PLY (float32 positions, optional uint8 RGB, int32 triangles)."""
+    V = np.asarray(V, dtype="<f4")
+    F = np.asarray(F, dtype="<i4")
+    header = ["ply", "format binary_little_endian 1.0", f"element vertex {len(V)}",
+              "property float x", "property float y", "property float z"]
+    fields = [("xyz", "<f4", (3,))]
+    if colors is not None:
+        header += ["property uchar red", "property uchar green", "property uchar blue"]
+        fields.append(("rgb", "u1", (3,)))
+    header += [f"element face {len(F)}", "property list uchar int vertex_indices", "end_header"]
+    vert = np.empty(len(V), dtype=fields)
+    vert["xyz"] = V
+    if colors is not None:
+        vert["rgb"] = np.asarray(colors, dtype=np.uint8)
+    face = np.empty(len(F), dtype=[("n", "u1"), ("idx", "<i4", (3,))])
+    face["n"], face["idx"] = 3, F
+    with open(path, "wb") as f:
+        f.write(("\n".join(header) + "\n").encode("ascii"))
+        f.write(vert.tobytes())
+        f.write(face.tobytes())
