@@ -1,0 +1,108 @@
+"""The one home of ray casting: a triangle mesh in Open3D's RaycastingScene (Embree).
+
+Every visibility test, render, occlusion query and surface-distance measurement in the
+workbench goes through :class:`RayScene`, so rays are cast one way everywhere.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+MISS = np.uint32(4294967295)
+"""Open3D's primitive id for a ray that hits nothing."""
+
+
+@dataclass(frozen=True)
+class Hits:
+    """Result of casting N rays.
+
+    Attributes
+    ----------
+    t : (N,) float64 distance along the (unit) ray to the hit, ``inf`` for a miss (mm).
+    prim : (N,) int64 triangle index, -1 for a miss.
+    bary : (N, 2) float64 barycentrics (u, v): ``p = (1-u-v) V0 + u V1 + v V2``.
+    normal : (N, 3) float64 unit geometric normal of the hit triangle (from its winding).
+    """
+
+    t: np.ndarray
+    prim: np.ndarray
+    bary: np.ndarray
+    normal: np.ndarray
+
+    @property
+    def hit(self) -> np.ndarray:
+        """(N,) bool: the ray hit the mesh."""
+        return self.prim >= 0
+
+
+class RayScene:
+    """A triangle mesh prepared for ray queries (BVH built lazily by Embree on first query).
+
+    Parameters
+    ----------
+    V : (#V, 3) float vertex positions, mm.
+    F : (#F, 3) int triangle indices.
+    """
+
+    def __init__(self, V: np.ndarray, F: np.ndarray):
+        self.V = np.asarray(V, dtype=np.float64)
+        self.F = np.asarray(F, dtype=np.int64)
+        self._scene = o3d.t.geometry.RaycastingScene()
+        self._scene.add_triangles(
+            o3d.core.Tensor(self.V.astype(np.float32)), o3d.core.Tensor(self.F.astype(np.uint32))
+        )
+
+    @staticmethod
+    def _rays(origins: np.ndarray, dirs: np.ndarray) -> o3d.core.Tensor:
+        o = np.broadcast_to(np.asarray(origins, dtype=np.float32), np.shape(dirs))
+        return o3d.core.Tensor(np.ascontiguousarray(np.hstack([o, np.asarray(dirs, dtype=np.float32)])))
+
+    def cast(self, origins: np.ndarray, dirs: np.ndarray) -> Hits:
+        """First hits of rays ``origins + s * dirs`` (``dirs`` unit, (N, 3); origins (N, 3) or (3,))."""
+        ans = self._scene.cast_rays(self._rays(origins, dirs))
+        prim = ans["primitive_ids"].numpy().astype(np.int64)
+        prim[prim == int(MISS)] = -1
+        return Hits(
+            t=ans["t_hit"].numpy().astype(np.float64),
+            prim=prim,
+            bary=ans["primitive_uvs"].numpy().astype(np.float64),
+            normal=ans["primitive_normals"].numpy().astype(np.float64),
+        )
+
+    def occluded(self, origins: np.ndarray, dirs: np.ndarray, tnear: float = 0.0, tfar: np.ndarray | float = np.inf) -> np.ndarray:
+        """(N,) bool: something lies on the ray between ``tnear`` and ``tfar`` (mm along unit dirs).
+
+        ``tfar`` may be per ray ((N,) array), e.g. the distance to a camera centre.
+        """
+        rays = self._rays(origins, dirs)
+        tfar = np.broadcast_to(np.asarray(tfar, dtype=np.float64), (len(rays),))
+        if np.all(np.isinf(tfar)) or np.ptp(tfar) == 0:
+            return self._scene.test_occlusions(rays, tnear=tnear, tfar=float(tfar[0])).numpy().astype(bool)
+        # Per-ray far limits: cast once and compare with the first hit beyond tnear.
+        o = rays.numpy()
+        start = o[:, :3] + tnear * o[:, 3:]
+        ans = self._scene.cast_rays(o3d.core.Tensor(np.hstack([start, o[:, 3:]]).astype(np.float32)))
+        return ans["t_hit"].numpy() + tnear < tfar
+
+    def closest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Closest surface points.
+
+        Returns
+        -------
+        q : (N, 3) closest points on the mesh, prim : (N,) triangle ids, dist : (N,) distances (mm).
+        """
+        P = np.asarray(points, dtype=np.float32)
+        ans = self._scene.compute_closest_points(o3d.core.Tensor(P))
+        q = ans["points"].numpy().astype(np.float64)
+        return q, ans["primitive_ids"].numpy().astype(np.int64), np.linalg.norm(q - np.asarray(points, dtype=np.float64), axis=1)
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """(N,) unsigned point-to-surface distance, mm."""
+        return self._scene.compute_distance(o3d.core.Tensor(np.asarray(points, dtype=np.float32))).numpy().astype(np.float64)
+
+    def signed_distance(self, points: np.ndarray) -> np.ndarray:
+        """(N,) signed distance (negative inside; needs a closed, consistently oriented mesh), mm."""
+        return self._scene.compute_signed_distance(o3d.core.Tensor(np.asarray(points, dtype=np.float32))).numpy().astype(np.float64)
