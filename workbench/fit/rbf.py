@@ -82,9 +82,9 @@ def _cubic(s: np.ndarray) -> np.ndarray:
 
 def _thin_plate(s: np.ndarray) -> np.ndarray:
     # r^2 log r = s log(s) / 2, with the limit 0 at s = 0.
-    out = np.zeros_like(s)
-    pos = s > 0
-    out[pos] = 0.5 * s[pos] * np.log(s[pos])
+    out = np.log(s, out=np.zeros_like(s), where=s > 0)
+    out *= s
+    out *= 0.5
     return out
 
 
@@ -207,6 +207,11 @@ class RBF:
         n = len(self.centers)
         rows = chunk or max(1, _CHUNK_ENTRIES // max(n, 1))
         out = self.affine(X)
+        if self.kernel == "linear":  # phi(eps r) = -eps r: fold -eps into the weights, skip a pass
+            coeffs = -self.epsilon * self.coeffs
+            for s in range(0, len(X), rows):
+                out[s : s + rows] += cdist(X[s : s + rows], self.centers) @ coeffs
+            return out
         for s in range(0, len(X), rows):
             K = kernel_matrix(X[s : s + rows], self.centers, self.kernel, self.epsilon)
             out[s : s + rows] += K @ self.coeffs
@@ -338,10 +343,11 @@ def rbf_fit(
     else:  # n == d + 1: the affine map alone interpolates.
         cond, z = 1.0, np.zeros((0, d))
     c = Q2 @ z
-    a = sla.solve_triangular(R, Q1.T @ (Q - Phi @ c), check_finite=False)
+    a = np.linalg.solve(R, Q1.T @ (Q - Phi @ c))  # (d+1)x(d+1) upper triangular
 
     A = np.block([[Phi, P1], [P1.T, np.zeros((d + 1, d + 1))]])
-    cond_saddle = float(np.linalg.cond(A))
+    ev = np.abs(np.linalg.eigvalsh(A))  # A is symmetric: |eigenvalues| are its singular values
+    cond_saddle = float(ev.max() / ev.min()) if ev.min() > 0 else np.inf
 
     # Back to input units: f(x) = phi(x) @ (c / kscale) + a0 + ((x - mean) / scale) @ a1.
     a0, a1 = a[0], a[1:]
