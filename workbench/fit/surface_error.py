@@ -1,0 +1,76 @@
+"""Accuracy of a fitted mesh against a true surface: point-to-surface distances and a heat map.
+
+The fitted mesh's vertices are measured against the true subject surface with Open3D's
+RaycastingScene distance query (:meth:`workbench.render.scene.RayScene.distance`): for every
+vertex the unsigned distance to the closest point of the true triangle mesh, mm.
+
+Choices (the paper has no quantitative evaluation)
+--------------------------------------------------
+* **Inner face**: the generic vertices within ``radius_mm`` (25 mm) of one of the face
+  landmarks (iBUG-68), measured on the *similarity-aligned generic model* (so the set depends
+  neither on the RBF settings nor on the landmark subset used for the fit, and the same
+  vertices are compared for the similarity-only and the RBF fit).
+* **Whole head**: every skin vertex; interior parts of the card (eyeballs, mouth cavity, teeth)
+  are excluded from both sets, since the true surface has no counterpart for them.
+* Statistics: median, 95th percentile (linear interpolation) and maximum, mm.
+* Heat map: per-vertex colours from matplotlib's ``inferno`` colour map over
+  ``[0, vmax_mm]`` (clipped), so two runs with the same ``vmax_mm`` are comparable.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from workbench.render.scene import RayScene
+
+
+def near_landmarks(V: np.ndarray, L: np.ndarray, radius_mm: float = 25.0) -> np.ndarray:
+    """(#V,) bool: vertex lies within ``radius_mm`` of one of the points ``L (k, 3)`` (mm)."""
+    d, _ = cKDTree(np.asarray(L, dtype=np.float64)).query(np.asarray(V, dtype=np.float64), k=1)
+    return d <= radius_mm
+
+
+def surface_distances(points: np.ndarray, scene: RayScene) -> np.ndarray:
+    """(m,) unsigned distance of each point ``(m, 3)`` to the surface in ``scene``, mm."""
+    return scene.distance(points)
+
+
+def summarize(d: np.ndarray) -> dict[str, float]:
+    """``{"median", "p95", "max"}`` of distances ``d`` (mm); NaN for an empty set."""
+    d = np.asarray(d, dtype=np.float64)
+    if d.size == 0:
+        return {"median": float("nan"), "p95": float("nan"), "max": float("nan")}
+    return {"median": float(np.median(d)), "p95": float(np.percentile(d, 95)), "max": float(d.max())}
+
+
+def error_colors(d: np.ndarray, vmax_mm: float = 5.0, cmap: str = "inferno") -> np.ndarray:
+    """(m, 3) uint8 heat-map colours of distances ``d`` (mm) over ``[0, vmax_mm]``; NaN -> grey."""
+    from matplotlib import colormaps
+
+    d = np.asarray(d, dtype=np.float64)
+    x = np.clip(np.nan_to_num(d, nan=0.0) / vmax_mm, 0.0, 1.0)
+    rgb = np.round(colormaps[cmap](x)[:, :3] * 255).astype(np.uint8)
+    rgb[~np.isfinite(d)] = 128
+    return rgb
+
+
+def error_report(V_fit: np.ndarray, scene: RayScene, masks: dict[str, np.ndarray]) -> tuple[np.ndarray, dict]:
+    """Distances of the fitted vertices and their statistics over each vertex set.
+
+    Parameters
+    ----------
+    V_fit : (#V, 3) fitted vertex positions, mm.
+    scene : RayScene of the true surface.
+    masks : set name -> (#V,) bool (e.g. ``{"inner_face": ..., "head": ...}``).
+
+    Returns
+    -------
+    d : (#V,) distances (mm; NaN outside every set), figures : set name -> :func:`summarize`.
+    """
+    use = np.zeros(len(V_fit), dtype=bool)
+    for m in masks.values():
+        use |= m
+    d = np.full(len(V_fit), np.nan)
+    d[use] = surface_distances(np.asarray(V_fit)[use], scene)
+    return d, {name: summarize(d[m]) for name, m in masks.items()}
