@@ -1,0 +1,9 @@
+"""The registry of pipeline stages, in data-flow order: the one place a stage is registered.
+
+Each stage module defines ``NAME``, ``NEEDS`` (upstream stages it reads), ``Config`` (its
+YAML section, a :class:`workbench.config.StageConfig`), ``run(ctx, cfg) -> figures`` and
+optionally ``check(ctx, cfg)`` (up-front validation before any stage runs) and ``load(dir)``
+(the one reader of its output files).
+"""
+
+STAGES: tuple = ()

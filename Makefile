@@ -1,0 +1,49 @@
+# Face Rig Workbench: `make demo` (set up + run the sample pipeline), `make test` (set up + run the tests).
+SHELL := /bin/bash
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | (sha1sum 2>/dev/null || shasum) | cut -c1-12)
+
+.PHONY: setup demo test bench sysdeps sample clean
+
+setup: $(STAMP)
+
+# Open3D's Linux wheels link the system library libusb-1.0.so.0.
+sysdeps:
+	@if ! /sbin/ldconfig -p 2>/dev/null | grep -q 'libusb-1\.0\.so\.0'; then \
+	  if command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	    echo "installing libusb-1.0-0 (needed by Open3D)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 >/dev/null; \
+	  elif command -v apt-get >/dev/null && command -v sudo >/dev/null && sudo -n true 2>/dev/null; then \
+	    echo "installing libusb-1.0-0 (needed by Open3D)"; \
+	    sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 >/dev/null; \
+	  else \
+	    echo "Open3D needs the system library libusb-1.0.so.0. Run: sudo apt-get install libusb-1.0-0  (Fedora: sudo dnf install libusb1), then make again." >&2; \
+	    exit 1; \
+	  fi; \
+	fi
+
+$(STAMP): pyproject.toml | sysdeps
+	@test -n "$(PYTHON)" || { echo "Python 3.11 is required (python3.11 not found)" >&2; exit 1; }
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	rm -f $(VENV)/.installed-*
+	touch $@
+
+demo: setup
+	$(BIN)/workbench run pipelines/sample.yaml
+
+test: setup
+	$(BIN)/python -m pytest
+
+bench: setup
+	$(BIN)/python benchmarks/run.py
+
+# Regenerate the shipped sample rig from its seed (byte-identical to the committed one).
+sample: setup
+	$(BIN)/workbench synth sample_rigs/synthetic_3cam --subject-seed 7
+
+clean:
+	rm -rf $(VENV) runs

@@ -1,0 +1,70 @@
+"""Mesh, image and YAML IO: round trips, determinism, one-line errors."""
+
+import numpy as np
+import pytest
+
+from workbench.errors import InputError
+from workbench.io.images import read_image, read_mask, write_png
+from workbench.io.mesh import read_mesh, read_obj, write_obj, write_ply
+from workbench.io.yamlfile import read_yaml
+
+V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.5]], float)
+F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], np.int32)
+
+
+def test_obj_round_trip_with_uvs(tmp_path):
+    UV = np.array([[0, 0], [1, 0], [0, 1], [0.5, 0.5]])
+    write_obj(tmp_path / "m.obj", V, F, UV, F, material="skin", mtllib="m.mtl")
+    V2, F2, UV2, FUV2 = read_obj(tmp_path / "m.obj")
+    assert np.allclose(V2, V) and np.array_equal(F2, F) and np.allclose(UV2, UV) and np.array_equal(FUV2, F)
+    first = (tmp_path / "m.obj").read_bytes()
+    write_obj(tmp_path / "m.obj", V, F, UV, F, material="skin", mtllib="m.mtl")
+    assert (tmp_path / "m.obj").read_bytes() == first
+
+
+def test_ply_round_trip(tmp_path):
+    write_ply(tmp_path / "m.ply", V, F, colors=np.full((4, 3), 200))
+    V2, F2 = read_mesh(tmp_path / "m.ply")
+    assert np.allclose(V2, V) and np.array_equal(F2, F)
+
+
+def test_quads_are_triangulated(tmp_path):
+    (tmp_path / "q.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
+    _, F2 = read_mesh(tmp_path / "q.obj")
+    assert F2.tolist() == [[0, 1, 2], [0, 2, 3]]
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [("v 0 0 0\nv 1 0 0\n", "faces"), ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "faces"),
+     ("v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "vertices"), ("v 0 0 x\n", "line 1")],
+)
+def test_bad_meshes(tmp_path, text, field):
+    (tmp_path / "bad.obj").write_text(text)
+    with pytest.raises(InputError) as e:
+        read_mesh(tmp_path / "bad.obj")
+    assert f"bad.obj: {field}" in str(e.value)
+
+
+def test_images(tmp_path):
+    img = np.random.default_rng(0).integers(0, 255, (20, 30, 3), dtype=np.uint8)
+    write_png(tmp_path / "a.png", img)
+    assert np.array_equal(read_image(tmp_path / "a.png", size=(30, 20)), img)
+    with pytest.raises(InputError, match="image is 30x20, the rig says 32x20"):
+        read_image(tmp_path / "a.png", size=(32, 20), field="cameras[0].image")
+    m = np.zeros((5, 6), bool)
+    m[1:3, 2:4] = True
+    write_png(tmp_path / "m.png", m)
+    assert np.array_equal(read_mask(tmp_path / "m.png"), m)
+    data = (tmp_path / "a.png").read_bytes()
+    (tmp_path / "t.png").write_bytes(data[: len(data) // 3])
+    with pytest.raises(InputError, match="truncated"):
+        read_image(tmp_path / "t.png")
+    with pytest.raises(InputError, match="not found"):
+        read_image(tmp_path / "missing.png")
+
+
+def test_yaml_errors(tmp_path):
+    (tmp_path / "b.yaml").write_text("a: [1, 2\n")
+    with pytest.raises(InputError, match="not valid YAML"):
+        read_yaml(tmp_path / "b.yaml")

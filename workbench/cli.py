@@ -1,0 +1,126 @@
+"""The ``workbench`` command.
+
+    workbench run PIPELINE.yaml [--set stage.key=value ...] [--out DIR] [--force]
+    workbench config PIPELINE.yaml [--set ...]     # the resolved config, defaults filled in
+    workbench config --doc                         # every stage's keys, defaults and docs
+    workbench synth RIG_DIR [...]                  # synthetic rig captures with ground truth
+    workbench check-colmap RUN_DIR                 # COLMAP export + cross-check
+
+Bad input exits with code 2 and one line naming the file and field; ``-v`` adds tracebacks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from pathlib import Path
+
+from workbench.errors import EXIT_BAD_INPUT, InputError
+from workbench.progress import console, progress_for, setup_logging
+
+log = logging.getLogger("workbench")
+
+# Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
+PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli")
+
+
+def _common() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(add_help=False)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("-v", "--verbose", action="store_true", help="debug output and tracebacks")
+    g.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only")
+    return p
+
+
+def build_parser() -> argparse.ArgumentParser:
+    common = _common()
+    parser = argparse.ArgumentParser(prog="workbench", description=__doc__.split("\n\n")[0], parents=[common])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    r = sub.add_parser("run", parents=[common], help="run a pipeline")
+    r.add_argument("pipeline", type=Path, help="pipeline YAML file")
+    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="STAGE.KEY=VALUE",
+                   help="override a config value (repeatable)")
+    r.add_argument("--out", type=Path, help="run folder (default: runs/<name>)")
+    r.add_argument("--force", action="store_true", help="redo every stage even if unchanged")
+    r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("config", parents=[common], help="print the resolved pipeline config")
+    c.add_argument("pipeline", type=Path, nargs="?", help="pipeline YAML file")
+    c.add_argument("--set", dest="overrides", action="append", default=[], metavar="STAGE.KEY=VALUE")
+    c.add_argument("--doc", action="store_true", help="print every stage's keys with defaults and docs")
+    c.set_defaults(func=cmd_config)
+
+    for modname in PLUGINS:
+        try:
+            mod = importlib.import_module(modname)
+        except ModuleNotFoundError as e:
+            if e.name and modname.startswith(e.name):
+                continue  # that subpackage has not landed
+            raise
+        p = mod.add_parser(sub)
+        for a in common._actions:
+            if a.dest in ("verbose", "quiet") and not any(x.dest == a.dest for x in p._actions):
+                p._add_action(a)
+    return parser
+
+
+def registry():
+    from workbench.stages import STAGES
+
+    return STAGES
+
+
+def cmd_config(args: argparse.Namespace) -> int:
+    from workbench.config import describe, load_pipeline
+
+    if args.doc:
+        sys.stdout.write(describe(registry()))
+        return 0
+    if args.pipeline is None:
+        raise InputError("workbench config", "PIPELINE", "give a pipeline file or --doc")
+    sys.stdout.write(load_pipeline(args.pipeline, registry(), args.overrides).dump())
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from workbench.config import load_pipeline
+    from workbench.pipeline import run_pipeline
+
+    stages = registry()
+    pipe = load_pipeline(args.pipeline, stages, args.overrides)
+    out = args.out if args.out is not None else Path("runs") / pipe.name
+    metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet))
+    ran = [s for s in pipe.stages if not metrics[s]["skipped"]]
+    skipped = [s for s in pipe.stages if metrics[s]["skipped"]]
+    if not args.quiet:
+        console.print(f"[bold]{pipe.name}[/]: {len(ran)} stage(s) ran, {len(skipped)} unchanged and skipped"
+                      f"{' (' + ', '.join(skipped) + ')' if skipped else ''}; results in {out}/")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    setup_logging(verbose=args.verbose, quiet=args.quiet)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as e:
+        if args.verbose:
+            log.exception("bad input")
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # noqa: BLE001 - the one place that turns crashes into a line
+        if args.verbose:
+            raise
+        print(f"error: internal error ({type(e).__name__}: {e}); run again with -v for the traceback", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,191 @@
+"""Pipeline YAML: one typed, validated schema built from the registered stages.
+
+A pipeline file names the run, the rig and the generic model, lists the stages to run and
+holds one section per stage::
+
+    name: sample
+    rig: ../sample_rigs/synthetic_3cam/rig.yaml
+    stages: [calibrate, landmarks, triangulate, fit]
+    fit:
+      kernel: linear
+
+Every stage's section is that stage's ``Config`` model (a pydantic model with a default and a
+one-line description per field); omitted sections and keys take their defaults, unknown keys
+and wrong types are rejected. Relative paths resolve against the pipeline file's folder.
+``--set stage.key=value`` overrides reach every field (values are parsed as YAML scalars).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, create_model
+
+from workbench.errors import InputError
+from workbench.io.yamlfile import dump_yaml, parse, read_yaml
+
+
+class StageConfig(BaseModel):
+    """Base of every stage's config section: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+class _PipelineBase(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(description="run name; outputs go to runs/<name>/ unless --out is given")
+    rig: str = Field(description="the rig file (rig.yaml), relative to this pipeline file")
+    generic: str | None = Field(None, description="generic model card; default: the workbench's own head")
+    stages: list[str] = Field(description="stages to run, in data-flow order")
+
+
+@dataclass(frozen=True)
+class Pipeline:
+    """A resolved pipeline: validated config plus where it came from."""
+
+    source: Path
+    config: BaseModel
+    rig: Path
+    generic: Path
+
+    @property
+    def name(self) -> str:
+        return self.config.name
+
+    @property
+    def stages(self) -> list[str]:
+        return list(self.config.stages)
+
+    def section(self, stage: str) -> StageConfig:
+        return getattr(self.config, stage)
+
+    def resolved(self) -> dict[str, Any]:
+        """The whole config with defaults filled in and paths absolute (what ``workbench config`` prints)."""
+        d = self.config.model_dump(mode="json")
+        d["rig"], d["generic"] = str(self.rig), str(self.generic)
+        return d
+
+    def dump(self) -> str:
+        return dump_yaml(self.resolved())
+
+
+def schema(stages: tuple[ModuleType, ...]) -> type[BaseModel]:
+    """The pipeline model for a registry of stage modules (each with ``NAME`` and ``Config``)."""
+    fields = {m.NAME: (m.Config, Field(default_factory=m.Config, description=(m.__doc__ or "").strip().splitlines()[0] if m.__doc__ else "")) for m in stages}
+    return create_model("PipelineConfig", __base__=_PipelineBase, **fields)
+
+
+def parse_overrides(items: list[str]) -> list[tuple[list[str], Any]]:
+    """Parse ``--set a.b=value`` strings into (key path, YAML-parsed value) pairs."""
+    out = []
+    for item in items:
+        key, sep, raw = item.partition("=")
+        path = key.strip().split(".")
+        if not sep or not all(path):
+            raise InputError("--set", item, "expected stage.key=value")
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else ""
+        except yaml.YAMLError:
+            raise InputError("--set", key, f"value {raw!r} is not a YAML scalar") from None
+        out.append((path, value))
+    return out
+
+
+def apply_overrides(doc: dict, overrides: list[tuple[list[str], Any]]) -> dict:
+    """Return a copy of ``doc`` with each override set (intermediate sections created)."""
+    import copy
+
+    doc = copy.deepcopy(doc)
+    for path, value in overrides:
+        node = doc
+        for k in path[:-1]:
+            nxt = node.get(k)
+            if nxt is None:
+                nxt = node[k] = {}
+            if not isinstance(nxt, dict):
+                raise InputError("--set", ".".join(path), f"{k!r} is not a section")
+            node = nxt
+        node[path[-1]] = value
+    return doc
+
+
+def load_pipeline(path: str | Path, stages: tuple[ModuleType, ...], overrides: list[str] = ()) -> Pipeline:
+    """Read, override, validate and resolve a pipeline file.
+
+    Raises :class:`InputError` (one line: file, key, what was expected) for a missing file, bad
+    YAML, an unknown key or stage, a wrong type, or a referenced file that does not exist.
+    """
+    path = Path(path).resolve()
+    doc = read_yaml(path)
+    if not isinstance(doc, dict):
+        raise InputError(path, "", "expected a mapping of keys (name, rig, stages, <stage sections>)")
+    doc = apply_overrides(doc, parse_overrides(list(overrides)))
+    known = [m.NAME for m in stages]
+    for i, s in enumerate(doc.get("stages") or []):
+        if s not in known:
+            raise InputError(path, f"stages[{i}]", f"unknown stage {s!r} (expected one of: {', '.join(known)})")
+    cfg = parse(schema(stages), doc, path)
+    order = {n: i for i, n in enumerate(known)}
+    for a, b in zip(cfg.stages, cfg.stages[1:]):
+        if order[a] >= order[b]:
+            raise InputError(path, "stages", f"{b!r} must come before {a!r} (data-flow order: {', '.join(known)})")
+    for m in stages:
+        if m.NAME in cfg.stages:
+            for need in getattr(m, "NEEDS", ()):
+                if need not in cfg.stages:
+                    raise InputError(path, "stages", f"stage {m.NAME!r} needs stage {need!r}")
+    base = path.parent
+    rig = (base / cfg.rig).resolve()
+    if not rig.is_file():
+        raise InputError(path, "rig", f"file not found: {rig}")
+    if cfg.generic is None:
+        try:
+            from workbench.generic.model import default_card_path
+        except ModuleNotFoundError:
+            raise InputError(path, "generic", "no default generic model is installed; name a model card") from None
+        generic = default_card_path()
+    else:
+        generic = (base / cfg.generic).resolve()
+    if not generic.is_file():
+        raise InputError(path, "generic", f"file not found: {generic}")
+    for m in stages:
+        _resolve_paths(getattr(cfg, m.NAME), base, path, m.NAME)
+    return Pipeline(source=path, config=cfg, rig=rig, generic=generic)
+
+
+PATH_MARK = "workbench:path"
+"""Put ``json_schema_extra={PATH_MARK: True}`` on a str field to make it a file path (resolved, checked)."""
+
+
+def _resolve_paths(section: BaseModel, base: Path, source: Path, prefix: str) -> None:
+    for name, info in type(section).model_fields.items():
+        extra = info.json_schema_extra or {}
+        value = getattr(section, name)
+        if isinstance(extra, dict) and extra.get(PATH_MARK) and value:
+            p = (base / value).resolve()
+            if not p.exists():
+                raise InputError(source, f"{prefix}.{name}", f"file not found: {p}")
+            object.__setattr__(section, name, str(p))
+
+
+def path_field(description: str, default: str | None = None) -> Any:
+    """A config field holding a file path (relative to the pipeline file; must exist)."""
+    return Field(default, description=description, json_schema_extra={PATH_MARK: True})
+
+
+def describe(stages: tuple[ModuleType, ...]) -> str:
+    """Every stage's config fields with defaults and docs, as YAML-like text (``workbench config --doc``)."""
+    lines = []
+    for m in stages:
+        lines.append(f"{m.NAME}:   # {(m.__doc__ or '').strip().splitlines()[0] if m.__doc__ else ''}")
+        for name, info in m.Config.model_fields.items():
+            default = info.get_default(call_default_factory=True)
+            if isinstance(default, BaseModel):
+                default = default.model_dump(mode="json")
+            lines.append(f"  {name}: {yaml.safe_dump(default, default_flow_style=True).strip().removesuffix('...').strip()}   # {info.description or ''}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,334 @@
+"""The stage runner: order, content-hash caching, atomic stage folders, metrics.
+
+A run folder ``runs/<name>/`` holds one folder per completed stage, the resolved
+``config.yaml`` and ``metrics.json``. A stage's folder appears only when the stage completed:
+the stage writes into ``.tmp-<stage>-<pid>/`` and the runner renames it into place, so a
+failing or killed stage leaves nothing half-written and earlier results untouched.
+
+Each stage folder carries ``manifest.json``: the stage's cache key (a hash of the workbench
+source, the stage's config section, the rig folder, the generic model and the keys of the
+upstream stages), the SHA-256 of every file the stage wrote, and its figures. A re-run whose
+key is unchanged skips the stage (``--force`` redoes it).
+
+``metrics.json`` schema::
+
+    {"workbench": "<version>",
+     "run": "<name>",
+     "stages": ["calibrate", ...],           # the stages of this pipeline, in order
+     "<stage>": {"wall_s": <float, seconds of the run that made the folder>,
+                 "skipped": <bool, this invocation reused the cached folder>,
+                 ...the stage's own figures (nested dicts of numbers, lists, strings)...}}
+
+Everything in a run folder is byte-identical between runs with the same inputs, except the
+``wall_s`` and ``skipped`` entries of ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import shutil
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+import workbench
+from workbench.config import Pipeline, StageConfig
+from workbench.errors import InputError
+from workbench.rig.camera import Camera
+from workbench.rig.rigfile import Rig, load_rig
+
+__all__ = ["StageConfig", "StageContext", "run_pipeline", "file_digest", "tree_digest", "write_json"]
+
+log = logging.getLogger("workbench")
+MANIFEST = "manifest.json"
+
+
+@dataclass
+class StageContext:
+    """What a stage function gets besides its config section.
+
+    Attributes
+    ----------
+    out : Path
+        The (temporary) folder the stage writes into; renamed into place on success.
+    inputs : dict[str, Path]
+        Finished folders of the upstream stages of this run, by stage name.
+    rig : Rig
+        The loaded rig file.
+    generic_card : Path
+        The generic model card.
+    pipeline : Pipeline
+        The whole resolved pipeline (for stages that need another stage's settings).
+    log : logging.Logger
+    progress : callable
+        ``progress(iterable, total=None, description="")``: a progress bar on a terminal,
+        silent in non-interactive output.
+    """
+
+    out: Path
+    inputs: dict[str, Path]
+    rig: Rig
+    generic_card: Path
+    pipeline: Pipeline
+    log: logging.Logger = log
+    progress: Callable[..., Iterable] = field(default=lambda it, total=None, description="": it)
+
+    def cameras(self, role: str = "capture") -> list[Camera]:
+        """The calibrated cameras: the calibrate stage's rig if this run has one, else the rig file's priors."""
+        if "calibrate" in self.inputs:
+            return load_rig(self.inputs["calibrate"] / "rig.yaml").cameras(role)
+        return self.rig.cameras(role)
+
+
+def file_digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def tree_digest(root: Path, pattern: str = "**/*") -> str:
+    """SHA-256 over the relative paths and contents of every file below ``root`` (sorted)."""
+    h = hashlib.sha256()
+    root = Path(root)
+    for p in sorted(q for q in root.glob(pattern) if q.is_file() and "__pycache__" not in q.parts and not q.name.startswith(".")):
+        h.update(p.relative_to(root).as_posix().encode())
+        h.update(file_digest(p).encode())
+    return h.hexdigest()
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return o.as_posix()
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+
+def to_json(data: Any) -> str:
+    """Deterministic JSON text (sorted keys are NOT used: insertion order is the documented order)."""
+    return json.dumps(data, indent=2, default=_json_default, allow_nan=False) + "\n"
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Write JSON deterministically and atomically (temporary file, then ``os.replace``)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(to_json(data), encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _clean_figures(fig: Any) -> Any:
+    """Make a stage's figures JSON-safe: numpy scalars to Python, NaN/inf to None."""
+    if isinstance(fig, dict):
+        return {str(k): _clean_figures(v) for k, v in fig.items()}
+    if isinstance(fig, (list, tuple)):
+        return [_clean_figures(v) for v in fig]
+    if isinstance(fig, np.ndarray):
+        return _clean_figures(fig.tolist())
+    if isinstance(fig, np.generic):
+        fig = fig.item()
+    if isinstance(fig, float) and not np.isfinite(fig):
+        return None
+    return fig
+
+
+def document_digest(path: Path) -> str:
+    """Hash of a YAML document and of every file or folder it references by a relative path.
+
+    Rig files and model cards name their images, meshes and side files as string values;
+    whatever such a string names (relative to the document's folder) is part of the digest.
+    """
+    from workbench.io.yamlfile import read_yaml
+
+    path = Path(path)
+    h = hashlib.sha256(file_digest(path).encode())
+
+    def strings(node: Any) -> Iterator[str]:
+        if isinstance(node, str):
+            yield node
+        elif isinstance(node, dict):
+            for v in node.values():
+                yield from strings(v)
+        elif isinstance(node, list):
+            for v in node:
+                yield from strings(v)
+
+    seen = set()
+    for s in strings(read_yaml(path)):
+        if not s or len(s) > 4096 or "\n" in s or s in seen:
+            continue
+        seen.add(s)
+        p = path.parent / s
+        try:
+            if p.is_file():
+                h.update(f"{s}\0{file_digest(p)}".encode())
+            elif p.is_dir() and s not in (".", ".."):
+                h.update(f"{s}\0{tree_digest(p)}".encode())
+        except OSError:
+            continue
+    return h.hexdigest()
+
+
+_SOURCE_DIGEST: str | None = None
+
+
+def source_digest() -> str:
+    """Hash of the workbench's own source and package data: a code change invalidates the cache."""
+    global _SOURCE_DIGEST
+    if _SOURCE_DIGEST is None:
+        root = Path(workbench.__file__).parent
+        h = hashlib.sha256(workbench.__version__.encode())
+        for pattern in ("**/*.py", "**/*.yaml"):
+            h.update(tree_digest(root, pattern).encode())
+        _SOURCE_DIGEST = h.hexdigest()
+    return _SOURCE_DIGEST
+
+
+def stage_key(stage: ModuleType, pipe: Pipeline, rig_digest: str, generic_digest: str, upstream: dict[str, str]) -> str:
+    payload = {
+        "stage": stage.NAME,
+        "source": source_digest(),
+        "config": pipe.section(stage.NAME).model_dump(mode="json"),
+        "rig": rig_digest,
+        "generic": generic_digest,
+        "upstream": upstream,
+    }
+    return hashlib.sha256(to_json(payload).encode()).hexdigest()
+
+
+def _read_manifest(folder: Path) -> dict | None:
+    try:
+        return json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _manifest(folder: Path, key: str, figures: dict) -> dict:
+    files = {
+        p.relative_to(folder).as_posix(): file_digest(p)
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and p.name != MANIFEST
+    }
+    return {"key": key, "files": files, "figures": figures}
+
+
+def clean_stale(run_dir: Path) -> None:
+    """Remove temporary folders left by an interrupted earlier run."""
+    if run_dir.is_dir():
+        for p in run_dir.iterdir():
+            if p.name.startswith((".tmp-", ".old-")) and p.is_dir():
+                shutil.rmtree(p, ignore_errors=True)
+            elif p.name.startswith(".") and ".tmp" in p.name and p.is_file():
+                p.unlink(missing_ok=True)
+
+
+def run_pipeline(
+    pipe: Pipeline,
+    registry: tuple[ModuleType, ...],
+    run_dir: Path,
+    force: bool = False,
+    progress: Callable[..., Iterable] | None = None,
+    on_stage: Callable[[str, str, float], None] | None = None,
+) -> dict:
+    """Run the pipeline's stages in order into ``run_dir``; returns the metrics dict.
+
+    Parameters
+    ----------
+    pipe : the resolved pipeline.
+    registry : the stage modules (``NAME``, ``NEEDS``, ``Config``, ``run``, optional ``check``).
+    run_dir : the run folder (created).
+    force : redo every stage even when its cache key is unchanged.
+    on_stage : called as ``on_stage(stage, status, seconds)`` with status "done" or "skipped".
+
+    Stages may define ``check(ctx, cfg)``: it runs for every stage of the pipeline before any
+    stage runs, so bad input that can be seen up front stops the run before any work.
+    """
+    modules = {m.NAME: m for m in registry}
+    rig = load_rig(pipe.rig)
+    rig_digest = document_digest(pipe.rig)
+    generic_digest = document_digest(pipe.generic)
+    run_dir = Path(run_dir)
+
+    def context(name: str, out: Path) -> StageContext:
+        inputs = {s: run_dir / s for s in pipe.stages[: pipe.stages.index(name)]}
+        return StageContext(out=out, inputs=inputs, rig=rig, generic_card=pipe.generic, pipeline=pipe,
+                            progress=progress or (lambda it, total=None, description="": it))
+
+    for name in pipe.stages:  # up-front checks: nothing is written if these fail
+        check = getattr(modules[name], "check", None)
+        if check is not None:
+            check(context(name, run_dir / name), pipe.section(name))
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    clean_stale(run_dir)
+    old_metrics = {}
+    if (run_dir / "metrics.json").is_file():
+        try:
+            old_metrics = json.loads((run_dir / "metrics.json").read_text(encoding="utf-8"))
+        except ValueError:
+            old_metrics = {}
+    metrics: dict[str, Any] = {"workbench": workbench.__version__, "run": pipe.name, "stages": pipe.stages}
+    keys: dict[str, str] = {}
+    (run_dir / ".config.yaml.tmp").write_text(pipe.dump(), encoding="utf-8")
+    os.replace(run_dir / ".config.yaml.tmp", run_dir / "config.yaml")
+
+    for name in pipe.stages:
+        stage = modules[name]
+        key = stage_key(stage, pipe, rig_digest, generic_digest, dict(keys))
+        final = run_dir / name
+        manifest = _read_manifest(final)
+        if not force and manifest is not None and manifest.get("key") == key:
+            keys[name] = key
+            prev = old_metrics.get(name, {}) if isinstance(old_metrics.get(name), dict) else {}
+            metrics[name] = {"wall_s": prev.get("wall_s"), "skipped": True, **manifest["figures"]}
+            log.info("%s: unchanged, skipped (use --force to redo)", name)
+            if on_stage:
+                on_stage(name, "skipped", 0.0)
+            write_json(run_dir / "metrics.json", metrics)
+            continue
+        tmp = run_dir / f".tmp-{name}-{os.getpid()}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        t0 = time.perf_counter()
+        try:
+            log.info("%s: running", name)
+            figures = stage.run(context(name, tmp), pipe.section(name)) or {}
+            figures = _clean_figures(figures)
+            write_json(tmp / MANIFEST, _manifest(tmp, key, figures))
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        wall = time.perf_counter() - t0
+        old = run_dir / f".old-{name}-{os.getpid()}"
+        if final.exists():
+            os.rename(final, old)
+        os.rename(tmp, final)
+        shutil.rmtree(old, ignore_errors=True)
+        keys[name] = key
+        metrics[name] = {"wall_s": round(wall, 3), "skipped": False, **figures}
+        write_json(run_dir / "metrics.json", metrics)
+        log.info("%s: done in %.2f s", name, wall)
+        if on_stage:
+            on_stage(name, "done", wall)
+    return metrics
+
+
+def stage_files(folder: Path) -> Iterator[Path]:
+    """Files a finished stage wrote (from its manifest)."""
+    m = _read_manifest(folder)
+    if m is None:
+        raise InputError(folder, MANIFEST, "not a finished stage folder")
+    for rel in m["files"]:
+        yield folder / rel
