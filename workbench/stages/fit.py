@@ -45,13 +45,22 @@ FACE_LANDMARKS = tuple(str(i) for i in range(68))
 
 Kernel = Literal[tuple(KERNELS)]  # type: ignore[valid-type]
 
+PRESETS = {
+    "sparse20": ["0", "4", "8", "12", "16", "19", "24", "27", "30", "31", "33", "35",
+                 "36", "39", "42", "45", "48", "51", "54", "57"],
+}
+"""Named landmark subsets. ``sparse20``: 20 iBUG points spread over jaw, brows, eyes, nose and
+mouth, no ears: a deliberately loose fit whose outline misses the head's silhouette (the
+texture stage's silhouette warp is tested on it)."""
+
 
 class Config(StageConfig):
     kernel: Kernel = Field("linear", description="RBF kernel phi (linear = -r, biharmonic in 3D)")
     epsilon: float | None = Field(None, gt=0, description="kernel shape parameter, 1/mm (default: 1 for linear/cubic/thin_plate, 1/mean landmark spacing otherwise)")
     smoothing: float = Field(0.0, ge=0, description="smoothing lambda added to the kernel diagonal (0 = exact interpolation)")
     use_weights: bool = Field(False, description="weight landmarks by 1/sigma^2 from triangulation (similarity and smoothing)")
-    landmarks: list[str] | None = Field(None, description="landmark names to fit (default: every name in both the model and the data)")
+    landmarks: list[str] | Literal[tuple(PRESETS)] | None = Field(  # type: ignore[valid-type]
+        None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
     inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm")
     heatmap_vmax_mm: float = Field(5.0, gt=0, description="error mapped to the top of the heat-map colour scale, mm")
 
@@ -87,14 +96,16 @@ def read_points(path: Path) -> tuple[dict[str, np.ndarray], dict[str, float]]:
 
 
 def _load_points(stage_dir: Path) -> tuple[dict[str, np.ndarray], dict[str, float]]:
-    """The triangulate stage's landmarks, through its own reader when it has one."""
+    """The triangulate stage's landmarks through its own reader (``triangulate.load``)."""
     try:
         from workbench.stages import triangulate
-    except ImportError:
-        triangulate = None
-    if triangulate is not None and hasattr(triangulate, "load_points"):
-        return triangulate.load_points(stage_dir)
-    return read_points(Path(stage_dir) / POINTS_FILE)
+    except ImportError:  # until the triangulate stage is merged: read its documented file format
+        return read_points(Path(stage_dir) / POINTS_FILE)
+    pts = triangulate.load(stage_dir)
+    ok = np.all(np.isfinite(pts.X), axis=1)
+    points = {n: x for n, x, k in zip(pts.names, pts.X, ok) if k}
+    sigma = {n: float(s) for n, s, k in zip(pts.names, pts.sigma_mm, ok) if k and np.isfinite(s)}
+    return points, sigma
 
 
 def _skin_mask(model) -> np.ndarray:
@@ -172,12 +183,13 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
     points, sigma = _load_points(ctx.inputs["triangulate"])
     generic = load_model(ctx.generic_card)
+    subset = PRESETS[cfg.landmarks] if isinstance(cfg.landmarks, str) else cfg.landmarks
     if cfg.use_weights:
-        names = cfg.landmarks or [k for k in generic.landmarks if k in points]
+        names = subset or [k for k in generic.landmarks if k in points]
         missing = [k for k in names if k in points and k not in sigma]
         if missing:
             raise InputError(ctx.inputs["triangulate"] / POINTS_FILE, missing[0], "use_weights needs sigma_mm for every landmark")
-    fitted, fit = fit_model(generic, points, cfg.landmarks, sigma if cfg.use_weights else None,
+    fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
                             cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit")
     if fit.rbf.ill_conditioned:
         ctx.log.warning("fit: ill-conditioned RBF system (cond %.3g, saddle %.3g); consider smoothing > 0",
