@@ -35,7 +35,14 @@ $(STAMP): pyproject.toml | sysdeps
 demo: setup
 	$(BIN)/workbench run pipelines/sample.yaml
 
-test: setup
+# Test-only tools from the npm registry: the Khronos glTF validator.
+GLTF_VALIDATOR := $(VENV)/npm/node_modules/gltf-validator/package.json
+$(GLTF_VALIDATOR):
+	@if command -v npm >/dev/null; then \
+	  npm install --silent --no-audit --no-fund --prefix $(VENV)/npm gltf-validator@2.0.0-dev.3.10; \
+	else echo "npm not found: the glTF validator tests will be skipped" >&2; fi
+
+test: setup $(GLTF_VALIDATOR)
 	$(BIN)/python -m pytest
 
 bench: setup
