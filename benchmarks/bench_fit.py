@@ -4,11 +4,18 @@ Ours (:func:`workbench.fit.rbf.rbf_fit`) against ``scipy.interpolate.RBFInterpol
 same kernel, degree 1 and smoothing, in the same run and on the same data.  Also reports the
 largest difference between the two (they solve the same system).  Times are the best of
 ``REPEATS`` runs (wall clock, s -> ms).
+
+Accuracy with perfect landmarks (third-party data, when ../shared/assets is present): the
+ICT-FaceKit neutral head fitted to each of the 4 ICT identities through the 68 landmark vertices
+given in ICT's README, inner-face point-to-surface error (median / p95, mm), similarity alone
+and RBF: the floor of what the fit can do on that family before landmark noise.
 """
 
 from __future__ import annotations
 
+import os
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import RBFInterpolator
@@ -58,6 +65,44 @@ def run(kernels=("linear", "thin_plate")) -> list[dict]:
     t_fit, _ = _best(lambda: rbf_fit(P, Q))
     rows.append({"figure": "rbf fit only, 100 centres (linear)", "unit": "ms", "ours": 1e3 * t_fit,
                  "peer": None, "peer_name": None, "target": None})
+    return rows + ict_rows()
+
+
+ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", Path(__file__).resolve().parents[2] / "shared" / "assets"))
+ICT = ASSETS / "ict_facekit"
+ICT_LANDMARKS = [
+    1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
+    3443, 268, 493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942, 4857, 1140,
+    2075, 1147, 4269, 3360, 1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732,
+    5708, 5695, 2081, 0, 4275, 6200, 6213, 6346, 6461, 5518, 5957, 5841, 5702, 5711, 5533, 6216,
+    6207, 6470, 5517, 5966,
+]  # ICT-FaceKit README: Multi-PIE 68-point vertex indices
+ICT_SKIN = 14062  # vertices 0..14061: the skin shell
+
+
+def ict_rows() -> list[dict]:
+    """Inner-face error of the ICT neutral fitted to ICT identities 1-4 (68 exact landmarks)."""
+    if not (ICT / "generic_neutral_mesh.obj").is_file():
+        return []
+    from workbench.fit.model_fit import fit_landmarks
+    from workbench.fit.surface_error import error_report, near_landmarks
+    from workbench.io.mesh import read_mesh
+    from workbench.render.scene import RayScene
+
+    V0, F0 = read_mesh(ICT / "generic_neutral_mesh.obj")
+    V0, F = 10.0 * V0[:ICT_SKIN], F0[np.all(F0 < ICT_SKIN, axis=1)]  # cm -> mm, skin only
+    rows = []
+    for seed in (1, 2, 3, 4):
+        V1 = 10.0 * read_mesh(ICT / "identities" / f"ict_identity_seed{seed}.obj")[0][:ICT_SKIN]
+        fit = fit_landmarks(V0[ICT_LANDMARKS], V1[ICT_LANDMARKS])
+        Vs = fit.similarity(V0)
+        inner = {"inner": near_landmarks(Vs, Vs[ICT_LANDMARKS], 25.0)}
+        scene = RayScene(V1, F)
+        rbf = error_report(fit(V0), scene, inner)[1]["inner"]
+        sim = error_report(Vs, scene, inner)[1]["inner"]
+        for stat in ("median", "p95"):
+            rows.append({"figure": f"ICT identity {seed} inner-face error {stat}, 68 exact landmarks", "unit": "mm",
+                         "ours": rbf[stat], "peer": sim[stat], "peer_name": "similarity only", "target": None})
     return rows
 
 

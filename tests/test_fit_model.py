@@ -1,8 +1,6 @@
 """Model fitting (similarity then RBF) and the surface-error measurement."""
 
 from dataclasses import dataclass, replace
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -12,9 +10,6 @@ from workbench.fit.model_fit import correspondences, fit_landmarks, fit_model, l
 from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
 from workbench.render.scene import RayScene
 
-ICT = Path(__file__).resolve().parents[1] / ".." / "shared" / "assets" / "ict_facekit"
-if not ICT.is_dir():
-    ICT = Path("/work/shared/assets/ict_facekit")
 ICT_LANDMARKS = [
     1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
     3443, 268, 493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942, 4857, 1140,
@@ -104,12 +99,12 @@ def test_near_landmarks_and_colors():
 
 @pytest.fixture(scope="module")
 def ict():
-    if not (ICT / "generic_neutral_mesh.obj").is_file():
-        pytest.skip(f"ICT-FaceKit assets not found at {ICT}")
+    from conftest import asset
+
     from workbench.io.mesh import read_mesh
 
-    V0, F0 = read_mesh(ICT / "generic_neutral_mesh.obj")
-    V1, _ = read_mesh(ICT / "identities" / "ict_identity_seed1.obj")
+    V0, F0 = read_mesh(asset("ict_facekit", "generic_neutral_mesh.obj"))
+    V1, _ = read_mesh(asset("ict_facekit", "identities", "ict_identity_seed1.obj"))
     F = F0[np.all(F0 < SKIN, axis=1)]
     return 10.0 * V0[:SKIN], 10.0 * V1[:SKIN], F  # cm -> mm
 
