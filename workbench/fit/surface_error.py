@@ -7,9 +7,9 @@ vertex the unsigned distance to the closest point of the true triangle mesh, mm.
 Choices (the paper has no quantitative evaluation)
 --------------------------------------------------
 * **Inner face**: the generic vertices within ``radius_mm`` (25 mm) of one of the face
-  landmarks (iBUG-68), measured on the *similarity-aligned generic model* (so the set depends
-  neither on the RBF settings nor on the landmark subset used for the fit, and the same
-  vertices are compared for the similarity-only and the RBF fit).
+  landmarks (iBUG-68), measured on the *generic model* (so the set depends neither on the
+  RBF settings nor on the landmark subset used for the fit, and the same vertices are compared
+  for the similarity-only and the RBF fit).
 * **Whole head**: every skin vertex; interior parts of the card (eyeballs, mouth cavity, teeth)
   are excluded from both sets, since the true surface has no counterpart for them.
 * Statistics: median, 95th percentile (linear interpolation) and maximum, mm.

@@ -154,7 +154,8 @@ def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: floa
     skin = _skin_mask(generic)
     V_sim = fit.similarity(generic.V)
     face = [generic.landmarks[k] for k in FACE_LANDMARKS if k in generic.landmarks]
-    inner = skin & near_landmarks(V_sim, V_sim[face], radius_mm) if face else np.zeros_like(skin)
+    # Inner face on the generic model itself: the same vertex set whatever the fit settings.
+    inner = skin & near_landmarks(generic.V, generic.V[face], radius_mm) if face else np.zeros_like(skin)
     masks = {"inner": inner, "head": skin}
     d_rbf, rbf = error_report(fitted.V, scene, masks)
     _, sim = error_report(V_sim, scene, masks)

@@ -1,0 +1,87 @@
+"""The fit stage end to end on a folder: generic card + points3d.json + ground truth -> fitted card, figures."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from workbench.errors import InputError
+from workbench.io.mesh import write_ply
+from workbench.pipeline import StageContext
+from workbench.rig.rigfile import load_rig
+
+model_mod = pytest.importorskip("workbench.generic.model", reason="the generic model (head engineer) is not merged yet")
+from workbench.stages import fit as stage  # noqa: E402
+
+
+def _bend(X: np.ndarray) -> np.ndarray:
+    """A smooth non-affine 'individual' deformation of the generic head (mm)."""
+    c = X.mean(axis=0)
+    d = X - c
+    return c + 1.04 * d + np.stack([2.0 * np.sin(d[:, 1] / 40.0), 1.5 * np.cos(d[:, 0] / 50.0), 0.002 * d[:, 0] ** 2], axis=1)
+
+
+def _write_points(folder, points):
+    folder.mkdir(parents=True)
+    doc = {"sigma_px": 0.5, "points": {n: {"xyz": list(map(float, p)), "sigma_mm": 0.3 + 0.01 * i,
+                                           "cov_mm2": (np.eye(3) * 0.03).tolist()} for i, (n, p) in enumerate(points.items())},
+           "skipped": []}
+    (folder / "points3d.json").write_text(json.dumps(doc))
+
+
+@pytest.fixture(scope="module")
+def generic():
+    return model_mod.load_model(model_mod.default_card_path())
+
+
+@pytest.fixture
+def context(tmp_path, generic):
+    truth = generic.warp(_bend)
+    (tmp_path / "rig" / "ground_truth").mkdir(parents=True)
+    skin = np.ones(len(generic.V), bool)
+    for r in stage.INTERIOR_REGIONS:
+        if r in generic.regions:
+            skin[np.asarray(generic.regions[r])] = False
+    F = generic.F[np.all(skin[generic.F], axis=1)]
+    write_ply(tmp_path / "rig" / "ground_truth" / "subject.ply", truth.V, F)
+    (tmp_path / "rig" / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48}\nground_truth: ground_truth\n")
+    _write_points(tmp_path / "triangulate", {n: truth.V[i] for n, i in generic.landmarks.items()})
+
+    def make(out="fit"):
+        (tmp_path / out).mkdir()
+        return StageContext(out=tmp_path / out, inputs={"triangulate": tmp_path / "triangulate"},
+                            rig=load_rig(tmp_path / "rig" / "rig.yaml"), generic_card=model_mod.default_card_path(),
+                            pipeline=None)
+    return make
+
+
+def test_stage_fits_and_measures(context, generic):
+    ctx = context()
+    figs = stage.run(ctx, stage.Config())
+    fitted = stage.load(ctx.out)
+    assert fitted.V.shape == generic.V.shape and np.array_equal(fitted.F, generic.F)
+    assert figs["n_landmarks"] == len(generic.landmarks)
+    assert figs["landmark_residual_mm"]["rbf"]["max"] < 1e-6
+    rbf, sim = figs["surface_err_mm"], figs["similarity_surface_err_mm"]
+    assert rbf["median"] < 0.5 * sim["median"] and rbf["median"] < 1.0
+    assert figs["surface_err_mm_head"]["median"] < figs["similarity_surface_err_mm_head"]["median"]
+    assert (ctx.out / stage.HEATMAP_PLY).is_file()
+    rec = stage.load_fit(ctx.out)
+    assert set(rec["landmarks"]) == set(generic.landmarks) and rec["rbf"]["solver"] == "cholesky"
+    json.dumps(figs, allow_nan=False)
+
+
+def test_stage_is_deterministic_and_takes_a_subset(context):
+    a, b = context("a"), context("b")
+    cfg = stage.Config(landmarks="sparse20", kernel="thin_plate")
+    fa, fb = stage.run(a, cfg), stage.run(b, cfg)
+    assert fa == fb and fa["n_landmarks"] == 20
+    for name in (stage.FIT_JSON, stage.HEATMAP_PLY):
+        assert (a.out / name).read_bytes() == (b.out / name).read_bytes()
+
+
+def test_stage_rejects_unknown_landmarks(context):
+    with pytest.raises(InputError):
+        stage.run(context(), stage.Config(landmarks=["no_such_landmark", "0", "1", "2"]))
