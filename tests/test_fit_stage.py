@@ -78,6 +78,8 @@ def test_stage_is_deterministic_and_takes_a_subset(context):
     cfg = stage.Config(landmarks="sparse20", kernel="thin_plate")
     fa, fb = stage.run(a, cfg), stage.run(b, cfg)
     assert fa == fb and fa["n_landmarks"] == 20
+    full = stage.run(context("c"), stage.Config())
+    assert full["inner_face_vertices"] == fa["inner_face_vertices"]  # same evaluation set whatever the fit
     for name in (stage.FIT_JSON, stage.HEATMAP_PLY):
         assert (a.out / name).read_bytes() == (b.out / name).read_bytes()
 

@@ -32,12 +32,16 @@ def look_at_camera(center: np.ndarray, radius_mm: float, azimuth_deg: float, siz
 
 
 def heatmap_views(V: np.ndarray, F: np.ndarray, colors: np.ndarray, size_px: int = 480,
-                  azimuths_deg: tuple[float, ...] = (0.0, 60.0, -60.0)) -> np.ndarray:
-    """(h, w, 3) uint8: the mesh with per-vertex ``colors (#V, 3) uint8`` seen from each azimuth."""
+                  azimuths_deg: tuple[float, ...] = (0.0, 60.0, -60.0), caption: str = "") -> np.ndarray:
+    """(h, w, 3) uint8: the mesh with per-vertex ``colors (#V, 3) uint8`` seen from each azimuth.
+
+    ``caption`` (e.g. the colour scale) is appended to every view's label.
+    """
     V = np.asarray(V, dtype=np.float64)
     used = np.unique(np.asarray(F))
     lo, hi = V[used].min(axis=0), V[used].max(axis=0)
-    center, radius = 0.5 * (lo + hi), 0.5 * float(np.linalg.norm(hi - lo))
+    center, radius = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))
     views = [render(V, F, look_at_camera(center, radius, a, size_px), vertex_colors=colors,
                     ambient=0.5, supersample=1, background=(255, 255, 255)).rgb for a in azimuths_deg]
-    return contact_sheet(views, [f"azimuth {a:+.0f} deg" for a in azimuths_deg], cols=len(views), tile=size_px)
+    labels = [f"azimuth {a:+.0f} deg {caption}".strip() for a in azimuths_deg]
+    return contact_sheet(views, labels, cols=len(views), tile=size_px)

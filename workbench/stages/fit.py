@@ -166,7 +166,7 @@ def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: floa
     }
 
 
-def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path) -> bool:
+def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path, vmax_mm: float) -> bool:
     """Render the heat-map mesh from the front and both sides into one PNG; False without a renderer."""
     try:
         from workbench.fit.heatmap import heatmap_views
@@ -174,7 +174,7 @@ def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path) 
         return False
     from workbench.io.images import write_png
 
-    write_png(out, heatmap_views(V, F, colors))
+    write_png(out, heatmap_views(V, F, colors, caption=f"| error 0-{vmax_mm:g} mm (inferno)"))
     return True
 
 
@@ -212,7 +212,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     figures.update(err)
     colors = error_colors(d, cfg.heatmap_vmax_mm)
     write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)
-    if not render_heatmap(fitted.V, fitted.F, colors, ctx.out / HEATMAP_PNG):
+    if not render_heatmap(fitted.V, fitted.F, colors, ctx.out / HEATMAP_PNG, cfg.heatmap_vmax_mm):
         ctx.log.info("fit: no renderer available; wrote only %s", HEATMAP_PLY)
     return figures
 
