@@ -57,3 +57,22 @@ def test_degenerate_input_raises(case):
         Y = Y[:5]
     with pytest.raises(InputError):
         umeyama(X, Y)
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 100_000), scale=st.floats(0.2, 5.0), d=st.sampled_from([2, 3]))
+def test_property_recovers_random_similarities(seed, scale, d):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(12, d)) * 30
+    Q, _ = np.linalg.qr(rng.normal(size=(d, d)))
+    if np.linalg.det(Q) < 0:
+        Q[:, 0] *= -1
+    t = rng.normal(size=d) * 50
+    S = umeyama(X, scale * X @ Q.T + t)
+    assert S.scale == pytest.approx(scale, rel=1e-9)
+    np.testing.assert_allclose(S.R, Q, atol=1e-9)
+    np.testing.assert_allclose(S.t, t, atol=1e-7)
