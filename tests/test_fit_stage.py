@@ -87,3 +87,8 @@ def test_stage_is_deterministic_and_takes_a_subset(context):
 def test_stage_rejects_unknown_landmarks(context):
     with pytest.raises(InputError):
         stage.run(context(), stage.Config(landmarks=["no_such_landmark", "0", "1", "2"]))
+
+
+def test_stage_auto_smoothing_with_weights(context):
+    figs = stage.run(context(), stage.Config(smoothing="auto", use_weights=True))
+    assert figs["smoothing"] >= 0 and figs["surface_err_mm"]["median"] < 1.0

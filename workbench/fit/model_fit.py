@@ -34,6 +34,7 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.fit.align import Similarity, umeyama
 from workbench.fit.rbf import RBF, rbf_fit
+from workbench.fit.smoothing import choose_smoothing
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,7 @@ def fit_landmarks(
     names: tuple[str, ...] | None = None,
     kernel: str = "linear",
     epsilon: float | None = None,
-    smoothing: float = 0.0,
+    smoothing: float | str = 0.0,
     weights: np.ndarray | None = None,
     origin: str = "fit",
 ) -> LandmarkFit:
@@ -84,7 +85,8 @@ def fit_landmarks(
     source : (n, 3) generic landmark vertex positions, mm.
     target : (n, 3) triangulated landmarks, mm.
     names : n landmark names (default "0".."n-1").
-    kernel, epsilon, smoothing : see :func:`workbench.fit.rbf.rbf_fit`.
+    kernel, epsilon, smoothing : see :func:`workbench.fit.rbf.rbf_fit`; ``smoothing="auto"``
+        picks lambda by leave-one-out cross-validation (:func:`workbench.fit.smoothing.choose_smoothing`).
     weights : (n,) positive per-landmark weights or None.
     origin : name used in :class:`InputError` messages.
 
@@ -98,6 +100,8 @@ def fit_landmarks(
     if len(names) != len(source):
         raise InputError(origin, "landmarks", f"{len(names)} names for {len(source)} points")
     S = umeyama(source, target, weights, source=origin)
+    if smoothing == "auto":
+        smoothing, _ = choose_smoothing(S(source), target, kernel, epsilon, weights)
     rbf = rbf_fit(S(source), target, kernel, epsilon, smoothing, weights, source=origin)
     return LandmarkFit(names, source, target, S, rbf)
 
@@ -152,7 +156,7 @@ def correspondences(
 
 def fit_model(model, points: Mapping[str, np.ndarray], subset: list[str] | None = None,
               sigma_mm: Mapping[str, float] | None = None, kernel: str = "linear",
-              epsilon: float | None = None, smoothing: float = 0.0, origin: str = "fit"):
+              epsilon: float | None = None, smoothing: float | str = 0.0, origin: str = "fit"):
     """Fit a generic model (``.V``, ``.landmarks``, ``.warp(f)``) to named 3D landmarks.
 
     Parameters

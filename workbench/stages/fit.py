@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field
@@ -57,7 +57,8 @@ texture stage's silhouette warp is tested on it)."""
 class Config(StageConfig):
     kernel: Kernel = Field("linear", description="RBF kernel phi (linear = -r, biharmonic in 3D)")
     epsilon: float | None = Field(None, gt=0, description="kernel shape parameter, 1/mm (default: 1 for linear/cubic/thin_plate, 1/mean landmark spacing otherwise)")
-    smoothing: float = Field(0.0, ge=0, description="smoothing lambda added to the kernel diagonal (0 = exact interpolation)")
+    smoothing: Annotated[float, Field(ge=0)] | Literal["auto"] = Field(
+        0.0, description="smoothing lambda added to the kernel diagonal (0 = exact interpolation; auto = leave-one-out choice)")
     use_weights: bool = Field(False, description="weight landmarks by 1/sigma^2 from triangulation (similarity and smoothing)")
     landmarks: list[str] | Literal[tuple(PRESETS)] | None = Field(  # type: ignore[valid-type]
         None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
