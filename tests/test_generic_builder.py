@@ -1,0 +1,41 @@
+"""The parametric builder: identities vary, subjects get their own topology, landmarks follow."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.generic.builder import build_head
+from workbench.generic.shape import HeadParams, random_subject
+from workbench.landmarks.scheme import NAMES
+from workbench.render.scene import RayScene
+
+
+def test_random_subjects_are_seeded_and_varied():
+    a, b = random_subject(1), random_subject(2)
+    assert a == random_subject(1) and a != b
+    assert len(HeadParams().to_dict()) >= 10
+    vals = np.array([list(random_subject(s).to_dict().values()) for s in range(20)])
+    assert np.all(vals.std(axis=0) > 0.01) and np.all(np.abs(vals - 1) < 0.6)
+
+
+@pytest.fixture(scope="module")
+def subject():
+    return build_head(random_subject(7), resolution_mm=2.0, n_vertices=9000)
+
+
+def test_subject_landmarks_lie_on_its_surface(subject):
+    assert set(subject.landmark_points) == set(NAMES)
+    P = np.stack([subject.landmark_points[n] for n in NAMES])
+    assert RayScene(subject.V, subject.F).distance(P).max() < 0.05
+    # the landmark vertices are the landmark points
+    np.testing.assert_allclose(subject.V[[subject.landmarks[n] for n in NAMES]], P)
+
+
+def test_identity_parameters_change_the_shape(subject):
+    wide = build_head(HeadParams(mouth_width=1.15, nose_projection=1.15), resolution_mm=2.0, n_vertices=9000)
+    base = build_head(HeadParams(), resolution_mm=2.0, n_vertices=9000)
+    d = lambda h, a, b: np.linalg.norm(h.landmark_points[a] - h.landmark_points[b])  # noqa: E731
+    assert d(wide, "48", "54") > d(base, "48", "54") + 5.0
+    assert wide.landmark_points["30"][2] > base.landmark_points["30"][2] + 2.5
+    assert len(subject.V) != len(base.V)
