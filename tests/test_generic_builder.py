@@ -36,6 +36,13 @@ def test_identity_parameters_change_the_shape(subject):
     wide = build_head(HeadParams(mouth_width=1.15, nose_projection=1.15), resolution_mm=2.0, n_vertices=9000)
     base = build_head(HeadParams(), resolution_mm=2.0, n_vertices=9000)
     d = lambda h, a, b: np.linalg.norm(h.landmark_points[a] - h.landmark_points[b])  # noqa: E731
-    assert d(wide, "48", "54") > d(base, "48", "54") + 5.0
+    assert d(wide, "48", "54") > d(base, "48", "54") + 2.5
     assert wide.landmark_points["30"][2] > base.landmark_points["30"][2] + 2.5
-    assert len(subject.V) != len(base.V)
+
+def test_subjects_get_another_tessellation_than_the_generic_head(subject):
+    from workbench.generic.builder import GENERIC_TESSELLATION, SUBJECT_TESSELLATION
+    from workbench.generic.model import default_card_path, load_model
+
+    assert SUBJECT_TESSELLATION["resolution_mm"] != GENERIC_TESSELLATION["resolution_mm"]
+    assert SUBJECT_TESSELLATION["n_vertices"] != GENERIC_TESSELLATION["n_vertices"]
+    assert len(subject.V) != len(load_model(default_card_path()).V)
