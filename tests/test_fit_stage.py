@@ -85,8 +85,14 @@ def test_stage_is_deterministic_and_takes_a_subset(context):
 
 
 def test_stage_rejects_unknown_landmarks(context):
+    cfg = stage.Config(landmarks=["no_such_landmark", "0", "1", "2"])
+    with pytest.raises(InputError) as err:
+        stage.check(context(), cfg)
+    assert err.value.field == "fit.landmarks"
     with pytest.raises(InputError):
-        stage.run(context(), stage.Config(landmarks=["no_such_landmark", "0", "1", "2"]))
+        stage.run(context("again"), cfg)
+    with pytest.raises(InputError):
+        stage.check(context("few"), stage.Config(landmarks=["0", "1", "1"]))
 
 
 def test_stage_auto_smoothing_with_weights(context):

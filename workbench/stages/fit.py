@@ -179,13 +179,32 @@ def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path, 
     return True
 
 
+def _subset(cfg: Config) -> list[str] | None:
+    return PRESETS[cfg.landmarks] if isinstance(cfg.landmarks, str) else cfg.landmarks
+
+
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation: the generic card loads and knows every requested landmark."""
+    from workbench.generic.model import load_model
+
+    generic = load_model(ctx.generic_card)
+    subset = _subset(cfg)
+    if subset is not None:
+        unknown = [k for k in subset if k not in generic.landmarks]
+        source = getattr(ctx.pipeline, "source", "pipeline")
+        if unknown:
+            raise InputError(source, "fit.landmarks", f"not landmarks of the generic model {ctx.generic_card}: {unknown[:10]}")
+        if len(set(subset)) < 4:
+            raise InputError(source, "fit.landmarks", "at least 4 distinct landmarks are needed for the affine term")
+
+
 def run(ctx: StageContext, cfg: Config) -> dict:
     from workbench.generic.model import load_model, save_model
     from workbench.io.mesh import write_ply
 
     points, sigma = _load_points(ctx.inputs["triangulate"])
     generic = load_model(ctx.generic_card)
-    subset = PRESETS[cfg.landmarks] if isinstance(cfg.landmarks, str) else cfg.landmarks
+    subset = _subset(cfg)
     if cfg.use_weights:
         names = subset or [k for k in generic.landmarks if k in points]
         missing = [k for k in names if k in points and k not in sigma]
