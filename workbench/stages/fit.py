@@ -64,6 +64,9 @@ class Config(StageConfig):
         None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
     inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm")
     heatmap_vmax_mm: float = Field(5.0, gt=0, description="error mapped to the top of the heat-map colour scale, mm")
+    silhouette_rounds: int = Field(0, ge=0, le=10, description="rounds of silhouette targets from the head masks added to the landmarks (0 = landmarks only, the paper's fit)")
+    silhouette_smoothing: float = Field(10.0, gt=0, description="smoothing lambda of the silhouette targets (landmarks stay interpolated)")
+    silhouette_max_px: float = Field(40.0, gt=0, description="largest distance from a rim vertex's projection to the mask outline that is used, px")
 
 
 def read_points(path: Path) -> tuple[dict[str, np.ndarray], dict[str, float]]:
@@ -130,15 +133,34 @@ def _finite(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-def _fit_json(fit: LandmarkFit, weights_used: bool) -> dict:
-    r, rs = fit.residuals(), fit.similarity_residuals()
+def _landmark_residuals(fit: LandmarkFit, lm_fit: LandmarkFit) -> np.ndarray:
+    """(n,) |f(p_i) - q_i| over the landmarks (not the silhouette targets), mm."""
+    return np.linalg.norm(fit(lm_fit.source) - lm_fit.target, axis=1)
+
+
+def _masks(ctx: StageContext):
+    """The calibrated capture cameras and their head masks (every capture camera needs one)."""
+    from workbench.io.images import read_mask
+
+    cams, masks = ctx.cameras(), []
+    for i, (cam, entry) in enumerate(zip(cams, ctx.rig.entries())):
+        if entry.mask is None:
+            raise InputError(ctx.rig.path, f"cameras[{i}].mask", "silhouette_rounds > 0 needs a head mask for every capture camera")
+        masks.append(read_mask(ctx.rig.resolve(entry.mask), (cam.width, cam.height), f"cameras[{i}].mask"))
+    return cams, masks
+
+
+def _fit_json(fit: LandmarkFit, lm_fit: LandmarkFit, weights_used: bool, silhouette: dict | None) -> dict:
+    n = len(lm_fit.names)
+    r, rs = _landmark_residuals(fit, lm_fit), fit.similarity_residuals()[:n]
     return {
         "similarity": {"scale": fit.similarity.scale, "R": fit.similarity.R, "t": fit.similarity.t},
         "rbf": {"kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon, "smoothing": fit.rbf.smoothing,
                 "weights": weights_used, "solver": fit.rbf.solver, "cond": _finite(fit.rbf.cond),
                 "cond_saddle": _finite(fit.rbf.cond_saddle)},
-        "landmarks": {n: {"target": fit.target[i], "residual_mm": float(r[i]),
-                          "similarity_residual_mm": float(rs[i])} for i, n in enumerate(fit.names)},
+        "landmarks": {k: {"target": lm_fit.target[i], "residual_mm": float(r[i]),
+                          "similarity_residual_mm": float(rs[i])} for i, k in enumerate(lm_fit.names)},
+        "silhouette": silhouette,
     }
 
 
@@ -212,18 +234,28 @@ def run(ctx: StageContext, cfg: Config) -> dict:
             raise InputError(ctx.inputs["triangulate"] / POINTS_FILE, missing[0], "use_weights needs sigma_mm for every landmark")
     fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
                             cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit")
+    lm_fit, silhouette = fit, None
+    if cfg.silhouette_rounds:
+        from workbench.fit.silhouette_fit import refine_with_silhouettes
+
+        cams, masks = _masks(ctx)
+        fitted, fit, silhouette = refine_with_silhouettes(generic, lm_fit, cams, masks, cfg.silhouette_rounds,
+                                                          cfg.silhouette_smoothing, cfg.silhouette_max_px)
     if fit.rbf.ill_conditioned:
         ctx.log.warning("fit: ill-conditioned RBF system (cond %.3g, saddle %.3g); consider smoothing > 0",
                         fit.rbf.cond, fit.rbf.cond_saddle)
     save_model(fitted, ctx.out / MODEL_CARD)
-    write_json(ctx.out / FIT_JSON, _fit_json(fit, cfg.use_weights))
+    write_json(ctx.out / FIT_JSON, _fit_json(fit, lm_fit, cfg.use_weights, silhouette))
     figures = {
         "n_landmarks": len(fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
         "smoothing": fit.rbf.smoothing, "solver": fit.rbf.solver, "cond": fit.rbf.cond,
         "cond_saddle": fit.rbf.cond_saddle, "ill_conditioned": fit.rbf.ill_conditioned,
         "similarity_scale": fit.similarity.scale,
-        "landmark_residual_mm": {"rbf": summarize(fit.residuals()), "similarity": summarize(fit.similarity_residuals())},
+        "landmark_residual_mm": {"rbf": summarize(_landmark_residuals(fit, lm_fit)),
+                                 "similarity": summarize(fit.similarity_residuals()[: len(lm_fit.names)])},
     }
+    if silhouette is not None:
+        figures["silhouette_targets"] = [r["targets"] for r in silhouette["rounds"]]
     true_mesh = _ground_truth_mesh(ctx)
     if true_mesh is None:
         ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
