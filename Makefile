@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | (sha1sum 2>/dev/null || shasum) | cut -c1-12)
 
-.PHONY: setup demo test bench sysdeps sample clean
+.PHONY: setup demo test bench sysdeps browser sample clean
 
 setup: $(STAMP)
 
@@ -42,7 +42,18 @@ $(GLTF_VALIDATOR):
 	  npm install --silent --no-audit --no-fund --prefix $(VENV)/npm gltf-validator@2.0.0-dev.3.10; \
 	else echo "npm not found: the glTF validator tests will be skipped" >&2; fi
 
-test: setup $(GLTF_VALIDATOR)
+# Test-only browser: Debian's chromium renders report.html headless in the tests.
+browser:
+	@if ! command -v chromium >/dev/null && ! command -v chromium-browser >/dev/null; then \
+	  if command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	    echo "installing chromium (the report test renders report.html in it)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  elif command -v apt-get >/dev/null && command -v sudo >/dev/null && sudo -n true 2>/dev/null; then \
+	    sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "chromium not found and cannot be installed here: the report rendering test will be skipped" >&2; fi; \
+	fi
+
+test: setup $(GLTF_VALIDATOR) browser
 	$(BIN)/python -m pytest
 
 bench: setup

@@ -252,6 +252,9 @@ def run_pipeline(
     force : redo every stage even when its cache key is unchanged.
     on_stage : called as ``on_stage(stage, status, seconds)`` with status "done" or "skipped".
 
+    Stages may define ``PUBLISH``: names of files in their folder that are also copied to the
+    run folder's root (``report.html``).
+
     Stages may define ``check(ctx, cfg)``: it runs for every stage of the pipeline before any
     stage runs, so bad input that can be seen up front stops the run before any work.
     """
@@ -316,6 +319,9 @@ def run_pipeline(
             os.rename(final, old)
         os.rename(tmp, final)
         shutil.rmtree(old, ignore_errors=True)
+        for rel in getattr(stage, "PUBLISH", ()):  # files the stage also places at the run root
+            shutil.copyfile(final / rel, run_dir / f".{rel}.tmp")
+            os.replace(run_dir / f".{rel}.tmp", run_dir / rel)
         keys[name] = key
         metrics[name] = {"wall_s": round(wall, 3), "skipped": False, **figures}
         write_json(run_dir / "metrics.json", metrics)

@@ -6,4 +6,6 @@ optionally ``check(ctx, cfg)`` (up-front validation before any stage runs) and `
 (the one reader of its output files).
 """
 
-STAGES: tuple = ()
+from workbench.stages import report
+
+STAGES: tuple = (report,)
