@@ -158,7 +158,7 @@ class Scene:
         g = self._cast(origin, dirs)
         mask = g["prim"] >= 0
         depth = np.full(H * W, np.inf)
-        depth[mask] = g["t"][mask] * (dirs[mask] @ camera.R[2])
+        depth[mask] = g["t"][mask] * (dirs[mask].astype(np.float64) @ camera.R[2])
         normal = np.zeros((H * W, 3))
         normal[mask] = self._normals(g, dirs, mask)
         surf = np.full(H * W, -1, dtype=np.int64)
@@ -205,7 +205,7 @@ class Scene:
         u, v = c["bary"][hit, 0:1], c["bary"][hit, 1:2]
         VN = self.vertex_normals
         n = (1 - u - v) * VN[tri[:, 0]] + u * VN[tri[:, 1]] + v * VN[tri[:, 2]]
-        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+        n /= np.maximum(np.sqrt(np.einsum("ij,ij->i", n, n))[:, None], 1e-12)
         flip = np.einsum("ij,ij->i", n, dirs[hit]) > 0
         n[flip] *= -1
         return n
@@ -229,7 +229,7 @@ class Scene:
             elif srf.vertex_colors is not None:
                 out[sel] = np.einsum("ij,ijk->ik", w, srf.vertex_colors[srf.F[p]])
             elif srf.albedo_fn is not None:
-                pts = origin + c["t"][hit][sel, None] * dirs[hit][sel]
+                pts = origin + c["t"][hit][sel, None] * dirs[hit][sel].astype(np.float64)
                 out[sel] = np.clip(srf.albedo_fn(pts), 0.0, 1.0)
             else:
                 out[sel] = srf.color
@@ -297,25 +297,25 @@ _DIR_CACHE: OrderedDict[tuple, np.ndarray] = OrderedDict()
 
 
 def camera_directions(camera: Camera, supersample: int = 1) -> np.ndarray:
-    """(H*s*W*s, 3) float64 unit world ray directions of the camera's sub-pixel grid, row-major.
+    """(H*s*W*s, 3) float32 unit world ray directions of the camera's sub-pixel grid, row-major.
 
-    The distortion is undone by :meth:`Camera.rays`. The camera-frame directions depend only on
-    K, the distortion and the image size, so they are cached (a few cameras) and rotated per pose.
+    The distortion is undone by :meth:`Camera.rays` (float32 is what Embree casts; 1e-7
+    relative is 1e-4 mm at 1 m). The last few grids are cached: a synthetic rig renders many
+    scenes from the same cameras.
     """
-    key = (camera.width, camera.height, int(supersample), camera.K.tobytes(), camera.dist.tobytes())
-    local = _DIR_CACHE.get(key)
-    if local is None:
-        ident = Camera(camera.name, camera.width, camera.height, camera.K, np.eye(3), np.zeros(3), camera.dist, camera.model)
-        grid = ident.pixel_grid(supersample)
+    key = (camera.width, camera.height, int(supersample), camera.K.tobytes(), camera.dist.tobytes(), camera.R.tobytes())
+    d = _DIR_CACHE.get(key)
+    if d is None:
+        grid = camera.pixel_grid(supersample)
         # Chunks keep the Gauss-Newton undistortion in cache (5x faster than one big batch).
-        local = np.vstack([ident.rays(grid[a : a + 65536]) for a in range(0, len(grid), 65536)]).astype(np.float32)
-        _DIR_CACHE[key] = local
-        while len(_DIR_CACHE) > 4:
+        d = np.vstack([camera.rays(grid[a : a + 65536]) for a in range(0, len(grid), 65536)]).astype(np.float32)
+        d.setflags(write=False)
+        _DIR_CACHE[key] = d
+        while len(_DIR_CACHE) > 8:
             _DIR_CACHE.popitem(last=False)
     else:
         _DIR_CACHE.move_to_end(key)
-    d = local.astype(np.float64) @ camera.R  # R^T applied to row vectors
-    return d / np.linalg.norm(d, axis=1, keepdims=True)
+    return d
 
 
 def _background(background, H: int, W: int) -> np.ndarray:
