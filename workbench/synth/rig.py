@@ -47,8 +47,9 @@ from workbench.synth.targets import Board, board_poses, plane_surfaces, posed_bo
 
 HEAD_BACKGROUND = (72, 84, 98)
 CALIB_BACKGROUND = (118, 118, 118)
-OBJECT_BOARD = Board((8, 6), 25.0, 18.0)
-PLANAR_BOARD = Board((7, 5), 25.0, 18.0)
+CALIB_AMBIENT = 0.7
+OBJECT_BOARD = Board((7, 5), 30.0, 22.0)
+PLANAR_BOARD = Board((7, 5), 30.0, 22.0)
 
 
 @dataclass(frozen=True)
@@ -145,7 +146,7 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say) -> dict:
     obj_images = {}
     for cam in cams:
         rel = f"calib/object_{cam.name}.png"
-        _write_gray(root / rel, obj_scene.render(cam, supersample=o.supersample, ambient=0.45, background=CALIB_BACKGROUND))
+        _write_gray(root / rel, obj_scene.render(cam, supersample=o.supersample, ambient=CALIB_AMBIENT, background=CALIB_BACKGROUND))
         obj_images[cam.name] = rel
 
     # Planar board in varied poses, each seen by every capture camera simultaneously.
@@ -156,7 +157,7 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say) -> dict:
         sc = Scene([posed_board_surface(PLANAR_BOARD, R, t)])
         for cam in cams:
             rel = f"calib/board_{cam.name}_{k:02d}.png"
-            _write_gray(root / rel, sc.render(cam, supersample=o.supersample, ambient=0.45, background=CALIB_BACKGROUND))
+            _write_gray(root / rel, sc.render(cam, supersample=o.supersample, ambient=CALIB_AMBIENT, background=CALIB_BACKGROUND))
             board_images[cam.name].append(rel)
 
     # rig.yaml: no calibration in it.
