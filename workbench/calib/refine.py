@@ -1,0 +1,271 @@
+"""Joint bundle adjustment of all cameras over all target observations (scipy least_squares).
+
+Unknowns: per camera fx, fy, cx, cy, distortion (k1, k2, p1, p2; OPENCV cameras only) and the
+pose cam_from_world (rotation vector, translation mm); per board pose world_from_board
+(rotation vector, translation mm). The calibration object's points are fixed in world
+coordinates, so the object fixes the gauge (the world frame); without object observations
+the first board pose is held fixed and defines the world.
+
+Choices: residuals are plain pixel reprojection errors (least squares, no robust loss: the
+targets' corners are detected, not matched, so there are no outliers to down-weight);
+``method='trf'`` with the Jacobian's sparsity pattern (each residual depends on one camera
+and one frame block) so that finite differences take ~20 evaluations per iteration whatever
+the number of board poses; zero skew; intrinsics can be frozen (``refine_intrinsics=False``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.sparse import csr_matrix
+from scipy.spatial.transform import Rotation
+
+from workbench.calib.observations import OBJECT, Observations
+from workbench.rig.camera import Camera
+
+CAM_BLOCK = 14  # fx fy cx cy k1 k2 p1 p2 rx ry rz tx ty tz
+FRAME_BLOCK = 6  # rx ry rz tx ty tz
+
+
+@dataclass(frozen=True)
+class AdjustResult:
+    """Result of :func:`bundle_adjust`.
+
+    Attributes
+    ----------
+    cameras : refined cameras (same order).
+    world_from_board : (K, 4, 4) refined board poses (index = frame).
+    rms_before, rms_after : reprojection RMS over all observations, px.
+    residuals : (M, 2) final reprojection residuals (projected - observed), px.
+    """
+
+    cameras: list[Camera]
+    world_from_board: np.ndarray
+    rms_before: float
+    rms_after: float
+    residuals: np.ndarray
+
+
+def project_observations(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations) -> np.ndarray:
+    """(M, 2) pixels of every observation's corner projected by its camera."""
+    x = _pack(cameras, world_from_board)
+    return _project(x, cameras, len(world_from_board), obs)
+
+
+def bundle_adjust(
+    cameras: list[Camera],
+    world_from_board: np.ndarray,
+    obs: Observations,
+    refine_intrinsics: bool = True,
+    refine_distortion: bool = True,
+    max_nfev: int = 200,
+) -> AdjustResult:
+    """Minimise the reprojection error of all observations over cameras and board poses.
+
+    Parameters
+    ----------
+    cameras : initial cameras (K, dist, R, t); the model decides whether distortion is free.
+    world_from_board : (K, 4, 4) initial board poses (K may be 0).
+    obs : the observations (camera indices into ``cameras``).
+    refine_intrinsics : free fx, fy, cx, cy (and distortion when ``refine_distortion``).
+
+    Returns
+    -------
+    :class:`AdjustResult`.
+    """
+    nb = len(world_from_board)
+    x0 = _pack(cameras, world_from_board)
+    free = np.zeros(x0.size, dtype=bool)
+    used_cams = set(np.unique(obs.cam).tolist())
+    for i, cam in enumerate(cameras):
+        if i not in used_cams:
+            continue
+        b = i * CAM_BLOCK
+        free[b + 8 : b + 14] = True
+        if refine_intrinsics:
+            free[b : b + 4] = True
+            if cam.model == "OPENCV" and refine_distortion:
+                free[b + 4 : b + 8] = True
+    used_frames = set(np.unique(obs.frame).tolist())
+    fixed_board = None if OBJECT in used_frames else (min(used_frames) if used_frames else None)
+    for k in range(nb):
+        if k in used_frames and k != fixed_board:
+            b = len(cameras) * CAM_BLOCK + k * FRAME_BLOCK
+            free[b : b + FRAME_BLOCK] = True
+    idx = np.flatnonzero(free)
+
+    dense = idx.size <= 1500  # a dense QR is faster than LSMR for rigs of a few cameras
+    col_of = -np.ones(x0.size, dtype=int)
+    col_of[idx] = np.arange(idx.size)
+
+    def fun(xf: np.ndarray) -> np.ndarray:
+        x = x0.copy()
+        x[idx] = xf
+        return (_project(x, cameras, nb, obs) - obs.uv).ravel()
+
+    def jac(xf: np.ndarray):
+        x = x0.copy()
+        x[idx] = xf
+        J = _jacobian(x, cameras, nb, obs, col_of, idx.size)
+        return J.toarray() if dense else J
+
+    r0 = fun(x0[idx])
+    rms0 = float(np.sqrt(np.mean(r0.reshape(-1, 2) ** 2 @ np.ones(2)))) if len(obs) else 0.0
+    if idx.size == 0 or len(obs) == 0:
+        return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2))
+    sol = least_squares(
+        fun, x0[idx], jac=jac, method="lm" if dense else "trf", x_scale="jac", **({} if dense else {"tr_solver": "lsmr"}),
+        max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+    )
+    x = x0.copy()
+    x[idx] = sol.x
+    cams, boards = _unpack(x, cameras, nb)
+    r = sol.fun.reshape(-1, 2)
+    return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r)
+
+
+def rms(residuals: np.ndarray) -> float:
+    """Root mean square of (M, 2) pixel residuals (per observation Euclidean), px."""
+    r = np.asarray(residuals).reshape(-1, 2)
+    return float(np.sqrt(np.mean(np.sum(r**2, axis=1)))) if len(r) else float("nan")
+
+
+# ---------------------------------------------------------------------------- internals
+def _pack(cameras: list[Camera], world_from_board: np.ndarray) -> np.ndarray:
+    parts = []
+    for c in cameras:
+        d = np.zeros(4)
+        d[: c.dist.size] = c.dist
+        parts += [[c.K[0, 0], c.K[1, 1], c.K[0, 2], c.K[1, 2]], d, Rotation.from_matrix(c.R).as_rotvec(), c.t]
+    for T in world_from_board:
+        parts += [Rotation.from_matrix(T[:3, :3]).as_rotvec(), T[:3, 3]]
+    return np.concatenate([np.asarray(p, dtype=np.float64) for p in parts]) if parts else np.zeros(0)
+
+
+def _unpack(x: np.ndarray, cameras: list[Camera], nb: int) -> tuple[list[Camera], np.ndarray]:
+    out = []
+    for i, c in enumerate(cameras):
+        p = x[i * CAM_BLOCK : (i + 1) * CAM_BLOCK]
+        K = np.array([[p[0], 0.0, p[2]], [0.0, p[1], p[3]], [0.0, 0.0, 1.0]])
+        dist = p[4:8].copy() if c.model == "OPENCV" else np.zeros(0)
+        out.append(Camera(c.name, c.width, c.height, K, Rotation.from_rotvec(p[8:11]).as_matrix(), p[11:14].copy(), dist, c.model))
+    boards = np.zeros((nb, 4, 4))
+    for k in range(nb):
+        p = x[len(cameras) * CAM_BLOCK + k * FRAME_BLOCK :][:FRAME_BLOCK]
+        boards[k] = np.eye(4)
+        boards[k, :3, :3] = Rotation.from_rotvec(p[:3]).as_matrix()
+        boards[k, :3, 3] = p[3:]
+    return out, boards
+
+
+def _project(x: np.ndarray, cameras: list[Camera], nb: int, obs: Observations) -> np.ndarray:
+    nc = len(cameras)
+    C = x[: nc * CAM_BLOCK].reshape(nc, CAM_BLOCK)
+    Rc = Rotation.from_rotvec(C[:, 8:11]).as_matrix()
+    Xw = obs.X.copy()
+    if nb:
+        B = x[nc * CAM_BLOCK :].reshape(nb, FRAME_BLOCK)
+        Rb = Rotation.from_rotvec(B[:, :3]).as_matrix()
+        on_board = obs.frame >= 0
+        f = obs.frame[on_board]
+        Xw[on_board] = np.einsum("nij,nj->ni", Rb[f], obs.X[on_board]) + B[f, 3:]
+    ci = obs.cam
+    Xc = np.einsum("nij,nj->ni", Rc[ci], Xw) + C[ci, 11:14]
+    xn = Xc[:, :2] / Xc[:, 2:3]
+    P = C[ci]
+    has_dist = np.array([c.model == "OPENCV" for c in cameras])[ci]
+    xd = xn.copy()
+    if np.any(has_dist):
+        xd[has_dist] = _distort_rows(xn[has_dist], P[has_dist, 4:8])
+    return np.column_stack([P[:, 0] * xd[:, 0] + P[:, 2], P[:, 1] * xd[:, 1] + P[:, 3]])
+
+
+def _distort_rows(xn: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """distort_normalized with per-row coefficients d (N, 4)."""
+    x, y = xn[:, 0], xn[:, 1]
+    k1, k2, p1, p2 = d.T
+    r2 = x * x + y * y
+    radial = 1 + k1 * r2 + k2 * r2 * r2
+    return np.column_stack([x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x), y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y])
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    """(N, 3) -> (N, 3, 3) cross-product matrices."""
+    S = np.zeros(v.shape[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2], S[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    S[..., 1, 0], S[..., 2, 0], S[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return S
+
+
+def _left_jacobian(w: np.ndarray) -> np.ndarray:
+    """(N, 3) rotation vectors -> (N, 3, 3) left Jacobians of SO(3): d exp(w) X / dw = -[exp(w) X]x J_l(w)."""
+    th = np.linalg.norm(w, axis=1)[:, None, None]
+    W = _skew(w)
+    small = th < 1e-8
+    ths = np.where(small, 1.0, th)
+    a = np.where(small, 0.5, (1 - np.cos(ths)) / ths**2)
+    b = np.where(small, 1.0 / 6.0, (ths - np.sin(ths)) / ths**3)
+    return np.eye(3) + a * W + b * (W @ W)
+
+
+def _jacobian(x: np.ndarray, cameras: list[Camera], nb: int, obs: Observations, col_of: np.ndarray, nfree: int) -> csr_matrix:
+    """Analytic (2M, nfree) Jacobian of the residuals of :func:`_project` w.r.t. the free parameters."""
+    nc, m = len(cameras), len(obs)
+    C = x[: nc * CAM_BLOCK].reshape(nc, CAM_BLOCK)
+    Rc = Rotation.from_rotvec(C[:, 8:11]).as_matrix()
+    Jc_rot = _left_jacobian(C[:, 8:11])
+    ci = obs.cam
+    Xw = obs.X.copy()
+    on_board = obs.frame >= 0
+    f = obs.frame[on_board]
+    if nb:
+        B = x[nc * CAM_BLOCK :].reshape(nb, FRAME_BLOCK)
+        Rb = Rotation.from_rotvec(B[:, :3]).as_matrix()
+        RbX = np.einsum("nij,nj->ni", Rb[f], obs.X[on_board])
+        Xw[on_board] = RbX + B[f, 3:]
+    RcXw = np.einsum("nij,nj->ni", Rc[ci], Xw)
+    Xc = RcXw + C[ci, 11:14]
+    z = Xc[:, 2]
+    xn = Xc[:, :2] / z[:, None]
+    dxn_dXc = np.zeros((m, 2, 3))
+    dxn_dXc[:, 0, 0] = dxn_dXc[:, 1, 1] = 1 / z
+    dxn_dXc[:, :, 2] = -xn / z[:, None]
+    P = C[ci]
+    has_dist = np.array([c.model == "OPENCV" for c in cameras])[ci]
+    k1, k2, p1, p2 = (P[:, 4:8] * has_dist[:, None]).T
+    u, v = xn[:, 0], xn[:, 1]
+    r2 = u * u + v * v
+    radial = 1 + k1 * r2 + k2 * r2 * r2
+    g = 2 * (k1 + 2 * k2 * r2)
+    xd = np.column_stack([u * radial + 2 * p1 * u * v + p2 * (r2 + 2 * u * u), v * radial + p1 * (r2 + 2 * v * v) + 2 * p2 * u * v])
+    dxd_dxn = np.empty((m, 2, 2))
+    dxd_dxn[:, 0, 0] = radial + u * u * g + 2 * p1 * v + 6 * p2 * u
+    dxd_dxn[:, 0, 1] = u * v * g + 2 * p1 * u + 2 * p2 * v
+    dxd_dxn[:, 1, 0] = u * v * g + 2 * p1 * u + 2 * p2 * v
+    dxd_dxn[:, 1, 1] = radial + v * v * g + 6 * p1 * v + 2 * p2 * u
+    dxd_dk = np.stack([np.column_stack([u * r2, u * r2 * r2, 2 * u * v, r2 + 2 * u * u]), np.column_stack([v * r2, v * r2 * r2, r2 + 2 * v * v, 2 * u * v])], axis=1)
+    F = np.zeros((m, 2, 2))
+    F[:, 0, 0], F[:, 1, 1] = P[:, 0], P[:, 1]
+    duv_dXc = F @ dxd_dxn @ dxn_dXc  # (m, 2, 3)
+    Jcam = np.zeros((m, 2, CAM_BLOCK))
+    Jcam[:, 0, 0], Jcam[:, 1, 1] = xd[:, 0], xd[:, 1]
+    Jcam[:, 0, 2] = Jcam[:, 1, 3] = 1.0
+    Jcam[:, :, 4:8] = F @ dxd_dk
+    Jcam[:, :, 8:11] = duv_dXc @ (-_skew(RcXw) @ Jc_rot[ci])
+    Jcam[:, :, 11:14] = duv_dXc
+    rows = np.repeat(np.arange(2 * m).reshape(m, 2, 1), CAM_BLOCK, axis=2)
+    cols = col_of[(ci * CAM_BLOCK)[:, None, None] + np.arange(CAM_BLOCK)[None, None, :]].repeat(2, axis=1)
+    R_, C_, V_ = [rows.ravel()], [cols.ravel()], [Jcam.ravel()]
+    if nb and np.any(on_board):
+        duv_dXw = duv_dXc[on_board] @ Rc[ci[on_board]]
+        Jb = np.zeros((int(on_board.sum()), 2, FRAME_BLOCK))
+        Jb[:, :, :3] = duv_dXw @ (-_skew(RbX) @ _left_jacobian(B[:, :3])[f])
+        Jb[:, :, 3:] = duv_dXw
+        rb = np.repeat(np.flatnonzero(on_board)[:, None, None] * 2 + np.arange(2)[None, :, None], FRAME_BLOCK, axis=2)
+        cb = col_of[(nc * CAM_BLOCK + f * FRAME_BLOCK)[:, None, None] + np.arange(FRAME_BLOCK)[None, None, :]].repeat(2, axis=1)
+        R_.append(rb.ravel()); C_.append(cb.ravel()); V_.append(Jb.ravel())
+    r, c, val = np.concatenate(R_), np.concatenate(C_), np.concatenate(V_)
+    keep = c >= 0
+    return csr_matrix((val[keep], (r[keep], c[keep])), shape=(2 * m, nfree))

@@ -1,0 +1,136 @@
+"""Calibration targets: OpenCV ChArUco / chessboard detection and the targets' 3D corner points.
+
+Choices the paper leaves open:
+
+- ChArUco corners come from ``cv2.aruco.CharucoDetector.detectBoard`` (marker detection, then
+  corners interpolated by the local homography of the adjacent markers and refined by
+  ``cornerSubPix`` inside the detector). A second ``cornerSubPix`` pass was measured to make
+  them worse (RMS 0.055 -> 0.094 px on a supersampled synthetic view), so there is none.
+  A corner id is OpenCV's: corner i of
+  a board with ``(sx, sy)`` squares sits at ``((i mod (sx-1)) + 1, (i div (sx-1)) + 1)`` squares
+  from the board's outer corner (0, 0), in the board's x/y axes.
+- A 3D calibration object is several ChArUco planes with disjoint marker ids (``first_id``);
+  each plane is detected with its own board, and corner j of plane p gets the object-wide
+  id ``offset_p + j`` (offset = corners of the planes before it).
+- Chessboards (no markers) use ``cv2.findChessboardCornersSB`` (sub-pixel by construction);
+  their corner order has OpenCV's usual 180-degree ambiguity for symmetric boards, so use a
+  ChArUco board wherever views of different cameras must agree on the corner ids.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.rig.rigfile import CalibrationBoard, TargetPlane
+
+
+@dataclass(frozen=True)
+class Detection:
+    """Corners found in one image: ``ids (N,) int`` and ``uv (N, 2) float64`` px (OpenCV convention)."""
+
+    ids: np.ndarray
+    uv: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
+def aruco_dictionary(name: str, source: str = "<rig>", field: str = "dictionary"):
+    """The predefined ArUco dictionary named ``name`` (e.g. ``DICT_5X5_1000``)."""
+    if not name.startswith("DICT_") or not hasattr(cv2.aruco, name):
+        raise InputError(source, field, f"unknown ArUco dictionary {name!r}")
+    return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
+
+
+def charuco_board(squares, square_mm: float, marker_mm: float, dictionary: str, first_id: int = 0, source: str = "<rig>", field: str = ""):
+    """A ``cv2.aruco.CharucoBoard`` with marker ids ``first_id ..``."""
+    sx, sy = (int(v) for v in squares)
+    if sx < 2 or sy < 2:
+        raise InputError(source, f"{field}.squares", f"a ChArUco board needs at least 2x2 squares, got {sx}x{sy}")
+    if marker_mm >= square_mm:
+        raise InputError(source, f"{field}.marker_mm", f"marker ({marker_mm} mm) must be smaller than the square ({square_mm} mm)")
+    d = aruco_dictionary(dictionary, source, f"{field}.dictionary")
+    n_markers = (sx * sy) // 2
+    if first_id + n_markers > d.bytesList.shape[0]:
+        raise InputError(source, f"{field}.first_id", f"marker ids {first_id}..{first_id + n_markers - 1} exceed dictionary {dictionary}")
+    return cv2.aruco.CharucoBoard((sx, sy), float(square_mm), float(marker_mm), d, np.arange(first_id, first_id + n_markers))
+
+
+def board_corners(squares, square_mm: float) -> np.ndarray:
+    """(N, 3) inner corners of a board in its own frame (z = 0), mm, in OpenCV's id order."""
+    sx, sy = (int(v) for v in squares)
+    i = np.arange((sx - 1) * (sy - 1))
+    return np.column_stack([(i % (sx - 1) + 1) * square_mm, (i // (sx - 1) + 1) * square_mm, np.zeros(len(i))])
+
+
+def plane_corners_world(plane: TargetPlane) -> np.ndarray:
+    """(N, 3) world coordinates (mm) of the inner corners of one plane of the calibration object."""
+    B = board_corners(plane.squares, plane.square_mm)
+    o, x, y = (np.asarray(v, dtype=np.float64) for v in (plane.origin, plane.x_axis, plane.y_axis))
+    return o + B[:, :1] * x + B[:, 1:2] * y
+
+
+def object_corners_world(planes: list[TargetPlane]) -> np.ndarray:
+    """(N, 3) world coordinates of all the object's corners, indexed by the object-wide id."""
+    return np.vstack([plane_corners_world(p) for p in planes])
+
+
+def detect_charuco(gray: np.ndarray, board) -> Detection:
+    """Detect a ChArUco board's inner corners with sub-pixel refinement.
+
+    Parameters
+    ----------
+    gray : (H, W) uint8 image.
+    board : ``cv2.aruco.CharucoBoard``.
+
+    Returns
+    -------
+    :class:`Detection` sorted by id (empty when the board is not seen).
+    """
+    detector = cv2.aruco.CharucoDetector(board)
+    corners, ids, _, _ = detector.detectBoard(gray)
+    if ids is None or len(ids) == 0:
+        return Detection(np.zeros(0, int), np.zeros((0, 2)))
+    ids = ids.reshape(-1).astype(int)
+    uv = corners.reshape(-1, 2)
+    order = np.argsort(ids)
+    return Detection(ids[order], uv.reshape(-1, 2).astype(np.float64)[order])
+
+
+def detect_chessboard(gray: np.ndarray, squares) -> Detection:
+    """Detect a chessboard with ``squares`` = (sx, sy) squares, i.e. (sx-1, sy-1) inner corners."""
+    sx, sy = (int(v) for v in squares)
+    ok, corners = cv2.findChessboardCornersSB(gray, (sx - 1, sy - 1), cv2.CALIB_CB_ACCURACY)
+    if not ok:
+        ok, corners = cv2.findChessboardCorners(gray, (sx - 1, sy - 1))
+        if not ok:
+            return Detection(np.zeros(0, int), np.zeros((0, 2)))
+        corners = cv2.cornerSubPix(gray, corners, (5, 5), (-1, -1), (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-3))
+    uv = corners.reshape(-1, 2).astype(np.float64)
+    return Detection(np.arange(len(uv)), uv)
+
+
+def detect_object(gray: np.ndarray, planes: list[TargetPlane], dictionary: str, source: str = "<rig>") -> Detection:
+    """Detect every plane of a 3D calibration object; ids are object-wide (see module notes)."""
+    ids, uv, offset = [], [], 0
+    for p, plane in enumerate(planes):
+        board = charuco_board(plane.squares, plane.square_mm, plane.marker_mm, dictionary, plane.first_id, source, f"calibration.object.planes[{p}]")
+        d = detect_charuco(gray, board)
+        ids.append(d.ids + offset)
+        uv.append(d.uv)
+        offset += (plane.squares[0] - 1) * (plane.squares[1] - 1)
+    return Detection(np.concatenate(ids).astype(int), np.vstack(uv))
+
+
+def detect_board(gray: np.ndarray, board: CalibrationBoard, source: str = "<rig>") -> Detection:
+    """Detect the planar calibration board (ChArUco or chessboard) of the rig file."""
+    if board.type == "chessboard":
+        return detect_chessboard(gray, board.squares)
+    if board.marker_mm is None:
+        raise InputError(source, "calibration.board.marker_mm", "a ChArUco board needs marker_mm")
+    cb = charuco_board(board.squares, board.square_mm, board.marker_mm, board.dictionary, 0, source, "calibration.board")
+    return detect_charuco(gray, cb)
