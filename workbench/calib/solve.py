@@ -1,0 +1,130 @@
+"""A whole rig calibration over arrays: initial intrinsics, extrinsics, joint refinement.
+
+``method`` chooses the intrinsics: ``dlt`` — per camera the normalized DLT of the 3D object
+(:mod:`workbench.calib.dlt`), RQ into K, [R|t], then that camera's reprojection error refined
+alone (distortion included for OPENCV cameras: the DLT starts from zero distortion); ``zhang``
+— ``cv2.calibrateCamera`` on the board views (:mod:`workbench.calib.zhang`).
+``extrinsics`` chooses the poses (:mod:`workbench.calib.poses`): ``from_target`` or
+``epipolar``. ``refine`` runs the joint bundle adjustment over *all* observations (object and
+board views together; :mod:`workbench.calib.refine`). :func:`opencv_route` is the reference a
+user gets from OpenCV alone (per-camera calibrateCamera + pairwise stereoCalibrate).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from workbench.calib import poses
+from workbench.calib.dlt import decompose_projection, dlt_projection, zero_skew
+from workbench.calib.observations import OBJECT, Observations
+from workbench.calib.refine import bundle_adjust, project_observations
+from workbench.calib.zhang import calibrate_camera, stereo_calibrate
+from workbench.errors import InputError
+from workbench.rig.camera import Camera
+
+
+@dataclass
+class Solution:
+    """Calibrated rig: cameras, board poses (world_from_board, (K, 4, 4)), per-camera RMS (px)."""
+
+    cameras: list[Camera]
+    world_from_board: np.ndarray
+    rms_px: dict[str, float]
+    info: dict = field(default_factory=dict)
+
+
+def per_camera_rms(cams: list[Camera], world_from_board: np.ndarray, obs: Observations) -> dict[str, float]:
+    """{camera name: RMS reprojection error (px)} plus ``"overall"``."""
+    r = project_observations(cams, world_from_board, obs) - obs.uv
+    e2 = np.sum(r**2, axis=1)
+    out = {c.name: float(np.sqrt(e2[obs.cam == i].mean())) for i, c in enumerate(cams) if np.any(obs.cam == i)}
+    out["overall"] = float(np.sqrt(e2.mean()))
+    return out
+
+
+def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, source: str = "<rig>", field: str = "") -> Camera:
+    """One camera from its view of the 3D object: normalized DLT, RQ, then its own reprojection refinement."""
+    K, R, t = decompose_projection(dlt_projection(X, uv, source, field))
+    dist = np.zeros(4) if template.model == "OPENCV" else np.zeros(0)
+    c = Camera(template.name, template.width, template.height, zero_skew(K), R, t, dist, template.model)
+    one = Observations.of(0, OBJECT, np.arange(len(X)), X, uv)
+    return bundle_adjust([c], np.zeros((0, 4, 4)), one).cameras[0]
+
+
+def calibrate(templates: list[Camera], obs: Observations, n_boards: int, method: str = "dlt", extrinsics: str = "from_target", refine: bool = True) -> Solution:
+    """Calibrate every camera of a rig from its target observations.
+
+    Parameters
+    ----------
+    templates : one per camera: name, image size, model (K, R, t ignored).
+    obs : all observations (frame -1 = the 3D object in world mm, k >= 0 = board pose k).
+    n_boards : number of board poses.
+    method : ``"dlt"`` (needs object observations in every camera) or ``"zhang"`` (board views).
+    extrinsics : ``"from_target"`` or ``"epipolar"``.
+    refine : joint bundle adjustment of everything at the end.
+
+    Returns
+    -------
+    :class:`Solution`.
+    """
+    info: dict = {}
+    if method == "dlt":
+        cams = []
+        for i, t in enumerate(templates):
+            o = obs.view(i, OBJECT)
+            cams.append(dlt_camera(t, o.X, o.uv, f"camera {t.name}", "calibration.object"))
+        cam_from_frame = None
+    elif method == "zhang":
+        cams, cam_from_frame = [], {}
+        for i, t in enumerate(templates):
+            c, views, rms = calibrate_camera(t, obs, i)
+            cams.append(c)
+            cam_from_frame.update({(i, k): T for k, T in views.items()})
+            info.setdefault("opencv_rms_px", {})[t.name] = rms
+    else:
+        raise ValueError(f"unknown method {method!r}")
+    anchor = poses.anchor_frame(obs)
+    if method == "zhang" or anchor != OBJECT:
+        vp = poses.view_poses(cams, obs)
+        cams, _ = poses.chain_poses(cams, vp, anchor, n_boards)
+    if extrinsics == "epipolar":
+        cams = poses.epipolar_rig(cams, obs, cams[0])
+    elif extrinsics != "from_target":
+        raise ValueError(f"unknown extrinsics {extrinsics!r}")
+    boards = poses.board_poses_from_cameras(cams, obs, n_boards)
+    info["rms_initial_px"] = per_camera_rms(cams, boards, obs)
+    if refine:
+        res = bundle_adjust(cams, boards, obs)
+        cams, boards = res.cameras, res.world_from_board
+    return Solution(cams, boards, per_camera_rms(cams, boards, obs), info)
+
+
+def opencv_route(templates: list[Camera], obs: Observations, n_boards: int) -> Solution:
+    """What OpenCV alone gives: calibrateCamera per camera, stereoCalibrate of each camera with camera 0.
+
+    The world is placed like ours: camera 0's pose from the object by PnP when there is one,
+    else from board pose 0; camera j = stereoCalibrate(0, j) composed with camera 0.
+    """
+    cams, views = [], {}
+    for i, t in enumerate(templates):
+        c, v, _ = calibrate_camera(t, obs, i)
+        cams.append(c)
+        views.update({(i, k): T for k, T in v.items()})
+    anchor = poses.anchor_frame(obs)
+    if anchor == OBJECT:
+        o = obs.view(0, OBJECT)
+        if len(o) < 6:
+            raise InputError("<rig>", "calibration.object", f"camera {templates[0].name!r} does not see the object")
+        T0 = poses.solve_pnp(cams[0], o.X, o.uv)
+    else:
+        T0 = views[(0, anchor)]
+    c0 = cams[0]
+    out = [Camera(c0.name, c0.width, c0.height, c0.K, T0[:3, :3], T0[:3, 3], c0.dist, c0.model)]
+    for j in range(1, len(cams)):
+        R, t, _ = stereo_calibrate(cams[0], cams[j], obs, 0, j)
+        c = cams[j]
+        out.append(Camera(c.name, c.width, c.height, c.K, R @ T0[:3, :3], R @ T0[:3, 3] + t, c.dist, c.model))
+    boards = poses.board_poses_from_cameras(out, obs, n_boards)
+    return Solution(out, boards, per_camera_rms(out, boards, obs))

@@ -1,0 +1,205 @@
+"""The ``calibrate`` stage: the rig's calibration images -> calibrated cameras (paper Sec. 2.1).
+
+Reads the rig file's calibration captures (a 3D ChArUco object seen by every camera and/or a
+planar board shown in several simultaneous poses), detects the targets, calibrates with the
+configured method (:mod:`workbench.calib.solve`), verifies with pycolmap and writes:
+
+- ``rig.yaml`` — the input rig with K, dist, R, t filled in for every capture camera. Its file
+  paths are rewritten relative to this stage's final folder (``<run>/calibrate``), so the file
+  is a valid rig as long as the run folder and the rig keep their relative place; :func:`load`
+  reads only the calibration and never needs those files.
+- ``colmap/bin`` and ``colmap/text`` — the calibrated rig and the target corners as a COLMAP
+  model (principal points and keypoints + 0.5, COLMAP's pixel convention).
+
+World frame: the calibration object's (its planes are placed in world mm in the rig file);
+without an object, the board's frame in its first pose. Ground-truth errors of a board-only
+calibration are measured after the rigid alignment of the estimated rig onto the true one.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from workbench.calib import targets, verify
+from workbench.calib.observations import OBJECT, Observations
+from workbench.calib.solve import calibrate
+from workbench.errors import InputError
+from workbench.io.images import read_gray
+from workbench.io.yamlfile import parse, read_yaml
+from workbench.pipeline import StageConfig, StageContext
+from workbench.rig.camera import Camera
+from workbench.rig.rigfile import RigFile, camera_entry, load_rig, write_rig
+
+NAME = "calibrate"
+NEEDS: tuple[str, ...] = ()
+
+
+class Config(StageConfig):
+    method: Literal["dlt", "zhang"] = Field("dlt", description="intrinsics: DLT + RQ on the 3D object (paper), or Zhang on the board views")
+    extrinsics: Literal["from_target", "epipolar"] = Field("from_target", description="camera poses: PnP on the targets, or the paper's 8-point F -> E route")
+    refine: bool = Field(True, description="joint bundle adjustment of all cameras over all target observations")
+    use_board: bool = Field(True, description="use the board views (when the rig has them) besides the 3D object")
+    min_corners: int = Field(12, ge=6, description="fewest corners accepted in an object image / per camera over the board views")
+    min_board_views: int = Field(3, ge=1, description="fewest usable board views per camera for method zhang")
+
+
+def run(ctx: StageContext, cfg: Config) -> dict:
+    rig = ctx.rig
+    entries = rig.entries("capture")
+    templates = [_template(e) for e in entries]
+    obs, names, n_boards = detect_all(rig, templates, cfg, ctx.log)
+    sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine)
+    rec = verify.build_reconstruction(sol.cameras, obs, sol.world_from_board, names)
+    reproj = verify.reprojection_errors(rec, sol.cameras)
+    metrics: dict = {
+        "method": cfg.method,
+        "extrinsics": cfg.extrinsics,
+        "rms_px": sol.rms_px,
+        "rms_initial_px": sol.info["rms_initial_px"],
+        "reproj_px": reproj,
+        "sampson_px": verify.sampson_errors(sol.cameras, obs),
+        "corners": {c.name: int(np.sum(obs.cam == i)) for i, c in enumerate(templates)},
+    }
+    metrics |= truth_metrics(rig, sol.cameras, world_is_object=OBJECT in obs.frames)
+    final_dir = ctx.out.parent / NAME  # where the runner renames ctx.out to
+    write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, sol.cameras, final_dir))
+    verify.write_model(rec, ctx.out / "colmap")
+    for name, r in sol.rms_px.items():
+        ctx.log.info("calibrate: %s RMS %.3f px", name, r)
+    return metrics
+
+
+def load(stage_dir: Path) -> list[Camera]:
+    """The calibrated capture cameras of a finished calibrate stage (reads ``rig.yaml``)."""
+    path = Path(stage_dir) / "rig.yaml"
+    doc = parse(RigFile, read_yaml(path), path)
+    return [Camera.from_dict(c.model_dump(), path, f"cameras[{i}]") for i, c in enumerate(doc.cameras) if c.role == "capture"]
+
+
+# ---------------------------------------------------------------------------- detection
+def detect_all(rig, templates: list[Camera], cfg: Config, log) -> tuple[Observations, dict, int]:
+    """Detect every calibration target of the rig; returns observations, image names, board count."""
+    cal = rig.doc.calibration
+    obj, board = cal.object, (cal.board if cfg.use_board else None)
+    if cfg.method == "dlt" and obj is None:
+        raise InputError(rig.path, "calibration.object", "method dlt needs a 3D calibration object (calibration.object)")
+    if cfg.method == "zhang" and cal.board is None:
+        raise InputError(rig.path, "calibration.board", "method zhang needs a planar calibration board (calibration.board)")
+    if cfg.method == "zhang":
+        board = cal.board
+    jobs = []  # (cam index, frame, path, field, kind)
+    for i, t in enumerate(templates):
+        if obj is not None:
+            rel = obj.images.get(t.name)
+            if rel is None:
+                if cfg.method == "dlt":
+                    raise InputError(rig.path, f"calibration.object.images.{t.name}", f"camera {t.name!r} has no image of the calibration object")
+            else:
+                jobs.append((i, OBJECT, rel, f"calibration.object.images.{t.name}"))
+        if board is not None:
+            for k, rel in enumerate(board.images.get(t.name, [])):
+                jobs.append((i, k, rel, f"calibration.board.images.{t.name}[{k}]"))
+    X_obj = targets.object_corners_world(obj.planes) if obj is not None else None
+    X_board = targets.board_corners(board.squares, board.square_mm) if board is not None else None
+
+    def one(job):
+        i, k, rel, field = job
+        t = templates[i]
+        gray = read_gray(rig.resolve(rel), (t.width, t.height), field)
+        if k == OBJECT:
+            return targets.detect_object(gray, obj.planes, obj.dictionary, rig.path)
+        return targets.detect_board(gray, board, rig.path)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:  # OpenCV releases the GIL while detecting
+        dets = list(pool.map(one, jobs))
+    parts, names = [], {}
+    n_boards = 0
+    board_count = {i: 0 for i in range(len(templates))}
+    board_files = {i: [] for i in range(len(templates))}
+    for (i, k, rel, field), d in zip(jobs, dets):
+        t = templates[i]
+        path = rig.resolve(rel)
+        if k == OBJECT:
+            if len(d) < cfg.min_corners:
+                raise InputError(path, field, f"camera {t.name!r}: {len(d)} corners of the calibration object detected, need at least {cfg.min_corners}")
+            parts.append(Observations.of(i, OBJECT, d.ids, X_obj[d.ids], d.uv))
+        else:
+            board_files[i].append(str(path))
+            if len(d) < 6:
+                log.info("calibrate: %s: %d board corners, view skipped", path, len(d))
+                continue
+            parts.append(Observations.of(i, k, d.ids, X_board[d.ids], d.uv))
+            board_count[i] += 1
+            n_boards = max(n_boards, k + 1)
+        names[(i, k)] = Path(rel).as_posix()
+    if cfg.method == "zhang":
+        for i, t in enumerate(templates):
+            if board_count[i] < cfg.min_board_views:
+                files = ", ".join(board_files[i]) or "no images"
+                raise InputError(rig.path, f"calibration.board.images.{t.name}", f"camera {t.name!r} sees the board in {board_count[i]} views (need {cfg.min_board_views}): {files}")
+    obs = Observations.concat(parts)
+    for i, t in enumerate(templates):
+        if np.sum(obs.cam == i) < cfg.min_corners:
+            raise InputError(rig.path, "calibration", f"camera {t.name!r} never sees the calibration target")
+    return obs, names, n_boards
+
+
+# ---------------------------------------------------------------------------- outputs
+def calibrated_rig_doc(rig, cams: list[Camera], final_dir: Path) -> dict:
+    """The input rig document with the calibration filled in and paths relative to ``final_dir``."""
+    doc = rig.doc.model_dump(mode="json", exclude_none=True)
+    by_name = {c.name: c for c in cams}
+
+    def rel(p: str) -> str:
+        return Path(os.path.relpath(Path(os.path.abspath(rig.root / p)), os.path.abspath(final_dir))).as_posix()
+
+    out_cams = []
+    for e in rig.doc.cameras:
+        d = e.model_dump(mode="json", exclude_none=True)
+        for key in ("image", "mask", "landmarks"):
+            if key in d:
+                d[key] = rel(d[key])
+        if e.name in by_name:
+            entry = camera_entry(by_name[e.name])
+            d = {k: v for k, v in d.items() if k not in ("K", "dist", "R", "t")} | {k: entry[k] for k in ("K", "dist", "R", "t")}
+        out_cams.append(d)
+    doc["cameras"] = out_cams
+    cal = doc.get("calibration", {})
+    if cal.get("object"):
+        cal["object"]["images"] = {k: rel(v) for k, v in cal["object"]["images"].items()}
+    if cal.get("board"):
+        cal["board"]["images"] = {k: [rel(v) for v in vs] for k, vs in cal["board"]["images"].items()}
+    if doc.get("ground_truth"):
+        doc["ground_truth"] = rel(doc["ground_truth"])
+    return doc
+
+
+def truth_metrics(rig, cams: list[Camera], world_is_object: bool) -> dict:
+    """{"focal_err_pct": {cam: .., "max": ..}, "pp_err_px": .., "rot_err_deg": .., "center_err_mm": ..} or {}."""
+    if not rig.doc.ground_truth:
+        return {}
+    gt_path = rig.resolve(rig.doc.ground_truth) / "rig.yaml"
+    gt = load_rig(gt_path)
+    gt_cams = {c.name: c for c in gt.cameras("capture")}
+    missing = [c.name for c in cams if c.name not in gt_cams]
+    if missing:
+        raise InputError(gt_path, "cameras", f"no ground truth for camera(s) {missing}")
+    ref = [gt_cams[c.name] for c in cams]
+    est = cams if world_is_object else verify.transform_cameras(cams, verify.rigid_alignment(cams, ref))
+    out: dict = {}
+    for c, g in zip(est, ref):
+        for k, v in verify.errors_vs_truth(c, g).items():
+            out.setdefault(k, {})[c.name] = v
+    for k in out:
+        out[k]["max"] = max(out[k].values())
+    return out
+
+
+def _template(e) -> Camera:
+    return Camera(e.name, e.width, e.height, np.eye(3), np.eye(3), np.zeros(3), np.zeros(4) if e.model == "OPENCV" else np.zeros(0), e.model)
