@@ -60,6 +60,7 @@ def bundle_adjust(
     obs: Observations,
     refine_intrinsics: bool = True,
     refine_distortion: bool = True,
+    refine_poses: bool = True,
     max_nfev: int = 200,
 ) -> AdjustResult:
     """Minimise the reprojection error of all observations over cameras and board poses.
@@ -70,6 +71,7 @@ def bundle_adjust(
     world_from_board : (K, 4, 4) initial board poses (K may be 0).
     obs : the observations (camera indices into ``cameras``).
     refine_intrinsics : free fx, fy, cx, cy (and distortion when ``refine_distortion``).
+    refine_poses : free the camera poses (False + refine_intrinsics False: only the board poses move).
 
     Returns
     -------
@@ -83,13 +85,14 @@ def bundle_adjust(
         if i not in used_cams:
             continue
         b = i * CAM_BLOCK
-        free[b + 8 : b + 14] = True
+        free[b + 8 : b + 14] = refine_poses
         if refine_intrinsics:
             free[b : b + 4] = True
             if cam.model == "OPENCV" and refine_distortion:
                 free[b + 4 : b + 8] = True
     used_frames = set(np.unique(obs.frame).tolist())
-    fixed_board = None if OBJECT in used_frames else (min(used_frames) if used_frames else None)
+    gauge_free = OBJECT in used_frames or not refine_poses  # else board 0 must fix the world
+    fixed_board = None if gauge_free else (min(used_frames) if used_frames else None)
     for k in range(nb):
         if k in used_frames and k != fixed_board:
             b = len(cameras) * CAM_BLOCK + k * FRAME_BLOCK

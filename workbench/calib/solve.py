@@ -105,9 +105,12 @@ def opencv_route(templates: list[Camera], obs: Observations, n_boards: int) -> S
     """What OpenCV alone gives: calibrateCamera per camera, stereoCalibrate of each camera with camera 0.
 
     The world is placed like ours: camera 0's pose from the object by PnP when there is one,
-    else from board pose 0; camera j = stereoCalibrate(0, j) composed with camera 0.
+    else from board pose 0; camera j = stereoCalibrate(0, j) composed with camera 0. Its
+    ``rms_px`` is measured with the board poses re-fitted to the frozen cameras (so that it
+    scores the cameras, not our initial board poses); OpenCV's own stereo RMS is in
+    ``info["stereo_rms_px"]``.
     """
-    cams, views = [], {}
+    cams, views, info = [], {}, {"stereo_rms_px": {}}
     for i, t in enumerate(templates):
         c, v, _ = calibrate_camera(t, obs, i)
         cams.append(c)
@@ -123,8 +126,11 @@ def opencv_route(templates: list[Camera], obs: Observations, n_boards: int) -> S
     c0 = cams[0]
     out = [Camera(c0.name, c0.width, c0.height, c0.K, T0[:3, :3], T0[:3, 3], c0.dist, c0.model)]
     for j in range(1, len(cams)):
-        R, t, _ = stereo_calibrate(cams[0], cams[j], obs, 0, j)
+        R, t, rms = stereo_calibrate(cams[0], cams[j], obs, 0, j)
+        info["stereo_rms_px"][f"{cams[0].name}-{cams[j].name}"] = rms
         c = cams[j]
         out.append(Camera(c.name, c.width, c.height, c.K, R @ T0[:3, :3], R @ T0[:3, 3] + t, c.dist, c.model))
     boards = poses.board_poses_from_cameras(out, obs, n_boards)
-    return Solution(out, boards, per_camera_rms(out, boards, obs))
+    # the board poses that fit these cameras best (cameras frozen): the fair RMS of this route
+    boards = bundle_adjust(out, boards, obs, refine_intrinsics=False, refine_poses=False).world_from_board
+    return Solution(out, boards, per_camera_rms(out, boards, obs), info)

@@ -12,8 +12,8 @@ Choices the paper leaves open:
 - A 3D calibration object is several ChArUco planes with disjoint marker ids (``first_id``);
   each plane is detected with its own board, and corner j of plane p gets the object-wide
   id ``offset_p + j`` (offset = corners of the planes before it).
-- Chessboards (no markers) use ``cv2.findChessboardCornersSB`` (sub-pixel by construction);
-  their corner order has OpenCV's usual 180-degree ambiguity for symmetric boards, so use a
+- Chessboards (no markers) use ``cv2.findChessboardCorners`` + ``cv2.cornerSubPix`` (11x11
+  window, as OpenCV's stereo_calib sample); their corner order has OpenCV's usual 180-degree ambiguity for symmetric boards, so use a
   ChArUco board wherever views of different cameras must agree on the corner ids.
 """
 
@@ -104,12 +104,11 @@ def detect_charuco(gray: np.ndarray, board) -> Detection:
 def detect_chessboard(gray: np.ndarray, squares) -> Detection:
     """Detect a chessboard with ``squares`` = (sx, sy) squares, i.e. (sx-1, sy-1) inner corners."""
     sx, sy = (int(v) for v in squares)
-    ok, corners = cv2.findChessboardCornersSB(gray, (sx - 1, sy - 1), cv2.CALIB_CB_ACCURACY)
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+    ok, corners = cv2.findChessboardCorners(gray, (sx - 1, sy - 1), flags)
     if not ok:
-        ok, corners = cv2.findChessboardCorners(gray, (sx - 1, sy - 1))
-        if not ok:
-            return Detection(np.zeros(0, int), np.zeros((0, 2)))
-        corners = cv2.cornerSubPix(gray, corners, (5, 5), (-1, -1), (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-3))
+        return Detection(np.zeros(0, int), np.zeros((0, 2)))
+    corners = cv2.cornerSubPix(gray, corners, (11, 11), (-1, -1), (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 0.01))
     uv = corners.reshape(-1, 2).astype(np.float64)
     return Detection(np.arange(len(uv)), uv)
 
