@@ -2,7 +2,10 @@
 
 ``method`` chooses the intrinsics: ``dlt`` — per camera the normalized DLT of the 3D object
 (:mod:`workbench.calib.dlt`), RQ into K, [R|t], then that camera's reprojection error refined
-alone (distortion included for OPENCV cameras: the DLT starts from zero distortion); ``zhang``
+alone (the DLT starts from zero distortion; for OPENCV cameras k1, k2, p1, p2 are then freed and
+kept only when the Bayesian information criterion prefers them, since one view of a small
+object often cannot tell distortion from K and pose — the joint refinement with the board
+views estimates them properly); ``zhang``
 — ``cv2.calibrateCamera`` on the board views (:mod:`workbench.calib.zhang`).
 ``extrinsics`` chooses the poses (:mod:`workbench.calib.poses`): ``from_target`` or
 ``epipolar``. ``refine`` runs the joint bundle adjustment over *all* observations (object and
@@ -50,7 +53,15 @@ def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, source: str = "<
     dist = np.zeros(4) if template.model == "OPENCV" else np.zeros(0)
     c = Camera(template.name, template.width, template.height, zero_skew(K), R, t, dist, template.model)
     one = Observations.of(0, OBJECT, np.arange(len(X)), X, uv)
-    return bundle_adjust([c], np.zeros((0, 4, 4)), one).cameras[0]
+    plain = bundle_adjust([c], np.zeros((0, 4, 4)), one, refine_distortion=False)
+    if template.model != "OPENCV":
+        return plain.cameras[0]
+    full = bundle_adjust([plain.cameras[0]], np.zeros((0, 4, 4)), one)
+    # BIC: keep the 4 distortion coefficients only if they explain the residuals better than
+    # their cost (one view of a small object often cannot tell distortion from K and pose)
+    n = 2 * len(X)
+    bic = lambda r, k: n * np.log(max(r, 1e-300) ** 2) + k * np.log(n)
+    return full.cameras[0] if bic(full.rms_after, 14) < bic(plain.rms_after, 10) else plain.cameras[0]
 
 
 def calibrate(templates: list[Camera], obs: Observations, n_boards: int, method: str = "dlt", extrinsics: str = "from_target", refine: bool = True) -> Solution:

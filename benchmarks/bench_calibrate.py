@@ -1,0 +1,127 @@
+"""Calibration accuracy and speed: every method vs the OpenCV-alone route, on the same detections.
+
+Rig: ``sample_rigs/synthetic_3cam`` when present, else a synthetic rig rendered into a temporary
+folder (tests/calib_synthdata.py). Also: the OpenCV stereo sample photos (real photographs),
+our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python benchmarks/bench_calibrate.py``.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import tempfile
+import time
+import types
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+SAMPLE = ROOT / "sample_rigs" / "synthetic_3cam" / "rig.yaml"
+STEREO = Path("/work/shared/assets/opencv_stereo")
+KEYS = (("focal_err_pct", "%", "<= 0.2"), ("pp_err_px", "px", "<= 1 (aim 0.5)"), ("rot_err_deg", "deg", "<= 0.05"), ("center_err_mm", "mm", "<= 0.5 (aim 0.2)"))
+ROUTES = (("dlt", "from_target"), ("dlt", "epipolar"), ("zhang", "from_target"), ("zhang", "epipolar"))
+
+
+def _pipeline_module() -> None:
+    try:
+        import workbench.pipeline  # noqa: F401
+    except ImportError:  # the runner is not there yet: a stand-in with what the stage imports
+        from pydantic import BaseModel, ConfigDict
+
+        m = types.ModuleType("workbench.pipeline")
+
+        class StageConfig(BaseModel):
+            model_config = ConfigDict(extra="forbid")
+
+        m.StageConfig, m.StageContext = StageConfig, object
+        sys.modules["workbench.pipeline"] = m
+
+
+def _rig_path(tmp: Path) -> tuple[Path, str]:
+    if SAMPLE.is_file():
+        return SAMPLE, "sample_rigs/synthetic_3cam"
+    sys.path.insert(0, str(ROOT / "tests"))
+    from calib_synthdata import write_image_rig
+
+    write_image_rig(tmp / "rig", n_boards=12)
+    return tmp / "rig" / "rig.yaml", "rendered test rig (640x480, 12 boards)"
+
+
+def _truth_errors(rig, cams) -> dict:
+    from workbench.stages.calibrate import truth_metrics
+
+    return truth_metrics(rig, cams, world_is_object=rig.doc.calibration.object is not None)
+
+
+def rig_rows() -> list[dict]:
+    _pipeline_module()
+    from workbench.calib.solve import calibrate, opencv_route
+    from workbench.rig.rigfile import load_rig
+    from workbench.stages import calibrate as stage
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        path, label = _rig_path(Path(tmp))
+        rig = load_rig(path)
+        templates = [stage._template(e) for e in rig.entries("capture")]
+        cfg = stage.Config(method="dlt")
+        obs, _, n_boards = stage.detect_all(rig, templates, cfg, logging.getLogger("bench"))
+        peer = opencv_route(templates, obs, n_boards)
+        peer_err = _truth_errors(rig, peer.cameras)
+        for method, extr in ROUTES:
+            for refine in (True, False):
+                sol = calibrate(templates, obs, n_boards, method, extr, refine)
+                err = _truth_errors(rig, sol.cameras)
+                tag = f"{label}: {method}+{extr}{'' if refine else ' (no BA)'}"
+                for key, unit, target in KEYS:
+                    rows.append({"figure": f"{tag} max {key}", "unit": unit, "ours": err[key]["max"], "peer": peer_err[key]["max"],
+                                 "peer_name": "OpenCV calibrateCamera + stereoCalibrate", "target": target if refine else None})
+                rows.append({"figure": f"{tag} RMS reprojection", "unit": "px", "ours": sol.rms_px["overall"], "peer": peer.rms_px["overall"],
+                             "peer_name": "OpenCV calibrateCamera + stereoCalibrate", "target": "<= 0.3" if refine else None})
+        for method in ("dlt", "zhang"):
+            out = Path(tmp) / f"run_{method}" / "calibrate"
+            out.mkdir(parents=True)
+            ctx = types.SimpleNamespace(out=out, rig=rig, log=logging.getLogger("bench"))
+            t0 = time.perf_counter()
+            stage.run(ctx, stage.Config(method=method))
+            rows.append({"figure": f"{label}: calibrate stage wall time ({method})", "unit": "s", "ours": time.perf_counter() - t0,
+                         "peer": None, "peer_name": None, "target": "<= 5"})
+    return rows
+
+
+def stereo_rows() -> list[dict]:
+    if not (STEREO / "left01.jpg").is_file():
+        return []
+    from workbench.calib.solve import calibrate, opencv_route
+    from workbench.calib.stereo_photos import load_observations
+
+    tmpl, obs, n = load_observations(STEREO)
+    cv = opencv_route(tmpl, obs, n)
+    cv_rms = cv.info["stereo_rms_px"]["left-right"]
+    rows = []
+    for extr, refine, name in (("from_target", True, "joint BA"), ("epipolar", True, "8-point + BA"), ("epipolar", False, "8-point, no BA")):
+        sol = calibrate(tmpl, obs, n, "zhang", extr, refine)
+        rows.append({"figure": f"OpenCV stereo photos: stereo RMS, {name}", "unit": "px", "ours": sol.rms_px["overall"], "peer": cv_rms,
+                     "peer_name": "cv2.stereoCalibrate (FIX_INTRINSIC)", "target": "within 2 % of peer" if refine and extr == "from_target" else None})
+        c0, c1 = sol.cameras
+        base = abs((c1.t - c1.R @ c0.R.T @ c0.t)[0])
+        rows.append({"figure": f"OpenCV stereo photos: baseline |tx|, {name}", "unit": "squares", "ours": float(base), "peer": 3.338,
+                     "peer_name": "stereoCalibrate USE_INTRINSIC_GUESS (SOURCE.md)", "target": None})
+    return rows
+
+
+def run() -> list[dict]:
+    return rig_rows() + stereo_rows()
+
+
+def _fmt(v) -> str:
+    return "" if v is None else f"{v:.4g}"
+
+
+if __name__ == "__main__":
+    rows = run()
+    w = max(len(r["figure"]) for r in rows)
+    print(f"{'figure':<{w}}  {'unit':<7} {'ours':>9} {'peer':>9}  target")
+    for r in rows:
+        print(f"{r['figure']:<{w}}  {r['unit']:<7} {_fmt(r['ours']):>9} {_fmt(r['peer']):>9}  {r['target'] or ''}")
