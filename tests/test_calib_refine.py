@@ -37,7 +37,9 @@ def test_analytic_jacobian_matches_finite_differences():
     assert np.abs(J - Jn).max() < 1e-5 * np.abs(Jn).max()
 
 
-def test_bundle_adjustment_recovers_truth_from_noise_free_observations():
+@pytest.mark.parametrize("dense_max", [rf.DENSE_MAX, 0])  # MINPACK LM and sparse trf + LSMR
+def test_bundle_adjustment_recovers_truth_from_noise_free_observations(dense_max, monkeypatch):
+    monkeypatch.setattr(rf, "DENSE_MAX", dense_max)
     truth, B = rig(), board_poses(6)
     obs = observe(truth, B)
     rng = np.random.default_rng(1)

@@ -7,10 +7,13 @@ coordinates, so the object fixes the gauge (the world frame); without object obs
 the first board pose is held fixed and defines the world.
 
 Choices: residuals are plain pixel reprojection errors (least squares, no robust loss: the
-targets' corners are detected, not matched, so there are no outliers to down-weight);
-``method='trf'`` with the Jacobian's sparsity pattern (each residual depends on one camera
-and one frame block) so that finite differences take ~20 evaluations per iteration whatever
-the number of board poses; zero skew; intrinsics can be frozen (``refine_intrinsics=False``).
+targets' corners are detected by their markers, not matched, so there are no outliers to
+down-weight); the Jacobian is analytic (rotation vectors through the SO(3) left Jacobian) and
+sparse (each residual depends on one camera block and one board block); for rigs of a few
+cameras (<= 1500 unknowns) it is densified and solved by MINPACK's Levenberg-Marquardt
+(``method='lm'``), which on 2 shared cores is ~10x faster than the threaded-BLAS trust-region
+solvers; larger problems use ``trf`` with LSMR on the sparse Jacobian. Zero skew; intrinsics,
+distortion and camera poses can each be frozen.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ from workbench.rig.camera import Camera
 
 CAM_BLOCK = 14  # fx fy cx cy k1 k2 p1 p2 rx ry rz tx ty tz
 FRAME_BLOCK = 6  # rx ry rz tx ty tz
+DENSE_MAX = 1500
+"""Most unknowns solved with a dense Jacobian by MINPACK LM; more go to sparse trf + LSMR."""
 
 
 @dataclass(frozen=True)
@@ -99,7 +104,7 @@ def bundle_adjust(
             free[b : b + FRAME_BLOCK] = True
     idx = np.flatnonzero(free)
 
-    dense = idx.size <= 1500  # a dense QR is faster than LSMR for rigs of a few cameras
+    dense = idx.size <= DENSE_MAX
     col_of = -np.ones(x0.size, dtype=int)
     col_of[idx] = np.arange(idx.size)
 
