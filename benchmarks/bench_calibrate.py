@@ -2,7 +2,7 @@
 
 Rig: ``sample_rigs/synthetic_3cam`` when present, else a synthetic rig rendered into a temporary
 folder (tests/calib_synthdata.py). Also: the OpenCV stereo sample photos (real photographs),
-our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python benchmarks/bench_calibrate.py``.
+our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python benchmarks/bench_calibrate.py [RIG_YAML]``.
 """
 
 from __future__ import annotations
@@ -39,6 +39,8 @@ def _pipeline_module() -> None:
 
 
 def _rig_path(tmp: Path) -> tuple[Path, str]:
+    if len(sys.argv) > 1 and __name__ == "__main__":
+        return Path(sys.argv[1]), Path(sys.argv[1]).parent.name
     if SAMPLE.is_file():
         return SAMPLE, "sample_rigs/synthetic_3cam"
     sys.path.insert(0, str(ROOT / "tests"))

@@ -66,6 +66,7 @@ def bundle_adjust(
     refine_intrinsics: bool = True,
     refine_distortion: bool = True,
     refine_poses: bool = True,
+    distortion_terms: tuple[int, ...] = (0, 1, 2, 3),
     max_nfev: int = 200,
 ) -> AdjustResult:
     """Minimise the reprojection error of all observations over cameras and board poses.
@@ -77,6 +78,7 @@ def bundle_adjust(
     obs : the observations (camera indices into ``cameras``).
     refine_intrinsics : free fx, fy, cx, cy (and distortion when ``refine_distortion``).
     refine_poses : free the camera poses (False + refine_intrinsics False: only the board poses move).
+    distortion_terms : which of (k1, k2, p1, p2) are free (indices); the others keep their value.
 
     Returns
     -------
@@ -94,7 +96,7 @@ def bundle_adjust(
         if refine_intrinsics:
             free[b : b + 4] = True
             if cam.model == "OPENCV" and refine_distortion:
-                free[b + 4 : b + 8] = True
+                free[[b + 4 + j for j in distortion_terms]] = True
     used_frames = set(np.unique(obs.frame).tolist())
     gauge_free = OBJECT in used_frames or not refine_poses  # else board 0 must fix the world
     fixed_board = None if gauge_free else (min(used_frames) if used_frames else None)
@@ -132,6 +134,57 @@ def bundle_adjust(
     cams, boards = _unpack(x, cameras, nb)
     r = sol.fun.reshape(-1, 2)
     return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r)
+
+
+DISTORTION_MODELS = {"none": (), "k1": (0,), "k1k2": (0, 1), "full": (0, 1, 2, 3)}
+"""Nested distortion models (free terms of k1, k2, p1, p2) that :func:`adjust_distortion_model` compares."""
+
+
+def bic(rms_px: float, n_residuals: int, n_params: int) -> float:
+    """Bayesian information criterion of a least-squares fit with Gaussian residuals (lower is better)."""
+    return n_residuals * np.log(max(rms_px, 1e-300) ** 2 / 2) + n_params * np.log(n_residuals)
+
+
+def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, model: str = "auto", **kw) -> tuple[AdjustResult, str]:
+    """:func:`bundle_adjust` with the distortion terms of the OPENCV cameras chosen by BIC.
+
+    Parameters
+    ----------
+    model : ``"auto"`` (try every entry of :data:`DISTORTION_MODELS`, keep the lowest BIC) or one of them.
+
+    Returns
+    -------
+    the chosen adjustment, its model name.
+
+    Notes
+    -----
+    Targets that cover only the middle of a narrow-angle image cannot tell tangential distortion
+    (p1, p2) from a principal-point shift and a rotation, nor k2 from k1: the full model then
+    fits the noise and moves the principal point by several pixels. BIC keeps a term only when
+    it lowers the residual more than ``ln(#residuals)`` per parameter.
+    """
+    n_dist_cams = sum(c.model == "OPENCV" for c in cameras)
+    names = list(DISTORTION_MODELS) if model == "auto" else [model]
+    if n_dist_cams == 0:
+        names = names[-1:]
+    best = None
+    for name in names:
+        terms = DISTORTION_MODELS[name]
+        start = [_with_dist(c, terms) for c in cameras]
+        res = bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **kw)
+        score = bic(res.rms_after, 2 * len(obs), n_dist_cams * len(terms))
+        if best is None or score < best[0]:
+            best = (score, res, name)
+    return best[1], best[2]
+
+
+def _with_dist(c: Camera, terms: tuple[int, ...]) -> Camera:
+    """The camera with the distortion terms not in ``terms`` set to zero."""
+    if c.model != "OPENCV":
+        return c
+    d = np.zeros(4)
+    d[list(terms)] = c.dist[list(terms)]
+    return Camera(c.name, c.width, c.height, c.K, c.R, c.t, d, c.model)
 
 
 def rms(residuals: np.ndarray) -> float:

@@ -2,14 +2,13 @@
 
 ``method`` chooses the intrinsics: ``dlt`` — per camera the normalized DLT of the 3D object
 (:mod:`workbench.calib.dlt`), RQ into K, [R|t], then that camera's reprojection error refined
-alone (the DLT starts from zero distortion; for OPENCV cameras k1, k2, p1, p2 are then freed and
-kept only when the Bayesian information criterion prefers them, since one view of a small
-object often cannot tell distortion from K and pose — the joint refinement with the board
-views estimates them properly); ``zhang``
+alone (the DLT starts from zero distortion); ``zhang``
 — ``cv2.calibrateCamera`` on the board views (:mod:`workbench.calib.zhang`).
 ``extrinsics`` chooses the poses (:mod:`workbench.calib.poses`): ``from_target`` or
 ``epipolar``. ``refine`` runs the joint bundle adjustment over *all* observations (object and
-board views together; :mod:`workbench.calib.refine`). :func:`opencv_route` is the reference a
+board views together; :mod:`workbench.calib.refine`). Every refinement of OPENCV cameras picks
+its distortion terms (none / k1 / k1 k2 / k1 k2 p1 p2) by BIC unless told otherwise
+(:func:`workbench.calib.refine.adjust_distortion_model`). :func:`opencv_route` is the reference a
 user gets from OpenCV alone (per-camera calibrateCamera + pairwise stereoCalibrate).
 """
 
@@ -22,7 +21,7 @@ import numpy as np
 from workbench.calib import poses
 from workbench.calib.dlt import decompose_projection, dlt_projection, zero_skew
 from workbench.calib.observations import OBJECT, Observations
-from workbench.calib.refine import bundle_adjust, project_observations
+from workbench.calib.refine import adjust_distortion_model, bundle_adjust, project_observations
 from workbench.calib.zhang import calibrate_camera, stereo_calibrate
 from workbench.errors import InputError
 from workbench.rig.camera import Camera
@@ -47,24 +46,18 @@ def per_camera_rms(cams: list[Camera], world_from_board: np.ndarray, obs: Observ
     return out
 
 
-def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, source: str = "<rig>", field: str = "") -> Camera:
+def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, source: str = "<rig>", field: str = "", distortion: str = "auto") -> Camera:
     """One camera from its view of the 3D object: normalized DLT, RQ, then its own reprojection refinement."""
     K, R, t = decompose_projection(dlt_projection(X, uv, source, field))
     dist = np.zeros(4) if template.model == "OPENCV" else np.zeros(0)
     c = Camera(template.name, template.width, template.height, zero_skew(K), R, t, dist, template.model)
     one = Observations.of(0, OBJECT, np.arange(len(X)), X, uv)
-    plain = bundle_adjust([c], np.zeros((0, 4, 4)), one, refine_distortion=False)
-    if template.model != "OPENCV":
-        return plain.cameras[0]
-    full = bundle_adjust([plain.cameras[0]], np.zeros((0, 4, 4)), one)
-    # BIC: keep the 4 distortion coefficients only if they explain the residuals better than
-    # their cost (one view of a small object often cannot tell distortion from K and pose)
-    n = 2 * len(X)
-    bic = lambda r, k: n * np.log(max(r, 1e-300) ** 2) + k * np.log(n)
-    return full.cameras[0] if bic(full.rms_after, 14) < bic(plain.rms_after, 10) else plain.cameras[0]
+    return adjust_distortion_model([c], np.zeros((0, 4, 4)), one, distortion)[0].cameras[0]
 
 
-def calibrate(templates: list[Camera], obs: Observations, n_boards: int, method: str = "dlt", extrinsics: str = "from_target", refine: bool = True) -> Solution:
+def calibrate(
+    templates: list[Camera], obs: Observations, n_boards: int, method: str = "dlt", extrinsics: str = "from_target", refine: bool = True, distortion: str = "auto"
+) -> Solution:
     """Calibrate every camera of a rig from its target observations.
 
     Parameters
@@ -75,6 +68,8 @@ def calibrate(templates: list[Camera], obs: Observations, n_boards: int, method:
     method : ``"dlt"`` (needs object observations in every camera) or ``"zhang"`` (board views).
     extrinsics : ``"from_target"`` or ``"epipolar"``.
     refine : joint bundle adjustment of everything at the end.
+    distortion : distortion terms the refinements estimate: ``"auto"`` (chosen by BIC) or a
+        name of :data:`workbench.calib.refine.DISTORTION_MODELS`.
 
     Returns
     -------
@@ -85,7 +80,7 @@ def calibrate(templates: list[Camera], obs: Observations, n_boards: int, method:
         cams = []
         for i, t in enumerate(templates):
             o = obs.view(i, OBJECT)
-            cams.append(dlt_camera(t, o.X, o.uv, f"camera {t.name}", "calibration.object"))
+            cams.append(dlt_camera(t, o.X, o.uv, f"camera {t.name}", "calibration.object", distortion))
         cam_from_frame = None
     elif method == "zhang":
         cams, cam_from_frame = [], {}
@@ -107,7 +102,7 @@ def calibrate(templates: list[Camera], obs: Observations, n_boards: int, method:
     boards = poses.board_poses_from_cameras(cams, obs, n_boards)
     info["rms_initial_px"] = per_camera_rms(cams, boards, obs)
     if refine:
-        res = bundle_adjust(cams, boards, obs)
+        res, info["distortion_model"] = adjust_distortion_model(cams, boards, obs, distortion)
         cams, boards = res.cameras, res.world_from_board
     return Solution(cams, boards, per_camera_rms(cams, boards, obs), info)
 
