@@ -97,3 +97,20 @@ def test_joint_refinement_beats_opencv_alone():
     assert ours.rms_px["overall"] < cv.rms_px["overall"]
     err = lambda sol: max(errors_vs_truth(a, g)["center_err_mm"] for a, g in zip(sol.cameras, truth))
     assert err(ours) < err(cv)
+
+
+def _with_dist(cams, dist):
+    return [Camera(c.name, c.width, c.height, c.K, c.R, c.t, np.asarray(dist, float), c.model) for c in cams]
+
+
+@pytest.mark.parametrize("true_dist,expected", [((-0.1, 0, 0, 0), "k1"), ((-0.1, 0.05, 0.003, -0.002), "full")])
+def test_bic_picks_the_distortion_terms_the_data_supports(true_dist, expected):
+    truth, B = rig(), board_poses(10)
+    if true_dist is not None:
+        truth = _with_dist(truth, true_dist)
+    obs = observe(truth, B, noise=0.2)
+    start = _with_dist(truth, np.zeros(4))
+    res, name = rf.adjust_distortion_model(start, B, obs)
+    assert name == expected
+    full = rf.bundle_adjust(start, B, obs)
+    assert res.rms_after >= full.rms_after - 1e-9  # the full model always fits at least as well

@@ -90,7 +90,7 @@ def dlt_projection(X: np.ndarray, uv: np.ndarray, source: str = "<points>", fiel
     A[0::2, 8:12] = -xn[:, :1] * Xh
     A[1::2, 4:8] = Xh
     A[1::2, 8:12] = -xn[:, 1:] * Xh
-    _, _, Vt = np.linalg.svd(A)
+    _, _, Vt = np.linalg.svd(A, full_matrices=False)
     Pn = Vt[-1].reshape(3, 4)
     P = np.linalg.solve(T2, Pn @ T3)
     return P / np.linalg.norm(P)

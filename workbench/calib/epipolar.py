@@ -48,7 +48,7 @@ def fundamental_8point(x1: np.ndarray, x2: np.ndarray, source: str = "<points>",
     A = np.column_stack(
         [n2[:, 0] * n1[:, 0], n2[:, 0] * n1[:, 1], n2[:, 0], n2[:, 1] * n1[:, 0], n2[:, 1] * n1[:, 1], n2[:, 1], n1[:, 0], n1[:, 1], np.ones(len(n1))]
     )
-    _, _, Vt = np.linalg.svd(A)
+    _, _, Vt = np.linalg.svd(A, full_matrices=False)
     Fn = Vt[-1].reshape(3, 3)
     U, s, Vt = np.linalg.svd(Fn)
     Fn = U @ np.diag([s[0], s[1], 0.0]) @ Vt
