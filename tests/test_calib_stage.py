@@ -105,3 +105,21 @@ def test_dlt_needs_an_object(rigdir, tmp_path):
     write_yaml(rig, doc)
     with pytest.raises(InputError, match="calibration.object"):
         run_stage(rig, tmp_path / "out", method="dlt")
+
+
+def test_camera_seeing_one_plane_only_is_refused_by_dlt(rigdir, tmp_path):
+    from workbench.io.yamlfile import read_yaml, write_yaml
+
+    rig = _copy_rig(rigdir[0], tmp_path / "rig")
+    doc = read_yaml(rig)
+    doc["calibration"]["object"]["planes"] = doc["calibration"]["object"]["planes"][:1]  # a planar "object"
+    write_yaml(rig, doc)
+    with pytest.raises(InputError, match=r"object_cam0.png.*cam0.*coplanar"):
+        run_stage(rig, tmp_path / "out", method="dlt", min_corners=6)
+
+
+def test_compare_opencv_reports_the_peer(rigdir, tmp_path):
+    m, _ = run_stage(rigdir[0] / "rig.yaml", tmp_path / "calibrate", method="zhang", compare_opencv=True)
+    peer = m["opencv_alone"]
+    assert set(peer) >= {"rms_px", "focal_err_pct", "pp_err_px", "rot_err_deg", "center_err_mm"}
+    assert m["rms_px"]["overall"] <= peer["rms_px"]["overall"]

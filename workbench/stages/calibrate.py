@@ -28,7 +28,8 @@ from pydantic import Field
 
 from workbench.calib import targets, verify
 from workbench.calib.observations import OBJECT, Observations
-from workbench.calib.solve import calibrate
+from workbench.calib.dlt import check_non_coplanar
+from workbench.calib.solve import calibrate, opencv_route
 from workbench.errors import InputError
 from workbench.io.images import read_gray
 from workbench.io.yamlfile import parse, read_yaml
@@ -48,6 +49,7 @@ class Config(StageConfig):
     use_board: bool = Field(True, description="use the board views (when the rig has them) besides the 3D object")
     min_corners: int = Field(12, ge=6, description="fewest corners accepted in an object image / per camera over the board views")
     min_board_views: int = Field(3, ge=1, description="fewest usable board views per camera for method zhang")
+    compare_opencv: bool = Field(False, description="also report what OpenCV alone gives (calibrateCamera + stereoCalibrate) on the same detections")
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
@@ -69,6 +71,9 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         "corners": {c.name: int(np.sum(obs.cam == i)) for i, c in enumerate(templates)},
     }
     metrics |= truth_metrics(rig, sol.cameras, world_is_object=OBJECT in obs.frames)
+    if cfg.compare_opencv:
+        peer = opencv_route(templates, obs, n_boards)
+        metrics["opencv_alone"] = {"rms_px": peer.rms_px} | truth_metrics(rig, peer.cameras, world_is_object=OBJECT in obs.frames)
     final_dir = ctx.out.parent / NAME  # where the runner renames ctx.out to
     write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, sol.cameras, final_dir))
     verify.write_model(rec, ctx.out / "colmap")
@@ -130,6 +135,8 @@ def detect_all(rig, templates: list[Camera], cfg: Config, log) -> tuple[Observat
         if k == OBJECT:
             if len(d) < cfg.min_corners:
                 raise InputError(path, field, f"camera {t.name!r}: {len(d)} corners of the calibration object detected, need at least {cfg.min_corners}")
+            if cfg.method == "dlt":
+                check_non_coplanar(X_obj[d.ids], path, f"{field} (camera {t.name!r} sees only one plane of the object)")
             parts.append(Observations.of(i, OBJECT, d.ids, X_obj[d.ids], d.uv))
         else:
             board_files[i].append(str(path))
