@@ -1,0 +1,107 @@
+"""Per-view landmark files: JSON ``{name: [x, y]}`` in pixels, read with validation, written stably.
+
+A landmark file belongs to one camera view. Names come from :mod:`workbench.landmarks.scheme`;
+coordinates are pixels with (0, 0) at the centre of the top-left pixel, as observed (distortion
+not removed). A point that is not marked is absent (``null`` is accepted as "absent" too, so
+tools that write a fixed key set still load).
+
+Validation (each failure is an :class:`~workbench.errors.InputError` naming the file and the
+landmark): the file parses as a JSON object; every key is a known name; every value is a pair of
+finite numbers; every point lies inside the image (pixel centres ``-0.5 .. W-0.5``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.landmarks.scheme import NAMES
+
+_ORDER = {n: i for i, n in enumerate(NAMES)}
+
+
+def read_landmarks(path: str | Path, width: int | None = None, height: int | None = None) -> dict[str, np.ndarray]:
+    """Read and validate one view's landmark file.
+
+    Parameters
+    ----------
+    path : the JSON file.
+    width, height : image size in pixels; when given, every point must lie inside the image.
+
+    Returns
+    -------
+    dict name -> (2,) float64 pixel position, in the scheme's canonical order.
+
+    Raises
+    ------
+    InputError
+        Missing file, not JSON, not an object, unknown name, not two finite numbers, outside the image.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "", "landmark file not found")
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise InputError(path, "", "not a UTF-8 text file") from None
+    except json.JSONDecodeError as e:
+        raise InputError(path, f"line {e.lineno}", f"not valid JSON ({e.msg})") from None
+    return parse_landmarks(doc, path, width, height)
+
+
+def parse_landmarks(doc: object, source: str | Path, width: int | None = None, height: int | None = None) -> dict[str, np.ndarray]:
+    """Validate an already-parsed landmark document (see :func:`read_landmarks`)."""
+    if not isinstance(doc, dict):
+        raise InputError(source, "", f"expected a JSON object {{name: [x, y]}}, got {type(doc).__name__}")
+    out: dict[str, np.ndarray] = {}
+    for name, value in doc.items():
+        if name not in _ORDER:
+            raise InputError(source, name, "unknown landmark name (expected iBUG-68 '0'..'67' or ear_{r,l}_{tragus,helix_top,lobule})")
+        if value is None:
+            continue
+        if (
+            not isinstance(value, (list, tuple))
+            or len(value) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        ):
+            raise InputError(source, name, f"expected [x, y] (two numbers, pixels), got {json.dumps(value)[:60]}")
+        x, y = float(value[0]), float(value[1])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise InputError(source, name, f"coordinates must be finite, got [{x}, {y}]")
+        if width is not None and height is not None:
+            if not (-0.5 <= x <= width - 0.5 and -0.5 <= y <= height - 0.5):
+                raise InputError(source, name, f"point [{x:.2f}, {y:.2f}] lies outside the {width}x{height} image")
+        out[name] = np.array([x, y])
+    return {n: out[n] for n in sorted(out, key=_ORDER.__getitem__)}
+
+
+def write_landmarks(path: str | Path, points: dict[str, np.ndarray | list[float]]) -> None:
+    """Write a landmark file: canonical name order, one point per line, ``repr``-exact floats.
+
+    The output is byte-identical for the same input and reads back to the same float64 values.
+    """
+    path = Path(path)
+    for name in points:
+        if name not in _ORDER:
+            raise ValueError(f"unknown landmark name {name!r}")
+    path.write_text(dumps_landmarks(points), encoding="utf-8")
+
+
+def dumps_landmarks(points: dict[str, np.ndarray | list[float]]) -> str:
+    """The text :func:`write_landmarks` writes (``{}`` for no points)."""
+    names = sorted(points, key=lambda n: _ORDER.get(n, len(_ORDER)))
+    if not names:
+        return "{}\n"
+    lines = [f"  {json.dumps(n)}: [{_num(points[n][0])}, {_num(points[n][1])}]" for n in names]
+    return "{\n" + ",\n".join(lines) + "\n}\n"
+
+
+def _num(v: float) -> str:
+    v = float(v)
+    if not math.isfinite(v):
+        raise ValueError(f"landmark coordinates must be finite, got {v}")
+    return repr(v)
