@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.io.jsonfile import read_json
 from workbench.landmarks.scheme import NAMES
 
 _ORDER = {n: i for i, n in enumerate(NAMES)}
@@ -41,16 +42,7 @@ def read_landmarks(path: str | Path, width: int | None = None, height: int | Non
     InputError
         Missing file, not JSON, not an object, unknown name, not two finite numbers, outside the image.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(path, "", "landmark file not found")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise InputError(path, "", "not a UTF-8 text file") from None
-    except json.JSONDecodeError as e:
-        raise InputError(path, f"line {e.lineno}", f"not valid JSON ({e.msg})") from None
-    return parse_landmarks(doc, path, width, height)
+    return parse_landmarks(read_json(path), path, width, height)
 
 
 def parse_landmarks(doc: object, source: str | Path, width: int | None = None, height: int | None = None) -> dict[str, np.ndarray]:
@@ -105,3 +97,27 @@ def _num(v: float) -> str:
     if not math.isfinite(v):
         raise ValueError(f"landmark coordinates must be finite, got {v}")
     return repr(v)
+
+
+def read_points3d(path: str | Path) -> dict[str, np.ndarray]:
+    """Read 3D landmarks ``{name: [x, y, z]}`` (mm), e.g. a synthetic rig's ground truth.
+
+    Raises :class:`InputError` naming the file and landmark for unknown names and values that
+    are not three finite numbers.
+    """
+    path = Path(path)
+    doc = read_json(path)
+    if not isinstance(doc, dict):
+        raise InputError(path, "", f"expected a JSON object {{name: [x, y, z]}}, got {type(doc).__name__}")
+    out = {}
+    for name, value in doc.items():
+        if name not in _ORDER:
+            raise InputError(path, name, "unknown landmark name")
+        try:
+            xyz = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            xyz = np.zeros(0)
+        if xyz.shape != (3,) or not np.all(np.isfinite(xyz)):
+            raise InputError(path, name, f"expected [x, y, z] (three finite numbers, mm), got {json.dumps(value)[:60]}")
+        out[name] = xyz
+    return {n: out[n] for n in sorted(out, key=_ORDER.__getitem__)}

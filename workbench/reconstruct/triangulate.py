@@ -241,7 +241,8 @@ def triangulate(
         pixel_sigma = float(np.sqrt(r2 / dof)) if dof > 0 else float("nan")
     cov = np.full((N, 3, 3), np.nan)
     ok = valid & (np.linalg.cond(H) < 1e15)
-    cov[ok] = pixel_sigma**2 * np.linalg.inv(H[ok])
+    Hinv = np.linalg.inv(H[ok])
+    cov[ok] = pixel_sigma**2 * 0.5 * (Hinv + Hinv.transpose(0, 2, 1))
     Xr[~valid] = np.nan
     return Triangulation(
         X=Xr,

@@ -1,0 +1,41 @@
+"""JSON documents in and out: validated reading, deterministic, readable writing.
+
+Floats are written with ``repr`` (shortest round-trip form), so a float64 reads back
+bit-identical; arrays of scalars stay on one line (``[x, y, z]``), everything else is indented.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+from workbench.errors import InputError
+
+_SCALAR = r'(?:"[^"\\\n]*"|-?[0-9][-+0-9.eE]*|null|true|false)'
+_SCALAR_LIST = re.compile(r"\[\s+(" + _SCALAR + r"(?:,\s+" + _SCALAR + r")*)\s+\]")
+
+
+def read_json(path: str | Path) -> Any:
+    """Parse a JSON file; a missing or unparsable file raises :class:`InputError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "", "file not found")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise InputError(path, "", "not a UTF-8 text file") from None
+    except json.JSONDecodeError as e:
+        raise InputError(path, f"line {e.lineno}", f"not valid JSON ({e.msg})") from None
+
+
+def dumps_json(doc: Any) -> str:
+    """``doc`` as indented JSON text with scalar lists on one line, ending in a newline."""
+    text = json.dumps(doc, indent=2, allow_nan=False)
+    return _SCALAR_LIST.sub(lambda m: "[" + ", ".join(re.findall(_SCALAR, m.group(1))) + "]", text) + "\n"
+
+
+def write_json(path: str | Path, doc: Any) -> None:
+    """Write ``doc`` with :func:`dumps_json` (byte-stable for the same input)."""
+    Path(path).write_text(dumps_json(doc), encoding="utf-8")

@@ -1,0 +1,63 @@
+"""Landmark overlays: marked points, their reprojections and magnified residual vectors on a view.
+
+Colours (RGB): marked landmark = green ring, reprojection of the triangulated point = red
+cross, residual ``reprojection - marked`` magnified ``magnify`` times = yellow line from the
+marked point, an observation dropped as an outlier = magenta ring. A legend in the top-left
+corner states the magnification.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+GREEN, RED, YELLOW, MAGENTA, WHITE = (0, 220, 0), (255, 40, 40), (255, 230, 0), (255, 0, 255), (255, 255, 255)
+
+
+def draw_residuals(
+    image: np.ndarray,
+    observed: np.ndarray,
+    reprojected: np.ndarray,
+    used: np.ndarray,
+    magnify: float = 20.0,
+    labels: list[str] | None = None,
+) -> np.ndarray:
+    """Draw one view's landmarks and residuals.
+
+    Parameters
+    ----------
+    image : (H, W, 3) uint8 RGB view (not modified).
+    observed : (N, 2) marked pixels, NaN where not marked.
+    reprojected : (N, 2) reprojected pixels, NaN where there is no 3D point.
+    used : (N,) bool, the observation took part in the triangulation (False: dropped / unused).
+    magnify : residual vector scale.
+    labels : optional N names drawn beside the marked points.
+
+    Returns
+    -------
+    (H, W, 3) uint8 RGB copy with the overlay.
+    """
+    out = np.ascontiguousarray(image.copy())
+    H, W = out.shape[:2]
+    s = max(1, round(max(H, W) / 800))  # line width / marker size scale
+    shift = 4  # sub-pixel drawing: coordinates are multiplied by 2**shift
+    f = float(1 << shift)
+
+    def p(xy):
+        return (int(round(xy[0] * f)), int(round(xy[1] * f)))
+
+    for n in range(len(observed)):
+        o, r = observed[n], reprojected[n]
+        if not np.all(np.isfinite(o)):
+            continue
+        colour = GREEN if used[n] else MAGENTA
+        if np.all(np.isfinite(r)):
+            end = o + magnify * (r - o)
+            cv2.line(out, p(o), p(end), YELLOW, s, cv2.LINE_AA, shift)
+            cv2.drawMarker(out, (int(round(r[0])), int(round(r[1]))), RED, cv2.MARKER_CROSS, 6 * s, s, cv2.LINE_AA)
+        cv2.circle(out, p(o), int(4 * s * f), colour, s, cv2.LINE_AA, shift)
+        if labels is not None:
+            cv2.putText(out, labels[n], (int(o[0]) + 5 * s, int(o[1]) - 5 * s), cv2.FONT_HERSHEY_SIMPLEX, 0.3 * s, WHITE, 1, cv2.LINE_AA)
+    legend = f"marked (green), reprojected (red), residual x{magnify:g} (yellow), dropped (magenta)"
+    cv2.putText(out, legend, (8 * s, 20 * s), cv2.FONT_HERSHEY_SIMPLEX, 0.45 * s, WHITE, s, cv2.LINE_AA)
+    return out

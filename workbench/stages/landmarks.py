@@ -1,0 +1,129 @@
+"""Stage ``landmarks``: every capture camera's landmark file, validated and undistorted.
+
+Reads the per-view landmark file named by each capture camera of the rig
+(``cameras[i].landmarks``), validates it (:mod:`workbench.landmarks.io`: JSON object, known
+names, finite, inside the image) and undistorts every point with the camera model. The cameras
+are ``ctx.cameras()``: the calibrate stage's result when the pipeline ran one, else the rig's
+prior calibration.
+
+Output ``landmarks.json``::
+
+    {"names": [...],                       # every name seen in >= 1 view, canonical order
+     "views": [{"camera": {...Camera.to_dict()...},
+                "source": "landmarks/left.json",     # as the rig file names it
+                "observed": {name: [x, y]},      # px, as marked (distorted)
+                "undistorted": {name: [x, y]}}]} # px of the ideal pinhole camera
+
+The camera used to undistort travels with its points, so the triangulation downstream works
+with exactly the model the undistorted points belong to.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field
+
+from workbench.errors import InputError
+from workbench.io.jsonfile import read_json, write_json
+from workbench.landmarks.io import read_landmarks
+from workbench.landmarks.scheme import NAMES
+from workbench.pipeline import StageConfig, StageContext
+from workbench.rig.camera import Camera
+
+NAME = "landmarks"
+NEEDS: tuple[str, ...] = ()
+FILE = "landmarks.json"
+
+
+class Config(StageConfig):
+    skip_missing: bool = Field(False, description="skip capture cameras that name no landmark file instead of stopping")
+
+
+@dataclass
+class LandmarkViews:
+    """Landmarks of V views over the N names seen anywhere.
+
+    Attributes
+    ----------
+    cameras : V cameras (the models the points were undistorted with).
+    names : N landmark names, canonical order.
+    observed : (V, N, 2) px as marked, NaN where a view lacks the point.
+    undistorted : (V, N, 2) px of the ideal pinhole camera, NaN where absent.
+    sources : V landmark file paths as the rig file names them (relative to its folder).
+    """
+
+    cameras: list[Camera]
+    names: list[str]
+    observed: np.ndarray
+    undistorted: np.ndarray
+    sources: list[str]
+
+
+def run(ctx: StageContext, cfg: Config) -> dict:
+    rig = ctx.rig
+    cameras = {c.name: c for c in ctx.cameras()}
+    views = []
+    for i, entry in enumerate(rig.doc.cameras):
+        if entry.role != "capture":
+            continue
+        if entry.landmarks is None:
+            if cfg.skip_missing:
+                ctx.log.warning("camera %s has no landmark file: skipped", entry.name)
+                continue
+            raise InputError(rig.path, f"cameras[{i}].landmarks", f"camera {entry.name!r} names no landmark file")
+        if entry.name not in cameras:
+            raise InputError(rig.path, f"cameras[{i}]", f"no calibrated camera named {entry.name!r}")
+        cam = cameras[entry.name]
+        path = rig.resolve(entry.landmarks)
+        pts = read_landmarks(path, cam.width, cam.height)
+        names = list(pts)
+        xy = np.array([pts[n] for n in names]).reshape(-1, 2)
+        und = cam.undistort_pixels(xy) if len(xy) else xy
+        views.append(
+            {
+                "camera": cam.to_dict(),
+                "source": entry.landmarks,
+                "observed": {n: [float(a), float(b)] for n, (a, b) in zip(names, xy)},
+                "undistorted": {n: [float(a), float(b)] for n, (a, b) in zip(names, und)},
+            }
+        )
+        ctx.log.info("%s: %d landmarks", entry.name, len(names))
+    if len(views) < 2:
+        raise InputError(rig.path, "cameras", f"need landmark files in at least 2 capture cameras, found {len(views)}")
+    seen = {n for v in views for n in v["observed"]}
+    names = [n for n in NAMES if n in seen]
+    counts = {n: sum(n in v["observed"] for v in views) for n in names}
+    single = [n for n in names if counts[n] < 2]
+    if single:
+        ctx.log.warning("landmarks seen in one view only (not triangulable): %s", ", ".join(single))
+    write_json(ctx.out / FILE, {"names": names, "views": views})
+    return {
+        "n_views": len(views),
+        "n_names": len(names),
+        "n_triangulable": len(names) - len(single),
+        "per_view": {v["camera"]["name"]: len(v["observed"]) for v in views},
+    }
+
+
+def load(stage_dir: Path) -> LandmarkViews:
+    """Read ``landmarks.json`` of a finished landmarks stage."""
+    path = Path(stage_dir) / FILE
+    doc = read_json(path)
+    names = doc["names"]
+    V, N = len(doc["views"]), len(names)
+    observed = np.full((V, N, 2), np.nan)
+    undistorted = np.full((V, N, 2), np.nan)
+    col = {n: j for j, n in enumerate(names)}
+    cameras, sources = [], []
+    for v, view in enumerate(doc["views"]):
+        cameras.append(Camera.from_dict(view["camera"], path, f"views[{v}].camera"))
+        sources.append(view["source"])
+        for n, xy in view["observed"].items():
+            observed[v, col[n]] = xy
+        for n, xy in view["undistorted"].items():
+            undistorted[v, col[n]] = xy
+    return LandmarkViews(cameras, names, observed, undistorted, sources)
+

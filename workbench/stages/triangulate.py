@@ -1,0 +1,197 @@
+"""Stage ``triangulate``: 3D landmarks with per-point uncertainty, checked against pycolmap.
+
+Input: the landmarks stage (observed + undistorted points and the cameras they belong to).
+Algorithm: :func:`workbench.reconstruct.triangulate.triangulate` (normalized DLT, LM refinement
+of the distorted-pixel reprojection error, leave-one-view-out outlier removal, covariance from
+the Jacobian). Cross-check (``colmap_check``): pycolmap triangulates the same observations,
+pycolmap bundle adjustment refines them with every camera held fixed, and the largest distance
+to our points is ``colmap_max_diff_mm`` (same objective: ~1e-9 mm expected).
+
+Outputs:
+- ``points3d.json``: ``{"sigma_px", "points": {name: {"xyz", "sigma_mm", "sigma_xyz_mm", "cov_mm2",
+  "angle_deg", "views", "dropped_views", "residuals_px": {camera: [dx, dy]}}}, "skipped": [...]}``
+- ``points3d.ply``: the points (binary PLY, no faces).
+- ``overlays/<camera>.png``: marked landmarks, reprojections, residuals magnified.
+
+Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``reproj_rms_px``, ``reproj_max_px``,
+``sigma_px``, ``min_angle_deg``, ``sigma_pred_mm`` (RMS over points of the predicted 1-sigma
+``sqrt(trace cov)``); with ground truth ``rmse_mm``, ``max_err_mm`` (so ``rmse_mm`` sits next to
+``sigma_pred_mm``); with the check ``colmap_max_diff_mm`` and ``colmap_tri_max_diff_mm``
+(pycolmap's own triangulation before BA, which minimises an angular error: differs with noise).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field
+
+from workbench.io.images import read_image, write_png
+from workbench.io.jsonfile import read_json, write_json
+from workbench.io.mesh import write_ply
+from workbench.landmarks.io import read_points3d
+from workbench.landmarks.overlay import draw_residuals
+from workbench.pipeline import StageConfig, StageContext
+from workbench.reconstruct.triangulate import Triangulation, triangulate
+from workbench.stages import landmarks as landmarks_stage
+
+NAME = "triangulate"
+NEEDS = ("landmarks",)
+FILE = "points3d.json"
+
+
+class Config(StageConfig):
+    pixel_sigma_px: float | None = Field(
+        None, gt=0, description="landmark pixel noise for the covariance; null = estimate from the residuals"
+    )
+    outlier_px: float | None = Field(
+        4.0, gt=0, description="residual (px) above which a view of a >=3-view landmark is tested and dropped; null = off"
+    )
+    colmap_check: bool = Field(True, description="re-triangulate and bundle-adjust with pycolmap and report the difference")
+    overlays: bool = Field(True, description="write overlays/<camera>.png")
+    overlay_magnify: float = Field(20.0, gt=0, description="residual vector magnification in the overlays")
+
+
+@dataclass
+class Points3D:
+    """The triangulated landmarks: ``names`` (N,), ``X`` (N, 3) mm, ``sigma_mm`` (N,), ``cov`` (N, 3, 3) mm^2."""
+
+    names: list[str]
+    X: np.ndarray
+    sigma_mm: np.ndarray
+    cov: np.ndarray
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        return {n: x for n, x in zip(self.names, self.X)}
+
+
+def run(ctx: StageContext, cfg: Config) -> dict:
+    lv = landmarks_stage.load(ctx.inputs["landmarks"])
+    sources = [str(ctx.rig.resolve(s)) for s in lv.sources]
+    tri = triangulate(
+        lv.cameras,
+        lv.observed,
+        lv.undistorted,
+        pixel_sigma=cfg.pixel_sigma_px,
+        outlier_px=cfg.outlier_px,
+        names=lv.names,
+        sources=sources,
+    )
+    cams = [c.name for c in lv.cameras]
+    for n, v, r in tri.dropped:
+        ctx.log.warning("landmark %s: view %s dropped as an outlier (residual %.1f px)", lv.names[n], cams[v], r)
+    skipped = [lv.names[n] for n in np.flatnonzero(~tri.valid)]
+    if skipped:
+        ctx.log.warning("not triangulated (fewer than 2 views): %s", ", ".join(skipped))
+    _write_points(ctx.out, lv.names, cams, tri, skipped)
+    metrics = _metrics(tri)
+    gt = _ground_truth(ctx)
+    if gt is not None:
+        metrics |= _truth_metrics(lv.names, tri, gt)
+    if cfg.colmap_check:
+        metrics |= _colmap_metrics(lv, tri)
+    if cfg.overlays:
+        _write_overlays(ctx, lv, tri, cfg.overlay_magnify)
+    return metrics
+
+
+def load(stage_dir: Path) -> Points3D:
+    """Read ``points3d.json`` of a finished triangulate stage."""
+    doc = read_json(Path(stage_dir) / FILE)
+    pts = doc["points"]
+    names = list(pts)
+    return Points3D(
+        names=names,
+        X=np.array([pts[n]["xyz"] for n in names], dtype=np.float64).reshape(-1, 3),
+        sigma_mm=np.array([np.nan if pts[n]["sigma_mm"] is None else pts[n]["sigma_mm"] for n in names], dtype=np.float64),
+        cov=np.array([[[np.nan if x is None else x for x in row] for row in pts[n]["cov_mm2"]] for n in names], dtype=np.float64).reshape(-1, 3, 3),
+    )
+
+
+def _write_points(out: Path, names: list[str], cams: list[str], tri: Triangulation, skipped: list[str]) -> None:
+    dropped = {(n, v) for n, v, _ in tri.dropped}
+    points = {}
+    for n in np.flatnonzero(tri.valid):
+        observed = np.flatnonzero(np.isfinite(tri.residuals[:, n, 0]))
+        points[names[n]] = {
+            "xyz": _nums(tri.X[n]),
+            "sigma_mm": _num(tri.sigma_mm[n]),
+            "sigma_xyz_mm": _nums(np.sqrt(np.diag(tri.cov[n]))),
+            "cov_mm2": [_nums(row) for row in tri.cov[n]],
+            "angle_deg": _num(tri.angle_deg[n]),
+            "views": [cams[v] for v in np.flatnonzero(tri.used[:, n])],
+            "dropped_views": [cams[v] for v in observed if (n, v) in dropped],
+            "residuals_px": {cams[v]: _nums(tri.residuals[v, n]) for v in observed},
+        }
+    write_json(out / FILE, {"sigma_px": _num(tri.sigma_px), "points": points, "skipped": skipped})
+    write_ply(out / "points3d.ply", tri.X[tri.valid], np.zeros((0, 3), np.int32))
+
+
+def _num(x: float) -> float | None:
+    """JSON number, ``null`` for NaN/inf (an undetermined covariance)."""
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def _nums(a: np.ndarray) -> list[float | None]:
+    return [_num(x) for x in a]
+
+
+def _metrics(tri: Triangulation) -> dict:
+    r = tri.residual_norms[tri.used]
+    v = tri.valid
+    return {
+        "n_points": int(v.sum()),
+        "n_skipped": int((~v).sum()),
+        "n_dropped_views": len(tri.dropped),
+        "reproj_rms_px": tri.reproj_rms_px(),
+        "reproj_max_px": float(r.max()) if r.size else float("nan"),
+        "sigma_px": float(tri.sigma_px),
+        "min_angle_deg": float(tri.angle_deg[v].min()) if v.any() else float("nan"),
+        "sigma_pred_mm": float(np.sqrt(np.mean(tri.sigma_mm[v] ** 2))) if v.any() else float("nan"),
+    }
+
+
+def _ground_truth(ctx: StageContext) -> dict[str, np.ndarray] | None:
+    folder = ctx.rig.resolve(ctx.rig.doc.ground_truth or "ground_truth")
+    path = folder / "landmarks.json"
+    return read_points3d(path) if path.is_file() else None
+
+
+def _truth_metrics(names: list[str], tri: Triangulation, gt: dict[str, np.ndarray]) -> dict:
+    idx = [n for n, name in enumerate(names) if tri.valid[n] and name in gt]
+    if not idx:
+        return {}
+    err = np.linalg.norm(tri.X[idx] - np.array([gt[names[n]] for n in idx]), axis=1)
+    return {"n_truth": len(idx), "rmse_mm": float(np.sqrt(np.mean(err**2))), "max_err_mm": float(err.max())}
+
+
+def _colmap_metrics(lv, tri: Triangulation) -> dict:
+    from workbench.reconstruct.colmap import build_reconstruction, colmap_bundle_adjust, colmap_triangulate, points_of
+
+    Xc = colmap_triangulate(lv.cameras, lv.observed, tri.used)
+    rec, ids = build_reconstruction(lv.cameras, lv.observed, tri.used, Xc)
+    colmap_bundle_adjust(rec)
+    Xb = points_of(rec, ids)
+    ok = tri.valid & (ids >= 0)
+    return {
+        "colmap_tri_max_diff_mm": float(np.linalg.norm(Xc[ok] - tri.X[ok], axis=1).max()),
+        "colmap_max_diff_mm": float(np.linalg.norm(Xb[ok] - tri.X[ok], axis=1).max()),
+        "colmap_missing": int((tri.valid & (ids < 0)).sum()),
+    }
+
+
+def _write_overlays(ctx: StageContext, lv, tri: Triangulation, magnify: float) -> None:
+    folder = ctx.out / "overlays"
+    folder.mkdir()
+    for v, cam in enumerate(lv.cameras):
+        entry = ctx.rig.entry(cam.name)
+        if entry.image is not None:
+            img = read_image(ctx.rig.resolve(entry.image), (cam.width, cam.height), f"{cam.name}.image")
+        else:
+            img = np.full((cam.height, cam.width, 3), 64, np.uint8)
+        reproj = np.full((len(lv.names), 2), np.nan)
+        reproj[tri.valid] = cam.project(tri.X[tri.valid])[0]
+        write_png(folder / f"{cam.name}.png", draw_residuals(img, lv.observed[v], reproj, tri.used[v], magnify, lv.names))
