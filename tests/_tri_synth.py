@@ -74,3 +74,21 @@ def write_rig_folder(folder, cameras: list[Camera], X: np.ndarray, names: list[s
     write_json(folder / "ground_truth" / "landmarks.json", {n: [float(v) for v in x] for n, x in zip(names, X)})
     write_rig(folder / "rig.yaml", {"units": "mm", "cameras": entries, "ground_truth": "ground_truth"})
     return folder / "rig.yaml"
+
+
+class FakeContext:
+    """The attributes of ``workbench.pipeline.StageContext`` the landmark stages use."""
+
+    def __init__(self, out, rig, inputs=None, cameras=None):
+        import logging
+
+        self.out, self.rig, self.inputs = out, rig, inputs or {}
+        self._cameras = cameras
+        self.log = logging.getLogger("workbench.test")
+        out.mkdir(parents=True, exist_ok=True)
+
+    def cameras(self):
+        return self._cameras if self._cameras is not None else self.rig.cameras()
+
+    def progress(self, iterable, total=None, description=""):
+        return iterable

@@ -2,7 +2,7 @@
 
 Colours (RGB): marked landmark = green ring, reprojection of the triangulated point = red
 cross, residual ``reprojection - marked`` magnified ``magnify`` times = yellow line from the
-marked point, an observation dropped as an outlier = magenta ring. A legend in the top-left
+marked point, an observation dropped as an outlier = magenta ring with its (unmagnified) residual in magenta. A legend in the top-left
 corner states the magnification.
 """
 
@@ -52,8 +52,8 @@ def draw_residuals(
             continue
         colour = GREEN if used[n] else MAGENTA
         if np.all(np.isfinite(r)):
-            end = o + magnify * (r - o)
-            cv2.line(out, p(o), p(end), YELLOW, s, cv2.LINE_AA, shift)
+            end = o + (magnify if used[n] else 1.0) * (r - o)  # an outlier is drawn at true length
+            cv2.line(out, p(o), p(end), YELLOW if used[n] else MAGENTA, s, cv2.LINE_AA, shift)
             cv2.drawMarker(out, (int(round(r[0])), int(round(r[1]))), RED, cv2.MARKER_CROSS, 6 * s, s, cv2.LINE_AA)
         cv2.circle(out, p(o), int(4 * s * f), colour, s, cv2.LINE_AA, shift)
         if labels is not None:

@@ -224,8 +224,9 @@ def triangulate(
             undistorted[v, observed[v]] = cam.undistort_pixels(obs[v, observed[v]])
     valid = observed.sum(axis=0) >= 2
     used = observed & valid[None, :]
-    X = _solve(cameras, obs, undistorted, used)
-    _check_cheirality(cameras, X, used, names, sources)
+    X0 = triangulate_linear(cameras, undistorted, used)
+    _check_cheirality(cameras, X0, used, names, sources)
+    X = refine_points(cameras, obs, used, X0)[0]
     dropped: list[tuple[int, int, float]] = []
     if outlier_px is not None:
         X, used, dropped = _drop_outlier_views(cameras, obs, undistorted, used, X, outlier_px)
