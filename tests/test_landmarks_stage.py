@@ -55,3 +55,12 @@ def test_camera_without_landmark_file(tmp_path):
     assert e.value.field == "cameras[1].landmarks"
     m = stage.run(FakeContext(tmp_path / "out2", rig), stage.Config(skip_missing=True))
     assert m["n_views"] == 2
+
+
+def test_check_stops_bad_files_before_any_stage_runs(tmp_path):
+    _, rig = _rig(tmp_path)
+    stage.check(FakeContext(tmp_path / "out", rig), stage.Config())
+    (rig.root / "landmarks" / "left.json").write_text('{"12": [1, NaN]}')
+    with pytest.raises(InputError) as e:
+        stage.check(FakeContext(tmp_path / "out", rig), stage.Config())
+    assert e.value.field == "12" and e.value.source.endswith("left.json")

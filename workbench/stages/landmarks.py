@@ -62,6 +62,18 @@ class LandmarkViews:
     sources: list[str]
 
 
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation: every capture camera's landmark file parses and lies inside its image."""
+    for i, entry in enumerate(ctx.rig.doc.cameras):
+        if entry.role != "capture":
+            continue
+        if entry.landmarks is None:
+            if not cfg.skip_missing:
+                raise InputError(ctx.rig.path, f"cameras[{i}].landmarks", f"camera {entry.name!r} names no landmark file")
+            continue
+        read_landmarks(ctx.rig.resolve(entry.landmarks), entry.width, entry.height)
+
+
 def run(ctx: StageContext, cfg: Config) -> dict:
     rig = ctx.rig
     cameras = {c.name: c for c in ctx.cameras()}
