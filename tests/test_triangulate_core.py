@@ -84,10 +84,23 @@ def test_a_misplaced_view_is_dropped():
     assert sorted((n, v) for n, v, _ in tri.dropped) == [(20, 1), (41, 2)]
     assert not tri.used[1, 20] and not tri.used[2, 41] and tri.used.sum() == 3 * 68 - 2
     assert all(r > 10 for _, _, r in tri.dropped)
+    assert not tri.inconsistent.any()
     assert np.linalg.norm(tri.X - X, axis=1).max() < 1.5
     # without outlier handling the misplaced views pull their points away
     bad = triangulate(cams, obs, outlier_px=None)
     assert np.linalg.norm(bad.X[20] - X[20]) > 3 * np.linalg.norm(tri.X[20] - X[20])
+
+
+def test_a_misplacement_along_the_epipolar_lines_is_flagged_not_guessed():
+    # cameras in a horizontal arc: a horizontal shift in one view is explained equally well by
+    # dropping any of the three views, so no view is dropped and the point is marked
+    cams = three_cameras()
+    X = head_points(68, seed=7)
+    obs = observe(cams, X, noise_px=0.3, seed=8)
+    obs[2, 41] += [20.0, 0.0]
+    tri = triangulate(cams, obs, outlier_px=4.0)
+    assert tri.dropped == [] and tri.used.all()
+    assert np.flatnonzero(tri.inconsistent).tolist() == [41]
 
 
 def test_point_behind_a_camera_is_an_input_error():

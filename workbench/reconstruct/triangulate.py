@@ -13,9 +13,13 @@ views and N points; NaN marks an observation a view does not have):
    objective COLMAP's bundle adjuster minimises with the cameras held fixed (squared loss, no
    robustifier; see :mod:`workbench.reconstruct.reprojection`).
 3. **Outliers** (:func:`triangulate`): a point whose largest per-view residual exceeds
-   ``outlier_px`` and that has >= 3 views is re-solved leaving each view out in turn; the view
-   whose removal leaves the smallest largest-residual is dropped if the rest is then consistent
-   (below ``outlier_px``). Repeated while the point keeps >= 3 views.
+   ``outlier_px`` and that has >= 3 views is re-solved leaving each view out in turn. A view is
+   dropped when it is the *only* one whose removal leaves the others consistent (largest
+   residual <= ``outlier_px / 2``); repeated while the point keeps >= 3 views. When two or more
+   removals leave consistent views the point is left whole and marked ``inconsistent``: a
+   misplacement along the epipolar lines cannot be attributed to a view by geometry (with
+   cameras in a horizontal arc a purely horizontal misplacement in one of three views is
+   explained equally well by dropping any of them, each giving a different point).
 4. **Uncertainty**: first-order covariance ``Sigma = sigma^2 (J^T J)^-1`` with ``J`` the
    (2V x 3) Jacobian at the optimum; ``sigma`` is a given pixel noise, or the pooled estimate
    ``sum r^2 / (2 n_obs - 3 n_points)`` over all points. The reported 1-sigma in mm is
@@ -53,6 +57,7 @@ class Triangulation:
     sigma_mm : (N,) ``sqrt(trace cov)``, mm.
     angle_deg : (N,) triangulation angle, degrees.
     sigma_px : the pixel noise the covariance was scaled with.
+    inconsistent : (N,) bool, residual still above ``outlier_px`` after outlier handling.
     dropped : list of (point index, view index, residual px) for observations removed as outliers.
     """
 
@@ -64,6 +69,7 @@ class Triangulation:
     sigma_mm: np.ndarray
     angle_deg: np.ndarray
     sigma_px: float
+    inconsistent: np.ndarray
     dropped: list[tuple[int, int, float]] = field(default_factory=list)
 
     @property
@@ -254,6 +260,7 @@ def triangulate(
         sigma_mm=np.sqrt(np.trace(cov, axis1=1, axis2=2)),
         angle_deg=triangulation_angles(cameras, Xr, used),
         sigma_px=pixel_sigma,
+        inconsistent=valid & (_max_residual(cameras, obs, used, np.nan_to_num(Xr)) > (outlier_px or np.inf)),
         dropped=dropped,
     )
 
@@ -297,8 +304,9 @@ def _drop_outlier_views(cameras, obs, undistorted, used, X, outlier_px):
             Xv = _solve(cameras, obs[:, cand[sel]], undistorted[:, cand[sel]], m[:, sel])
             sols[v, sel] = Xv
             scores[v, sel] = _max_residual(cameras, obs[:, cand[sel]], m[:, sel], Xv)
+        consistent = scores <= outlier_px / 2
         best = np.argmin(scores, axis=0)
-        ok = scores[best, np.arange(cand.size)] <= outlier_px
+        ok = consistent.sum(axis=0) == 1  # exactly one view explains the disagreement
         if not ok.any():
             return X, used, dropped
         for k in np.flatnonzero(ok):

@@ -9,11 +9,11 @@ to our points is ``colmap_max_diff_mm`` (same objective: ~1e-9 mm expected).
 
 Outputs:
 - ``points3d.json``: ``{"sigma_px", "points": {name: {"xyz", "sigma_mm", "sigma_xyz_mm", "cov_mm2",
-  "angle_deg", "views", "dropped_views", "residuals_px": {camera: [dx, dy]}}}, "skipped": [...]}``
+  "angle_deg", "views", "dropped_views", "inconsistent", "residuals_px": {camera: [dx, dy]}}}, "skipped": [...]}``
 - ``points3d.ply``: the points (binary PLY, no faces).
 - ``overlays/<camera>.png``: marked landmarks, reprojections, residuals magnified.
 
-Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``reproj_rms_px``, ``reproj_max_px``,
+Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``n_inconsistent``, ``reproj_rms_px``, ``reproj_max_px``,
 ``sigma_px``, ``min_angle_deg``, ``sigma_pred_mm`` (RMS over points of the predicted 1-sigma
 ``sqrt(trace cov)``); with ground truth ``rmse_mm``, ``max_err_mm`` (so ``rmse_mm`` sits next to
 ``sigma_pred_mm``); with the check ``colmap_max_diff_mm`` and ``colmap_tri_max_diff_mm``
@@ -82,6 +82,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     cams = [c.name for c in lv.cameras]
     for n, v, r in tri.dropped:
         ctx.log.warning("landmark %s: view %s dropped as an outlier (residual %.1f px)", lv.names[n], cams[v], r)
+    bad = [lv.names[n] for n in np.flatnonzero(tri.inconsistent)]
+    if bad:
+        ctx.log.warning("views disagree by more than %g px and no single view explains it (kept all views): %s",
+                        cfg.outlier_px, ", ".join(bad))
     skipped = [lv.names[n] for n in np.flatnonzero(~tri.valid)]
     if skipped:
         ctx.log.warning("not triangulated (fewer than 2 views): %s", ", ".join(skipped))
@@ -123,6 +127,7 @@ def _write_points(out: Path, names: list[str], cams: list[str], tri: Triangulati
             "angle_deg": _num(tri.angle_deg[n]),
             "views": [cams[v] for v in np.flatnonzero(tri.used[:, n])],
             "dropped_views": [cams[v] for v in observed if (n, v) in dropped],
+            "inconsistent": bool(tri.inconsistent[n]),
             "residuals_px": {cams[v]: _nums(tri.residuals[v, n]) for v in observed},
         }
     write_json(out / FILE, {"sigma_px": _num(tri.sigma_px), "points": points, "skipped": skipped})
@@ -146,6 +151,7 @@ def _metrics(tri: Triangulation) -> dict:
         "n_points": int(v.sum()),
         "n_skipped": int((~v).sum()),
         "n_dropped_views": len(tri.dropped),
+        "n_inconsistent": int(tri.inconsistent.sum()),
         "reproj_rms_px": tri.reproj_rms_px(),
         "reproj_max_px": float(r.max()) if r.size else float("nan"),
         "sigma_px": float(tri.sigma_px),
