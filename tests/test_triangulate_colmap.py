@@ -72,3 +72,20 @@ def test_bundle_adjustment_with_fixed_cameras_agrees_with_our_refinement():
     rec.update_point_3d_errors()
     per_point = np.nanmean(np.where(tri.used, tri.residual_norms, np.nan), axis=0)  # COLMAP: mean over points
     assert rec.compute_mean_reprojection_error() == pytest.approx(np.mean(per_point), rel=1e-9)
+
+
+@pytest.mark.parametrize("mismatch", ["undistorted_space", "pixel_offset"])
+def test_the_tolerance_detects_a_different_objective(mismatch):
+    """The 1e-4 mm agreement is not vacuous: a subtly different objective misses it."""
+    from workbench.rig.camera import Camera
+
+    cams, X, obs, tri = _setup(0.5)
+    if mismatch == "undistorted_space":  # refine pinhole cameras on undistorted points
+        pin = [Camera(c.name, c.width, c.height, c.K, c.R, c.t) for c in cams]
+        und = np.stack([c.undistort_pixels(o) for c, o in zip(cams, obs)])
+        other = triangulate(pin, und).X
+    else:  # COLMAP keypoints without the +0.5 convention shift
+        rec, ids = build_reconstruction(cams, obs - 0.5, tri.used, tri.X)
+        colmap_bundle_adjust(rec)
+        other = points_of(rec, ids)
+    assert np.linalg.norm(other - tri.X, axis=1).max() > 1e-3
