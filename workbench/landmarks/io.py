@@ -45,14 +45,18 @@ def read_landmarks(path: str | Path, width: int | None = None, height: int | Non
     return parse_landmarks(read_json(path), path, width, height)
 
 
-def parse_landmarks(doc: object, source: str | Path, width: int | None = None, height: int | None = None) -> dict[str, np.ndarray]:
+def parse_landmarks(
+    doc: object, source: str | Path, width: int | None = None, height: int | None = None
+) -> dict[str, np.ndarray]:
     """Validate an already-parsed landmark document (see :func:`read_landmarks`)."""
     if not isinstance(doc, dict):
         raise InputError(source, "", f"expected a JSON object {{name: [x, y]}}, got {type(doc).__name__}")
     out: dict[str, np.ndarray] = {}
     for name, value in doc.items():
         if name not in _ORDER:
-            raise InputError(source, name, "unknown landmark name (expected iBUG-68 '0'..'67' or ear_{r,l}_{tragus,helix_top,lobule})")
+            raise InputError(
+                source, name, "unknown landmark name (expected iBUG-68 '0'..'67' or ear_{r,l}_{tragus,helix_top,lobule})"
+            )
         if value is None:
             continue
         if (

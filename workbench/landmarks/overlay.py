@@ -57,7 +57,8 @@ def draw_residuals(
             cv2.drawMarker(out, (int(round(r[0])), int(round(r[1]))), RED, cv2.MARKER_CROSS, 6 * s, s, cv2.LINE_AA)
         cv2.circle(out, p(o), int(4 * s * f), colour, s, cv2.LINE_AA, shift)
         if labels is not None:
-            cv2.putText(out, labels[n], (int(o[0]) + 5 * s, int(o[1]) - 5 * s), cv2.FONT_HERSHEY_SIMPLEX, 0.3 * s, WHITE, 1, cv2.LINE_AA)
+            at = (int(o[0]) + 5 * s, int(o[1]) - 5 * s)
+            cv2.putText(out, labels[n], at, cv2.FONT_HERSHEY_SIMPLEX, 0.3 * s, WHITE, 1, cv2.LINE_AA)
     legend = f"marked (green), reprojected (red), residual x{magnify:g} (yellow), dropped (magenta)"
     cv2.putText(out, legend, (8 * s, 20 * s), cv2.FONT_HERSHEY_SIMPLEX, 0.45 * s, WHITE, s, cv2.LINE_AA)
     return out

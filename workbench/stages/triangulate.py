@@ -108,10 +108,15 @@ def load(stage_dir: Path) -> Points3D:
     names = list(pts)
     return Points3D(
         names=names,
-        X=np.array([pts[n]["xyz"] for n in names], dtype=np.float64).reshape(-1, 3),
-        sigma_mm=np.array([np.nan if pts[n]["sigma_mm"] is None else pts[n]["sigma_mm"] for n in names], dtype=np.float64),
-        cov=np.array([[[np.nan if x is None else x for x in row] for row in pts[n]["cov_mm2"]] for n in names], dtype=np.float64).reshape(-1, 3, 3),
+        X=_array([pts[n]["xyz"] for n in names]).reshape(-1, 3),
+        sigma_mm=_array([pts[n]["sigma_mm"] for n in names]),
+        cov=_array([pts[n]["cov_mm2"] for n in names]).reshape(-1, 3, 3),
     )
+
+
+def _array(nested) -> np.ndarray:
+    """float64 array from JSON lists, ``null`` -> NaN."""
+    return np.array(nested, dtype=object).astype(np.float64) if nested else np.zeros(0)
 
 
 def _write_points(out: Path, names: list[str], cams: list[str], tri: Triangulation, skipped: list[str]) -> None:
