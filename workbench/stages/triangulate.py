@@ -8,15 +8,18 @@ pycolmap bundle adjustment refines them with every camera held fixed, and the la
 to our points is ``colmap_max_diff_mm`` (same objective: ~1e-9 mm expected).
 
 Outputs:
-- ``points3d.json``: ``{"sigma_px", "points": {name: {"xyz", "sigma_mm", "sigma_xyz_mm", "cov_mm2",
-  "angle_deg", "views", "dropped_views", "inconsistent", "residuals_px": {camera: [dx, dy]}}}, "skipped": [...]}``
+- ``points3d.json``: ``{"sigma_px", "points": {name: {"xyz", "sigma_mm", "sigma_xyz_mm",
+  "cov_mm2", "angle_deg", "views", "dropped_views", "inconsistent",
+  "residuals_px": {camera: [dx, dy]}}}, "skipped": [...]}``
 - ``points3d.ply``: the points (binary PLY, no faces).
 - ``overlays/<camera>.png``: marked landmarks, reprojections, residuals magnified.
 
-Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``n_inconsistent``, ``reproj_rms_px``, ``reproj_max_px``,
-``sigma_px``, ``min_angle_deg``, ``sigma_pred_mm`` (RMS over points of the predicted 1-sigma
-``sqrt(trace cov)``); with ground truth ``rmse_mm``, ``max_err_mm`` (so ``rmse_mm`` sits next to
-``sigma_pred_mm``); with the check ``colmap_max_diff_mm`` and ``colmap_tri_max_diff_mm``
+Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``n_inconsistent``, ``reproj_rms_px``,
+``reproj_max_px``, ``sigma_px``, ``min_angle_deg``, ``sigma_pred_mm`` (RMS over points of the
+predicted 1-sigma ``sqrt(trace cov)``), ``per_view_rms_px`` {camera: px}, ``sigma_mm`` (per
+point, list); with ground truth ``rmse_mm``, ``max_err_mm``, ``sigma_pred_over_rmse`` (predicted
+1-sigma of the same points over the measured RMSE: ~1 when the pixel noise is the only error),
+``err_mm`` (list); with the check ``colmap_max_diff_mm`` and ``colmap_tri_max_diff_mm``
 (pycolmap's own triangulation before BA, which minimises an angular error: differs with noise).
 """
 
@@ -90,7 +93,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if skipped:
         ctx.log.warning("not triangulated (fewer than 2 views): %s", ", ".join(skipped))
     _write_points(ctx.out, lv.names, cams, tri, skipped)
-    metrics = _metrics(tri)
+    metrics = _metrics(tri, cams)
     gt = _ground_truth(ctx)
     if gt is not None:
         metrics |= _truth_metrics(lv.names, tri, gt)
@@ -149,9 +152,11 @@ def _nums(a: np.ndarray) -> list[float | None]:
     return [_num(x) for x in a]
 
 
-def _metrics(tri: Triangulation) -> dict:
+def _metrics(tri: Triangulation, cams: list[str]) -> dict:
     r = tri.residual_norms[tri.used]
     v = tri.valid
+    per_view = {c: float(np.sqrt(np.mean(tri.residual_norms[k][tri.used[k]] ** 2))) if tri.used[k].any() else None
+                for k, c in enumerate(cams)}
     return {
         "n_points": int(v.sum()),
         "n_skipped": int((~v).sum()),
@@ -162,6 +167,8 @@ def _metrics(tri: Triangulation) -> dict:
         "sigma_px": float(tri.sigma_px),
         "min_angle_deg": float(tri.angle_deg[v].min()) if v.any() else float("nan"),
         "sigma_pred_mm": float(np.sqrt(np.mean(tri.sigma_mm[v] ** 2))) if v.any() else float("nan"),
+        "per_view_rms_px": per_view,
+        "sigma_mm": [float(x) for x in tri.sigma_mm[v]],
     }
 
 
@@ -176,7 +183,10 @@ def _truth_metrics(names: list[str], tri: Triangulation, gt: dict[str, np.ndarra
     if not idx:
         return {}
     err = np.linalg.norm(tri.X[idx] - np.array([gt[names[n]] for n in idx]), axis=1)
-    return {"n_truth": len(idx), "rmse_mm": float(np.sqrt(np.mean(err**2))), "max_err_mm": float(err.max())}
+    rmse = float(np.sqrt(np.mean(err**2)))
+    pred = float(np.sqrt(np.mean(tri.sigma_mm[idx] ** 2)))
+    return {"n_truth": len(idx), "rmse_mm": rmse, "max_err_mm": float(err.max()),
+            "sigma_pred_over_rmse": pred / rmse if rmse > 0 else None, "err_mm": [float(e) for e in err]}
 
 
 def _colmap_metrics(lv, tri: Triangulation) -> dict:
