@@ -101,6 +101,8 @@ def test_a_misplacement_along_the_epipolar_lines_is_flagged_not_guessed():
     tri = triangulate(cams, obs, outlier_px=4.0)
     assert tri.dropped == [] and tri.used.all()
     assert np.flatnonzero(tri.inconsistent).tolist() == [41]
+    # the pooled pixel noise ignores the inconsistent point
+    assert tri.sigma_px == pytest.approx(0.3, rel=0.2)
 
 
 def test_point_behind_a_camera_is_an_input_error():

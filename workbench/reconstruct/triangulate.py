@@ -22,7 +22,7 @@ views and N points; NaN marks an observation a view does not have):
    explained equally well by dropping any of them, each giving a different point).
 4. **Uncertainty**: first-order covariance ``Sigma = sigma^2 (J^T J)^-1`` with ``J`` the
    (2V x 3) Jacobian at the optimum; ``sigma`` is a given pixel noise, or the pooled estimate
-   ``sum r^2 / (2 n_obs - 3 n_points)`` over all points. The reported 1-sigma in mm is
+   ``sum r^2 / (2 n_obs - 3 n_points)`` over all points not marked inconsistent. The reported 1-sigma in mm is
    ``sqrt(trace Sigma)``: the expected RMS of the 3D (Euclidean) error, directly comparable to
    an RMSE against ground truth.
 5. **Triangulation angle**: the largest angle, over pairs of used views, between the rays from
@@ -242,9 +242,11 @@ def triangulate(
     for v, cam in enumerate(cameras):
         uv, _ = cam.project(Xr)
         res[v] = np.where(observed[v, :, None], uv - obs[v], np.nan)
-    if pixel_sigma is None:
-        dof = 2 * used.sum() - 3 * valid.sum()
-        r2 = np.nansum(np.where(used[:, :, None], res, 0.0) ** 2)
+    inconsistent = valid & (_max_residual(cameras, obs, used, np.nan_to_num(Xr)) > (outlier_px or np.inf))
+    if pixel_sigma is None:  # pooled over the consistent points
+        pool = used & ~inconsistent[None, :]
+        dof = 2 * pool.sum() - 3 * (valid & ~inconsistent).sum()
+        r2 = np.nansum(np.where(pool[:, :, None], res, 0.0) ** 2)
         pixel_sigma = float(np.sqrt(r2 / dof)) if dof > 0 else float("nan")
     cov = np.full((N, 3, 3), np.nan)
     ok = valid & (np.linalg.cond(H) < 1e15)
@@ -260,7 +262,7 @@ def triangulate(
         sigma_mm=np.sqrt(np.trace(cov, axis1=1, axis2=2)),
         angle_deg=triangulation_angles(cameras, Xr, used),
         sigma_px=pixel_sigma,
-        inconsistent=valid & (_max_residual(cameras, obs, used, np.nan_to_num(Xr)) > (outlier_px or np.inf)),
+        inconsistent=inconsistent,
         dropped=dropped,
     )
 
