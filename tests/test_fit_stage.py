@@ -67,7 +67,7 @@ def test_stage_fits_and_measures(context, generic):
     rbf, sim = figs["surface_err_mm"], figs["similarity_surface_err_mm"]
     assert rbf["median"] < 0.5 * sim["median"] and rbf["median"] < 1.0
     assert figs["surface_err_mm_head"]["median"] < figs["similarity_surface_err_mm_head"]["median"]
-    assert (ctx.out / stage.HEATMAP_PLY).is_file()
+    assert (ctx.out / stage.HEATMAP_PLY).is_file() and (ctx.out / stage.HEATMAP_PNG).is_file()
     rec = stage.load_fit(ctx.out)
     assert set(rec["landmarks"]) == set(generic.landmarks) and rec["rbf"]["solver"] == "cholesky"
     json.dumps(figs, allow_nan=False)
@@ -78,14 +78,14 @@ def test_stage_is_deterministic_and_takes_a_subset(context):
     cfg = stage.Config(landmarks="sparse20", kernel="thin_plate")
     fa, fb = stage.run(a, cfg), stage.run(b, cfg)
     assert fa == fb and fa["n_landmarks"] == 20
-    full = stage.run(context("c"), stage.Config())
+    full = stage.run(context("c"), stage.Config(heatmap_png=False))
     assert full["inner_face_vertices"] == fa["inner_face_vertices"]  # same evaluation set whatever the fit
-    for name in (stage.FIT_JSON, stage.HEATMAP_PLY):
+    for name in (stage.FIT_JSON, stage.HEATMAP_PLY, stage.HEATMAP_PNG, stage.MODEL_CARD):
         assert (a.out / name).read_bytes() == (b.out / name).read_bytes()
 
 
 def test_stage_rejects_unknown_landmarks(context):
-    cfg = stage.Config(landmarks=["no_such_landmark", "0", "1", "2"])
+    cfg = stage.Config(landmarks=["no_such_landmark", "0", "1", "2"], heatmap_png=False)
     with pytest.raises(InputError) as err:
         stage.check(context(), cfg)
     assert err.value.field == "fit.landmarks"
@@ -96,5 +96,5 @@ def test_stage_rejects_unknown_landmarks(context):
 
 
 def test_stage_auto_smoothing_with_weights(context):
-    figs = stage.run(context(), stage.Config(smoothing="auto", use_weights=True))
+    figs = stage.run(context(), stage.Config(smoothing="auto", use_weights=True, heatmap_png=False))
     assert figs["smoothing"] >= 0 and figs["surface_err_mm"]["median"] < 1.0

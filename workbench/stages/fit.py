@@ -10,7 +10,16 @@ metrics.json keys (``fit.``): ``n_landmarks``, ``kernel``, ``epsilon``, ``cond``
 ``ill_conditioned``, ``solver``, ``landmark_residual_mm.{rbf,similarity}.{median,p95,max}``,
 ``similarity_scale``; with ground truth: ``surface_err_mm.{median,p95,max}`` (inner face, RBF),
 ``surface_err_mm_head`` (whole head, RBF), ``similarity_surface_err_mm`` and
-``similarity_surface_err_mm_head`` (similarity alone), ``inner_face_vertices``.
+``similarity_surface_err_mm_head`` (similarity alone), ``inner_face_vertices``; with
+``silhouette_rounds > 0`` ``silhouette_targets`` (targets per round).
+
+Choices: the similarity (Umeyama) is fitted first and reported as the baseline; the RBF kernel
+defaults to ``phi(r) = -r``; ``smoothing: auto`` picks lambda by leave-one-out; ``use_weights``
+turns the triangulation sigmas into weights ``(median sigma / sigma_i)^2``; the inner face is
+the skin vertices of the generic model within ``inner_radius_mm`` of an iBUG-68 landmark;
+interior card regions (:data:`INTERIOR_REGIONS`) are never measured.  ``silhouette_rounds``
+(off by default: the paper fits landmarks only) adds targets from the head masks
+(:mod:`workbench.fit.silhouette_fit`).
 """
 
 from __future__ import annotations
@@ -64,6 +73,7 @@ class Config(StageConfig):
         None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
     inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm")
     heatmap_vmax_mm: float = Field(5.0, gt=0, description="error mapped to the top of the heat-map colour scale, mm")
+    heatmap_png: bool = Field(True, description="also render the heat map (front and both sides) as error_heatmap.png")
     silhouette_rounds: int = Field(0, ge=0, le=10, description="rounds of silhouette targets from the head masks added to the landmarks (0 = landmarks only, the paper's fit)")
     silhouette_smoothing: float = Field(10.0, gt=0, description="smoothing lambda of the silhouette targets (landmarks stay interpolated)")
     silhouette_max_px: float = Field(40.0, gt=0, description="largest distance from a rim vertex's projection to the mask outline that is used, px")
@@ -264,7 +274,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     figures.update(err)
     colors = error_colors(d, cfg.heatmap_vmax_mm)
     write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)
-    if not render_heatmap(fitted.V, fitted.F, colors, ctx.out / HEATMAP_PNG, cfg.heatmap_vmax_mm):
+    if cfg.heatmap_png and not render_heatmap(fitted.V, fitted.F, colors, ctx.out / HEATMAP_PNG, cfg.heatmap_vmax_mm):
         ctx.log.info("fit: no renderer available; wrote only %s", HEATMAP_PLY)
     return figures
 
