@@ -139,6 +139,28 @@ def _ground_truth_mesh(ctx: StageContext) -> Path | None:
     return path if path.is_file() else None
 
 
+SIGNIFICANT = 9
+"""Significant digits of the numbers the stage writes: last-bit BLAS differences (thread count)
+do not reach the files, so outputs stay byte-identical across machines of the same build."""
+
+
+def _rounded(x):
+    """Nested figures with every float rounded to :data:`SIGNIFICANT` digits (NaN/inf -> None)."""
+    if isinstance(x, dict):
+        return {k: _rounded(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_rounded(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _rounded(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (float, np.floating)):
+        return float(f"{float(x):.{SIGNIFICANT}g}") if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
 def _finite(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
@@ -255,7 +277,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         ctx.log.warning("fit: ill-conditioned RBF system (cond %.3g, saddle %.3g); consider smoothing > 0",
                         fit.rbf.cond, fit.rbf.cond_saddle)
     save_model(fitted, ctx.out / MODEL_CARD)
-    write_json(ctx.out / FIT_JSON, _fit_json(fit, lm_fit, cfg.use_weights, silhouette))
+    write_json(ctx.out / FIT_JSON, _rounded(_fit_json(fit, lm_fit, cfg.use_weights, silhouette)))
     figures = {
         "n_landmarks": len(fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
         "smoothing": fit.rbf.smoothing, "solver": fit.rbf.solver, "cond": fit.rbf.cond,
@@ -269,14 +291,14 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     true_mesh = _ground_truth_mesh(ctx)
     if true_mesh is None:
         ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
-        return figures
+        return _rounded(figures)
     d, err = evaluate(generic, fitted, fit, true_mesh, cfg.inner_radius_mm)
     figures.update(err)
     colors = error_colors(d, cfg.heatmap_vmax_mm)
     write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)
     if cfg.heatmap_png and not render_heatmap(fitted.V, fitted.F, colors, ctx.out / HEATMAP_PNG, cfg.heatmap_vmax_mm):
         ctx.log.info("fit: no renderer available; wrote only %s", HEATMAP_PLY)
-    return figures
+    return _rounded(figures)
 
 
 def load(stage_dir: Path):
