@@ -44,7 +44,6 @@ MODEL_CARD = "model.yaml"
 FIT_JSON = "fit.json"
 HEATMAP_PLY = "error_heatmap.ply"
 HEATMAP_PNG = "error_heatmap.png"
-POINTS_FILE = "points3d.json"
 
 INTERIOR_REGIONS = ("eyeballs", "mouth_cavity", "teeth", "eye_sockets")
 """Card regions without a counterpart on a true skin surface: excluded from the error sets."""
@@ -79,42 +78,10 @@ class Config(StageConfig):
     silhouette_max_px: float = Field(40.0, gt=0, description="largest distance from a rim vertex's projection to the mask outline that is used, px")
 
 
-def read_points(path: Path) -> tuple[dict[str, np.ndarray], dict[str, float]]:
-    """Read ``points3d.json``: ``{name: {"xyz": [x, y, z], "sigma_mm": s, ...}}`` (mm).
-
-    Returns
-    -------
-    points : name -> (3,) float64, sigma : name -> float (names without a sigma are left out).
-    """
-    try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
-        raise InputError(path, "", f"cannot read the triangulated landmarks: {e}") from None
-    if isinstance(doc, dict) and isinstance(doc.get("points"), dict):
-        doc = doc["points"]
-    if not isinstance(doc, dict):
-        raise InputError(path, "", "expected a JSON object {name: {xyz, sigma_mm}}")
-    points, sigma = {}, {}
-    for name, rec in doc.items():
-        xyz = rec.get("xyz") if isinstance(rec, dict) else rec
-        try:
-            p = np.asarray(xyz, dtype=np.float64).reshape(3)
-        except (TypeError, ValueError):
-            raise InputError(path, name, "expected xyz as three numbers") from None
-        if not np.all(np.isfinite(p)):
-            continue  # an untriangulated point is absent
-        points[name] = p
-        if isinstance(rec, dict) and rec.get("sigma_mm") is not None:
-            sigma[name] = float(rec["sigma_mm"])
-    return points, sigma
-
-
 def _load_points(stage_dir: Path) -> tuple[dict[str, np.ndarray], dict[str, float]]:
-    """The triangulate stage's landmarks through its own reader (``triangulate.load``)."""
-    try:
-        from workbench.stages import triangulate
-    except ImportError:  # until the triangulate stage is merged: read its documented file format
-        return read_points(Path(stage_dir) / POINTS_FILE)
+    """The triangulate stage's landmarks (through its reader): name -> (3,) mm, name -> sigma mm."""
+    from workbench.stages import triangulate
+
     pts = triangulate.load(stage_dir)
     ok = np.all(np.isfinite(pts.X), axis=1)
     points = {n: x for n, x, k in zip(pts.names, pts.X, ok) if k}
@@ -183,10 +150,9 @@ def _masks(ctx: StageContext):
 
 
 def _fit_json(fit: LandmarkFit, lm_fit: LandmarkFit, weights_used: bool, silhouette: dict | None) -> dict:
-    n = len(lm_fit.names)
-    r, rs = _landmark_residuals(fit, lm_fit), fit.similarity_residuals()[:n]
+    r, rs = _landmark_residuals(fit, lm_fit), lm_fit.similarity_residuals()
     return {
-        "similarity": {"scale": fit.similarity.scale, "R": fit.similarity.R, "t": fit.similarity.t},
+        "similarity": {"scale": lm_fit.similarity.scale, "R": lm_fit.similarity.R, "t": lm_fit.similarity.t},
         "rbf": {"kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon, "smoothing": fit.rbf.smoothing,
                 "weights": weights_used, "solver": fit.rbf.solver, "cond": _finite(fit.rbf.cond),
                 "cond_saddle": _finite(fit.rbf.cond_saddle)},
@@ -263,7 +229,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         names = subset or [k for k in generic.landmarks if k in points]
         missing = [k for k in names if k in points and k not in sigma]
         if missing:
-            raise InputError(ctx.inputs["triangulate"] / POINTS_FILE, missing[0], "use_weights needs sigma_mm for every landmark")
+            raise InputError(ctx.inputs["triangulate"] / "points3d.json", missing[0], "use_weights needs sigma_mm for every landmark")
     fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
                             cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit")
     lm_fit, silhouette = fit, None
@@ -279,12 +245,12 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     save_model(fitted, ctx.out / MODEL_CARD)
     write_json(ctx.out / FIT_JSON, _rounded(_fit_json(fit, lm_fit, cfg.use_weights, silhouette)))
     figures = {
-        "n_landmarks": len(fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
+        "n_landmarks": len(lm_fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
         "smoothing": fit.rbf.smoothing, "solver": fit.rbf.solver, "cond": fit.rbf.cond,
         "cond_saddle": fit.rbf.cond_saddle, "ill_conditioned": fit.rbf.ill_conditioned,
-        "similarity_scale": fit.similarity.scale,
+        "similarity_scale": lm_fit.similarity.scale,
         "landmark_residual_mm": {"rbf": summarize(_landmark_residuals(fit, lm_fit)),
-                                 "similarity": summarize(fit.similarity_residuals()[: len(lm_fit.names)])},
+                                 "similarity": summarize(lm_fit.similarity_residuals())},
     }
     if silhouette is not None:
         figures["silhouette_targets"] = [r["targets"] for r in silhouette["rounds"]]
@@ -292,7 +258,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if true_mesh is None:
         ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
         return _rounded(figures)
-    d, err = evaluate(generic, fitted, fit, true_mesh, cfg.inner_radius_mm)
+    d, err = evaluate(generic, fitted, lm_fit, true_mesh, cfg.inner_radius_mm)
     figures.update(err)
     colors = error_colors(d, cfg.heatmap_vmax_mm)
     write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)
