@@ -246,7 +246,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     write_json(ctx.out / FIT_JSON, _rounded(_fit_json(fit, lm_fit, cfg.use_weights, silhouette)))
     figures = {
         "n_landmarks": len(lm_fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
-        "smoothing": fit.rbf.smoothing, "solver": fit.rbf.solver, "cond": fit.rbf.cond,
+        "smoothing": lm_fit.rbf.smoothing, "solver": fit.rbf.solver, "cond": fit.rbf.cond,
         "cond_saddle": fit.rbf.cond_saddle, "ill_conditioned": fit.rbf.ill_conditioned,
         "similarity_scale": lm_fit.similarity.scale,
         "landmark_residual_mm": {"rbf": summarize(_landmark_residuals(fit, lm_fit)),
