@@ -2,10 +2,10 @@
 
 Each stage module defines ``NAME``, ``NEEDS`` (upstream stages it reads), ``Config`` (its
 YAML section, a :class:`workbench.config.StageConfig`), ``run(ctx, cfg) -> figures`` and
-optionally ``check(ctx, cfg)`` (up-front validation before any stage runs) and ``load(dir)``
-(the one reader of its output files).
+optionally ``check(ctx, cfg)`` (up-front validation before any stage runs), ``load(dir)``
+(the one reader of its output files) and ``PUBLISH`` (files also copied to the run root).
 """
 
-from workbench.stages import report
+from workbench.stages import calibrate, fit, landmarks, report, triangulate
 
-STAGES: tuple = (report,)
+STAGES: tuple = (calibrate, landmarks, triangulate, fit, report)
