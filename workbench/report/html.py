@@ -106,8 +106,9 @@ _STYLE = """
 body{font:14px/1.45 system-ui,sans-serif;margin:0;color:#222;background:#f6f6f4}
 header{background:#26323d;color:#fff;padding:14px 24px}header h1{margin:0;font-size:20px}
 main{padding:8px 24px 40px}section{background:#fff;border-radius:6px;margin:16px 0;padding:12px 18px;box-shadow:0 1px 2px #0002}
-h2{font-size:17px;margin:4px 0 10px}table{border-collapse:collapse;font-size:13px}
-td{padding:2px 10px;border-bottom:1px solid #eee;vertical-align:top}td:first-child{color:#555;font-family:monospace}
+h2{font-size:17px;margin:4px 0 10px}.figures{column-width:300px;column-gap:28px;font-size:13px;margin-top:10px}
+.kv{display:flex;justify-content:space-between;gap:12px;break-inside:avoid;border-bottom:1px solid #eee;padding:1px 2px}
+.kv span:first-child{color:#555;font-family:monospace;overflow-wrap:anywhere}.kv span:last-child{text-align:right}
 .gallery{display:flex;flex-wrap:wrap;gap:12px;margin-top:10px}figure{margin:0;max-width:520px}
 figure img{max-width:100%;border:1px solid #ddd;background:#000}figcaption{font-size:12px;color:#666}
 #imgcheck{font-size:12px;color:#666}
@@ -131,14 +132,14 @@ def render_html(title: str, sections: list[Section], max_px: int = 1024) -> str:
     for s in sections:
         parts.append(f"<section id='{html.escape(s.title)}'><h2>{html.escape(s.title)}</h2>")
         rows = flatten(s.figures)
-        if rows:
-            parts.append("<table>" + "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(_fmt(v))}</td></tr>" for k, v in rows) + "</table>")
         gallery = [(cap, png_data_uri(read_image(p), max_px)) for cap, p in s.images]
         gallery += [(f"histogram: {k}", png_data_uri(histogram_png(v, k), max_px)) for k, v in s.histograms]
         if gallery:
             parts.append("<div class='gallery'>")
             parts += [f"<figure><img alt='{html.escape(c)}' src='{uri}'><figcaption>{html.escape(c)}</figcaption></figure>" for c, uri in gallery]
             parts.append("</div>")
+        if rows:
+            parts.append("<div class='figures'>" + "".join(f"<div class='kv'><span>{html.escape(k)}</span><span>{html.escape(_fmt(v))}</span></div>" for k, v in rows) + "</div>")
         parts.append("</section>")
     parts.append(f"</main><script>{_SCRIPT}</script></body></html>\n")
     return "".join(parts)
