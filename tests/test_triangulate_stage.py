@@ -46,6 +46,7 @@ def test_noisy_rig_with_a_misplaced_view(tmp_path):
     assert m["colmap_max_diff_mm"] < 1e-4
     assert m["colmap_tri_max_diff_mm"] > m["colmap_max_diff_mm"]  # pycolmap's angular start differs
     assert 0.75 < m["sigma_pred_mm"] / m["rmse_mm"] < 1.33
+    assert 2.0 < m["nees_mean"] < 4.0  # chi-square with 3 dof: mean 3
     assert 0.3 < m["sigma_px"] < 0.7 and m["reproj_rms_px"] < 1.0
     # overlays: one per view, marks drawn where the landmarks are
     for cam in ("right", "front", "left"):

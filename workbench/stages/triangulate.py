@@ -19,6 +19,7 @@ Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``n_inconsistent``, `
 predicted 1-sigma ``sqrt(trace cov)``), ``per_view_rms_px`` {camera: px}, ``sigma_mm`` (per
 point, list); with ground truth ``rmse_mm``, ``max_err_mm``, ``sigma_pred_over_rmse`` (predicted
 1-sigma of the same points over the measured RMSE: ~1 when the pixel noise is the only error),
+``nees_mean`` (mean of ``e^T cov^-1 e``: 3 when the covariance is right, +-sqrt(6/N)),
 ``err_mm`` (list); with the check ``colmap_max_diff_mm`` and ``colmap_tri_max_diff_mm``
 (pycolmap's own triangulation before BA, which minimises an angular error: differs with noise).
 """
@@ -182,11 +183,15 @@ def _truth_metrics(names: list[str], tri: Triangulation, gt: dict[str, np.ndarra
     idx = [n for n, name in enumerate(names) if tri.valid[n] and name in gt]
     if not idx:
         return {}
-    err = np.linalg.norm(tri.X[idx] - np.array([gt[names[n]] for n in idx]), axis=1)
+    E = tri.X[idx] - np.array([gt[names[n]] for n in idx])
+    err = np.linalg.norm(E, axis=1)
+    ok = np.all(np.isfinite(tri.cov[idx]), axis=(1, 2))
+    nees = np.einsum("ni,ni->n", E[ok], np.linalg.solve(tri.cov[idx][ok], E[ok][:, :, None])[:, :, 0])
     rmse = float(np.sqrt(np.mean(err**2)))
     pred = float(np.sqrt(np.mean(tri.sigma_mm[idx] ** 2)))
     return {"n_truth": len(idx), "rmse_mm": rmse, "max_err_mm": float(err.max()),
-            "sigma_pred_over_rmse": pred / rmse if rmse > 0 else None, "err_mm": [float(e) for e in err]}
+            "sigma_pred_over_rmse": pred / rmse if rmse > 0 else None,
+            "nees_mean": float(nees.mean()) if nees.size else None, "err_mm": [float(e) for e in err]}
 
 
 def _colmap_metrics(lv, tri: Triangulation) -> dict:
