@@ -53,10 +53,11 @@ def test_layout_and_rig_files(rig_dir):
     yaws = [np.degrees(np.arctan2(cams[n].center[0], cams[n].center[2])) for n in ("right", "center", "left")]
     assert yaws[0] < -25 and abs(yaws[1]) < 5 and yaws[2] > 25
     gt = rig_dir / "ground_truth"
-    for f in ("subject.ply", "subject.obj", "landmarks.json", "board_poses.yaml"):
+    for f in ("subject.ply", "landmarks.json", "board_poses.yaml", "synth.yaml"):
         assert (gt / f).is_file()
     V, F = read_mesh(gt / "subject.ply")
     assert np.allclose(V, toy_subject(0).V, atol=1e-4)
+    assert not (gt / "subject.obj").exists()  # the toy head has no UVs: vertex colours in the PLY
     assert len(rig.doc.calibration.board.images["center"]) == 2
     assert set(rig.doc.calibration.object.images) == {"right", "center", "left"}
     assert not list(rig_dir.parent.glob(".rig.tmp-*"))

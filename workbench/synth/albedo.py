@@ -106,7 +106,8 @@ def skin_albedo(landmarks: dict[str, np.ndarray], params: SkinParams = SkinParam
             col = _mix(col, _hair(P, np.asarray(params.hair), seed), _hair_weight(P, features["hairline"], seed))
         for poly, zmin in features["brows"]:
             w = _band(P, poly, zmin) * (0.55 + 0.45 * _streaks(P, seed + 3))
-            col = _mix(col, np.asarray(params.hair if params.hair is not None else HAIR[1]) * 0.9, w)
+            hair = np.asarray(params.hair if params.hair is not None else HAIR[1])
+            col = _mix(col, 0.55 * hair + 0.45 * HAIR[1], w)  # brows a little darker than the hair
         if "lips" in features:
             outer, inner, zmin = features["lips"]
             col = _mix(col, skin * np.array([0.88, 0.60, 0.60]), 0.85 * _inside(P, outer, zmin, 0.8))

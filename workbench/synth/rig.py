@@ -10,7 +10,7 @@ Layout (paths relative to the rig folder)::
     calib/board_<cam>_<k>.png     planar ChArUco board, pose k simultaneous in every capture camera (grey)
     ground_truth/rig.yaml         every camera with its TRUE K, dist, R, t (held-out included)
     ground_truth/subject.ply      true surface (mm, world) with albedo vertex colours
-    ground_truth/subject.obj      the same mesh (with UVs, subject.mtl and subject_albedo.png when it has UVs)
+    ground_truth/subject.obj      with subject.mtl and subject_albedo.png: only when the subject has UVs
     ground_truth/landmarks.json   {name: [x, y, z]} mm
     ground_truth/board_poses.yaml world_from_board (R, t) of every board pose
     ground_truth/synth.yaml       the options the rig was made with
@@ -233,8 +233,6 @@ def _write_subject(gt: Path, subject: Subject, texture_size: int) -> None:
         write_png(gt / "subject_albedo.png", tex)
         write_mtl(gt / "subject.mtl", "subject", "subject_albedo.png")
         write_obj(gt / "subject.obj", V, F, subject.UV, subject.FUV, material="subject", mtllib="subject.mtl")
-    else:
-        write_obj(gt / "subject.obj", V, F)
 
 
 def _vertex_albedo_from_texture(subject: Subject, sample) -> np.ndarray:

@@ -172,9 +172,19 @@ def _unit_uv(UV: np.ndarray, FUV: np.ndarray, rescale: bool = True) -> tuple[np.
 
 
 def built_subject(seed: int) -> Subject:
-    """A subject from the generic-head builder (identity ``seed``); the toy head until it exists."""
-    try:
-        from workbench.generic import builder  # noqa: F401  (owned by the head engineer)
-    except ImportError:
-        return toy_subject(seed)
-    raise NotImplementedError
+    """Identity ``seed`` of the generic-head builder, at the subject tessellation (its topology
+    differs from the generic model's), with a skin drawn from the same seed."""
+    from workbench.generic.builder import SUBJECT_TESSELLATION, build_head, random_subject
+
+    h = build_head(random_subject(seed), **SUBJECT_TESSELLATION)
+    return Subject(f"subject_{seed}", h.V, h.F, {k: np.asarray(v, dtype=np.float64) for k, v in h.landmark_points.items()},
+                   skin=random_skin(seed))
+
+
+def generic_subject(seed: int = 0) -> Subject:
+    """The shipped generic head (its card's mesh, UVs and landmark vertices) with a seeded skin."""
+    from workbench.generic.model import default_card_path, load_model
+
+    m = load_model(default_card_path())
+    names, X = m.landmark_positions()
+    return Subject("generic", m.V, m.F, dict(zip(names, X)), UV=m.UV, FUV=m.FUV, skin=random_skin(seed))
