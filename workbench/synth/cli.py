@@ -10,6 +10,11 @@ from workbench.errors import InputError
 HELP = "render a synthetic rig (captures, calibration captures, ground truth) into RIG_DIR"
 
 
+REPRODUCIBLE = ("subject_seed", "subject_mesh", "subject_landmarks", "subject_texture", "subject_scale", "subject_keep_vertices",
+                "toy", "seed", "cameras", "noise_px", "image_size", "board_poses", "supersample")
+"""The flags that determine a rig's content (recorded in ground_truth/synth.yaml)."""
+
+
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``synth`` on an ``argparse`` subparsers object; returns its parser."""
     p = subparsers.add_parser("synth", help=HELP, description=HELP)
@@ -54,7 +59,8 @@ def main(args: argparse.Namespace) -> int:
     subject = build_subject(args)
     opts = SynthOptions(cameras=args.cameras, noise_px=args.noise_px, image_size=args.image_size,
                         board_poses=args.board_poses, seed=args.seed, supersample=args.supersample)
-    summary = synthesize_rig(args.rig_dir, subject, opts, force=args.force, log=lambda m: print(f"synth: {m}", flush=True))
+    summary = synthesize_rig(args.rig_dir, subject, opts, force=args.force, log=lambda m: print(f"synth: {m}", flush=True),
+                             command=command_line(args))
     print(f"synth: wrote {args.rig_dir} ({len(summary['cameras'])} cameras, visible landmarks {summary['visible_landmarks']}, "
           f"{summary['board_poses']} board poses)")
     if args.preview:
@@ -63,6 +69,18 @@ def main(args: argparse.Namespace) -> int:
         path = write_preview(args.rig_dir, subject)
         print(f"synth: preview {path}")
     return 0
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The ``workbench synth`` line that reproduces ``args`` (RIG_DIR left symbolic; no --preview/--force)."""
+    parts = ["workbench synth RIG_DIR"]
+    for key in REPRODUCIBLE:
+        value = getattr(args, key, None)
+        if value is None or value is False:
+            continue
+        flag = "--" + key.replace("_", "-")
+        parts.append(flag if value is True else f"{flag} {value}")
+    return " ".join(parts)
 
 
 def build_subject(args: argparse.Namespace):

@@ -84,8 +84,11 @@ def neck_cut(subject: Subject) -> float:
 
 
 def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = SynthOptions(), *,
-                   force: bool = False, log=None) -> dict:
+                   force: bool = False, log=None, command: str | None = None) -> dict:
     """Render and write a synthetic rig folder (see the module docstring).
+
+    ``command`` (the CLI line that made it, without machine-specific paths) goes into
+    ``ground_truth/synth.yaml`` so the rig can be regenerated.
 
     Returns
     -------
@@ -101,7 +104,7 @@ def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = S
         (tmp / sub).mkdir(parents=True)
     say = log or (lambda msg: None)
     try:
-        summary = _write(tmp, subject, opts, say)
+        summary = _write(tmp, subject, opts, say, command)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -115,7 +118,7 @@ def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = S
     return summary
 
 
-def _write(root: Path, subject: Subject, o: SynthOptions, say) -> dict:
+def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | None = None) -> dict:
     target = head_target(subject)
     cams, held = rig_cameras(o.cameras, target, np.random.default_rng([o.seed, 1]), image_size=o.image_size)
     allcams = cams + [held]
@@ -204,6 +207,7 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say) -> dict:
         "poses": [{"R": [[float(x) for x in row] for row in R], "t": [float(x) for x in t]} for R, t in poses],
     })
     write_yaml(gt / "synth.yaml", {
+        "command": command,
         "subject": subject.name,
         "seed": o.seed,
         "cameras": o.cameras,
