@@ -32,7 +32,8 @@ def sample(tmp_path_factory):
 
 def test_sample_rig_triangulates_to_the_truth(sample):
     m, noise = sample
-    assert m["n_skipped"] == 0 and m["n_truth"] == m["n_points"] >= 60
+    assert m["n_truth"] == m["n_points"] >= 60  # landmarks seen in one view only are skipped
+    assert 2.0 < m["nees_mean"] < 4.0
     assert m["colmap_max_diff_mm"] < 1e-4
     if noise == 0:
         assert m["rmse_mm"] < 1e-3  # landmark files carry 0.001 px rounding
