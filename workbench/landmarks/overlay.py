@@ -2,7 +2,8 @@
 
 Colours (RGB): marked landmark = green ring, reprojection of the triangulated point = red
 cross, residual ``reprojection - marked`` magnified ``magnify`` times = yellow line from the
-marked point, an observation dropped as an outlier = magenta ring with its (unmagnified) residual in magenta. A legend in the top-left
+marked point, an observation not used (dropped as an outlier, or the point is seen in one view only) =
+magenta ring, with its (unmagnified) residual in magenta when the point has a 3D position. A legend in the top-left
 corner states the magnification.
 """
 
@@ -59,6 +60,6 @@ def draw_residuals(
         if labels is not None:
             at = (int(o[0]) + 5 * s, int(o[1]) - 5 * s)
             cv2.putText(out, labels[n], at, cv2.FONT_HERSHEY_SIMPLEX, 0.3 * s, WHITE, 1, cv2.LINE_AA)
-    legend = f"marked (green), reprojected (red), residual x{magnify:g} (yellow), dropped (magenta)"
+    legend = f"marked (green), reprojected (red), residual x{magnify:g} (yellow), dropped or single-view (magenta)"
     cv2.putText(out, legend, (8 * s, 20 * s), cv2.FONT_HERSHEY_SIMPLEX, 0.45 * s, WHITE, s, cv2.LINE_AA)
     return out
