@@ -2,9 +2,9 @@
 
 Colours (RGB): marked landmark = green ring, reprojection of the triangulated point = red
 cross, residual ``reprojection - marked`` magnified ``magnify`` times = yellow line from the
-marked point, an observation not used (dropped as an outlier, or the point is seen in one view only) =
-magenta ring, with its (unmagnified) residual in magenta when the point has a 3D position. A legend in the top-left
-corner states the magnification.
+marked point. An observation not used (dropped as an outlier, or the point is seen in one view
+only) = magenta ring, with its unmagnified residual in magenta when the point has a 3D
+position. A legend in the top-left corner states the magnification.
 """
 
 from __future__ import annotations
