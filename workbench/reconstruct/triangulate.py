@@ -116,7 +116,7 @@ def triangulate_linear(cameras: list[Camera], xu: np.ndarray, mask: np.ndarray) 
 
 
 def refine_points(
-    cameras: list[Camera], obs: np.ndarray, mask: np.ndarray, X0: np.ndarray, max_iter: int = 50, tol: float = 1e-13
+    cameras: list[Camera], obs: np.ndarray, mask: np.ndarray, X0: np.ndarray, max_iter: int = 50, tol: float = 1e-12
 ) -> tuple[np.ndarray, np.ndarray]:
     """Minimise each point's reprojection error in distorted pixels (Levenberg-Marquardt, batched).
 
@@ -146,7 +146,9 @@ def refine_points(
         step = -np.linalg.solve(Hd, g[idx][:, :, None])[:, :, 0]
         Xt = X[idx] + step
         ct, Ht, gt = _normal_equations(cameras, obs[:, idx], mask[:, idx], Xt)
-        better = ct <= cost[idx]
+        # accept when not worse up to rounding: near the optimum the cost change of a step is
+        # below float resolution and a strict test would reject good Gauss-Newton steps
+        better = ct <= cost[idx] * (1 + 1e-12) + 1e-300
         acc = idx[better]
         X[acc], cost[acc], H[acc], g[acc] = Xt[better], ct[better], Ht[better], gt[better]
         lam[acc] = np.maximum(lam[acc] / 10, 1e-12)
