@@ -139,3 +139,11 @@ def test_triangulation_angle():
     cams = [look_at("a", (-300, 0, 519.6152422706632)), look_at("b", (300, 0, 519.6152422706632))]
     tri = triangulate(cams, observe(cams, np.zeros((1, 3))))
     assert tri.angle_deg[0] == pytest.approx(60.0, abs=1e-9)
+
+
+def test_inv3_matches_lapack():
+    from workbench.reconstruct.triangulate import inv3
+
+    A = np.random.default_rng(0).normal(size=(50, 3, 3)) + 3 * np.eye(3)
+    np.testing.assert_allclose(inv3(A), np.linalg.inv(A), rtol=1e-10, atol=1e-12)
+    assert not np.isfinite(inv3(np.zeros((1, 3, 3)))).any()

@@ -143,7 +143,7 @@ def refine_points(
             break
         idx = np.flatnonzero(active)
         Hd = H[idx] + lam[idx, None, None] * np.einsum("nii->ni", H[idx])[:, :, None] * np.eye(3)
-        step = -np.linalg.solve(Hd, g[idx][:, :, None])[:, :, 0]
+        step = -np.einsum("nij,nj->ni", inv3(Hd), g[idx])
         Xt = X[idx] + step
         ct, Ht, gt = _normal_equations(cameras, obs[:, idx], mask[:, idx], Xt)
         # accept when not worse up to rounding: near the optimum the cost change of a step is
@@ -156,6 +156,28 @@ def refine_points(
         small = np.linalg.norm(step, axis=1) <= tol * (1 + np.linalg.norm(X[idx], axis=1))
         active[idx[small | (lam[idx] > 1e12)]] = False
     return X, H
+
+
+def inv3(A: np.ndarray) -> np.ndarray:
+    """Inverses of a stack of 3x3 matrices (N, 3, 3) by the adjugate (inf/NaN where singular).
+
+    Closed form: for thousands of tiny systems it is several times faster than a LAPACK call
+    per matrix, and exact enough for the well-conditioned normal equations of triangulation.
+    """
+    a, b, c = A[:, 0, 0], A[:, 0, 1], A[:, 0, 2]
+    d, e, f = A[:, 1, 0], A[:, 1, 1], A[:, 1, 2]
+    g, h, i = A[:, 2, 0], A[:, 2, 1], A[:, 2, 2]
+    adj = np.stack(
+        [
+            np.stack([e * i - f * h, c * h - b * i, b * f - c * e], axis=1),
+            np.stack([f * g - d * i, a * i - c * g, c * d - a * f], axis=1),
+            np.stack([d * h - e * g, b * g - a * h, a * e - b * d], axis=1),
+        ],
+        axis=1,
+    )
+    det = a * adj[:, 0, 0] + b * adj[:, 1, 0] + c * adj[:, 2, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return adj / det[:, None, None]
 
 
 def _normal_equations(cameras, obs, mask, X):
@@ -250,10 +272,11 @@ def triangulate(
         dof = 2 * pool.sum() - 3 * (valid & ~inconsistent).sum()
         r2 = np.nansum(np.where(pool[:, :, None], res, 0.0) ** 2)
         pixel_sigma = float(np.sqrt(r2 / dof)) if dof > 0 else float("nan")
+    Hinv = inv3(H)
+    cond = np.linalg.norm(H, axis=(1, 2)) * np.linalg.norm(Hinv, axis=(1, 2))  # Frobenius condition number
+    ok = valid & np.isfinite(cond) & (cond < 1e15)
     cov = np.full((N, 3, 3), np.nan)
-    ok = valid & (np.linalg.cond(H) < 1e15)
-    Hinv = np.linalg.inv(H[ok])
-    cov[ok] = pixel_sigma**2 * 0.5 * (Hinv + Hinv.transpose(0, 2, 1))
+    cov[ok] = pixel_sigma**2 * 0.5 * (Hinv[ok] + Hinv[ok].transpose(0, 2, 1))
     Xr[~valid] = np.nan
     return Triangulation(
         X=Xr,
