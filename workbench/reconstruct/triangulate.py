@@ -260,7 +260,8 @@ def triangulate(
     dropped: list[tuple[int, int, float]] = []
     if outlier_px is not None:
         X, used, dropped = _drop_outlier_views(cameras, obs, undistorted, used, X, outlier_px)
-    Xr, H = refine_points(cameras, obs, used, X)
+    Xr = X  # every point is at its optimum for its final views (outlier re-solves included)
+    H = _normal_equations(cameras, obs, used, Xr)[1]
     _check_cheirality(cameras, Xr, used, names, sources)
     res = np.full_like(obs, np.nan)
     for v, cam in enumerate(cameras):
