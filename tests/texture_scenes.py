@@ -1,0 +1,103 @@
+"""Small synthetic scenes for the texture tests: meshes with atlases, look-at cameras, and
+photographs of a procedural surface colour rendered by ray casting (RayScene)."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from workbench.render.scene import RayScene
+from workbench.rig.camera import Camera
+from workbench.texture.atlas import parametrize
+
+ICT_OBJ = Path("/work/shared/assets/ict_facekit/generic_neutral_mesh.obj")
+ICT_SHELL = 14062  # vertices 0..14061: face, scalp, ears, neck, sockets (one connected shell)
+
+
+def look_at(name: str, eye, target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), f: float = 800.0, size=(400, 400), dist=None) -> Camera:
+    """A pinhole (or OPENCV with ``dist``) camera at ``eye`` looking at ``target`` (+y up)."""
+    eye, target, up = (np.asarray(a, dtype=np.float64) for a in (eye, target, up))
+    z = target - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, up)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    R = np.vstack([x, y, z])
+    W, H = size
+    K = np.array([[f, 0, (W - 1) / 2], [0, f, (H - 1) / 2], [0, 0, 1]])
+    if dist is None:
+        return Camera(name, W, H, K, R, -R @ eye)
+    return Camera(name, W, H, K, R, -R @ eye, dist=np.asarray(dist, dtype=np.float64), model="OPENCV")
+
+
+def uv_sphere(radius: float = 100.0, n_lat: int = 32, n_lon: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """A closed, outward-wound UV sphere (V (#V, 3) mm, F (#F, 3))."""
+    th = np.linspace(0, np.pi, n_lat + 1)[1:-1]
+    ph = np.linspace(0, 2 * np.pi, n_lon, endpoint=False)
+    T, Pp = np.meshgrid(th, ph, indexing="ij")
+    ring = np.column_stack([np.sin(T).ravel() * np.cos(Pp).ravel(), np.cos(T).ravel(), np.sin(T).ravel() * np.sin(Pp).ravel()])
+    V = np.vstack([[0, 1, 0], ring, [0, -1, 0]]) * radius
+    F = []
+    idx = lambda i, j: 1 + i * n_lon + (j % n_lon)
+    for j in range(n_lon):
+        F.append([0, idx(0, j + 1), idx(0, j)])
+        F.append([len(V) - 1, idx(n_lat - 2, j), idx(n_lat - 2, j + 1)])
+    for i in range(n_lat - 2):
+        for j in range(n_lon):
+            a, b, c, d = idx(i, j), idx(i, j + 1), idx(i + 1, j), idx(i + 1, j + 1)
+            F += [[a, b, d], [a, d, c]]
+    F = np.array(F, dtype=np.int32)
+    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    if np.mean(np.einsum("fd,fd->f", n, V[F].mean(axis=1))) < 0:
+        F = F[:, ::-1].copy()
+    return V, F
+
+
+@lru_cache(maxsize=None)
+def sphere_with_atlas():
+    V, F = uv_sphere()
+    UV, FUV = parametrize(V, F, resolution=512, padding=4)
+    return V, F, UV, FUV
+
+
+def ict_with_atlas():
+    """The ICT-FaceKit head shell in mm with an xatlas atlas cached under /tmp (None if absent)."""
+    if not ICT_OBJ.is_file():
+        return None
+    cache = Path("/tmp/workbench_tex_ict_atlas_v1.npz")
+    if cache.is_file():
+        d = np.load(cache)
+        return d["V"], d["F"], d["UV"], d["FUV"]
+    from workbench.io.mesh import read_obj
+
+    V, F, _, _ = read_obj(ICT_OBJ)
+    F = F[np.all(F < ICT_SHELL, axis=1)]
+    V = V[:ICT_SHELL] * 10.0  # cm -> mm
+    UV, FUV = parametrize(V, F, resolution=1024, padding=4)
+    np.savez(cache, V=V, F=F, UV=UV, FUV=FUV)
+    return V, F, UV, FUV
+
+
+def albedo(P: np.ndarray, scale: float = 60.0) -> np.ndarray:
+    """A smooth procedural surface colour (N, 3) in [0, 255] of world points (N, 3) mm."""
+    p = np.asarray(P, dtype=np.float64) / scale
+    return 127.5 + 100.0 * np.column_stack([np.sin(p[:, 0] + 0.3 * p[:, 1]), np.cos(p[:, 1] - 0.5 * p[:, 2]), np.sin(p[:, 2] + p[:, 0] * 0.7)])
+
+
+def photograph(V, F, camera: Camera, background=(0, 255, 0)):
+    """Ray-cast image (H, W, 3) uint8 of the mesh coloured by :func:`albedo`, and its mask."""
+    scene = RayScene(V, F)
+    d = camera.rays(camera.pixel_grid())
+    hits = scene.cast(camera.center, d)
+    img = np.tile(np.asarray(background, dtype=np.float64), (len(d), 1))
+    h = hits.hit
+    img[h] = albedo(camera.center + hits.t[h, None] * d[h])
+    shape = (camera.height, camera.width)
+    return np.clip(np.rint(img), 0, 255).astype(np.uint8).reshape(*shape, 3), h.reshape(shape)
+
+
+def psnr(a: np.ndarray, b: np.ndarray) -> float:
+    mse = np.mean((np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)) ** 2)
+    return float(10 * np.log10(255.0**2 / mse))

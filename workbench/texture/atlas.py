@@ -1,0 +1,171 @@
+"""The UV atlas and its rasterisation: for every texel, the triangle that covers it and where.
+
+The atlas is the generic model's xatlas parametrisation (``GenericModel.UV``, ``.FUV``), computed
+once when the model card is built and reused for every individual, so textures of different
+people line up texel for texel (PAPER.md Sec. 3: "a predefined triangle layout").
+
+Conventions
+-----------
+- ``UV`` is in [0, 1]^2 with v up (OBJ's convention). Texel ``(row i, col j)`` of an ``R x R``
+  texture has its centre at ``u = (j + 0.5) / R``, ``v = 1 - (i + 0.5) / R``: row 0 is the top of
+  the PNG, as every OBJ viewer reads it.
+- A texel belongs to the triangle that contains its *centre*. The atlas is rasterised by casting
+  one ray per texel centre down onto the flattened mesh ``(u, v, 0)`` in :class:`RayScene`
+  (Embree), so every texel whose centre lies in a chart gets exactly one triangle (no loop over
+  texels or triangles, and the same ray caster as every other query). Texels whose centre lies
+  in no triangle are gutter texels; :func:`workbench.texture.bake.pad` fills them.
+
+See also: :mod:`workbench.texture.visibility`, :mod:`workbench.texture.bake`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.render.scene import RayScene
+
+
+@dataclass(frozen=True)
+class TexelCoverage:
+    """Which triangle covers each texel of an ``R x R`` texture, and where.
+
+    Attributes
+    ----------
+    resolution : int
+        R, texels per side.
+    tri : (R, R) int64
+        Triangle index per texel, -1 for a gutter texel.
+    bary : (R, R, 3) float64
+        Barycentric weights ``(w0, w1, w2)`` of the texel centre in its triangle (0 in gutters),
+        ``p = w0 V[F[t, 0]] + w1 V[F[t, 1]] + w2 V[F[t, 2]]``.
+    """
+
+    resolution: int
+    tri: np.ndarray
+    bary: np.ndarray
+
+    @property
+    def covered(self) -> np.ndarray:
+        """(R, R) bool: the texel centre lies in a chart."""
+        return self.tri >= 0
+
+    def flat(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Covered texels as flat arrays: ``index`` (M,) into ``R*R``, ``tri`` (M,), ``bary`` (M, 3)."""
+        idx = np.flatnonzero(self.tri.reshape(-1) >= 0)
+        return idx, self.tri.reshape(-1)[idx], self.bary.reshape(-1, 3)[idx]
+
+
+def parametrize(V: np.ndarray, F: np.ndarray, resolution: int = 2048, padding: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Compute an xatlas UV atlas of a mesh (slow: seconds; do it once per generic model).
+
+    Parameters
+    ----------
+    V : (#V, 3) float vertex positions, F : (#F, 3) int triangles.
+    resolution : texture size the charts are packed for, texels.
+    padding : gutter between charts, texels at ``resolution``.
+
+    Returns
+    -------
+    UV : (#T, 2) float64 texture coordinates in [0, 1], v up.
+    FUV : (#F, 3) int32 per-corner indices into ``UV``; row f belongs to triangle ``F[f]``.
+    """
+    import xatlas
+
+    atlas = xatlas.Atlas()
+    atlas.add_mesh(np.asarray(V, dtype=np.float32), np.asarray(F, dtype=np.uint32))
+    pack = xatlas.PackOptions()
+    pack.resolution = int(resolution)
+    pack.padding = int(padding)
+    atlas.generate(xatlas.ChartOptions(), pack)
+    vmap, FUV, UV = atlas[0]
+    if not np.array_equal(vmap[FUV], np.asarray(F)):
+        raise RuntimeError("xatlas reordered the triangles; FUV would not match F")
+    return np.asarray(UV, dtype=np.float64), np.asarray(FUV, dtype=np.int32)
+
+
+def texel_centers(resolution: int) -> np.ndarray:
+    """(R*R, 2) float64 ``(u, v)`` of every texel centre, row-major (row 0 = top, v near 1)."""
+    R = int(resolution)
+    c = (np.arange(R) + 0.5) / R
+    uu, vv = np.meshgrid(c, 1.0 - c)
+    return np.column_stack([uu.ravel(), vv.ravel()])
+
+
+def uv_to_texel(uv: np.ndarray, resolution: int) -> np.ndarray:
+    """(N, 2) texture coordinates -> (N, 2) continuous texel coordinates ``(col, row)``
+    (0, 0 = centre of the top-left texel), the pixel convention of the images."""
+    uv = np.asarray(uv, dtype=np.float64)
+    return np.column_stack([uv[:, 0] * resolution - 0.5, (1.0 - uv[:, 1]) * resolution - 0.5])
+
+
+def rasterize(UV: np.ndarray, FUV: np.ndarray, resolution: int) -> TexelCoverage:
+    """Rasterise the atlas: for every texel centre, the covering triangle and its barycentrics.
+
+    One ray per texel is cast straight down onto the flattened atlas mesh ``(u, v, 0)``.
+
+    Parameters
+    ----------
+    UV : (#T, 2) texture coordinates in [0, 1], FUV : (#F, 3) per-triangle indices into ``UV``.
+    resolution : R, texels per side.
+
+    Returns
+    -------
+    :class:`TexelCoverage` with ``tri`` (R, R) and ``bary`` (R, R, 3).
+    """
+    R = int(resolution)
+    UV = np.asarray(UV, dtype=np.float64)
+    scene = RayScene(np.column_stack([UV, np.zeros(len(UV))]), np.asarray(FUV))
+    uv = texel_centers(R)
+    origins = np.column_stack([uv, np.ones(len(uv))])
+    hits = scene.cast(origins, np.broadcast_to(np.array([0.0, 0.0, -1.0]), origins.shape))
+    tri = hits.prim.reshape(R, R)
+    bary = np.zeros((R * R, 3))
+    h = hits.hit
+    bary[h, 1:] = hits.bary[h]
+    bary[h, 0] = 1.0 - bary[h, 1] - bary[h, 2]
+    return TexelCoverage(R, tri, bary.reshape(R, R, 3))
+
+
+def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(#V, 3) unit area-weighted vertex normals (libigl)."""
+    import igl
+
+    N = igl.per_vertex_normals(np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64), igl.PerVertexNormalsWeightingType.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA)
+    return np.nan_to_num(np.asarray(N, dtype=np.float64))
+
+
+def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(#F, 3) unit geometric face normals from the winding (right-hand rule)."""
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F)
+    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+
+
+def surface_samples(V: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray, VN: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Surface points and normals of texels on the (fitted) mesh.
+
+    Parameters
+    ----------
+    V : (#V, 3) vertex positions, mm; F : (#F, 3) triangles (the atlas' triangle order).
+    tri : (M,) triangle per texel (all >= 0); bary : (M, 3) barycentric weights.
+    VN : optional (#V, 3) vertex normals (default :func:`vertex_normals`).
+
+    Returns
+    -------
+    P : (M, 3) surface points, mm.
+    N : (M, 3) unit interpolated (smooth) normals, for viewing-angle weights.
+    NF : (M, 3) unit face normals, for the back-face test of Eq. (6).
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    if VN is None:
+        VN = vertex_normals(V, F)
+    corners = F[tri]  # (M, 3)
+    P = np.einsum("mk,mkd->md", bary, V[corners])
+    N = np.einsum("mk,mkd->md", bary, VN[corners])
+    N /= np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+    NF = face_normals(V, F)[tri]
+    return P, N, NF

@@ -1,0 +1,303 @@
+"""Multi-view texture baking into the UV atlas: projection, sampling, blending, seam padding.
+
+For every texel of the atlas (:func:`workbench.texture.atlas.rasterize`) the surface point on
+the fitted mesh is projected into every view with the camera's distortion (``Camera.project``)
+and the image is sampled bilinearly where the point is visible (:mod:`.visibility`: Eq. (6)
+back faces, Embree occlusion rays, image bounds) and, optionally, inside the head mask. With the
+silhouette warp (:mod:`.silhouette`) the sample position is the warped projection.
+
+Choices the paper leaves open (how views are blended per texel)
+---------------------------------------------------------------
+* **Weight of a view** at a texel: ``w = cos(theta)^angle_power * max(f_mask * f_depth, w_min)``
+  where ``theta`` is the angle between the smooth surface normal and the direction to the camera
+  centre, ``f_mask = clip(d_mask / feather_px, 0, 1)`` with ``d_mask`` the distance of the
+  (warped) sample position to the head mask's outline (0 outside) and ``f_depth`` the same for
+  the distance of the (unwarped) projection to the nearest depth discontinuity of the fitted
+  mesh in that view (its silhouette, or a jump of more than ``depth_jump_mm`` between
+  neighbouring pixels of its depth map). Feathering hides the seams where one view takes over
+  from another and keeps the unreliable pixels at occlusion and mask edges out of the blend;
+  ``w_min`` keeps a texel that only one view sees near an edge.
+* **Modes**: ``weighted`` (normalised weighted mean of all valid views) and ``best_view`` (the
+  view of largest weight alone: sharper, visible seams between views).
+* **Holes** (chart texels no view sees) and **gutters** (texels outside every chart) are filled
+  by the colour of the nearest sampled texel (exact Euclidean distance transform,
+  :func:`pad`), so bilinear lookups and every mip level stay free of background seams.
+* **Confidence map**: per texel the largest view weight (0 = unseen), and the source view
+  (index of that view, -1 unseen).
+* **Background leakage** (the figure the silhouette warp reduces): over all (texel, view) pairs
+  whose unwarped projection lies within ``leak_band_px`` of the fitted mesh's silhouette in that
+  view and which pass the visibility tests, the fraction whose sample position falls outside the
+  head mask. It is measured *before* the mask test, which would otherwise hide leakage by
+  dropping those samples (and the texture they would have given).
+
+See also: :mod:`workbench.texture.atlas`, :mod:`workbench.texture.visibility`,
+:mod:`workbench.texture.silhouette`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import cv2
+import numpy as np
+from scipy import ndimage
+
+from workbench.render.scene import RayScene
+from workbench.rig.camera import Camera
+from workbench.texture.atlas import TexelCoverage, rasterize, surface_samples
+from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
+from workbench.texture.visibility import in_mask, visible
+
+
+@dataclass(frozen=True)
+class View:
+    """One calibrated photograph: camera, RGB image (H, W, 3) uint8, head mask (H, W) bool or None."""
+
+    camera: Camera
+    image: np.ndarray
+    mask: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class BakeOptions:
+    """Parameters of :func:`bake` (the texture stage's config maps onto these)."""
+
+    resolution: int = 2048
+    mode: Literal["weighted", "best_view"] = "weighted"
+    silhouette_warp: bool = True
+    mask_test: bool = True
+    angle_power: float = 2.0
+    feather_px: float = 6.0
+    depth_jump_mm: float = 10.0
+    w_min: float = 1e-3
+    leak_band_px: float = 6.0
+    occlusion_eps_mm: float = 0.05
+    warp_band_frac: float = 0.2
+    warp_kernel: str = "thin_plate"
+    pad: bool = True
+
+
+@dataclass
+class Bake:
+    """The result of :func:`bake`.
+
+    Attributes
+    ----------
+    texture : (R, R, 3) uint8 RGB, row 0 = top (v = 1); padded when ``BakeOptions.pad``.
+    sampled : (R, R) bool texels that received colour from at least one view.
+    covered : (R, R) bool texels whose centre lies in a chart.
+    source : (R, R) int16 index of the view of largest weight, -1 where unseen.
+    confidence : (R, R) float32 largest view weight in [0, 1], 0 where unseen.
+    stats : dict of JSON-able figures (per view and totals).
+    """
+
+    texture: np.ndarray
+    sampled: np.ndarray
+    covered: np.ndarray
+    source: np.ndarray
+    confidence: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+
+def depth_map(scene: RayScene, camera: Camera) -> np.ndarray:
+    """(H, W) float64 distance from the camera centre to the first hit through every pixel
+    centre (mm, ``inf`` where the ray misses), rays through ``Camera.rays`` (distortion undone)."""
+    hits = scene.cast(camera.center, camera.rays(camera.pixel_grid()))
+    return hits.t.reshape(camera.height, camera.width)
+
+
+def discontinuity_distance(depth: np.ndarray, jump_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """Distances (px) of every pixel to the silhouette and to the nearest depth discontinuity.
+
+    Parameters
+    ----------
+    depth : (H, W) depth map (``inf`` = background).
+    jump_mm : neighbouring depths differing by more than this are a discontinuity.
+
+    Returns
+    -------
+    silhouette : (H, W) float32 distance to the nearest hit/miss boundary pixel.
+    discontinuity : (H, W) float32 distance to the nearest silhouette or depth-jump pixel.
+    """
+    hit = np.isfinite(depth)
+    d = np.where(hit, depth, 0.0)
+    sil = np.zeros_like(hit)
+    jump = np.zeros_like(hit)
+    for axis in (0, 1):
+        a = [slice(None)] * 2
+        b = [slice(None)] * 2
+        a[axis], b[axis] = slice(1, None), slice(None, -1)
+        a, b = tuple(a), tuple(b)
+        s = hit[a] != hit[b]
+        j = hit[a] & hit[b] & (np.abs(d[a] - d[b]) > jump_mm)
+        sil[a] |= s
+        sil[b] |= s
+        jump[a] |= j
+        jump[b] |= j
+    dist_sil = cv2.distanceTransform((~sil).astype(np.uint8), cv2.DIST_L2, 5)
+    dist_all = cv2.distanceTransform((~(sil | jump)).astype(np.uint8), cv2.DIST_L2, 5)
+    return dist_sil, dist_all
+
+
+def sample_bilinear(img: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Bilinear samples of ``img`` (H, W, C) float32 at pixel positions ``uv`` (M, 2) -> (M, C)
+    float32 (pixel (0, 0) = centre of the top-left pixel; 0 outside the image)."""
+    M = len(uv)
+    cols = 4096
+    rows = max(1, -(-M // cols))
+    mx = np.zeros(rows * cols, dtype=np.float32)
+    my = np.full(rows * cols, -10.0, dtype=np.float32)
+    mx[:M] = uv[:, 0]
+    my[:M] = uv[:, 1]
+    out = cv2.remap(img, mx.reshape(rows, cols), my.reshape(rows, cols), cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    return out.reshape(rows * cols, -1)[:M]
+
+
+def sample_nearest(img: np.ndarray, uv: np.ndarray, outside: float = 0.0) -> np.ndarray:
+    """Nearest-pixel samples of a single-channel ``img`` (H, W) at ``uv`` (M, 2) -> (M,)."""
+    H, W = img.shape
+    with np.errstate(invalid="ignore"):
+        c, r = np.rint(uv[:, 0]), np.rint(uv[:, 1])
+        ok = (c >= 0) & (c < W) & (r >= 0) & (r < H)
+    out = np.full(len(uv), outside, dtype=img.dtype)
+    out[ok] = img[r[ok].astype(np.int64), c[ok].astype(np.int64)]
+    return out
+
+
+def pad(texture: np.ndarray, sampled: np.ndarray) -> np.ndarray:
+    """Fill every unsampled texel with the colour of the nearest sampled texel.
+
+    Parameters
+    ----------
+    texture : (R, R, C) texture; sampled : (R, R) bool texels that hold colour.
+
+    Returns
+    -------
+    (R, R, C) copy with gutters and holes filled outward from the charts (exact Euclidean
+    distance transform, ties broken deterministically by SciPy).
+    """
+    if sampled.all() or not sampled.any():
+        return texture.copy()
+    _, (ri, ci) = ndimage.distance_transform_edt(~sampled, return_indices=True)
+    return texture[ri, ci]
+
+
+def bake(
+    V: np.ndarray,
+    F: np.ndarray,
+    UV: np.ndarray,
+    FUV: np.ndarray,
+    views: list[View],
+    options: BakeOptions = BakeOptions(),
+    coverage: TexelCoverage | None = None,
+) -> Bake:
+    """Bake the texture of a mesh from calibrated views.
+
+    Parameters
+    ----------
+    V : (#V, 3) fitted mesh vertices, mm; F : (#F, 3) triangles.
+    UV : (#T, 2) atlas texture coordinates, FUV : (#F, 3) (the generic model's atlas).
+    views : the photographs (:class:`View`).
+    options : :class:`BakeOptions`.
+    coverage : a precomputed :func:`~workbench.texture.atlas.rasterize` of the atlas at
+        ``options.resolution`` (it depends on the atlas only; reuse it across bakes).
+
+    Returns
+    -------
+    :class:`Bake`.
+    """
+    o = options
+    R = int(o.resolution)
+    cov = coverage if coverage is not None else rasterize(UV, FUV, R)
+    if cov.resolution != R:
+        raise ValueError(f"coverage is {cov.resolution}^2, options ask for {R}^2")
+    idx, tri, bary = cov.flat()
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    P, N, NF = surface_samples(V, F, tri, bary)
+    scene = RayScene(V, F)
+    M = len(idx)
+    acc = np.zeros((M, 3), dtype=np.float64)
+    wsum = np.zeros(M, dtype=np.float64)
+    best_w = np.zeros(M, dtype=np.float64)
+    best_c = np.zeros((M, 3), dtype=np.float32)
+    source = np.full(M, -1, dtype=np.int16)
+    per_view = []
+    leak_total = near_total = 0
+    for k, view in enumerate(views):
+        cam = view.camera
+        img = np.asarray(view.image)
+        if img.shape[:2] != (cam.height, cam.width):
+            raise ValueError(f"view {cam.name}: image is {img.shape[1]}x{img.shape[0]}, camera {cam.width}x{cam.height}")
+        sel = np.flatnonzero(visible(scene, cam, P, NF, o.occlusion_eps_mm))
+        uv, _ = cam.project(P[sel])
+        info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
+        uvs = uv
+        if o.silhouette_warp and view.mask is not None:
+            uvV, _ = cam.project(V)
+            warp = fit_silhouette_warp(uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel)
+            uvs = uv + texel_displacement(vertex_displacement(warp, uvV), F, tri[sel], bary[sel])
+            info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
+                     "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
+                     "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
+        inside_img = cam.in_image(uvs)
+        sil_d, disc_d = discontinuity_distance(depth_map(scene, cam), o.depth_jump_mm)
+        layers = [img.astype(np.float32)]
+        if view.mask is not None:
+            layers.append(cv2.distanceTransform(view.mask.astype(np.uint8), cv2.DIST_L2, 5)[..., None])
+        s = sample_bilinear(np.concatenate(layers, axis=2), uvs)
+        ok = inside_img.copy()
+        f_depth = np.clip(sample_nearest(disc_d, uv) / o.feather_px, 0, 1)
+        if view.mask is not None:
+            in_m = in_mask(view.mask, uvs)
+            near = ok & (sample_nearest(sil_d, uv, np.inf) <= o.leak_band_px)
+            leak = int(np.sum(near & ~in_m))
+            info |= {"near_silhouette": int(near.sum()), "leaked": leak}
+            leak_total += leak
+            near_total += int(near.sum())
+            f_mask = np.clip(s[:, 3] / o.feather_px, 0, 1)
+            if o.mask_test:
+                ok &= in_m
+        else:
+            f_mask = np.ones(len(sel))
+        Pk = P[sel]
+        to_cam = cam.center - Pk
+        cos = np.einsum("md,md->m", N[sel], to_cam) / np.linalg.norm(to_cam, axis=1)
+        w = np.clip(cos, 0, 1) ** o.angle_power * np.maximum(f_mask * f_depth, o.w_min)
+        w[~ok] = 0.0
+        col = s[:, :3]
+        acc[sel] += w[:, None] * col
+        wsum[sel] += w
+        better = w > best_w[sel]
+        bi = sel[better]
+        best_w[bi] = w[better]
+        best_c[bi] = col[better]
+        source[bi] = k
+        info["sampled_texels"] = int(np.sum(w > 0))
+        per_view.append(info)
+
+    seen = best_w > 0
+    if o.mode == "weighted":
+        colour = np.where(seen[:, None], acc / np.maximum(wsum, 1e-300)[:, None], 0.0)
+    else:
+        colour = best_c.astype(np.float64)
+    tex = np.zeros((R * R, 3), dtype=np.uint8)
+    tex[idx] = np.clip(np.rint(colour), 0, 255).astype(np.uint8)
+    sampled = np.zeros(R * R, dtype=bool)
+    sampled[idx[seen]] = True
+    tex = tex.reshape(R, R, 3)
+    sampled = sampled.reshape(R, R)
+    if o.pad:
+        tex = pad(tex, sampled)
+    src = np.full(R * R, -1, dtype=np.int16)
+    src[idx] = source
+    conf = np.zeros(R * R, dtype=np.float32)
+    conf[idx] = best_w
+    stats = {
+        "chart_texels": int(M),
+        "sampled_fraction": float(seen.mean()) if M else 0.0,
+        "bg_leak_fraction": float(leak_total / near_total) if near_total else 0.0,
+        "views": per_view,
+    }
+    return Bake(tex, sampled, cov.covered, src.reshape(R, R), conf.reshape(R, R), stats)
