@@ -89,8 +89,10 @@ def texel_centers(resolution: int) -> np.ndarray:
     """(R*R, 2) float64 ``(u, v)`` of every texel centre, row-major (row 0 = top, v near 1)."""
     R = int(resolution)
     c = (np.arange(R) + 0.5) / R
-    uu, vv = np.meshgrid(c, 1.0 - c)
-    return np.column_stack([uu.ravel(), vv.ravel()])
+    out = np.empty((R, R, 2))
+    out[..., 0] = c[None, :]
+    out[..., 1] = (1.0 - c)[:, None]
+    return out.reshape(-1, 2)
 
 
 def uv_to_texel(uv: np.ndarray, resolution: int) -> np.ndarray:
@@ -117,9 +119,9 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, resolution: int) -> TexelCoverage
     R = int(resolution)
     UV = np.asarray(UV, dtype=np.float64)
     scene = RayScene(np.column_stack([UV, np.zeros(len(UV))]), np.asarray(FUV))
-    uv = texel_centers(R)
-    origins = np.column_stack([uv, np.ones(len(uv))])
-    hits = scene.cast(origins, np.broadcast_to(np.array([0.0, 0.0, -1.0]), origins.shape))
+    origins = np.ones((R * R, 3), dtype=np.float32)
+    origins[:, :2] = texel_centers(R)
+    hits = scene.cast(origins, np.broadcast_to(np.array([0.0, 0.0, -1.0], dtype=np.float32), origins.shape))
     tri = hits.prim.reshape(R, R)
     bary = np.zeros((R * R, 3))
     h = hits.hit
@@ -144,7 +146,7 @@ def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
 
 
-def surface_samples(V: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray, VN: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def surface_samples(V: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray, VN: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Surface points and normals of texels on the (fitted) mesh.
 
     Parameters
@@ -157,15 +159,21 @@ def surface_samples(V: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndar
     -------
     P : (M, 3) surface points, mm.
     N : (M, 3) unit interpolated (smooth) normals, for viewing-angle weights.
-    NF : (M, 3) unit face normals, for the back-face test of Eq. (6).
+    (The back-face test of Eq. (6) uses the face normals, :func:`face_normals`, per triangle.)
     """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     if VN is None:
         VN = vertex_normals(V, F)
-    corners = F[tri]  # (M, 3)
-    P = np.einsum("mk,mkd->md", bary, V[corners])
-    N = np.einsum("mk,mkd->md", bary, VN[corners])
-    N /= np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
-    NF = face_normals(V, F)[tri]
-    return P, N, NF
+    P = interpolate(V, F, tri, bary)
+    N = interpolate(VN, F, tri, bary)
+    N /= np.maximum(np.sqrt(np.einsum("md,md->m", N, N)), 1e-300)[:, None]
+    return P, N
+
+
+def interpolate(A: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray) -> np.ndarray:
+    """(M, d) barycentric interpolation of per-vertex values A (#V, d) at (tri, bary)."""
+    out = A[F[tri, 0]] * bary[:, 0:1]
+    out += A[F[tri, 1]] * bary[:, 1:2]
+    out += A[F[tri, 2]] * bary[:, 2:3]
+    return out

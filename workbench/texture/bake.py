@@ -26,8 +26,8 @@ Choices the paper leaves open (how views are blended per texel)
   (index of that view, -1 unseen).
 * **Background leakage** (the figure the silhouette warp reduces): over all (texel, view) pairs
   whose unwarped projection lies within ``leak_band_px`` of the fitted mesh's silhouette in that
-  view and which pass the visibility tests, the fraction whose sample position falls outside the
-  head mask. It is measured *before* the mask test, which would otherwise hide leakage by
+  view and which pass the visibility tests, the fraction whose sample position falls more than
+  ``LEAK_TOL_PX`` outside the head mask. It is measured *before* the mask test, which would otherwise hide leakage by
   dropping those samples (and the texture they would have given).
 
 See also: :mod:`workbench.texture.atlas`, :mod:`workbench.texture.visibility`,
@@ -41,13 +41,17 @@ from typing import Literal
 
 import cv2
 import numpy as np
-from scipy import ndimage
 
 from workbench.render.scene import RayScene
 from workbench.rig.camera import Camera
-from workbench.texture.atlas import TexelCoverage, rasterize, surface_samples
+from workbench.texture.atlas import TexelCoverage, face_normals, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
-from workbench.texture.visibility import in_mask, visible
+from workbench.texture.visibility import backfacing, visible
+
+
+LEAK_TOL_PX = 1.0
+"""A sample counts as background leakage when it lies more than this outside the mask outline
+(the mask's own pixel quantisation puts exact samples up to half a pixel outside)."""
 
 
 @dataclass(frozen=True)
@@ -100,11 +104,36 @@ class Bake:
     stats: dict = field(default_factory=dict)
 
 
+def pixel_rays(camera: Camera, step: int = 8) -> np.ndarray:
+    """(H*W, 3) float32 unit world directions through every pixel centre, row-major.
+
+    The undistortion (:meth:`Camera.undistort`, iterative) runs on a grid of nodes every
+    ``step`` pixels and is interpolated bilinearly in between (the way undistortion maps are
+    built); the distortion field is smooth, so the error is far below a pixel (tested).
+    """
+    W, H = camera.width, camera.height
+    gx = np.append(np.arange(0, W - 1, step, dtype=np.float64), W - 1)
+    gy = np.append(np.arange(0, H - 1, step, dtype=np.float64), H - 1)
+    nodes = np.column_stack([np.tile(gx, len(gy)), np.repeat(gy, len(gx))])
+    xn = camera.undistort(camera.pixels_to_normalized(nodes)).reshape(len(gy), len(gx), 2)
+    # Fractional node coordinates of every pixel, then one bilinear remap of the node grid.
+    fx = np.interp(np.arange(W), gx, np.arange(len(gx))).astype(np.float32)
+    fy = np.interp(np.arange(H), gy, np.arange(len(gy))).astype(np.float32)
+    mx, my = np.meshgrid(fx, fy)
+    xy = cv2.remap(xn.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    d = np.empty((H * W, 3), dtype=np.float32)
+    d[:, :2] = xy.reshape(-1, 2)
+    d[:, 2] = 1.0
+    d = d @ camera.R.astype(np.float32)  # R^T applied to row vectors
+    d /= np.sqrt(np.einsum("nd,nd->n", d, d))[:, None]
+    return d
+
+
 def depth_map(scene: RayScene, camera: Camera) -> np.ndarray:
-    """(H, W) float64 distance from the camera centre to the first hit through every pixel
-    centre (mm, ``inf`` where the ray misses), rays through ``Camera.rays`` (distortion undone)."""
-    hits = scene.cast(camera.center, camera.rays(camera.pixel_grid()))
-    return hits.t.reshape(camera.height, camera.width)
+    """(H, W) float32 distance from the camera centre to the first hit through every pixel
+    centre (mm, ``inf`` where the ray misses); rays from :func:`pixel_rays`."""
+    hits = scene.cast(camera.center.astype(np.float32), pixel_rays(camera))
+    return hits.t.astype(np.float32).reshape(camera.height, camera.width)
 
 
 def discontinuity_distance(depth: np.ndarray, jump_mm: float) -> tuple[np.ndarray, np.ndarray]:
@@ -140,6 +169,14 @@ def discontinuity_distance(depth: np.ndarray, jump_mm: float) -> tuple[np.ndarra
     return dist_sil, dist_all
 
 
+def signed_mask_distance(mask: np.ndarray) -> np.ndarray:
+    """(H, W) float32 signed distance to the mask outline, px: >= 1 inside (distance to the
+    nearest outside pixel), <= -1 outside; bilinear samples are >= 0 exactly where the nearest
+    pixel is inside."""
+    m = np.asarray(mask, dtype=np.uint8)
+    return cv2.distanceTransform(m, cv2.DIST_L2, 5) - cv2.distanceTransform(1 - m, cv2.DIST_L2, 5)
+
+
 def sample_bilinear(img: np.ndarray, uv: np.ndarray) -> np.ndarray:
     """Bilinear samples of ``img`` (H, W, C) float32 at pixel positions ``uv`` (M, 2) -> (M, C)
     float32 (pixel (0, 0) = centre of the top-left pixel; 0 outside the image)."""
@@ -154,17 +191,6 @@ def sample_bilinear(img: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return out.reshape(rows * cols, -1)[:M]
 
 
-def sample_nearest(img: np.ndarray, uv: np.ndarray, outside: float = 0.0) -> np.ndarray:
-    """Nearest-pixel samples of a single-channel ``img`` (H, W) at ``uv`` (M, 2) -> (M,)."""
-    H, W = img.shape
-    with np.errstate(invalid="ignore"):
-        c, r = np.rint(uv[:, 0]), np.rint(uv[:, 1])
-        ok = (c >= 0) & (c < W) & (r >= 0) & (r < H)
-    out = np.full(len(uv), outside, dtype=img.dtype)
-    out[ok] = img[r[ok].astype(np.int64), c[ok].astype(np.int64)]
-    return out
-
-
 def pad(texture: np.ndarray, sampled: np.ndarray) -> np.ndarray:
     """Fill every unsampled texel with the colour of the nearest sampled texel.
 
@@ -174,13 +200,70 @@ def pad(texture: np.ndarray, sampled: np.ndarray) -> np.ndarray:
 
     Returns
     -------
-    (R, R, C) copy with gutters and holes filled outward from the charts (exact Euclidean
-    distance transform, ties broken deterministically by SciPy).
+    (R, R, C) copy with gutters and holes filled outward from the charts. The nearest sampled
+    texel comes from OpenCV's labelled distance transform (``DIST_LABEL_PIXEL``: each sampled
+    texel is its own label, numbered in raster order), exact to about a texel, deterministic.
     """
     if sampled.all() or not sampled.any():
         return texture.copy()
-    _, (ri, ci) = ndimage.distance_transform_edt(~sampled, return_indices=True)
-    return texture[ri, ci]
+    _, labels = cv2.distanceTransformWithLabels((~sampled).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5, labelType=cv2.DIST_LABEL_PIXEL)
+    flat = texture.reshape(-1, texture.shape[-1])[np.flatnonzero(sampled)]
+    return flat[labels.reshape(-1) - 1].reshape(texture.shape)
+
+
+def view_samples(
+    scene: RayScene, view: View, P: np.ndarray, N: np.ndarray, front: np.ndarray, tri: np.ndarray, bary: np.ndarray, o: BakeOptions
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+    """Colour samples and blend weights of one view for the texel surface points.
+
+    Parameters
+    ----------
+    scene : the fitted mesh (its ``V``, ``F`` are used for the warp and the depth map).
+    view : the photograph. P, N : (M, 3) texel points and smooth normals. front : (M,) bool
+    not back-facing (Eq. (6)). tri, bary : (M,), (M, 3) the texels' triangles and barycentrics.
+    o : options.
+
+    Returns
+    -------
+    sel : (K,) indices of the texels the view sees; colour : (K, 3) float32 bilinear samples;
+    weight : (K,) float64 blend weights (0 where the sample is rejected); info : dict of figures.
+    """
+    cam = view.camera
+    img = np.asarray(view.image)
+    if img.shape[:2] != (cam.height, cam.width):
+        raise ValueError(f"view {cam.name}: image is {img.shape[1]}x{img.shape[0]}, camera {cam.width}x{cam.height}")
+    sel, uv = visible(scene, cam, P, front, o.occlusion_eps_mm)
+    info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
+    uvs = uv
+    if o.silhouette_warp and view.mask is not None:
+        uvV, _ = cam.project(scene.V)
+        warp = fit_silhouette_warp(uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel)
+        uvs = uv + texel_displacement(vertex_displacement(warp, uvV), scene.F, tri[sel], bary[sel])
+        info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
+                 "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
+                 "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
+    # Geometry layers at the unwarped projection, photo layers at the (warped) sample position.
+    sil_d, disc_d = discontinuity_distance(depth_map(scene, cam), o.depth_jump_mm)
+    geo = sample_bilinear(np.dstack([sil_d, disc_d]), uv)
+    layers = [img.astype(np.float32)]
+    if view.mask is not None:
+        layers.append(signed_mask_distance(view.mask)[..., None])
+    s = sample_bilinear(np.concatenate(layers, axis=2), uvs)
+    ok = cam.in_image(uvs)
+    f = np.clip(geo[:, 1] / o.feather_px, 0, 1)
+    if view.mask is not None:
+        in_m = s[:, 3] >= 0.0  # the nearest pixel is inside the mask
+        near = ok & (geo[:, 0] <= o.leak_band_px)
+        info |= {"near_silhouette": int(near.sum()), "leaked": int(np.sum(near & (s[:, 3] < -LEAK_TOL_PX - 0.5)))}
+        f *= np.clip(s[:, 3] / o.feather_px, 0, 1)
+        if o.mask_test:
+            ok &= in_m
+    to_cam = cam.center - P[sel]
+    cos = np.einsum("md,md->m", N[sel], to_cam) / np.sqrt(np.einsum("md,md->m", to_cam, to_cam))
+    w = np.clip(cos, 0, 1) ** o.angle_power * np.maximum(f, o.w_min)
+    w[~ok] = 0.0
+    info["sampled_texels"] = int(np.sum(w > 0))
+    return sel, s[:, :3], w, info
 
 
 def bake(
@@ -215,7 +298,8 @@ def bake(
     idx, tri, bary = cov.flat()
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
-    P, N, NF = surface_samples(V, F, tri, bary)
+    P, N = surface_samples(V, F, tri, bary)
+    NF, V0 = face_normals(V, F), V[F[:, 0]]
     scene = RayScene(V, F)
     M = len(idx)
     acc = np.zeros((M, 3), dtype=np.float64)
@@ -224,49 +308,10 @@ def bake(
     best_c = np.zeros((M, 3), dtype=np.float32)
     source = np.full(M, -1, dtype=np.int16)
     per_view = []
-    leak_total = near_total = 0
+    leak_total = near_total = rays = 0
     for k, view in enumerate(views):
-        cam = view.camera
-        img = np.asarray(view.image)
-        if img.shape[:2] != (cam.height, cam.width):
-            raise ValueError(f"view {cam.name}: image is {img.shape[1]}x{img.shape[0]}, camera {cam.width}x{cam.height}")
-        sel = np.flatnonzero(visible(scene, cam, P, NF, o.occlusion_eps_mm))
-        uv, _ = cam.project(P[sel])
-        info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
-        uvs = uv
-        if o.silhouette_warp and view.mask is not None:
-            uvV, _ = cam.project(V)
-            warp = fit_silhouette_warp(uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel)
-            uvs = uv + texel_displacement(vertex_displacement(warp, uvV), F, tri[sel], bary[sel])
-            info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
-                     "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
-                     "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
-        inside_img = cam.in_image(uvs)
-        sil_d, disc_d = discontinuity_distance(depth_map(scene, cam), o.depth_jump_mm)
-        layers = [img.astype(np.float32)]
-        if view.mask is not None:
-            layers.append(cv2.distanceTransform(view.mask.astype(np.uint8), cv2.DIST_L2, 5)[..., None])
-        s = sample_bilinear(np.concatenate(layers, axis=2), uvs)
-        ok = inside_img.copy()
-        f_depth = np.clip(sample_nearest(disc_d, uv) / o.feather_px, 0, 1)
-        if view.mask is not None:
-            in_m = in_mask(view.mask, uvs)
-            near = ok & (sample_nearest(sil_d, uv, np.inf) <= o.leak_band_px)
-            leak = int(np.sum(near & ~in_m))
-            info |= {"near_silhouette": int(near.sum()), "leaked": leak}
-            leak_total += leak
-            near_total += int(near.sum())
-            f_mask = np.clip(s[:, 3] / o.feather_px, 0, 1)
-            if o.mask_test:
-                ok &= in_m
-        else:
-            f_mask = np.ones(len(sel))
-        Pk = P[sel]
-        to_cam = cam.center - Pk
-        cos = np.einsum("md,md->m", N[sel], to_cam) / np.linalg.norm(to_cam, axis=1)
-        w = np.clip(cos, 0, 1) ** o.angle_power * np.maximum(f_mask * f_depth, o.w_min)
-        w[~ok] = 0.0
-        col = s[:, :3]
+        front = ~backfacing(NF, V0, view.camera.center)[tri]
+        sel, col, w, info = view_samples(scene, view, P, N, front, tri, bary, o)
         acc[sel] += w[:, None] * col
         wsum[sel] += w
         better = w > best_w[sel]
@@ -274,7 +319,9 @@ def bake(
         best_w[bi] = w[better]
         best_c[bi] = col[better]
         source[bi] = k
-        info["sampled_texels"] = int(np.sum(w > 0))
+        leak_total += info.get("leaked", 0)
+        near_total += info.get("near_silhouette", 0)
+        rays += int(front.sum()) + view.camera.width * view.camera.height  # occlusion (upper bound) + depth map
         per_view.append(info)
 
     seen = best_w > 0
@@ -298,6 +345,7 @@ def bake(
         "chart_texels": int(M),
         "sampled_fraction": float(seen.mean()) if M else 0.0,
         "bg_leak_fraction": float(leak_total / near_total) if near_total else 0.0,
+        "rays": int(rays),
         "views": per_view,
     }
     return Bake(tex, sampled, cov.covered, src.reshape(R, R), conf.reshape(R, R), stats)

@@ -37,6 +37,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
 from workbench.fit.rbf import RBF, rbf_fit
+from workbench.texture.atlas import interpolate
 
 
 @dataclass(frozen=True)
@@ -165,5 +166,4 @@ def vertex_displacement(warp: SilhouetteWarp, uv: np.ndarray) -> np.ndarray:
 def texel_displacement(D: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray) -> np.ndarray:
     """(M, 2) texel displacement: barycentric interpolation of vertex displacements ``D`` (#V, 2)
     over the texel's triangle ``F[tri]`` (tri (M,), bary (M, 3))."""
-    Dc = D[np.asarray(F)[tri]]  # (M, 3, 2)
-    return np.einsum("mk,mkd->md", bary, Dc)
+    return interpolate(D, np.asarray(F), tri, bary)

@@ -60,11 +60,11 @@ def occluded(scene: RayScene, P: np.ndarray, camera_center: np.ndarray, eps_mm: 
     test runs as an unbounded occlusion query, Embree's fastest; otherwise the far limit is the
     distance to the centre.
     """
-    P = np.asarray(P, dtype=np.float64)
+    P = np.asarray(P, dtype=np.float32)  # the ray caster's precision
     C = np.asarray(camera_center, dtype=np.float64)
-    d = C - P
-    dist = np.linalg.norm(d, axis=1)
-    d /= np.maximum(dist, 1e-300)[:, None]
+    d = C.astype(np.float32) - P
+    dist = np.sqrt(np.einsum("md,md->m", d, d))
+    d /= np.maximum(dist, 1e-30)[:, None]
     lo, hi = scene.V.min(axis=0), scene.V.max(axis=0)
     tfar: float | np.ndarray = np.inf if np.any((C < lo) | (C > hi)) else dist
     return scene.occluded(P, d, tnear=eps_mm, tfar=tfar)
@@ -89,18 +89,29 @@ def in_mask(mask: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return out
 
 
-def visible(scene: RayScene, camera: Camera, P: np.ndarray, NF: np.ndarray, eps_mm: float = 0.05) -> np.ndarray:
-    """(M,) bool: front-facing (Eq. (6)), unoccluded and inside the image of ``camera``.
+def visible(scene: RayScene, camera: Camera, P: np.ndarray, front: np.ndarray, eps_mm: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    """The points ``camera`` sees: front-facing, inside the image and unoccluded.
+
+    Parameters
+    ----------
+    scene : the mesh as a :class:`RayScene`.
+    P : (M, 3) surface points, mm.
+    front : (M,) bool, not back-facing (Eq. (6); see :func:`backfacing`). On a planar triangle
+        ``N . (P - C)`` has one sign for all its points, so callers test once per triangle.
+    eps_mm : occlusion ray offset (:func:`occluded`).
+
+    Returns
+    -------
+    sel : (K,) int64 indices of the visible points (increasing).
+    uv : (K, 2) their projections, px (distortion applied).
 
     The occlusion rays are cast only for the points that pass the cheaper tests.
     """
-    C = camera.center
-    ok = ~backfacing(NF, P, C)
-    uv, depth = camera.project(P[ok])
-    sub = in_image(camera, uv) & (depth > 0)
-    idx = np.flatnonzero(ok)
-    ok[idx[~sub]] = False
-    idx = idx[sub]
-    if len(idx):
-        ok[idx[occluded(scene, P[idx], C, eps_mm)]] = False
-    return ok
+    sel = np.flatnonzero(front)
+    uv, depth = camera.project(P[sel])
+    keep = in_image(camera, uv) & (depth > 0)
+    sel, uv = sel[keep], uv[keep]
+    if len(sel):
+        keep = ~occluded(scene, P[sel], camera.center, eps_mm)
+        sel, uv = sel[keep], uv[keep]
+    return sel, uv
