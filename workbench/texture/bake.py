@@ -104,7 +104,7 @@ class Bake:
     stats: dict = field(default_factory=dict)
 
 
-def pixel_rays(camera: Camera, step: int = 8) -> np.ndarray:
+def pixel_rays(camera: Camera, step: int = 4) -> np.ndarray:
     """(H*W, 3) float32 unit world directions through every pixel centre, row-major.
 
     The undistortion (:meth:`Camera.undistort`, iterative) runs on a grid of nodes every

@@ -1,0 +1,104 @@
+"""Multi-view bake: a known surface colour seen by cameras comes back; padding; leakage."""
+
+import numpy as np
+import pytest
+
+from texture_scenes import albedo, ict_with_atlas, look_at, photograph, psnr, sphere_with_atlas
+from workbench.texture.atlas import rasterize, surface_samples
+from workbench.texture.bake import BakeOptions, View, bake, pad, pixel_rays
+
+R = 256
+EYES = {"front": (0, 0, 600), "left": (480, 60, 360), "right": (-480, -40, 360)}
+
+
+def _views(V, F, cams):
+    return [View(c, *photograph(V, F, c)) for c in cams]
+
+
+def _sphere_cams():
+    # one camera with lens distortion: projection must apply it and the bake must follow
+    return [look_at("front", EYES["front"], dist=(-0.08, 0.02, 0.001, -0.001)), look_at("left", EYES["left"]), look_at("right", EYES["right"])]
+
+
+def _truth_psnr(V, F, UV, FUV, b, res):
+    idx, tri, bary = rasterize(UV, FUV, res).flat()
+    P, _ = surface_samples(V, F, tri, bary)
+    m = b.sampled.reshape(-1)[idx]
+    return psnr(albedo(P[m]), b.texture.reshape(-1, 3)[idx[m]]), m.mean()
+
+
+@pytest.mark.parametrize("mode", ["weighted", "best_view"])
+def test_bake_reproduces_a_known_texture(mode):
+    V, F, UV, FUV = sphere_with_atlas()
+    b = bake(V, F, UV, FUV, _views(V, F, _sphere_cams()), BakeOptions(resolution=R, mode=mode))
+    p, seen = _truth_psnr(V, F, UV, FUV, b, R)
+    assert p >= 30.0
+    assert seen > 0.6
+    assert b.stats["bg_leak_fraction"] < 0.01
+    assert set(np.unique(b.source)) <= {-1, 0, 1, 2} and {0, 1, 2} <= set(np.unique(b.source))
+    assert np.all(b.confidence[~b.sampled] == 0) and np.all(b.confidence[b.sampled] > 0)
+    assert b.confidence.max() <= 1.0
+
+
+def test_bake_reproduces_the_ict_head_texture():
+    head = ict_with_atlas()
+    if head is None:
+        pytest.skip("ICT-FaceKit head not found under /work/shared/assets")
+    V, F, UV, FUV = head
+    cams = [look_at(n, np.asarray(e) * 1.6, f=1400, size=(480, 480)) for n, e in EYES.items()]
+    b = bake(V, F, UV, FUV, _views(V, F, cams), BakeOptions(resolution=512))
+    p, seen = _truth_psnr(V, F, UV, FUV, b, 512)
+    assert p >= 30.0
+    assert seen > 0.3
+
+
+def test_padding_fills_gutters_so_mip_levels_hold_no_background():
+    V, F, UV, FUV = sphere_with_atlas()
+    views = _views(V, F, _sphere_cams())
+    raw = bake(V, F, UV, FUV, views, BakeOptions(resolution=R, pad=False))
+    padded = bake(V, F, UV, FUV, views, BakeOptions(resolution=R, pad=True))
+    s = raw.sampled
+    assert np.array_equal(raw.texture[s], padded.texture[s])
+    black = lambda t: np.all(t < 8, axis=-1)  # the albedo never goes below 27
+    assert black(raw.texture).mean() > 0.1
+    level = padded.texture.astype(np.float64)
+    for _ in range(4):  # 2x2 box mip levels 1..4
+        level = 0.25 * (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2])
+        assert not black(level).any()
+
+
+def test_pad_takes_the_nearest_sampled_texel():
+    rng = np.random.default_rng(3)
+    n = 48
+    sampled = rng.random((n, n)) < 0.05
+    ids = np.cumsum(sampled.reshape(-1)).reshape(n, n) * sampled  # 1..K at sampled texels
+    tex = np.stack([ids % 256, ids // 256, np.zeros_like(ids)], axis=-1).astype(np.uint8)
+    out = pad(tex, sampled)
+    got = out[..., 0].astype(np.int64) + 256 * out[..., 1].astype(np.int64)  # the label each texel copied
+    r, c = np.nonzero(sampled)
+    rr, cc = np.mgrid[:n, :n]
+    d_taken = np.hypot(rr - r[got - 1], cc - c[got - 1])
+    d_best = np.min(np.hypot(rr[..., None] - r, cc[..., None] - c), axis=-1)
+    assert np.all(got >= 1)
+    assert np.all(d_taken <= d_best + 1.5)
+    assert np.array_equal(out[sampled], tex[sampled])
+
+
+def test_pixel_rays_match_the_exact_camera_rays():
+    cam = look_at("d", (0, 0, 600), size=(320, 240), f=300, dist=(-0.2, 0.05, 0.002, -0.001))
+    exact = cam.rays(cam.pixel_grid())
+    fast = pixel_rays(cam).astype(np.float64)
+    ang = np.linalg.norm(exact - fast, axis=1)  # radians, for small angles
+    assert ang.max() * 300 < 0.05  # under a twentieth of a pixel (f = 300 px, strong barrel distortion)
+
+
+def test_silhouette_warp_cuts_background_leakage_on_a_misfit_mesh():
+    V, F, UV, FUV = sphere_with_atlas()
+    views = _views(V, F, _sphere_cams())
+    fat = V * 1.06 + [3.0, -2.0, 0.0]  # the "fit" is too large and off-centre
+    cov = rasterize(UV, FUV, R)
+    off = bake(fat, F, UV, FUV, views, BakeOptions(resolution=R, silhouette_warp=False), coverage=cov)
+    on = bake(fat, F, UV, FUV, views, BakeOptions(resolution=R, silhouette_warp=True), coverage=cov)
+    assert off.stats["bg_leak_fraction"] > 0.2
+    assert on.stats["bg_leak_fraction"] <= 0.5 * off.stats["bg_leak_fraction"]
+    assert on.sampled.sum() > off.sampled.sum()  # fewer samples rejected by the mask test
