@@ -19,7 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-ICT_OBJ = Path("/work/shared/assets/ict_facekit/generic_neutral_mesh.obj")
+REPO = Path(__file__).resolve().parents[1]
+ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", REPO.parent / "shared" / "assets"))
+ICT_OBJ = ASSETS / "ict_facekit" / "generic_neutral_mesh.obj"
 CACHE = Path("/tmp/workbench_tex_ict_atlas_v1.npz")
 RES = 2048
 

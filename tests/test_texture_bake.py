@@ -43,7 +43,7 @@ def test_bake_reproduces_a_known_texture(mode):
 def test_bake_reproduces_the_ict_head_texture():
     head = ict_with_atlas()
     if head is None:
-        pytest.skip("ICT-FaceKit head not found under /work/shared/assets")
+        pytest.skip("third-party asset ict_facekit/generic_neutral_mesh.obj is absent (../shared/assets)")
     V, F, UV, FUV = head
     cams = [look_at(n, np.asarray(e) * 1.6, f=1400, size=(480, 480)) for n, e in EYES.items()]
     b = bake(V, F, UV, FUV, _views(V, F, cams), BakeOptions(resolution=512))

@@ -12,7 +12,9 @@ from workbench.render.scene import RayScene
 from workbench.rig.camera import Camera
 from workbench.texture.atlas import parametrize
 
-ICT_OBJ = Path("/work/shared/assets/ict_facekit/generic_neutral_mesh.obj")
+from conftest import ASSETS
+
+ICT_OBJ = ASSETS / "ict_facekit" / "generic_neutral_mesh.obj"
 ICT_SHELL = 14062  # vertices 0..14061: face, scalp, ears, neck, sockets (one connected shell)
 
 

@@ -1,0 +1,228 @@
+"""texture: bake the photographs onto the fitted head's UV atlas (PAPER.md Sec. 3).
+
+Reads the fitted model (the fit stage's card: the generic model's topology and its xatlas atlas
+``UV``/``FUV``), the calibrated capture cameras (``ctx.cameras()``), their images and head masks;
+writes the texture, an OBJ + MTL of the textured head, the confidence and source-view maps and,
+when the rig has a held-out camera with ground truth, a render of the textured head from that
+camera beside the true image.
+
+Outputs (``runs/<run>/texture/``)::
+
+    texture.png        R x R RGB atlas texture (row 0 = v = 1), seams padded
+    head.obj, head.mtl the fitted mesh with the atlas, material ``head`` -> texture.png
+    confidence.png     R x R grey: 255 * largest view weight (0 = no view saw the texel)
+    source_view.png    R x R RGB: the colour of the view the texel came from (black = none)
+    texture.json       views (names, palette colours), per-view figures, options
+    heldout.png        true held-out image | render of the textured head | |difference| x 4
+
+Figures (``metrics.json["texture"]``): ``heldout_psnr_db``, ``heldout_ssim`` (inside the true
+held-out mask; skimage.metrics), ``bg_leak_fraction`` (see :mod:`workbench.texture.bake`) for the
+configured bake, the same three under ``warp_on`` and ``warp_off``, and under ``misfit`` the
+leakage with and without the warp on the fitted mesh deliberately scaled by ``misfit_scale``
+about its centroid (the warp's own test: the target is a >= 50 % cut).
+
+The held-out render is unlit (ambient 1): the photographs' shading is baked into the texture.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from workbench.config import StageConfig
+from workbench.errors import InputError
+from workbench.io.images import read_image, read_mask, write_png
+from workbench.io.mesh import write_mtl, write_obj
+from workbench.pipeline import StageContext, write_json
+from workbench.texture.atlas import rasterize
+from workbench.texture.bake import Bake, BakeOptions, View, bake
+
+NAME = "texture"
+NEEDS = ("fit",)
+
+TEXTURE_PNG, OBJ, MTL = "texture.png", "head.obj", "head.mtl"
+CONFIDENCE_PNG, SOURCE_PNG, INFO_JSON, HELDOUT_PNG = "confidence.png", "source_view.png", "texture.json", "heldout.png"
+MATERIAL = "head"
+
+PALETTE = [(230, 25, 75), (60, 180, 75), (0, 130, 200), (255, 225, 25), (145, 30, 180), (70, 240, 240), (245, 130, 48), (240, 50, 230)]
+"""Source-view colours of the first eight views."""
+
+
+def view_colour(k: int) -> tuple[int, int, int]:
+    """Distinct RGB of view k in ``source_view.png`` (PALETTE, then a unique (k, 255 - k, 128))."""
+    return PALETTE[k] if k < len(PALETTE) else (k % 256, 255 - k % 256, 128 + k // 256)
+
+
+class Config(StageConfig):
+    resolution: int = Field(2048, ge=64, le=8192, description="texture size, texels per side")
+    silhouette_warp: bool = Field(True, description="the paper's modified interpolation: warp projections onto the head mask outline")
+    mode: Literal["weighted", "best_view"] = Field("weighted", description="blend all valid views by weight, or take the best view per texel")
+    mask_test: bool = Field(True, description="reject samples that fall outside the view's head mask")
+    padding: bool = Field(True, description="fill atlas gutters and holes outward from the charts (no seams in mip-mapped renders)")
+    angle_power: float = Field(2.0, ge=0, description="view weight ~ cos(viewing angle)^angle_power")
+    feather_px: float = Field(6.0, gt=0, description="weights ramp from 0 to 1 over this distance from mask edges and depth discontinuities, px")
+    depth_jump_mm: float = Field(10.0, gt=0, description="neighbouring depths differing by more than this are a depth discontinuity, mm")
+    warp_band_frac: float = Field(0.2, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
+    warp_kernel: Literal["thin_plate", "linear", "cubic", "gaussian", "multiquadric"] = Field("thin_plate", description="kernel of the 2D silhouette RBF")
+    compare_warp: bool = Field(True, description="also bake with the warp switched the other way, for the warp_on / warp_off figures")
+    misfit_scale: float = Field(1.05, ge=0, description="scale of the deliberately misfit mesh for the misfit leakage figures (0 or 1: skip)")
+    misfit_resolution: int = Field(1024, ge=64, le=8192, description="texture size of the misfit evaluation bakes")
+    heldout_supersample: int = Field(2, ge=1, le=4, description="anti-aliasing of the held-out render (s x s rays per pixel)")
+
+
+@dataclass(frozen=True)
+class TextureOutput:
+    """What :func:`load` returns: the baked texture and its maps, with the textured mesh's path."""
+
+    texture: np.ndarray
+    confidence: np.ndarray
+    source_view: np.ndarray
+    views: list[str]
+    obj: Path
+
+
+def _options(cfg: Config, resolution: int | None = None, warp: bool | None = None) -> BakeOptions:
+    return BakeOptions(
+        resolution=resolution or cfg.resolution, mode=cfg.mode, silhouette_warp=cfg.silhouette_warp if warp is None else warp,
+        mask_test=cfg.mask_test, angle_power=cfg.angle_power, feather_px=cfg.feather_px, depth_jump_mm=cfg.depth_jump_mm,
+        warp_band_frac=cfg.warp_band_frac, warp_kernel=cfg.warp_kernel, pad=cfg.padding,
+    )
+
+
+def _views(ctx: StageContext) -> list[View]:
+    cams = ctx.cameras()
+    entries = {e.name: e for e in ctx.rig.entries("capture")}
+    views = []
+    for cam in cams:
+        e = entries[cam.name]
+        if e.image is None:
+            raise InputError(ctx.rig.path, f"cameras[{cam.name}].image", "the texture stage needs an image for every capture camera")
+        img = read_image(ctx.rig.resolve(e.image), (cam.width, cam.height), f"cameras[{cam.name}].image")
+        mask = read_mask(ctx.rig.resolve(e.mask), (cam.width, cam.height), f"cameras[{cam.name}].mask") if e.mask else None
+        if mask is not None and not mask.any():
+            raise InputError(ctx.rig.resolve(e.mask), f"cameras[{cam.name}].mask", "the head mask is empty")
+        views.append(View(cam, img, mask))
+    if not views:
+        raise InputError(ctx.rig.path, "cameras", "no capture cameras to take texture from")
+    return views
+
+
+def _heldout(ctx: StageContext):
+    """(camera with its TRUE calibration, true image, true mask) of the rig's held-out camera, or None."""
+    from workbench.rig.rigfile import load_rig
+
+    entries = ctx.rig.entries("heldout")
+    gt = ctx.rig.doc.ground_truth
+    if not entries or gt is None or entries[0].image is None:
+        return None
+    truth = ctx.rig.resolve(gt) / "rig.yaml"
+    if not truth.is_file():
+        return None
+    e = entries[0]
+    cam = load_rig(truth).camera(e.name)
+    img = read_image(ctx.rig.resolve(e.image), (cam.width, cam.height), f"cameras[{e.name}].image")
+    mask = read_mask(ctx.rig.resolve(e.mask), (cam.width, cam.height), f"cameras[{e.name}].mask") if e.mask else None
+    return cam, img, mask
+
+
+def heldout_scores(V, F, UV, FUV, texture, heldout, supersample: int = 2):
+    """Render the textured mesh from the held-out camera; PSNR (dB) and mean SSIM inside the true
+    mask (the whole image when there is none). Returns (psnr, ssim, render rgb)."""
+    from skimage.metrics import structural_similarity
+
+    from workbench.render import render
+
+    cam, true_img, mask = heldout
+    rgb = render(V, F, cam, texture=texture, UV=UV, FUV=FUV, ambient=1.0, supersample=supersample).rgb
+    m = np.ones(true_img.shape[:2], dtype=bool) if mask is None else mask
+    diff = rgb.astype(np.float64)[m] - true_img.astype(np.float64)[m]
+    mse = float(np.mean(diff**2))
+    psnr = float("inf") if mse == 0 else float(10 * np.log10(255.0**2 / mse))
+    _, smap = structural_similarity(true_img, rgb, channel_axis=2, data_range=255, full=True)
+    return psnr, float(smap.mean(axis=2)[m].mean()), rgb
+
+
+def _figures(b: Bake, scores) -> dict:
+    out = {"bg_leak_fraction": round(b.stats["bg_leak_fraction"], 6)}
+    if scores is not None:
+        out = {"heldout_psnr_db": round(scores[0], 3), "heldout_ssim": round(scores[1], 5)} | out
+    return out
+
+
+def run(ctx: StageContext, cfg: Config) -> dict:
+    from workbench.stages.fit import load as load_fit
+
+    model = load_fit(ctx.inputs["fit"])
+    V, F, UV, FUV = model.V, model.F, model.UV, model.FUV
+    if UV is None or FUV is None:
+        raise InputError(ctx.generic_card, "UV", "the generic model card has no UV atlas; the texture stage needs one")
+    views = _views(ctx)
+    heldout = _heldout(ctx)
+    cov = rasterize(UV, FUV, cfg.resolution)
+    ctx.log.info("texture: %d chart texels at %d^2, %d views", int(cov.covered.sum()), cfg.resolution, len(views))
+
+    main = bake(V, F, UV, FUV, views, _options(cfg), coverage=cov)
+    scores = heldout_scores(V, F, UV, FUV, main.texture, heldout, cfg.heldout_supersample) if heldout else None
+    figures: dict = {"resolution": cfg.resolution, "silhouette_warp": cfg.silhouette_warp, "mode": cfg.mode}
+    figures |= _figures(main, scores)
+    figures["sampled_fraction"] = round(main.stats["sampled_fraction"], 6)
+    if cfg.compare_warp:
+        other = bake(V, F, UV, FUV, views, _options(cfg, warp=not cfg.silhouette_warp), coverage=cov)
+        other_scores = heldout_scores(V, F, UV, FUV, other.texture, heldout, cfg.heldout_supersample) if heldout else None
+        pair = {cfg.silhouette_warp: _figures(main, scores), (not cfg.silhouette_warp): _figures(other, other_scores)}
+        figures["warp_on"], figures["warp_off"] = pair[True], pair[False]
+    if cfg.misfit_scale > 0 and cfg.misfit_scale != 1:
+        c = V.mean(axis=0)
+        Vm = c + cfg.misfit_scale * (V - c)
+        mcov = rasterize(UV, FUV, cfg.misfit_resolution)
+        leak = {w: bake(Vm, F, UV, FUV, views, _options(cfg, cfg.misfit_resolution, w), coverage=mcov).stats["bg_leak_fraction"] for w in (False, True)}
+        figures["misfit"] = {
+            "scale": cfg.misfit_scale,
+            "bg_leak_fraction_warp_off": round(leak[False], 6),
+            "bg_leak_fraction_warp_on": round(leak[True], 6),
+            "leak_cut": round(1 - leak[True] / leak[False], 4) if leak[False] > 0 else None,
+        }
+    figures["views"] = main.stats["views"]
+
+    _write(ctx.out, V, F, UV, FUV, main, [v.camera.name for v in views], cfg)
+    if heldout is not None:
+        cam, true_img, _ = heldout
+        diff = np.clip(4 * np.abs(scores[2].astype(np.int16) - true_img.astype(np.int16)), 0, 255).astype(np.uint8)
+        write_png(ctx.out / HELDOUT_PNG, np.hstack([true_img, scores[2], diff]))
+    return figures
+
+
+def _write(out: Path, V, F, UV, FUV, b: Bake, names: list[str], cfg: Config) -> None:
+    write_png(out / TEXTURE_PNG, b.texture)
+    write_mtl(out / MTL, MATERIAL, TEXTURE_PNG)
+    write_obj(out / OBJ, V, F, UV, FUV, material=MATERIAL, mtllib=MTL)
+    write_png(out / CONFIDENCE_PNG, np.clip(np.rint(255 * b.confidence), 0, 255).astype(np.uint8))
+    pal = np.array([view_colour(k) for k in range(len(names))] + [(0, 0, 0)], dtype=np.uint8)
+    write_png(out / SOURCE_PNG, pal[np.where(b.source >= 0, b.source, len(names))])
+    write_json(out / INFO_JSON, {
+        "views": [{"name": n, "colour": list(map(int, pal[k]))} for k, n in enumerate(names)],
+        "resolution": cfg.resolution,
+        "options": cfg.model_dump(mode="json"),
+        "stats": b.stats,
+    })
+
+
+def load(stage_dir: Path) -> TextureOutput:
+    """Read the texture stage's outputs: texture, confidence (float in [0, 1]), source view index
+    per texel (-1 = none, decoded from the palette), view names and the OBJ path."""
+    stage_dir = Path(stage_dir)
+    info = json.loads((stage_dir / INFO_JSON).read_text(encoding="utf-8"))
+    names = [v["name"] for v in info["views"]]
+    src_rgb = read_image(stage_dir / SOURCE_PNG).astype(np.int64)
+    code = (src_rgb[..., 0] << 16) | (src_rgb[..., 1] << 8) | src_rgb[..., 2]
+    source = np.full(code.shape, -1, dtype=np.int16)
+    for k, v in enumerate(info["views"]):
+        r, g, b = v["colour"]
+        source[code == ((r << 16) | (g << 8) | b)] = k
+    conf = read_image(stage_dir / CONFIDENCE_PNG)[..., 0].astype(np.float32) / 255.0
+    return TextureOutput(read_image(stage_dir / TEXTURE_PNG), conf, source, names, stage_dir / OBJ)
