@@ -37,7 +37,7 @@ class TexelCoverage:
         R, texels per side.
     tri : (R, R) int64
         Triangle index per texel, -1 for a gutter texel.
-    bary : (R, R, 3) float64
+    bary : (R, R, 3) float32
         Barycentric weights ``(w0, w1, w2)`` of the texel centre in its triangle (0 in gutters),
         ``p = w0 V[F[t, 0]] + w1 V[F[t, 1]] + w2 V[F[t, 2]]``.
     """
@@ -123,7 +123,7 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, resolution: int) -> TexelCoverage
     origins[:, :2] = texel_centers(R)
     hits = scene.cast(origins, np.broadcast_to(np.array([0.0, 0.0, -1.0], dtype=np.float32), origins.shape))
     tri = hits.prim.reshape(R, R)
-    bary = np.zeros((R * R, 3))
+    bary = np.zeros((R * R, 3), dtype=np.float32)
     h = hits.hit
     bary[h, 1:] = hits.bary[h]
     bary[h, 0] = 1.0 - bary[h, 1] - bary[h, 2]
@@ -157,17 +157,18 @@ def surface_samples(V: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndar
 
     Returns
     -------
-    P : (M, 3) surface points, mm.
-    N : (M, 3) unit interpolated (smooth) normals, for viewing-angle weights.
+    P : (M, 3) float32 surface points, mm (the ray caster's precision: 1e-5 mm at 200 mm).
+    N : (M, 3) float32 unit interpolated (smooth) normals, for viewing-angle weights.
     (The back-face test of Eq. (6) uses the face normals, :func:`face_normals`, per triangle.)
     """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     if VN is None:
         VN = vertex_normals(V, F)
-    P = interpolate(V, F, tri, bary)
-    N = interpolate(VN, F, tri, bary)
-    N /= np.maximum(np.sqrt(np.einsum("md,md->m", N, N)), 1e-300)[:, None]
+    bary = np.asarray(bary, dtype=np.float32)
+    P = interpolate(V.astype(np.float32), F, tri, bary)
+    N = interpolate(np.asarray(VN, dtype=np.float32), F, tri, bary)
+    N /= np.maximum(np.sqrt(np.einsum("md,md->m", N, N)), 1e-30)[:, None]
     return P, N
 
 

@@ -302,22 +302,25 @@ def bake(
     NF, V0 = face_normals(V, F), V[F[:, 0]]
     scene = RayScene(V, F)
     M = len(idx)
-    acc = np.zeros((M, 3), dtype=np.float64)
-    wsum = np.zeros(M, dtype=np.float64)
-    best_w = np.zeros(M, dtype=np.float64)
-    best_c = np.zeros((M, 3), dtype=np.float32)
+    acc = np.zeros((M, 3), dtype=np.float32)
+    wsum = np.zeros(M, dtype=np.float32)
+    best_w = np.zeros(M, dtype=np.float32)
+    best_c = np.zeros((M, 3), dtype=np.float32) if o.mode == "best_view" else None
     source = np.full(M, -1, dtype=np.int16)
     per_view = []
     leak_total = near_total = rays = 0
     for k, view in enumerate(views):
         front = ~backfacing(NF, V0, view.camera.center)[tri]
         sel, col, w, info = view_samples(scene, view, P, N, front, tri, bary, o)
-        acc[sel] += w[:, None] * col
-        wsum[sel] += w
+        w = w.astype(np.float32)
+        if o.mode == "weighted":
+            acc[sel] += w[:, None] * col
+            wsum[sel] += w
         better = w > best_w[sel]
         bi = sel[better]
         best_w[bi] = w[better]
-        best_c[bi] = col[better]
+        if best_c is not None:
+            best_c[bi] = col[better]
         source[bi] = k
         leak_total += info.get("leaked", 0)
         near_total += info.get("near_silhouette", 0)
@@ -325,12 +328,11 @@ def bake(
         per_view.append(info)
 
     seen = best_w > 0
-    if o.mode == "weighted":
-        colour = np.where(seen[:, None], acc / np.maximum(wsum, 1e-300)[:, None], 0.0)
-    else:
-        colour = best_c.astype(np.float64)
+    if best_c is None:
+        acc /= np.maximum(wsum, 1e-30)[:, None]
+        best_c = acc
     tex = np.zeros((R * R, 3), dtype=np.uint8)
-    tex[idx] = np.clip(np.rint(colour), 0, 255).astype(np.uint8)
+    tex[idx] = np.clip(np.rint(best_c), 0, 255).astype(np.uint8)  # unseen texels: 0 (padded below)
     sampled = np.zeros(R * R, dtype=bool)
     sampled[idx[seen]] = True
     tex = tex.reshape(R, R, 3)

@@ -108,10 +108,11 @@ def visible(scene: RayScene, camera: Camera, P: np.ndarray, front: np.ndarray, e
     The occlusion rays are cast only for the points that pass the cheaper tests.
     """
     sel = np.flatnonzero(front)
-    uv, depth = camera.project(P[sel])
+    Ps = P[sel]
+    uv, depth = camera.project(Ps)
     keep = in_image(camera, uv) & (depth > 0)
-    sel, uv = sel[keep], uv[keep]
+    sel, uv, Ps = sel[keep], uv[keep], Ps[keep]
     if len(sel):
-        keep = ~occluded(scene, P[sel], camera.center, eps_mm)
+        keep = ~occluded(scene, Ps, camera.center, eps_mm)
         sel, uv = sel[keep], uv[keep]
     return sel, uv
