@@ -36,6 +36,7 @@ See also: :mod:`workbench.texture.atlas`, :mod:`workbench.texture.visibility`,
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -309,9 +310,16 @@ def bake(
     source = np.full(M, -1, dtype=np.int16)
     per_view = []
     leak_total = near_total = rays = 0
-    for k, view in enumerate(views):
+    def one(view: View):
         front = ~backfacing(NF, V0, view.camera.center)[tri]
-        sel, col, w, info = view_samples(scene, view, P, N, front, tri, bary, o)
+        return int(front.sum()), view_samples(scene, view, P, N, front, tri, bary, o)
+
+    # Views are sampled two at a time (NumPy and Embree release the GIL) and blended in order.
+    # One query first: Open3D builds (commits) the BVH lazily, which must not race.
+    scene.cast(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))
+    with ThreadPoolExecutor(max_workers=min(2, max(1, len(views)))) as pool:
+        results = list(pool.map(one, views))
+    for k, (view, (n_front, (sel, col, w, info))) in enumerate(zip(views, results)):
         w = w.astype(np.float32)
         if o.mode == "weighted":
             acc[sel] += w[:, None] * col
@@ -324,7 +332,7 @@ def bake(
         source[bi] = k
         leak_total += info.get("leaked", 0)
         near_total += info.get("near_silhouette", 0)
-        rays += int(front.sum()) + view.camera.width * view.camera.height  # occlusion (upper bound) + depth map
+        rays += n_front + view.camera.width * view.camera.height  # occlusion (upper bound) + depth map
         per_view.append(info)
 
     seen = best_w > 0
