@@ -22,13 +22,13 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", REPO.parent / "shared" / "assets"))
 ICT_OBJ = ASSETS / "ict_facekit" / "generic_neutral_mesh.obj"
-CACHE = Path("/tmp/workbench_tex_ict_atlas_v1.npz")
+CACHE = Path("/tmp/workbench_tex_ict_atlas_v2.npz")
 RES = 2048
 
 
 def _head():
     from workbench.io.mesh import read_obj
-    from workbench.texture.atlas import parametrize
+    from workbench.generic.builder import uv_atlas
 
     if CACHE.is_file():
         d = np.load(CACHE)
@@ -36,7 +36,7 @@ def _head():
     V, F, _, _ = read_obj(ICT_OBJ)
     F = F[np.all(F < 14062, axis=1)]
     V = V[:14062] * 10.0
-    UV, FUV = parametrize(V, F, resolution=1024, padding=4)
+    UV, FUV = uv_atlas(V, F)
     np.savez(CACHE, V=V, F=F, UV=UV, FUV=FUV)
     return V, F, UV, FUV
 

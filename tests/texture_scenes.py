@@ -10,7 +10,7 @@ import numpy as np
 
 from workbench.render.scene import RayScene
 from workbench.rig.camera import Camera
-from workbench.texture.atlas import parametrize
+from workbench.generic.builder import uv_atlas
 
 from conftest import ASSETS
 
@@ -60,7 +60,7 @@ def uv_sphere(radius: float = 100.0, n_lat: int = 32, n_lon: int = 64) -> tuple[
 @lru_cache(maxsize=None)
 def sphere_with_atlas():
     V, F = uv_sphere()
-    UV, FUV = parametrize(V, F, resolution=512, padding=4)
+    UV, FUV = uv_atlas(V, F)
     return V, F, UV, FUV
 
 
@@ -68,7 +68,7 @@ def ict_with_atlas():
     """The ICT-FaceKit head shell in mm with an xatlas atlas cached under /tmp (None if absent)."""
     if not ICT_OBJ.is_file():
         return None
-    cache = Path("/tmp/workbench_tex_ict_atlas_v1.npz")
+    cache = Path("/tmp/workbench_tex_ict_atlas_v2.npz")
     if cache.is_file():
         d = np.load(cache)
         return d["V"], d["F"], d["UV"], d["FUV"]
@@ -77,7 +77,7 @@ def ict_with_atlas():
     V, F, _, _ = read_obj(ICT_OBJ)
     F = F[np.all(F < ICT_SHELL, axis=1)]
     V = V[:ICT_SHELL] * 10.0  # cm -> mm
-    UV, FUV = parametrize(V, F, resolution=1024, padding=4)
+    UV, FUV = uv_atlas(V, F)
     np.savez(cache, V=V, F=F, UV=UV, FUV=FUV)
     return V, F, UV, FUV
 

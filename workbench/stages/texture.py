@@ -132,19 +132,23 @@ def _heldout(ctx: StageContext):
 
 def heldout_scores(V, F, UV, FUV, texture, heldout, supersample: int = 2):
     """Render the textured mesh from the held-out camera; PSNR (dB) and mean SSIM inside the true
-    mask (the whole image when there is none). Returns (psnr, ssim, render rgb)."""
+    mask (the whole image when there is none). Returns (psnr, ssim, render rgb, |difference| x 4
+    inside the union of the true and rendered head masks)."""
     from skimage.metrics import structural_similarity
 
     from workbench.render import render
 
     cam, true_img, mask = heldout
-    rgb = render(V, F, cam, texture=texture, UV=UV, FUV=FUV, ambient=1.0, supersample=supersample).rgb
+    r = render(V, F, cam, texture=texture, UV=UV, FUV=FUV, ambient=1.0, supersample=supersample)
+    rgb = r.rgb
     m = np.ones(true_img.shape[:2], dtype=bool) if mask is None else mask
-    diff = rgb.astype(np.float64)[m] - true_img.astype(np.float64)[m]
-    mse = float(np.mean(diff**2))
+    diff = np.clip(4 * np.abs(rgb.astype(np.int16) - true_img.astype(np.int16)), 0, 255).astype(np.uint8)
+    diff[~(m | r.mask)] = 0
+    err = rgb.astype(np.float64)[m] - true_img.astype(np.float64)[m]
+    mse = float(np.mean(err**2))
     psnr = float("inf") if mse == 0 else float(10 * np.log10(255.0**2 / mse))
     _, smap = structural_similarity(true_img, rgb, channel_axis=2, data_range=255, full=True)
-    return psnr, float(smap.mean(axis=2)[m].mean()), rgb
+    return psnr, float(smap.mean(axis=2)[m].mean()), rgb, diff
 
 
 def _figures(b: Bake, scores) -> dict:
@@ -191,9 +195,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
     _write(ctx.out, V, F, UV, FUV, main, [v.camera.name for v in views], cfg)
     if heldout is not None:
-        cam, true_img, _ = heldout
-        diff = np.clip(4 * np.abs(scores[2].astype(np.int16) - true_img.astype(np.int16)), 0, 255).astype(np.uint8)
-        write_png(ctx.out / HELDOUT_PNG, np.hstack([true_img, scores[2], diff]))
+        write_png(ctx.out / HELDOUT_PNG, np.hstack([heldout[1], scores[2], scores[3]]))
     return figures
 
 

@@ -1,8 +1,8 @@
 """The UV atlas and its rasterisation: for every texel, the triangle that covers it and where.
 
-The atlas is the generic model's xatlas parametrisation (``GenericModel.UV``, ``.FUV``), computed
-once when the model card is built and reused for every individual, so textures of different
-people line up texel for texel (PAPER.md Sec. 3: "a predefined triangle layout").
+The atlas is the generic model's xatlas parametrisation (``GenericModel.UV``, ``.FUV``, computed
+once when the model card is built: :func:`workbench.generic.builder.uv_atlas`) and reused for
+every individual, so textures of different people line up texel for texel (PAPER.md Sec. 3: "a predefined triangle layout").
 
 Conventions
 -----------
@@ -55,34 +55,6 @@ class TexelCoverage:
         """Covered texels as flat arrays: ``index`` (M,) into ``R*R``, ``tri`` (M,), ``bary`` (M, 3)."""
         idx = np.flatnonzero(self.tri.reshape(-1) >= 0)
         return idx, self.tri.reshape(-1)[idx], self.bary.reshape(-1, 3)[idx]
-
-
-def parametrize(V: np.ndarray, F: np.ndarray, resolution: int = 2048, padding: int = 4) -> tuple[np.ndarray, np.ndarray]:
-    """Compute an xatlas UV atlas of a mesh (slow: seconds; do it once per generic model).
-
-    Parameters
-    ----------
-    V : (#V, 3) float vertex positions, F : (#F, 3) int triangles.
-    resolution : texture size the charts are packed for, texels.
-    padding : gutter between charts, texels at ``resolution``.
-
-    Returns
-    -------
-    UV : (#T, 2) float64 texture coordinates in [0, 1], v up.
-    FUV : (#F, 3) int32 per-corner indices into ``UV``; row f belongs to triangle ``F[f]``.
-    """
-    import xatlas
-
-    atlas = xatlas.Atlas()
-    atlas.add_mesh(np.asarray(V, dtype=np.float32), np.asarray(F, dtype=np.uint32))
-    pack = xatlas.PackOptions()
-    pack.resolution = int(resolution)
-    pack.padding = int(padding)
-    atlas.generate(xatlas.ChartOptions(), pack)
-    vmap, FUV, UV = atlas[0]
-    if not np.array_equal(vmap[FUV], np.asarray(F)):
-        raise RuntimeError("xatlas reordered the triangles; FUV would not match F")
-    return np.asarray(UV, dtype=np.float64), np.asarray(FUV, dtype=np.int32)
 
 
 def texel_centers(resolution: int) -> np.ndarray:
