@@ -138,15 +138,19 @@ def surface_samples(V: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndar
     if VN is None:
         VN = vertex_normals(V, F)
     bary = np.asarray(bary, dtype=np.float32)
-    P = interpolate(V.astype(np.float32), F, tri, bary)
-    N = interpolate(np.asarray(VN, dtype=np.float32), F, tri, bary)
+    P = interpolate(V, F, tri, bary)
+    N = interpolate(VN, F, tri, bary)
     N /= np.maximum(np.sqrt(np.einsum("md,md->m", N, N)), 1e-30)[:, None]
     return P, N
 
 
 def interpolate(A: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray) -> np.ndarray:
-    """(M, d) barycentric interpolation of per-vertex values A (#V, d) at (tri, bary)."""
-    out = A[F[tri, 0]] * bary[:, 0:1]
-    out += A[F[tri, 1]] * bary[:, 1:2]
-    out += A[F[tri, 2]] * bary[:, 2:3]
+    """(M, d) barycentric interpolation of per-vertex values A (#V, d) at (tri (M,), bary (M, 3));
+    float32 (the precision of the texel buffers)."""
+    A = np.asarray(A, dtype=np.float32)
+    b = np.asarray(bary, dtype=np.float32)
+    C = np.take(np.asarray(F), tri, axis=0)
+    out = np.take(A, C[:, 0], axis=0) * b[:, 0:1]
+    out += np.take(A, C[:, 1], axis=0) * b[:, 1:2]
+    out += np.take(A, C[:, 2], axis=0) * b[:, 2:3]
     return out

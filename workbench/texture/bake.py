@@ -1,8 +1,11 @@
 """Multi-view texture baking into the UV atlas: projection, sampling, blending, seam padding.
 
 For every texel of the atlas (:func:`workbench.texture.atlas.rasterize`) the surface point on
-the fitted mesh is projected into every view with the camera's distortion (``Camera.project``)
-and the image is sampled bilinearly where the point is visible (:mod:`.visibility`: Eq. (6)
+the fitted mesh is found, and its position in every view is the barycentric interpolation of its
+triangle's vertices projected with the camera's distortion (``Camera.project``): texture is
+mapped triangle by triangle, as in the paper (an affine map per triangle; for millimetre
+triangles the difference from projecting every texel is a few hundredths of a pixel). The image
+is sampled bilinearly where the point is visible (:mod:`.visibility`: Eq. (6)
 back faces, Embree occlusion rays, image bounds) and, optionally, inside the head mask. With the
 silhouette warp (:mod:`.silhouette`) the sample position is the warped projection.
 
@@ -45,7 +48,7 @@ import numpy as np
 
 from workbench.render.scene import RayScene
 from workbench.rig.camera import Camera
-from workbench.texture.atlas import TexelCoverage, face_normals, rasterize, surface_samples
+from workbench.texture.atlas import TexelCoverage, face_normals, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
 from workbench.texture.visibility import backfacing, visible
 
@@ -105,24 +108,31 @@ class Bake:
     stats: dict = field(default_factory=dict)
 
 
-def pixel_rays(camera: Camera, step: int = 4) -> np.ndarray:
-    """(H*W, 3) float32 unit world directions through every pixel centre, row-major.
+def pixel_rays(camera: Camera, step: int = 4, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """(h*w, 3) float32 unit world directions through the pixel centres of ``box``, row-major.
 
+    Parameters
+    ----------
+    camera : the camera. step : node spacing of the undistortion grid, px.
+    box : ``(x0, y0, x1, y1)`` pixel columns x0..x1-1 and rows y0..y1-1 (default: the image).
+
+    Notes
+    -----
     The undistortion (:meth:`Camera.undistort`, iterative) runs on a grid of nodes every
     ``step`` pixels and is interpolated bilinearly in between (the way undistortion maps are
     built); the distortion field is smooth, so the error is far below a pixel (tested).
     """
-    W, H = camera.width, camera.height
-    gx = np.append(np.arange(0, W - 1, step, dtype=np.float64), W - 1)
-    gy = np.append(np.arange(0, H - 1, step, dtype=np.float64), H - 1)
+    x0, y0, x1, y1 = box or (0, 0, camera.width, camera.height)
+    gx = np.append(np.arange(x0, x1 - 1, step, dtype=np.float64), x1 - 1)
+    gy = np.append(np.arange(y0, y1 - 1, step, dtype=np.float64), y1 - 1)
     nodes = np.column_stack([np.tile(gx, len(gy)), np.repeat(gy, len(gx))])
     xn = camera.undistort(camera.pixels_to_normalized(nodes)).reshape(len(gy), len(gx), 2)
     # Fractional node coordinates of every pixel, then one bilinear remap of the node grid.
-    fx = np.interp(np.arange(W), gx, np.arange(len(gx))).astype(np.float32)
-    fy = np.interp(np.arange(H), gy, np.arange(len(gy))).astype(np.float32)
+    fx = np.interp(np.arange(x0, x1), gx, np.arange(len(gx))).astype(np.float32)
+    fy = np.interp(np.arange(y0, y1), gy, np.arange(len(gy))).astype(np.float32)
     mx, my = np.meshgrid(fx, fy)
     xy = cv2.remap(xn.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    d = np.empty((H * W, 3), dtype=np.float32)
+    d = np.empty((mx.size, 3), dtype=np.float32)
     d[:, :2] = xy.reshape(-1, 2)
     d[:, 2] = 1.0
     d = d @ camera.R.astype(np.float32)  # R^T applied to row vectors
@@ -130,11 +140,27 @@ def pixel_rays(camera: Camera, step: int = 4) -> np.ndarray:
     return d
 
 
-def depth_map(scene: RayScene, camera: Camera) -> np.ndarray:
+def depth_map(scene: RayScene, camera: Camera, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
     """(H, W) float32 distance from the camera centre to the first hit through every pixel
-    centre (mm, ``inf`` where the ray misses); rays from :func:`pixel_rays`."""
-    hits = scene.cast(camera.center.astype(np.float32), pixel_rays(camera))
-    return hits.t.astype(np.float32).reshape(camera.height, camera.width)
+    centre (mm, ``inf`` where the ray misses); rays (:func:`pixel_rays`) are cast only inside
+    ``box`` ``(x0, y0, x1, y1)`` (e.g. the bounding box of the projected mesh), ``inf`` outside."""
+    x0, y0, x1, y1 = box or (0, 0, camera.width, camera.height)
+    out = np.full((camera.height, camera.width), np.inf, dtype=np.float32)
+    if x1 > x0 and y1 > y0:
+        hits = scene.cast(camera.center.astype(np.float32), pixel_rays(camera, box=(x0, y0, x1, y1)))
+        out[y0:y1, x0:x1] = hits.t.reshape(y1 - y0, x1 - x0)
+    return out
+
+
+def projected_box(uv: np.ndarray, camera: Camera, margin: int = 2) -> tuple[int, int, int, int]:
+    """Pixel box ``(x0, y0, x1, y1)`` holding the finite points ``uv`` (N, 2) plus ``margin``,
+    clipped to the image."""
+    ok = np.all(np.isfinite(uv), axis=1)
+    if not ok.any():
+        return (0, 0, 0, 0)
+    lo = np.floor(uv[ok].min(axis=0)).astype(int) - margin
+    hi = np.ceil(uv[ok].max(axis=0)).astype(int) + margin + 1
+    return (max(lo[0], 0), max(lo[1], 0), min(hi[0], camera.width), min(hi[1], camera.height))
 
 
 def discontinuity_distance(depth: np.ndarray, jump_mm: float) -> tuple[np.ndarray, np.ndarray]:
@@ -233,18 +259,19 @@ def view_samples(
     img = np.asarray(view.image)
     if img.shape[:2] != (cam.height, cam.width):
         raise ValueError(f"view {cam.name}: image is {img.shape[1]}x{img.shape[0]}, camera {cam.width}x{cam.height}")
-    sel, uv = visible(scene, cam, P, front, o.occlusion_eps_mm)
+    uvV, _ = cam.project(scene.V)  # the triangle-by-triangle mapping: vertices are projected
+    sel, uv = visible(scene, cam, P, front, o.occlusion_eps_mm, texel_uv=lambda i: interpolate(uvV, scene.F, tri[i], bary[i]))
     info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
     uvs = uv
     if o.silhouette_warp and view.mask is not None:
-        uvV, _ = cam.project(scene.V)
         warp = fit_silhouette_warp(uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel)
         uvs = uv + texel_displacement(vertex_displacement(warp, uvV), scene.F, tri[sel], bary[sel])
         info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
                  "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
                  "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
     # Geometry layers at the unwarped projection, photo layers at the (warped) sample position.
-    sil_d, disc_d = discontinuity_distance(depth_map(scene, cam), o.depth_jump_mm)
+    box = projected_box(uvV, cam, margin=int(np.ceil(o.feather_px + o.leak_band_px)) + 2)
+    sil_d, disc_d = discontinuity_distance(depth_map(scene, cam, box), o.depth_jump_mm)
     geo = sample_bilinear(np.dstack([sil_d, disc_d]), uv)
     layers = [img.astype(np.float32)]
     if view.mask is not None:

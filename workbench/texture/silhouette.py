@@ -166,4 +166,4 @@ def vertex_displacement(warp: SilhouetteWarp, uv: np.ndarray) -> np.ndarray:
 def texel_displacement(D: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray) -> np.ndarray:
     """(M, 2) float32 texel displacement (px): barycentric interpolation of vertex displacements ``D`` (#V, 2)
     over the texel's triangle ``F[tri]`` (tri (M,), bary (M, 3))."""
-    return interpolate(np.asarray(D, dtype=np.float32), np.asarray(F), tri, bary)
+    return interpolate(D, F, tri, bary)

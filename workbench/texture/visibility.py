@@ -16,6 +16,8 @@ See also: :mod:`workbench.texture.atlas` (the surface points), :mod:`workbench.t
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from workbench.render.scene import RayScene
@@ -89,7 +91,10 @@ def in_mask(mask: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return out
 
 
-def visible(scene: RayScene, camera: Camera, P: np.ndarray, front: np.ndarray, eps_mm: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+def visible(
+    scene: RayScene, camera: Camera, P: np.ndarray, front: np.ndarray, eps_mm: float = 0.05,
+    texel_uv: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """The points ``camera`` sees: front-facing, inside the image and unoccluded.
 
     Parameters
@@ -99,6 +104,8 @@ def visible(scene: RayScene, camera: Camera, P: np.ndarray, front: np.ndarray, e
     front : (M,) bool, not back-facing (Eq. (6); see :func:`backfacing`). On a planar triangle
         ``N . (P - C)`` has one sign for all its points, so callers test once per triangle.
     eps_mm : occlusion ray offset (:func:`occluded`).
+    texel_uv : optional ``indices (K,) -> (K, 2)`` image positions of those points (e.g.
+        interpolated from projected vertices); default ``camera.project(P[indices])``.
 
     Returns
     -------
@@ -108,11 +115,14 @@ def visible(scene: RayScene, camera: Camera, P: np.ndarray, front: np.ndarray, e
     The occlusion rays are cast only for the points that pass the cheaper tests.
     """
     sel = np.flatnonzero(front)
-    Ps = P[sel]
-    uv, depth = camera.project(Ps)
-    keep = in_image(camera, uv) & (depth > 0)
-    sel, uv, Ps = sel[keep], uv[keep], Ps[keep]
+    if texel_uv is None:
+        uv, depth = camera.project(P[sel])
+        keep = in_image(camera, uv) & (depth > 0)
+    else:
+        uv = texel_uv(sel)
+        keep = in_image(camera, uv)  # NaN (behind the camera) is outside
+    sel, uv = sel[keep], uv[keep]
     if len(sel):
-        keep = ~occluded(scene, Ps, camera.center, eps_mm)
+        keep = ~occluded(scene, P[sel], camera.center, eps_mm)
         sel, uv = sel[keep], uv[keep]
     return sel, uv
