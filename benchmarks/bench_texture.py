@@ -1,11 +1,12 @@
-"""Texture bake speed: a 2048x2048 atlas baked from 3 views of the ICT-FaceKit head.
+"""Texture bake speed: a 2048x2048 atlas baked from 3 views of the shipped generic head.
 
 Rows: the bake time (atlas rasterisation precomputed: it depends on the generic model's atlas
 only and is reused across individuals and bakes), the rasterisation itself, and the rays per
 second the bake reaches (occlusion + depth-map rays) next to the raw Open3D RaycastingScene
 figure for the same number of coherent rays on the same mesh.
 
-Run alone: ``PYTHONPATH=. python benchmarks/bench_texture.py``.
+Run alone: ``PYTHONPATH=. python benchmarks/bench_texture.py``. The load average is printed
+beside the figures: on a shared machine wall times scale with it (the CPU time less so).
 """
 
 from __future__ import annotations
@@ -15,30 +16,16 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # tiny dense solves; threads only contend
 
 import time
-from pathlib import Path
-
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", REPO.parent / "shared" / "assets"))
-ICT_OBJ = ASSETS / "ict_facekit" / "generic_neutral_mesh.obj"
-CACHE = Path("/tmp/workbench_tex_ict_atlas_v2.npz")
 RES = 2048
 
 
 def _head():
-    from workbench.io.mesh import read_obj
-    from workbench.generic.builder import uv_atlas
+    from workbench.generic.model import default_card_path, load_model
 
-    if CACHE.is_file():
-        d = np.load(CACHE)
-        return d["V"], d["F"], d["UV"], d["FUV"]
-    V, F, _, _ = read_obj(ICT_OBJ)
-    F = F[np.all(F < 14062, axis=1)]
-    V = V[:14062] * 10.0
-    UV, FUV = uv_atlas(V, F)
-    np.savez(CACHE, V=V, F=F, UV=UV, FUV=FUV)
-    return V, F, UV, FUV
+    m = load_model(default_card_path())
+    return m.V, m.F, m.UV, m.FUV
 
 
 def _camera(name, eye, size=1024, f=2200.0):
@@ -70,8 +57,6 @@ def run() -> list[dict]:
     from workbench.texture.atlas import rasterize
     from workbench.texture.bake import BakeOptions, View, bake
 
-    if not ICT_OBJ.is_file() and not CACHE.is_file():
-        return [{"figure": "texture bench skipped (ICT-FaceKit head absent)", "unit": "", "ours": float("nan"), "peer": None, "peer_name": None, "target": None}]
     V, F, UV, FUV = _head()
     scene = RayScene(V, F)
     cams = [_camera("front", (0, 0, 900)), _camera("left", (640, 0, 640)), _camera("right", (-640, 0, 640))]
@@ -82,12 +67,13 @@ def run() -> list[dict]:
     t_raster = time.perf_counter() - t
     opts = BakeOptions(resolution=RES)
     bake(V, F, UV, FUV, views, BakeOptions(resolution=64))  # warm-up (imports, BVH code paths)
-    times = []
-    for _ in range(2):
-        t = time.perf_counter()
+    times, cpu = [], []
+    for _ in range(3):
+        t, c = time.perf_counter(), time.process_time()
         b = bake(V, F, UV, FUV, views, opts, coverage=cov)
         times.append(time.perf_counter() - t)
-    t_bake = min(times)
+        cpu.append(time.process_time() - c)
+    t_bake, c_bake = min(times), min(cpu)
     rays = b.stats["rays"]
 
     # Raw RaycastingScene: the same number of coherent rays (pinhole grid) on the same mesh.
@@ -105,6 +91,8 @@ def run() -> list[dict]:
 
     return [
         {"figure": f"bake {RES}x{RES} from 3 views (1024^2 images, {len(F)} triangles)", "unit": "s", "ours": round(t_bake, 3), "peer": None, "peer_name": None, "target": "<= 3 s on 2 cores"},
+        {"figure": "CPU time of that bake (all threads)", "unit": "s", "ours": round(c_bake, 3), "peer": None, "peer_name": None, "target": None},
+        {"figure": "load average (1 min) when measured (2 cores shared)", "unit": "", "ours": round(os.getloadavg()[0], 2), "peer": None, "peer_name": None, "target": None},
         {"figure": f"atlas rasterisation {RES}x{RES} (once per atlas)", "unit": "s", "ours": round(t_raster, 3), "peer": None, "peer_name": None, "target": None},
         {"figure": "rays per second in the bake (occlusion + depth maps)", "unit": "Mrays/s", "ours": round(rays / t_bake / 1e6, 2), "peer": round(raw_rate / 1e6, 2), "peer_name": "raw RaycastingScene.cast_rays, coherent", "target": None},
         {"figure": "rays cast per bake", "unit": "Mrays", "ours": round(rays / 1e6, 3), "peer": None, "peer_name": None, "target": None},

@@ -263,7 +263,7 @@ def view_samples(
     sel, uv = visible(scene, cam, P, front, o.occlusion_eps_mm, texel_uv=lambda i: interpolate(uvV, scene.F, tri[i], bary[i]))
     info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
     uvs = uv
-    if o.silhouette_warp and view.mask is not None:
+    if o.silhouette_warp and view.mask is not None and np.all(np.isfinite(uvV), axis=1).sum() >= 3 and len(sel):
         warp = fit_silhouette_warp(uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel)
         uvs = uv + texel_displacement(vertex_displacement(warp, uvV), scene.F, tri[sel], bary[sel])
         info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
