@@ -40,6 +40,24 @@ def test_bake_reproduces_a_known_texture(mode):
     assert b.confidence.max() <= 1.0
 
 
+def test_bake_reproduces_a_texture_image_texel_for_texel():
+    """Cameras render a true texture image through the atlas; the bake gives it back.
+
+    The true texture is continuous on the surface (as a real skin is), so a 3D seam between
+    charts is not a colour edge in the photographs."""
+    V, F, UV, FUV = sphere_with_atlas()
+    cov = rasterize(UV, FUV, R)
+    idx, tri, bary = cov.flat()
+    P, _ = surface_samples(V, F, tri, bary)
+    true_tex = np.zeros((R * R, 3), dtype=np.uint8)
+    true_tex[idx] = np.clip(np.rint(albedo(P)), 0, 255)
+    true_tex = pad(true_tex.reshape(R, R, 3), cov.covered)
+    views = [View(c, *photograph(V, F, c, texture=true_tex, UV=UV, FUV=FUV)) for c in _sphere_cams()]
+    b = bake(V, F, UV, FUV, views, BakeOptions(resolution=R, pad=False), coverage=cov)
+    assert psnr(b.texture[b.sampled], true_tex[b.sampled]) >= 30.0
+    assert b.sampled.sum() > 0.6 * b.covered.sum()
+
+
 def test_bake_reproduces_the_ict_head_texture():
     head = ict_with_atlas()
     if head is None:

@@ -1,5 +1,5 @@
 """Small synthetic scenes for the texture tests: meshes with atlases, look-at cameras, and
-photographs of a procedural surface colour rendered by ray casting (RayScene)."""
+photographs of a known surface colour by the workbench renderer (unlit)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.render.scene import RayScene
 from workbench.rig.camera import Camera
 from workbench.generic.builder import uv_atlas
 
@@ -88,16 +87,15 @@ def albedo(P: np.ndarray, scale: float = 60.0) -> np.ndarray:
     return 127.5 + 100.0 * np.column_stack([np.sin(p[:, 0] + 0.3 * p[:, 1]), np.cos(p[:, 1] - 0.5 * p[:, 2]), np.sin(p[:, 2] + p[:, 0] * 0.7)])
 
 
-def photograph(V, F, camera: Camera, background=(0, 255, 0)):
-    """Ray-cast image (H, W, 3) uint8 of the mesh coloured by :func:`albedo`, and its mask."""
-    scene = RayScene(V, F)
-    d = camera.rays(camera.pixel_grid())
-    hits = scene.cast(camera.center, d)
-    img = np.tile(np.asarray(background, dtype=np.float64), (len(d), 1))
-    h = hits.hit
-    img[h] = albedo(camera.center + hits.t[h, None] * d[h])
-    shape = (camera.height, camera.width)
-    return np.clip(np.rint(img), 0, 255).astype(np.uint8).reshape(*shape, 3), h.reshape(shape)
+def photograph(V, F, camera: Camera, background=(0, 255, 0), supersample: int = 1, **material):
+    """Unlit image (H, W, 3) uint8 of the mesh by the workbench renderer, and its mask; coloured by
+    :func:`albedo` unless a material (``texture=, UV=, FUV=``) is given."""
+    from workbench.render import render
+
+    if not material:
+        material = {"albedo_fn": lambda P: albedo(P) / 255.0}
+    r = render(V, F, camera, ambient=1.0, supersample=supersample, background=background, **material)
+    return r.rgb, r.mask
 
 
 def psnr(a: np.ndarray, b: np.ndarray) -> float:
