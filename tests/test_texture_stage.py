@@ -91,3 +91,22 @@ def test_warp_cuts_leakage_on_a_misfit_fit(stage):
     off, on = figs["warp_off"], figs["warp_on"]
     assert on["bg_leak_fraction"] <= 0.5 * off["bg_leak_fraction"]
     assert on["heldout_psnr_db"] > off["heldout_psnr_db"]
+
+
+def test_stage_on_the_shipped_generic_head(tmp_path):
+    """The real model card through the fit stage's reader: held-out PSNR >= 30 dB on true geometry."""
+    from workbench.generic.model import default_card_path, load_model, save_model
+    from workbench.pipeline import StageContext
+    from workbench.stages import texture
+
+    model = load_model(default_card_path())
+    rig = _rig(tmp_path, model.V, model.F)
+    (tmp_path / "fit").mkdir()
+    save_model(model, tmp_path / "fit" / "model.yaml")
+    out = tmp_path / "texture"
+    out.mkdir()
+    ctx = StageContext(out=out, inputs={"fit": tmp_path / "fit"}, rig=rig, generic_card=default_card_path(), pipeline=None,
+                       log=logging.getLogger("test"))
+    figs = texture.run(ctx, texture.Config(resolution=512, compare_warp=False, misfit_resolution=256, heldout_supersample=1))
+    assert figs["heldout_psnr_db"] >= 30.0
+    assert figs["misfit"]["leak_cut"] >= 0.5
