@@ -110,3 +110,19 @@ def test_stage_on_the_shipped_generic_head(tmp_path):
     figs = texture.run(ctx, texture.Config(resolution=512, compare_warp=False, misfit_resolution=256, heldout_supersample=1))
     assert figs["heldout_psnr_db"] >= 30.0
     assert figs["misfit"]["leak_cut"] >= 0.5
+
+
+def test_check_refuses_a_capture_camera_without_an_image(tmp_path):
+    from workbench.errors import InputError
+    from workbench.io.yamlfile import read_yaml
+    from workbench.pipeline import StageContext
+    from workbench.stages import texture
+
+    V, F, _, _ = sphere_with_atlas()
+    rig = _rig(tmp_path, V, F)
+    doc = read_yaml(rig.path)
+    del doc["cameras"][1]["image"]
+    write_yaml(rig.path, doc)
+    ctx = StageContext(out=tmp_path, inputs={}, rig=load_rig(rig.path), generic_card=tmp_path, pipeline=None)
+    with pytest.raises(InputError, match=r"cameras\[1\]\.image"):
+        texture.check(ctx, texture.Config())

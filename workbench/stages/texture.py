@@ -94,6 +94,17 @@ def _options(cfg: Config, resolution: int | None = None, warp: bool | None = Non
     )
 
 
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front: every capture camera names an image (masks are optional, but then that view
+    gets neither the mask test nor the silhouette warp)."""
+    entries = ctx.rig.entries("capture")
+    if not entries:
+        raise InputError(ctx.rig.path, "cameras", "no capture cameras to take texture from")
+    for i, e in enumerate(ctx.rig.doc.cameras):
+        if e.role == "capture" and e.image is None:
+            raise InputError(ctx.rig.path, f"cameras[{i}].image", "the texture stage needs an image for every capture camera")
+
+
 def _views(ctx: StageContext) -> list[View]:
     cams = ctx.cameras()
     entries = {e.name: e for e in ctx.rig.entries("capture")}
