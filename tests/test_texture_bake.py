@@ -5,7 +5,8 @@ import pytest
 
 from texture_scenes import albedo, ict_with_atlas, look_at, photograph, psnr, sphere_with_atlas
 from workbench.texture.atlas import rasterize, surface_samples
-from workbench.texture.bake import BakeOptions, View, bake, pad, pixel_rays
+from workbench.texture.bake import BakeOptions, View, bake, pad
+from workbench.texture.viewmaps import pixel_rays
 
 R = 256
 EYES = {"front": (0, 0, 600), "left": (480, 60, 360), "right": (-480, -40, 360)}

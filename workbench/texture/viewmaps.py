@@ -1,0 +1,128 @@
+"""Per-view image maps for the bake: depth of the fitted mesh, distances to its silhouette and
+depth discontinuities, signed distance to the head mask's outline, and bilinear image sampling.
+
+All maps are (H, W) arrays in the camera's pixel grid ((0, 0) = centre of the top-left pixel).
+The depth map is ray cast through :class:`~workbench.render.scene.RayScene` with
+:func:`pixel_rays` (undistortion on a node grid, interpolated: the bake needs one map per view
+per bake, and the exact per-pixel Gauss-Newton undistortion would dominate its time).
+
+See also: :mod:`workbench.texture.bake`.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from workbench.render.scene import RayScene
+from workbench.rig.camera import Camera
+
+
+def pixel_rays(camera: Camera, step: int = 4, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """(h*w, 3) float32 unit world directions through the pixel centres of ``box``, row-major.
+
+    Parameters
+    ----------
+    camera : the camera. step : node spacing of the undistortion grid, px.
+    box : ``(x0, y0, x1, y1)`` pixel columns x0..x1-1 and rows y0..y1-1 (default: the image).
+
+    Notes
+    -----
+    The undistortion (:meth:`Camera.undistort`, iterative) runs on a grid of nodes every
+    ``step`` pixels and is interpolated bilinearly in between (the way undistortion maps are
+    built); the distortion field is smooth, so the error is far below a pixel (tested).
+    """
+    x0, y0, x1, y1 = box or (0, 0, camera.width, camera.height)
+    gx = np.append(np.arange(x0, x1 - 1, step, dtype=np.float64), x1 - 1)
+    gy = np.append(np.arange(y0, y1 - 1, step, dtype=np.float64), y1 - 1)
+    nodes = np.column_stack([np.tile(gx, len(gy)), np.repeat(gy, len(gx))])
+    xn = camera.undistort(camera.pixels_to_normalized(nodes)).reshape(len(gy), len(gx), 2)
+    # Fractional node coordinates of every pixel, then one bilinear remap of the node grid.
+    fx = np.interp(np.arange(x0, x1), gx, np.arange(len(gx))).astype(np.float32)
+    fy = np.interp(np.arange(y0, y1), gy, np.arange(len(gy))).astype(np.float32)
+    mx, my = np.meshgrid(fx, fy)
+    xy = cv2.remap(xn.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    d = np.empty((mx.size, 3), dtype=np.float32)
+    d[:, :2] = xy.reshape(-1, 2)
+    d[:, 2] = 1.0
+    d = d @ camera.R.astype(np.float32)  # R^T applied to row vectors
+    d /= np.sqrt(np.einsum("nd,nd->n", d, d))[:, None]
+    return d
+
+
+def depth_map(scene: RayScene, camera: Camera, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """(H, W) float32 distance from the camera centre to the first hit through every pixel
+    centre (mm, ``inf`` where the ray misses); rays (:func:`pixel_rays`) are cast only inside
+    ``box`` ``(x0, y0, x1, y1)`` (e.g. the bounding box of the projected mesh), ``inf`` outside."""
+    x0, y0, x1, y1 = box or (0, 0, camera.width, camera.height)
+    out = np.full((camera.height, camera.width), np.inf, dtype=np.float32)
+    if x1 > x0 and y1 > y0:
+        hits = scene.cast(camera.center.astype(np.float32), pixel_rays(camera, box=(x0, y0, x1, y1)))
+        out[y0:y1, x0:x1] = hits.t.reshape(y1 - y0, x1 - x0)
+    return out
+
+
+def projected_box(uv: np.ndarray, camera: Camera, margin: int = 2) -> tuple[int, int, int, int]:
+    """Pixel box ``(x0, y0, x1, y1)`` holding the finite points ``uv`` (N, 2) plus ``margin``,
+    clipped to the image."""
+    ok = np.all(np.isfinite(uv), axis=1)
+    if not ok.any():
+        return (0, 0, 0, 0)
+    lo = np.floor(uv[ok].min(axis=0)).astype(int) - margin
+    hi = np.ceil(uv[ok].max(axis=0)).astype(int) + margin + 1
+    return (max(lo[0], 0), max(lo[1], 0), min(hi[0], camera.width), min(hi[1], camera.height))
+
+
+def discontinuity_distance(depth: np.ndarray, jump_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """Distances (px) of every pixel to the silhouette and to the nearest depth discontinuity.
+
+    Parameters
+    ----------
+    depth : (H, W) depth map (``inf`` = background).
+    jump_mm : neighbouring depths differing by more than this are a discontinuity.
+
+    Returns
+    -------
+    silhouette : (H, W) float32 distance to the nearest hit/miss boundary pixel.
+    discontinuity : (H, W) float32 distance to the nearest silhouette or depth-jump pixel.
+    """
+    hit = np.isfinite(depth)
+    d = np.where(hit, depth, 0.0)
+    sil = np.zeros_like(hit)
+    jump = np.zeros_like(hit)
+    for axis in (0, 1):
+        a = [slice(None)] * 2
+        b = [slice(None)] * 2
+        a[axis], b[axis] = slice(1, None), slice(None, -1)
+        a, b = tuple(a), tuple(b)
+        s = hit[a] != hit[b]
+        j = hit[a] & hit[b] & (np.abs(d[a] - d[b]) > jump_mm)
+        sil[a] |= s
+        sil[b] |= s
+        jump[a] |= j
+        jump[b] |= j
+    dist_sil = cv2.distanceTransform((~sil).astype(np.uint8), cv2.DIST_L2, 5)
+    dist_all = cv2.distanceTransform((~(sil | jump)).astype(np.uint8), cv2.DIST_L2, 5)
+    return dist_sil, dist_all
+
+
+def signed_mask_distance(mask: np.ndarray) -> np.ndarray:
+    """(H, W) float32 signed distance to the mask outline, px: >= 1 inside (distance to the
+    nearest outside pixel), <= -1 outside; bilinear samples are >= 0 exactly where the nearest
+    pixel is inside."""
+    m = np.asarray(mask, dtype=np.uint8)
+    return cv2.distanceTransform(m, cv2.DIST_L2, 5) - cv2.distanceTransform(1 - m, cv2.DIST_L2, 5)
+
+
+def sample_bilinear(img: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Bilinear samples of ``img`` (H, W, C) float32 at pixel positions ``uv`` (M, 2) -> (M, C)
+    float32 (pixel (0, 0) = centre of the top-left pixel; 0 outside the image)."""
+    M = len(uv)
+    cols = 4096
+    rows = max(1, -(-M // cols))
+    mx = np.zeros(rows * cols, dtype=np.float32)
+    my = np.full(rows * cols, -10.0, dtype=np.float32)
+    mx[:M] = uv[:, 0]
+    my[:M] = uv[:, 1]
+    out = cv2.remap(img, mx.reshape(rows, cols), my.reshape(rows, cols), cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    return out.reshape(rows * cols, -1)[:M]
