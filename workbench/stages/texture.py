@@ -135,7 +135,11 @@ def _heldout(ctx: StageContext):
     if not truth.is_file():
         return None
     e = entries[0]
-    cam = load_rig(truth).camera(e.name)
+    truth_rig = load_rig(truth)
+    if e.name not in [c.name for c in truth_rig.doc.cameras]:
+        ctx.log.warning("texture: held-out camera %r is not in %s; no held-out figures", e.name, truth)
+        return None
+    cam = truth_rig.camera(e.name)
     img = read_image(ctx.rig.resolve(e.image), (cam.width, cam.height), f"cameras[{e.name}].image")
     mask = read_mask(ctx.rig.resolve(e.mask), (cam.width, cam.height), f"cameras[{e.name}].mask") if e.mask else None
     return cam, img, mask
