@@ -76,9 +76,30 @@ def run() -> list[dict]:
     t_bake, c_bake = min(times), min(cpu)
     rays = b.stats["rays"]
 
-    # Raw RaycastingScene: the same number of coherent rays (pinhole grid) on the same mesh.
+    # Occlusion queries alone: the front view's front-facing texel points towards its centre,
+    # through the workbench (RayScene.occluded via visibility.occluded) and raw Open3D.
+    from workbench.texture.atlas import face_normals, surface_samples
+    from workbench.texture.visibility import backfacing, occluded
+
+    _, tri, bary = cov.flat()
+    P, _ = surface_samples(V, F, tri, bary)
+    C = cams[0].center
+    P = P[~backfacing(face_normals(V, F), V[F[:, 0]], C)[tri]]
+    occluded(scene, P[:1000], C)
+    t = time.perf_counter()
+    occluded(scene, P, C)
+    ours_occ = len(P) / (time.perf_counter() - t)
     raw = o3d.t.geometry.RaycastingScene()
     raw.add_triangles(o3d.core.Tensor(V.astype(np.float32)), o3d.core.Tensor(F.astype(np.uint32)))
+    d = (C - P).astype(np.float32)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    rays_t = o3d.core.Tensor(np.ascontiguousarray(np.hstack([P.astype(np.float32), d])))
+    raw.test_occlusions(rays_t[:1000], tnear=0.05)
+    t = time.perf_counter()
+    raw.test_occlusions(rays_t, tnear=0.05)
+    raw_occ = len(P) / (time.perf_counter() - t)
+
+    # Raw RaycastingScene: as many coherent camera rays (pinhole grid) on the same mesh.
     cam = cams[0]
     side = int(np.sqrt(rays / 3)) + 1
     rr = o3d.t.geometry.RaycastingScene.create_rays_pinhole(
@@ -94,7 +115,8 @@ def run() -> list[dict]:
         {"figure": "CPU time of that bake (all threads)", "unit": "s", "ours": round(c_bake, 3), "peer": None, "peer_name": None, "target": None},
         {"figure": "load average (1 min) when measured (2 cores shared)", "unit": "", "ours": round(os.getloadavg()[0], 2), "peer": None, "peer_name": None, "target": None},
         {"figure": f"atlas rasterisation {RES}x{RES} (once per atlas)", "unit": "s", "ours": round(t_raster, 3), "peer": None, "peer_name": None, "target": None},
-        {"figure": "rays per second in the bake (occlusion + depth maps)", "unit": "Mrays/s", "ours": round(rays / t_bake / 1e6, 2), "peer": round(raw_rate / 1e6, 2), "peer_name": "raw RaycastingScene.cast_rays, coherent", "target": None},
+        {"figure": "occlusion rays per second (texel points -> camera centre)", "unit": "Mrays/s", "ours": round(ours_occ / 1e6, 2), "peer": round(raw_occ / 1e6, 2), "peer_name": "raw RaycastingScene.test_occlusions, same rays", "target": None},
+        {"figure": "whole-bake throughput (occlusion + depth-map rays / bake time)", "unit": "Mrays/s", "ours": round(rays / t_bake / 1e6, 2), "peer": round(raw_rate / 1e6, 2), "peer_name": "raw RaycastingScene.cast_rays, coherent", "target": None},
         {"figure": "rays cast per bake", "unit": "Mrays", "ours": round(rays / 1e6, 3), "peer": None, "peer_name": None, "target": None},
     ]
 
