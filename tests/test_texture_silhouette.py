@@ -64,6 +64,18 @@ def test_large_gaps_are_capped_and_counted():
     assert shift.max() <= 0.75 * warp.band_px + 1e-9
 
 
+def test_excluded_vertices_are_not_sources():
+    mask = _disc_mask()
+    uv = _disc_points(110.0)
+    lower = uv[:, 1] > 210 + 60  # e.g. a neck: the mask's outline there is a cut, no silhouette
+    warp = fit_silhouette_warp(uv, mask, candidates=~lower)
+    h = hull_vertices(uv)
+    assert len(warp.sources) == np.sum(~lower[h]) < len(h)
+    assert not np.any(np.all(np.isin(warp.sources, uv[h[lower[h]]]), axis=1))
+    # The kept sources still land on the outline.
+    assert np.abs(warp(warp.sources) - warp.targets).max() < 1e-6
+
+
 def test_empty_mask_is_refused():
     with pytest.raises(ValueError, match="empty"):
         fit_silhouette_warp(_disc_points(50.0), np.zeros((50, 50), dtype=bool))

@@ -47,7 +47,7 @@ def stage(tmp_path, monkeypatch):
     V, F, UV, FUV = sphere_with_atlas()
     rig = _rig(tmp_path, V, F)
     fitted = {"V": V}
-    monkeypatch.setattr(fit_stage, "load", lambda d: SimpleNamespace(V=fitted["V"], F=F, UV=UV, FUV=FUV))
+    monkeypatch.setattr(fit_stage, "load", lambda d: SimpleNamespace(V=fitted["V"], F=F, UV=UV, FUV=FUV, regions={"neck": np.zeros(0, dtype=int)}))
 
     def run(name, V_fit=V, **cfg):
         fitted["V"] = V_fit

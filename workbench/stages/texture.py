@@ -68,6 +68,7 @@ class Config(StageConfig):
     feather_px: float = Field(6.0, gt=0, description="weights ramp from 0 to 1 over this distance from mask edges and depth discontinuities, px")
     depth_jump_mm: float = Field(10.0, gt=0, description="neighbouring depths differing by more than this are a depth discontinuity, mm")
     warp_band_frac: float = Field(0.2, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
+    warp_exclude_regions: list[str] = Field(["neck"], description="card regions that are never warp sources nor counted as leakage: a head mask's neck cut is no silhouette")
     warp_kernel: Literal["thin_plate", "linear", "cubic", "gaussian", "multiquadric"] = Field("thin_plate", description="kernel of the 2D silhouette RBF")
     compare_warp: bool = Field(True, description="also bake with the warp switched the other way, for the warp_on / warp_off figures")
     misfit_scale: float = Field(1.05, ge=0, description="scale of the deliberately misfit mesh for the misfit leakage figures (0 or 1: skip)")
@@ -182,16 +183,21 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         raise InputError(ctx.generic_card, "UV", "the generic model card has no UV atlas; the texture stage needs one")
     views = _views(ctx)
     heldout = _heldout(ctx)
+    not_sil = np.zeros(len(V), dtype=bool)
+    for name in cfg.warp_exclude_regions:
+        if name not in model.regions:
+            raise InputError(ctx.generic_card, "regions", f"texture.warp_exclude_regions names {name!r}, not a region of the model card")
+        not_sil[np.asarray(model.regions[name], dtype=np.int64)] = True
     cov = rasterize(UV, FUV, cfg.resolution)
     ctx.log.info("texture: %d chart texels at %d^2, %d views", int(cov.covered.sum()), cfg.resolution, len(views))
 
-    main = bake(V, F, UV, FUV, views, _options(cfg), coverage=cov)
+    main = bake(V, F, UV, FUV, views, _options(cfg), coverage=cov, not_silhouette=not_sil)
     scores = heldout_scores(V, F, UV, FUV, main.texture, heldout, cfg.heldout_supersample) if heldout else None
     figures: dict = {"resolution": cfg.resolution, "silhouette_warp": cfg.silhouette_warp, "mode": cfg.mode}
     figures |= _figures(main, scores)
     figures["sampled_fraction"] = round(main.stats["sampled_fraction"], 6)
     if cfg.compare_warp:
-        other = bake(V, F, UV, FUV, views, _options(cfg, warp=not cfg.silhouette_warp), coverage=cov)
+        other = bake(V, F, UV, FUV, views, _options(cfg, warp=not cfg.silhouette_warp), coverage=cov, not_silhouette=not_sil)
         other_scores = heldout_scores(V, F, UV, FUV, other.texture, heldout, cfg.heldout_supersample) if heldout else None
         pair = {cfg.silhouette_warp: _figures(main, scores), (not cfg.silhouette_warp): _figures(other, other_scores)}
         figures["warp_on"], figures["warp_off"] = pair[True], pair[False]
@@ -199,7 +205,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         c = V.mean(axis=0)
         Vm = c + cfg.misfit_scale * (V - c)
         mcov = rasterize(UV, FUV, cfg.misfit_resolution)
-        leak = {w: bake(Vm, F, UV, FUV, views, _options(cfg, cfg.misfit_resolution, w), coverage=mcov).stats["bg_leak_fraction"] for w in (False, True)}
+        leak = {w: bake(Vm, F, UV, FUV, views, _options(cfg, cfg.misfit_resolution, w), coverage=mcov, not_silhouette=not_sil).stats["bg_leak_fraction"]
+                for w in (False, True)}
         figures["misfit"] = {
             "scale": cfg.misfit_scale,
             "bg_leak_fraction_warp_off": round(leak[False], 6),

@@ -129,7 +129,8 @@ def pad(texture: np.ndarray, sampled: np.ndarray) -> np.ndarray:
 
 
 def view_samples(
-    scene: RayScene, view: View, P: np.ndarray, N: np.ndarray, front: np.ndarray, tri: np.ndarray, bary: np.ndarray, o: BakeOptions
+    scene: RayScene, view: View, P: np.ndarray, N: np.ndarray, front: np.ndarray, tri: np.ndarray, bary: np.ndarray, o: BakeOptions,
+    not_silhouette: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
     """Colour samples and blend weights of one view for the texel surface points.
 
@@ -138,7 +139,8 @@ def view_samples(
     scene : the fitted mesh (its ``V``, ``F`` are used for the warp and the depth map).
     view : the photograph. P, N : (M, 3) texel points and smooth normals. front : (M,) bool
     not back-facing (Eq. (6)). tri, bary : (M,), (M, 3) the texels' triangles and barycentrics.
-    o : options.
+    o : options. not_silhouette : optional (#V,) bool vertices whose outline is not a head
+    silhouette (no warp sources; their triangles' texels are left out of the leakage figure).
 
     Returns
     -------
@@ -154,7 +156,8 @@ def view_samples(
     info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
     uvs = uv
     if o.silhouette_warp and view.mask is not None and np.all(np.isfinite(uvV), axis=1).sum() >= 3 and len(sel):
-        warp = fit_silhouette_warp(uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel)
+        cand = None if not_silhouette is None else ~not_silhouette
+        warp = fit_silhouette_warp(uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel, candidates=cand)
         uvs = uv + texel_displacement(vertex_displacement(warp, uvV), scene.F, tri[sel], bary[sel])
         info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
                  "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
@@ -172,6 +175,8 @@ def view_samples(
     if view.mask is not None:
         in_m = s[:, 3] >= 0.0  # the nearest pixel is inside the mask
         near = ok & (geo[:, 0] <= o.leak_band_px)
+        if not_silhouette is not None:
+            near &= ~np.any(not_silhouette[scene.F[tri[sel]]], axis=1)
         info |= {"near_silhouette": int(near.sum()), "leaked": int(np.sum(near & (s[:, 3] < -LEAK_TOL_PX - 0.5)))}
         f *= np.clip(s[:, 3] / o.feather_px, 0, 1)
         if o.mask_test:
@@ -192,6 +197,7 @@ def bake(
     views: list[View],
     options: BakeOptions = BakeOptions(),
     coverage: TexelCoverage | None = None,
+    not_silhouette: np.ndarray | None = None,
 ) -> Bake:
     """Bake the texture of a mesh from calibrated views.
 
@@ -203,6 +209,9 @@ def bake(
     options : :class:`BakeOptions`.
     coverage : a precomputed :func:`~workbench.texture.atlas.rasterize` of the atlas at
         ``options.resolution`` (it depends on the atlas only; reuse it across bakes).
+    not_silhouette : optional (#V,) bool vertices whose image outline is not a head silhouette
+        (e.g. the card's ``neck`` region, where head masks end in a cut): never silhouette-warp
+        sources, and their triangles' texels are left out of the leakage figure.
 
     Returns
     -------
@@ -210,6 +219,8 @@ def bake(
     """
     o = options
     R = int(o.resolution)
+    if not_silhouette is not None and not np.any(not_silhouette):
+        not_silhouette = None
     cov = coverage if coverage is not None else rasterize(UV, FUV, R)
     if cov.resolution != R:
         raise ValueError(f"coverage is {cov.resolution}^2, options ask for {R}^2")
@@ -229,7 +240,7 @@ def bake(
     leak_total = near_total = rays = 0
     def one(view: View):
         front = ~backfacing(NF, V0, view.camera.center)[tri]
-        return int(front.sum()), view_samples(scene, view, P, N, front, tri, bary, o)
+        return int(front.sum()), view_samples(scene, view, P, N, front, tri, bary, o, not_silhouette)
 
     # Views are sampled two at a time (NumPy and Embree release the GIL) and blended in order.
     # One query first: Open3D builds (commits) the BVH lazily, which must not race.

@@ -21,6 +21,10 @@ Choices the paper leaves open
   across the reference points. The cap and the number of capped sources are reported.
 * **Kernel**: the thin-plate spline ``r^2 log r`` by default (the biharmonic kernel in 2D),
   exact interpolation (``smoothing = 0``); any kernel of :mod:`workbench.fit.rbf` works.
+* **Sources that are not silhouettes**: vertices of card regions the mask does not outline
+  (the stage passes the ``neck`` region: a head mask ends in a cut across the neck, which is no
+  silhouette of the head) may be excluded as sources; they are not held in place either, so the
+  neck follows the warp of its neighbours.
 * **Where it applies**: the warp is fitted and evaluated on the projected *vertices*; a texel
   moves by the barycentric interpolation of its triangle's vertex displacements (so texture is
   still mapped triangle by triangle, as in the paper), see :func:`texel_displacement`.
@@ -119,6 +123,7 @@ def fit_silhouette_warp(
     max_shift_frac: float = 0.75,
     kernel: str = "thin_plate",
     smoothing: float = 0.0,
+    candidates: np.ndarray | None = None,
 ) -> SilhouetteWarp:
     """Fit the silhouette warp of one view.
 
@@ -129,6 +134,8 @@ def fit_silhouette_warp(
     band_frac : width of the warped band as a fraction of the hull's equivalent radius.
     max_shift_frac : cap on a source's displacement, as a fraction of the band.
     kernel, smoothing : of the 2D RBF (:func:`workbench.fit.rbf.rbf_fit`).
+    candidates : optional (N,) bool, the vertices that may be sources (default: all). Hull
+        vertices outside it are neither sources nor references: they follow the warp.
 
     Returns
     -------
@@ -139,8 +146,10 @@ def fit_silhouette_warp(
     if len(outline) == 0:
         raise ValueError("silhouette warp: the head mask is empty")
     h = hull_vertices(uv)
-    src = uv[h]
-    poly = src  # Qhull returns 2D hull vertices counter-clockwise in (x, y)
+    poly = uv[h]  # Qhull returns 2D hull vertices counter-clockwise in (x, y)
+    src = poly if candidates is None else uv[h[np.asarray(candidates, dtype=bool)[h]]]
+    if len(src) < 3:
+        raise ValueError("silhouette warp: fewer than 3 hull vertices may be sources")
     area = 0.5 * abs(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1]))
     band = band_frac * np.sqrt(area / np.pi)
     _, j = cKDTree(outline).query(src)
