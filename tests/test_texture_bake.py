@@ -121,3 +121,22 @@ def test_silhouette_warp_cuts_background_leakage_on_a_misfit_mesh():
     assert off.stats["bg_leak_fraction"] > 0.2
     assert on.stats["bg_leak_fraction"] <= 0.5 * off.stats["bg_leak_fraction"]
     assert on.sampled.sum() > off.sampled.sum()  # fewer samples rejected by the mask test
+
+
+def test_regions_that_are_no_silhouette_are_left_out_of_the_leakage():
+    """A mask cut across the 'neck' (lower cap of the sphere) is no silhouette: not counted as leakage."""
+    V, F, UV, FUV = sphere_with_atlas()
+    cams = _sphere_cams()
+    views = []
+    for c in cams:
+        img, mask = photograph(V, F, c)
+        below = c.project(np.array([[0.0, -70.0, 0.0]]))[0][0, 1]  # image row of the cut height y = -70 mm
+        mask[int(below):] = False
+        views.append(View(c, img, mask))
+    neck = V[:, 1] < -60.0
+    cov = rasterize(UV, FUV, R)
+    plain = bake(V, F, UV, FUV, views, BakeOptions(resolution=R), coverage=cov)
+    aware = bake(V, F, UV, FUV, views, BakeOptions(resolution=R), coverage=cov, not_silhouette=neck)
+    assert plain.stats["bg_leak_fraction"] > 0.02
+    assert aware.stats["bg_leak_fraction"] < 0.2 * plain.stats["bg_leak_fraction"]
+    assert all(a["warp_sources"] < p["warp_sources"] for a, p in zip(aware.stats["views"], plain.stats["views"]))
