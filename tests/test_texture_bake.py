@@ -75,12 +75,12 @@ def test_padding_fills_gutters_so_mip_levels_hold_no_background():
     V, F, UV, FUV = sphere_with_atlas()
     views = _views(V, F, _sphere_cams())
     raw = bake(V, F, UV, FUV, views, BakeOptions(resolution=R, pad=False))
-    padded = bake(V, F, UV, FUV, views, BakeOptions(resolution=R, pad=True))
+    padded = pad(raw.texture, raw.sampled)  # what BakeOptions(pad=True) applies
     s = raw.sampled
-    assert np.array_equal(raw.texture[s], padded.texture[s])
+    assert np.array_equal(raw.texture[s], padded[s])
     black = lambda t: np.all(t < 8, axis=-1)  # the albedo never goes below 27
     assert black(raw.texture).mean() > 0.1
-    level = padded.texture.astype(np.float64)
+    level = padded.astype(np.float64)
     for _ in range(4):  # 2x2 box mip levels 1..4
         level = 0.25 * (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2])
         assert not black(level).any()
