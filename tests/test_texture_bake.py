@@ -5,7 +5,7 @@ import pytest
 
 from texture_scenes import albedo, ict_with_atlas, look_at, photograph, psnr, sphere_with_atlas
 from workbench.texture.atlas import rasterize, surface_samples
-from workbench.texture.bake import BakeOptions, View, bake, pad
+from workbench.texture.bake import BakeOptions, View, bake, bake_variants, pad
 from workbench.texture.viewmaps import pixel_rays
 
 R = 256
@@ -140,3 +140,17 @@ def test_regions_that_are_no_silhouette_are_left_out_of_the_leakage():
     assert plain.stats["bg_leak_fraction"] > 0.02
     assert aware.stats["bg_leak_fraction"] < 0.2 * plain.stats["bg_leak_fraction"]
     assert all(a["warp_sources"] < p["warp_sources"] for a, p in zip(aware.stats["views"], plain.stats["views"]))
+
+
+def test_variants_baked_together_equal_separate_bakes():
+    V, F, UV, FUV = sphere_with_atlas()
+    views = _views(V * 1.04, F, _sphere_cams())
+    cov = rasterize(UV, FUV, 128)
+    opts = [BakeOptions(resolution=128, silhouette_warp=w, mode=m) for w, m in ((True, "weighted"), (False, "best_view"))]
+    together = bake_variants(V, F, UV, FUV, views, opts, coverage=cov)
+    for o, t in zip(opts, together):
+        alone = bake(V, F, UV, FUV, views, o, coverage=cov)
+        assert np.array_equal(alone.texture, t.texture) and np.array_equal(alone.source, t.source)
+        assert alone.stats == t.stats
+    with pytest.raises(ValueError, match="depth_jump_mm"):
+        bake_variants(V, F, UV, FUV, views, [opts[0], BakeOptions(resolution=128, depth_jump_mm=3.0)], coverage=cov)

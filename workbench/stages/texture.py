@@ -40,7 +40,7 @@ from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.mesh import write_mtl, write_obj
 from workbench.pipeline import StageContext, write_json
 from workbench.texture.atlas import rasterize
-from workbench.texture.bake import Bake, BakeOptions, View, bake
+from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 
 NAME = "texture"
 NEEDS = ("fit",)
@@ -191,13 +191,15 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     cov = rasterize(UV, FUV, cfg.resolution)
     ctx.log.info("texture: %d chart texels at %d^2, %d views", int(cov.covered.sum()), cfg.resolution, len(views))
 
-    main = bake(V, F, UV, FUV, views, _options(cfg), coverage=cov, not_silhouette=not_sil)
+    variants = [_options(cfg)] + ([_options(cfg, warp=not cfg.silhouette_warp)] if cfg.compare_warp else [])
+    bakes = bake_variants(V, F, UV, FUV, views, variants, coverage=cov, not_silhouette=not_sil)
+    main = bakes[0]
     scores = heldout_scores(V, F, UV, FUV, main.texture, heldout, cfg.heldout_supersample) if heldout else None
     figures: dict = {"resolution": cfg.resolution, "silhouette_warp": cfg.silhouette_warp, "mode": cfg.mode}
     figures |= _figures(main, scores)
     figures["sampled_fraction"] = round(main.stats["sampled_fraction"], 6)
     if cfg.compare_warp:
-        other = bake(V, F, UV, FUV, views, _options(cfg, warp=not cfg.silhouette_warp), coverage=cov, not_silhouette=not_sil)
+        other = bakes[1]
         other_scores = heldout_scores(V, F, UV, FUV, other.texture, heldout, cfg.heldout_supersample) if heldout else None
         pair = {cfg.silhouette_warp: _figures(main, scores), (not cfg.silhouette_warp): _figures(other, other_scores)}
         figures["warp_on"], figures["warp_off"] = pair[True], pair[False]
@@ -205,8 +207,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         c = V.mean(axis=0)
         Vm = c + cfg.misfit_scale * (V - c)
         mcov = rasterize(UV, FUV, cfg.misfit_resolution)
-        leak = {w: bake(Vm, F, UV, FUV, views, _options(cfg, cfg.misfit_resolution, w), coverage=mcov, not_silhouette=not_sil).stats["bg_leak_fraction"]
-                for w in (False, True)}
+        off, on = bake_variants(Vm, F, UV, FUV, views, [_options(cfg, cfg.misfit_resolution, w) for w in (False, True)], mcov, not_sil)
+        leak = {False: off.stats["bg_leak_fraction"], True: on.stats["bg_leak_fraction"]}
         figures["misfit"] = {
             "scale": cfg.misfit_scale,
             "bg_leak_fraction_warp_off": round(leak[False], 6),

@@ -128,24 +128,41 @@ def pad(texture: np.ndarray, sampled: np.ndarray) -> np.ndarray:
     return flat[labels.reshape(-1) - 1].reshape(texture.shape)
 
 
-def view_samples(
-    scene: RayScene, view: View, P: np.ndarray, N: np.ndarray, front: np.ndarray, tri: np.ndarray, bary: np.ndarray, o: BakeOptions,
-    not_silhouette: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-    """Colour samples and blend weights of one view for the texel surface points.
+GEOMETRY_FIELDS = ("resolution", "occlusion_eps_mm", "depth_jump_mm", "feather_px", "leak_band_px")
+"""Options that shape what a view sees; variants baked together (:func:`bake_variants`) share them."""
+
+
+@dataclass(frozen=True)
+class ViewGeometry:
+    """What one view sees of the texels, whatever the warp and the blend.
+
+    Attributes
+    ----------
+    sel : (K,) int64 indices of the visible texels (Eq. (6), occlusion, image bounds).
+    uv : (K, 2) float32 their unwarped positions, px.  uvV : (#V, 2) projected vertices, px.
+    geo : (K, 2) float32 distance to the mesh's silhouette and to its nearest depth discontinuity, px.
+    cos : (K,) float32 cosine of the viewing angle (smooth normal vs direction to the camera).
+    n_front : number of front-facing texels (occlusion rays cast at most).
+    """
+
+    sel: np.ndarray
+    uv: np.ndarray
+    uvV: np.ndarray
+    geo: np.ndarray
+    cos: np.ndarray
+    n_front: int
+
+
+def view_geometry(
+    scene: RayScene, view: View, P: np.ndarray, N: np.ndarray, front: np.ndarray, tri: np.ndarray, bary: np.ndarray, o: BakeOptions
+) -> ViewGeometry:
+    """Visibility, unwarped positions, edge distances and viewing angles of the texels in a view.
 
     Parameters
     ----------
-    scene : the fitted mesh (its ``V``, ``F`` are used for the warp and the depth map).
-    view : the photograph. P, N : (M, 3) texel points and smooth normals. front : (M,) bool
-    not back-facing (Eq. (6)). tri, bary : (M,), (M, 3) the texels' triangles and barycentrics.
-    o : options. not_silhouette : optional (#V,) bool vertices whose outline is not a head
-    silhouette (no warp sources; their triangles' texels are left out of the leakage figure).
-
-    Returns
-    -------
-    sel : (K,) indices of the texels the view sees; colour : (K, 3) float32 bilinear samples;
-    weight : (K,) float64 blend weights (0 where the sample is rejected); info : dict of figures.
+    scene : the fitted mesh. view : the photograph. P, N : (M, 3) texel points and smooth
+    normals. front : (M,) bool not back-facing (Eq. (6)). tri, bary : (M,), (M, 3) the texels'
+    triangles and barycentrics. o : options (:data:`GEOMETRY_FIELDS`).
     """
     cam = view.camera
     img = np.asarray(view.image)
@@ -153,40 +170,63 @@ def view_samples(
         raise ValueError(f"view {cam.name}: image is {img.shape[1]}x{img.shape[0]}, camera {cam.width}x{cam.height}")
     uvV, _ = cam.project(scene.V)  # the triangle-by-triangle mapping: vertices are projected
     sel, uv = visible(scene, cam, P, front, o.occlusion_eps_mm, texel_uv=lambda i: interpolate(uvV, scene.F, tri[i], bary[i]))
-    info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
-    uvs = uv
-    if o.silhouette_warp and view.mask is not None and np.all(np.isfinite(uvV), axis=1).sum() >= 3 and len(sel):
-        cand = None if not_silhouette is None else ~not_silhouette
-        warp = fit_silhouette_warp(uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel, candidates=cand)
-        uvs = uv + texel_displacement(vertex_displacement(warp, uvV), scene.F, tri[sel], bary[sel])
-        info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
-                 "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
-                 "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
-    # Geometry layers at the unwarped projection, photo layers at the (warped) sample position.
     box = projected_box(uvV, cam, margin=int(np.ceil(o.feather_px + o.leak_band_px)) + 2)
     sil_d, disc_d = discontinuity_distance(depth_map(scene, cam, box), o.depth_jump_mm)
     geo = sample_bilinear(np.dstack([sil_d, disc_d]), uv)
-    layers = [img.astype(np.float32)]
+    to_cam = cam.center - P[sel]
+    cos = np.einsum("md,md->m", N[sel], to_cam) / np.sqrt(np.einsum("md,md->m", to_cam, to_cam))
+    return ViewGeometry(sel, uv, uvV, geo, cos.astype(np.float32), int(front.sum()))
+
+
+def view_samples(
+    scene: RayScene, view: View, g: ViewGeometry, tri: np.ndarray, bary: np.ndarray, o: BakeOptions,
+    not_silhouette: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Colour samples and blend weights of one view at its visible texels ``g.sel``.
+
+    Parameters
+    ----------
+    scene : the fitted mesh (its ``V``, ``F`` carry the warp). view : the photograph.
+    g : the view's :class:`ViewGeometry`. tri, bary : (M,), (M, 3) all texels' triangles and
+    barycentrics. o : options. not_silhouette : optional (#V,) bool vertices whose outline is
+    not a head silhouette (no warp sources; their triangles' texels are left out of the
+    leakage figure).
+
+    Returns
+    -------
+    colour : (K, 3) float32 bilinear samples; weight : (K,) float32 blend weights (0 where the
+    sample is rejected); info : dict of figures.
+    """
+    cam, sel, uv = view.camera, g.sel, g.uv
+    info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
+    uvs = uv
+    if o.silhouette_warp and view.mask is not None and np.all(np.isfinite(g.uvV), axis=1).sum() >= 3 and len(sel):
+        cand = None if not_silhouette is None else ~not_silhouette
+        warp = fit_silhouette_warp(g.uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel, candidates=cand)
+        uvs = uv + texel_displacement(vertex_displacement(warp, g.uvV), scene.F, tri[sel], bary[sel])
+        info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
+                 "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
+                 "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
+    # Geometry layers at the unwarped projection (g.geo), photo layers at the (warped) sample position.
+    layers = [np.asarray(view.image).astype(np.float32)]
     if view.mask is not None:
         layers.append(signed_mask_distance(view.mask)[..., None])
     s = sample_bilinear(np.concatenate(layers, axis=2), uvs)
     ok = cam.in_image(uvs)
-    f = np.clip(geo[:, 1] / o.feather_px, 0, 1)
+    f = np.clip(g.geo[:, 1] / o.feather_px, 0, 1)
     if view.mask is not None:
         in_m = s[:, 3] >= 0.0  # the nearest pixel is inside the mask
-        near = ok & (geo[:, 0] <= o.leak_band_px)
+        near = ok & (g.geo[:, 0] <= o.leak_band_px)
         if not_silhouette is not None:
             near &= ~np.any(not_silhouette[scene.F[tri[sel]]], axis=1)
         info |= {"near_silhouette": int(near.sum()), "leaked": int(np.sum(near & (s[:, 3] < -LEAK_TOL_PX - 0.5)))}
         f *= np.clip(s[:, 3] / o.feather_px, 0, 1)
         if o.mask_test:
             ok &= in_m
-    to_cam = cam.center - P[sel]
-    cos = np.einsum("md,md->m", N[sel], to_cam) / np.sqrt(np.einsum("md,md->m", to_cam, to_cam))
-    w = np.clip(cos, 0, 1) ** o.angle_power * np.maximum(f, o.w_min)
+    w = (np.clip(g.cos, 0, 1) ** o.angle_power * np.maximum(f, o.w_min)).astype(np.float32)
     w[~ok] = 0.0
     info["sampled_texels"] = int(np.sum(w > 0))
-    return sel, s[:, :3], w, info
+    return s[:, :3], w, info
 
 
 def bake(
@@ -217,8 +257,29 @@ def bake(
     -------
     :class:`Bake`.
     """
-    o = options
-    R = int(o.resolution)
+    return bake_variants(V, F, UV, FUV, views, [options], coverage, not_silhouette)[0]
+
+
+def bake_variants(
+    V: np.ndarray,
+    F: np.ndarray,
+    UV: np.ndarray,
+    FUV: np.ndarray,
+    views: list[View],
+    variants: list[BakeOptions],
+    coverage: TexelCoverage | None = None,
+    not_silhouette: np.ndarray | None = None,
+) -> list[Bake]:
+    """:func:`bake` with several option sets that differ only in warp, blend, mask test or padding
+    (equal :data:`GEOMETRY_FIELDS`): visibility rays and depth maps are computed once."""
+    if not variants:
+        return []
+    o0 = variants[0]
+    for o in variants[1:]:
+        bad = [f for f in GEOMETRY_FIELDS if getattr(o, f) != getattr(o0, f)]
+        if bad:
+            raise ValueError(f"bake variants must share {', '.join(bad)}")
+    R = int(o0.resolution)
     if not_silhouette is not None and not np.any(not_silhouette):
         not_silhouette = None
     cov = coverage if coverage is not None else rasterize(UV, FUV, R)
@@ -230,25 +291,32 @@ def bake(
     P, N = surface_samples(V, F, tri, bary)
     NF, V0 = face_normals(V, F), V[F[:, 0]]
     scene = RayScene(V, F)
-    M = len(idx)
-    acc = np.zeros((M, 3), dtype=np.float32)
-    wsum = np.zeros(M, dtype=np.float32)
-    best_w = np.zeros(M, dtype=np.float32)
-    best_c = np.zeros((M, 3), dtype=np.float32) if o.mode == "best_view" else None
-    source = np.full(M, -1, dtype=np.int16)
-    per_view = []
-    leak_total = near_total = rays = 0
+
     def one(view: View):
         front = ~backfacing(NF, V0, view.camera.center)[tri]
-        return int(front.sum()), view_samples(scene, view, P, N, front, tri, bary, o, not_silhouette)
+        g = view_geometry(scene, view, P, N, front, tri, bary, o0)
+        return g, [view_samples(scene, view, g, tri, bary, o, not_silhouette) for o in variants]
 
     # Views are sampled two at a time (NumPy and Embree release the GIL) and blended in order.
     # One query first: Open3D builds (commits) the BVH lazily, which must not race.
     scene.cast(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))
     with ThreadPoolExecutor(max_workers=min(2, max(1, len(views)))) as pool:
         results = list(pool.map(one, views))
-    for k, (view, (n_front, (sel, col, w, info))) in enumerate(zip(views, results)):
-        w = w.astype(np.float32)
+    rays = sum(g.n_front + v.camera.width * v.camera.height for v, (g, _) in zip(views, results))  # occlusion (upper bound) + depth maps
+    return [_blend(o, idx, cov, [(g.sel, *r[i]) for g, r in results], rays) for i, o in enumerate(variants)]
+
+
+def _blend(o: BakeOptions, idx: np.ndarray, cov: TexelCoverage, per_view: list, rays: int) -> Bake:
+    """Blend the views' samples ``(sel, colour, weight, info)`` into the texture and its maps."""
+    R = cov.resolution
+    M = len(idx)
+    acc = np.zeros((M, 3), dtype=np.float32)
+    wsum = np.zeros(M, dtype=np.float32)
+    best_w = np.zeros(M, dtype=np.float32)
+    best_c = np.zeros((M, 3), dtype=np.float32) if o.mode == "best_view" else None
+    source = np.full(M, -1, dtype=np.int16)
+    leak_total = near_total = 0
+    for k, (sel, col, w, info) in enumerate(per_view):
         if o.mode == "weighted":
             acc[sel] += w[:, None] * col
             wsum[sel] += w
@@ -260,8 +328,6 @@ def bake(
         source[bi] = k
         leak_total += info.get("leaked", 0)
         near_total += info.get("near_silhouette", 0)
-        rays += n_front + view.camera.width * view.camera.height  # occlusion (upper bound) + depth map
-        per_view.append(info)
 
     seen = best_w > 0
     if best_c is None:
@@ -284,6 +350,6 @@ def bake(
         "sampled_fraction": float(seen.mean()) if M else 0.0,
         "bg_leak_fraction": float(leak_total / near_total) if near_total else 0.0,
         "rays": int(rays),
-        "views": per_view,
+        "views": [info for *_, info in per_view],
     }
     return Bake(tex, sampled, cov.covered, src.reshape(R, R), conf.reshape(R, R), stats)
