@@ -22,6 +22,8 @@ leakage with and without the warp on the fitted mesh deliberately scaled by ``mi
 about its centroid (the warp's own test: the target is a >= 50 % cut).
 
 The held-out render is unlit (ambient 1): the photographs' shading is baked into the texture.
+Vertices of ``warp_exclude_regions`` (default the card's ``neck``: head masks end in a cut across
+the neck, which is no silhouette) are never warp sources and stay out of the leakage figure.
 """
 
 from __future__ import annotations
