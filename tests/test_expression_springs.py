@@ -1,0 +1,110 @@
+"""Mass-spring relaxation Eq. (12)-(13) and the jaw rotation: rest, equilibrium, the enforced stability bound."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from workbench.expression.jaw import jaw_axis_direction, jaw_displacement, rotate_about_axis
+from workbench.expression.springs import edge_lengths, max_stable_dt, relax, spring_edges, spring_forces
+
+C, M, G = 10.0, 1e-3, 0.05
+
+
+def chain(n=52, spacing=10.0):
+    X = np.zeros((n, 3))
+    X[:, 0] = np.arange(n) * spacing
+    E = np.stack([np.arange(n - 1), np.arange(1, n)], 1)
+    pinned = np.zeros(n, bool)
+    pinned[[0, -1]] = True
+    return X, E, np.full(n - 1, spacing), pinned
+
+
+def grid(n=12):
+    u, v = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float), indexing="ij")
+    X = np.stack([u.ravel() * 5, v.ravel() * 5, np.sin(u.ravel() / 3) * 4], 1)
+    idx = np.arange(n * n).reshape(n, n)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    F = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    return X, F
+
+
+def test_edges_are_unique_and_forces_match_eq13():
+    X, F = grid(5)
+    E = spring_edges(F)
+    assert len(E) == len({tuple(sorted(e)) for e in E.tolist()}) == 3 * 16 + 2 * 4
+    rest = edge_lengths(X, E) * 0.9
+    g = spring_forces(X, E, rest, C)
+    i = 6
+    expect = np.zeros(3)
+    for (a, b), l0 in zip(E, rest):
+        if i in (a, b):
+            r = X[i] - X[b if a == i else a]
+            expect += C * (np.linalg.norm(r) - l0) / np.linalg.norm(r) * r
+    np.testing.assert_allclose(g[i], expect, atol=1e-12)
+    np.testing.assert_allclose(g.sum(0), 0.0, atol=1e-9)  # internal forces balance
+
+
+def test_springs_at_rest_stay_at_rest():
+    X, F = grid()
+    E = spring_edges(F)
+    pinned = np.zeros(len(X), bool)
+    pinned[:12] = True
+    res = relax(X, E, edge_lengths(X, E), pinned, C, M, G)
+    assert res.converged and res.steps == 1
+    np.testing.assert_allclose(res.X, X, rtol=0, atol=1e-12)
+
+
+def test_relaxation_reaches_the_equilibrium():
+    # three masses in a line under tension, the middle one displaced: it returns to the midpoint
+    X = np.array([[0.0, 0, 0], [3.0, 2.0, 0], [10.0, 0, 0]])
+    E = np.array([[0, 1], [1, 2]])
+    res = relax(X, E, np.array([4.0, 4.0]), np.array([True, False, True]), C, M, G, ke_tol=1e-14, max_steps=20000)
+    assert res.converged
+    np.testing.assert_allclose(res.X[1], [5.0, 0, 0], atol=1e-4)
+    np.testing.assert_array_equal(res.X[[0, 2]], X[[0, 2]])
+
+
+@pytest.mark.parametrize("damping", [0.02, 0.05, 0.3])
+def test_stability_bound_is_sharp(damping):
+    X, E, rest, pinned = chain()
+    X0 = X.copy()
+    X0[1:-1, 0] += np.random.default_rng(0).normal(0, 0.5, len(X) - 2)
+    bound = max_stable_dt(E, len(X), C, M, damping, ~pinned)
+    assert bound == pytest.approx((np.sqrt((damping / M) ** 2 + 16 * C / M) - damping / M) / (4 * C / M))
+    above = relax(X0, E, rest, pinned, C, M, damping, dt=1.02 * bound, ke_tol=0, max_steps=3000, on_unstable="ignore")
+    assert not above.converged and np.abs(above.X - X).max() > 5.0  # blew up from 0.5 mm
+    below = relax(X0, E, rest, pinned, C, M, damping, dt=0.98 * bound, ke_tol=0, max_steps=3000)
+    assert np.abs(below.X - X).max() < 0.05  # settled from 0.5 mm
+
+
+def test_dt_beyond_bound_is_an_error_or_clamped():
+    X, E, rest, pinned = chain(10)
+    bound = max_stable_dt(E, len(X), C, M, G, ~pinned)
+    with pytest.raises(ValueError, match="stability bound"):
+        relax(X, E, rest, pinned, C, M, G, dt=1.5 * bound)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        res = relax(X, E, rest, pinned, C, M, G, dt=1.5 * bound, on_unstable="clamp", safety=0.8)
+    assert any("stability bound" in str(x.message) for x in w)
+    assert res.dt == pytest.approx(0.8 * bound)
+
+
+def test_jaw_rotation_by_weighted_angle():
+    axis = np.array([[60.0, 0, 0], [-60.0, 0, 0]])  # given right-to-left: oriented to +x anyway
+    o, k = jaw_axis_direction(axis)
+    np.testing.assert_allclose(k, [1, 0, 0])
+    V = np.array([[0.0, -60, 80], [0.0, -60, 80], [0.0, -60, 80], [10.0, 30, 0]])
+    w = np.array([1.0, 0.5, 0.0, 1.0])
+    X = V + jaw_displacement(V, w, axis, 20.0)
+    assert X[0, 1] < V[0, 1] - 20  # the chin goes down: the mouth opens
+    for i, frac in [(0, 1.0), (1, 0.5)]:
+        np.testing.assert_allclose(X[i], rotate_about_axis(V[i:i + 1], o, k, np.deg2rad(20 * frac))[0])
+        assert np.linalg.norm(X[i] - o) == pytest.approx(np.linalg.norm(V[i] - o))  # stays on the arc
+        cosang = (X[i, 1:] @ V[i, 1:]) / (np.linalg.norm(X[i, 1:]) * np.linalg.norm(V[i, 1:]))
+        assert np.degrees(np.arccos(cosang)) == pytest.approx(20 * frac)
+    np.testing.assert_array_equal(X[2], V[2])
+    assert X[3, 0] == pytest.approx(10.0)  # no motion along the axis
+    np.testing.assert_array_equal(jaw_displacement(V, w, axis, 0.0), 0.0)
