@@ -1,0 +1,182 @@
+"""Posing a head: muscles + jaw drive the skin, the mass-spring network relaxes the rest.
+
+:class:`ExpressionRig` holds what does not change between frames (springs, rest lengths, the
+movable and pinned vertex sets); :meth:`ExpressionRig.pose` turns one :class:`Expression` into
+vertex positions. The model is a ``workbench.generic.model.GenericModel`` (any object with
+``V, F, jaw_weights, jaw_axis, regions, muscles, landmarks``).
+
+Choices the paper leaves open
+-----------------------------
+Order. Muscle displacements (summed from the neutral mesh) and the jaw rotation (of the neutral
+    mesh) are added: ``X = V + dV_muscles + dV_jaw``. Muscles act on the skin at rest, the jaw
+    carries the skin, so a smile with the mouth open is the sum of both.
+Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (the eyeballs:
+    they are rigid and turn, they do not stretch). The jaw moves every vertex with a weight > 0.
+Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
+    rigidly (weight >= ``pin_jaw_weight``), the vertices a muscle moved (``pin_muscle_driven``:
+    the springs then spread their pull into the skin around them instead of undoing it), and
+    every vertex farther than ``free_radius_mm`` from a spring the drive strained by more than
+    ``free_strain`` (a mass-spring net has no bending stiffness, so skin far from any load has
+    nothing that holds it in place but its neighbours; freeing only the loaded neighbourhood
+    keeps it where it was and makes the relaxation converge in hundreds, not thousands of steps).
+Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an end within
+    ``corner_radius_mm`` of the mouth-corner landmarks (iBUG "48" and "54"); a triangle is
+    inverted when its normal turned by more than 90 degrees from the neutral one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from workbench.expression.jaw import jaw_displacement
+from workbench.expression.muscles import DEFAULT_FORM, expression_displacement
+from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
+from workbench.expression.springs import Relaxation, edge_lengths, relax, spring_edges
+
+MOUTH_CORNERS = ("48", "54")
+
+
+@dataclass(frozen=True)
+class SpringSettings:
+    """Mass-spring parameters (see ``springs.py`` for units and the stability bound)."""
+
+    enabled: bool = True
+    stiffness: float = 10.0
+    mass: float = 1e-3
+    damping: float = 0.05
+    dt: float | None = None
+    safety: float = 0.9
+    ke_tol: float = 1e-6
+    max_steps: int = 4000
+    on_unstable: str = "error"
+    pinned_regions: tuple[str, ...] = ("skull", "eyeballs")
+    pin_jaw_weight: float = 1.0
+    pin_muscle_driven: bool = True
+    free_radius_mm: float = 20.0
+    free_strain: float = 0.02
+
+
+@dataclass(frozen=True)
+class Posed:
+    """One posed frame: ``X`` (#V, 3) final positions (mm), ``driven`` before the relaxation,
+    ``relaxation`` (None when the springs are off or nothing was free), ``missing`` preset
+    muscle names the model lacks."""
+
+    X: np.ndarray
+    driven: np.ndarray
+    relaxation: Relaxation | None
+    missing: list[str] = field(default_factory=list)
+
+
+def edge_strain(X: np.ndarray, E: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """Engineering strain |l - l0| / l0 (#E,) of edges E on positions X against rest lengths."""
+    return np.abs(edge_lengths(X, E) - rest) / rest
+
+
+def triangle_normals(X: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Unnormalised triangle normals (#F, 3) (twice the area, by the winding)."""
+    return np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
+
+
+def inverted_triangles(V0: np.ndarray, X: np.ndarray, F: np.ndarray) -> int:
+    """Number of triangles whose normal on X points away (> 90 deg) from its normal on V0."""
+    return int(np.count_nonzero(np.einsum("ij,ij->i", triangle_normals(V0, F), triangle_normals(X, F)) < 0))
+
+
+class ExpressionRig:
+    """A model ready to pose (springs, rest lengths and vertex sets computed once).
+
+    Parameters
+    ----------
+    model : the (fitted) generic model.
+    gains : K per activation (default: the shipped presets' gains).
+    form : linear-muscle form, ``"waters"`` (default) or ``"paper"`` (see ``muscles.py``).
+    excluded_regions : regions muscles never move.
+    sphincter_depth_mm : slab half-thickness of the sphincters (None: their minor semi-axis).
+    springs : :class:`SpringSettings`.
+    corner_radius_mm : radius around the mouth corners of the lip-corner strain metric.
+    """
+
+    def __init__(self, model, gains: Gains | None = None, form: str = DEFAULT_FORM,
+                 excluded_regions: tuple[str, ...] = ("eyeballs",), sphincter_depth_mm: float | None = None,
+                 springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0):
+        self.model = model
+        self.V = np.asarray(model.V, dtype=np.float64)
+        self.F = np.asarray(model.F, dtype=np.int64)
+        self.gains = gains or load_presets().gains
+        self.form = form
+        self.sphincter_depth_mm = sphincter_depth_mm
+        self.springs = springs
+        n = len(self.V)
+        self.movable = np.ones(n, bool)
+        for r in excluded_regions:
+            self.movable[self._region(r)] = False
+        self.base_pinned = np.zeros(n, bool)
+        for r in springs.pinned_regions:
+            self.base_pinned[self._region(r)] = True
+        w = np.asarray(model.jaw_weights, dtype=np.float64)
+        self.base_pinned |= w >= springs.pin_jaw_weight
+        self.E = spring_edges(self.F)
+        self.rest = edge_lengths(self.V, self.E)
+        self.corner_edges = self._corner_edges(corner_radius_mm)
+
+    def _region(self, name: str) -> np.ndarray:
+        regions = getattr(self.model, "regions", {}) or {}
+        if name not in regions:
+            raise KeyError(f"the model has no region {name!r} (has: {', '.join(sorted(regions))})")
+        return np.asarray(regions[name], dtype=np.int64)
+
+    def _corner_edges(self, radius: float) -> np.ndarray:
+        lm = getattr(self.model, "landmarks", {}) or {}
+        idx = [lm[k] for k in MOUTH_CORNERS if k in lm]
+        if not idx:
+            return np.zeros(0, dtype=np.int64)
+        d = np.min(np.linalg.norm(self.V[:, None, :] - self.V[idx][None], axis=2), axis=1)
+        return np.flatnonzero((d[self.E] <= radius).any(axis=1))
+
+    def muscle_displacement(self, expression: Expression) -> tuple[np.ndarray, list[str]]:
+        """(#V, 3) summed muscle displacement of an expression (mm) and its preset names the model lacks."""
+        acts, missing = activations_for(expression, [m.name for m in self.model.muscles])
+        K = contractions(acts, self.model.muscles, self.gains, self.form)
+        dV = expression_displacement(self.V, self.model.muscles, K, self.form, self.movable, self.sphincter_depth_mm)
+        return dV, missing
+
+    def driven(self, expression: Expression) -> tuple[np.ndarray, np.ndarray, list[str]]:
+        """Positions driven by muscles + jaw (#V, 3), the muscle displacement, missing names."""
+        dM, missing = self.muscle_displacement(expression)
+        dJ = jaw_displacement(self.V, self.model.jaw_weights, self.model.jaw_axis, expression.jaw_deg)
+        return self.V + dM + dJ, dM, missing
+
+    def pinned(self, X: np.ndarray, dM: np.ndarray) -> np.ndarray:
+        """(#V,) bool: the vertices held during the relaxation of driven positions X."""
+        s = self.springs
+        pinned = self.base_pinned.copy()
+        if s.pin_muscle_driven:
+            pinned |= np.einsum("ij,ij->i", dM, dM) > 1e-6
+        strained = edge_strain(X, self.E, self.rest) > s.free_strain
+        if not strained.any():
+            return np.ones(len(X), bool)
+        mid = 0.5 * (self.V[self.E[strained, 0]] + self.V[self.E[strained, 1]])
+        d, _ = cKDTree(mid).query(self.V, distance_upper_bound=s.free_radius_mm)
+        return pinned | ~(d <= s.free_radius_mm)
+
+    def pose(self, expression: Expression, springs: bool | None = None) -> Posed:
+        """Pose the model: muscles + jaw, then (if enabled) the mass-spring relaxation."""
+        X, dM, missing = self.driven(expression)
+        use = self.springs.enabled if springs is None else springs
+        if not use:
+            return Posed(X, X, None, missing)
+        s = self.springs
+        pinned = self.pinned(X, dM)
+        if pinned.all():
+            return Posed(X, X, None, missing)
+        res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
+                    s.ke_tol, s.max_steps, s.on_unstable)
+        return Posed(res.X, X, res, missing)
+
+    def lip_corner_strain(self, X: np.ndarray) -> np.ndarray:
+        """Strain (#corner edges,) of the lip-corner edges on positions X."""
+        return edge_strain(X, self.E[self.corner_edges], self.rest[self.corner_edges])
