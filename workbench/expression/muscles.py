@@ -29,7 +29,7 @@ Zone.
     so the field is continuous. Outside the zone a vertex does not move.
 Sphincter reach off its plane.
     Eq. (11) weighs a vertex by its in-plane coordinates (p_M, p_m) only. We limit it to a slab
-    around the ellipse plane with a cosine taper cos(pi/2 |p_n| / depth), depth = l_m by default
+    around the ellipse plane with a cosine taper cos(pi/2 |p_n| / depth), depth = min(l_M, l_m) by default
     (zero beyond), so the lips contract but the teeth, the nose and the back of the head behind
     the ellipse do not. The displacement direction is the in-plane part of P - C
     (p_M e_M + p_m e_m): it equals Eq. (11) exactly in the plane, and keeps the lips, which bulge
@@ -148,7 +148,7 @@ def sphincter_displacement(V: np.ndarray, sphincter, K: float, depth_mm: float |
         ``semi_axes_mm`` (l_M, l_m).
     K : contraction, dimensionless; > 0 pulls towards C (a fraction of the in-plane offset).
     depth_mm : half-thickness of the slab around the ellipse plane the sphincter reaches;
-        ``None`` -> l_m.
+        ``None`` -> min(l_M, l_m).
 
     Returns
     -------
@@ -168,7 +168,7 @@ def sphincter_displacement(V: np.ndarray, sphincter, K: float, depth_mm: float |
     C = np.asarray(sphincter.center, dtype=np.float64)
     axes = np.asarray(sphincter.axes, dtype=np.float64)
     lM, lm = (float(x) for x in sphincter.semi_axes_mm)
-    depth = lm if depth_mm is None else float(depth_mm)
+    depth = min(lM, lm) if depth_mm is None else float(depth_mm)
     q = (V - C) @ axes.T  # (#V, 3): p_M, p_m, p_n
     f = 1.0 - np.sqrt(lM**2 * q[:, 1] ** 2 + lm**2 * q[:, 0] ** 2) / (lM * lm)
     inside = (f > 0) & (np.abs(q[:, 2]) < depth)

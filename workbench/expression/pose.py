@@ -15,7 +15,7 @@ Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (t
 Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
     rigidly (weight >= ``pin_jaw_weight``), the vertices a muscle moved (``pin_muscle_driven``:
     the springs then spread their pull into the skin around them instead of undoing it), and
-    every vertex farther than ``free_radius_mm`` from a spring the drive strained by more than
+    every vertex farther than ``free_radius_mm`` from a spring the drive stretched by more than
     ``free_strain`` (a mass-spring net has no bending stiffness, so skin far from any load has
     nothing that holds it in place but its neighbours; freeing only the loaded neighbourhood
     keeps it where it was and makes the relaxation converge in hundreds, not thousands of steps).
@@ -57,6 +57,7 @@ class SpringSettings:
     pin_muscle_driven: bool = True
     free_radius_mm: float = 20.0
     free_strain: float = 0.02
+    tension_only: bool = True
 
 
 @dataclass(frozen=True)
@@ -156,7 +157,7 @@ class ExpressionRig:
         pinned = self.base_pinned.copy()
         if s.pin_muscle_driven:
             pinned |= np.einsum("ij,ij->i", dM, dM) > 1e-6
-        strained = edge_strain(X, self.E, self.rest) > s.free_strain
+        strained = (edge_lengths(X, self.E) - self.rest) / self.rest > s.free_strain
         if not strained.any():
             return np.ones(len(X), bool)
         mid = 0.5 * (self.V[self.E[strained, 0]] + self.V[self.E[strained, 1]])
@@ -174,7 +175,7 @@ class ExpressionRig:
         if pinned.all():
             return Posed(X, X, None, missing)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
-                    s.ke_tol, s.max_steps, s.on_unstable)
+                    s.ke_tol, s.max_steps, s.on_unstable, s.tension_only)
         return Posed(res.X, X, res, missing)
 
     def lip_corner_strain(self, X: np.ndarray) -> np.ndarray:

@@ -35,6 +35,13 @@ Stability bound (enforced).
     just below it settles. A configured dt beyond the bound is an error (``on_unstable="error"``)
     or is clamped to ``safety`` times the bound with a warning (``"clamp"``); no dt means
     ``safety`` times the bound.
+Compression (``tension_only``).
+    A net of springs has no bending stiffness: where the drive compresses it (skin bunching
+    under a raised brow or a dropped chin) Eq. (13) pushes the vertices apart sideways and the
+    free skin crumples into folds. Skin does not push, it wrinkles over tissue that holds it; with
+    ``tension_only`` a spring shorter than its rest length is slack (s_j = 0), so the relaxation
+    only pulls the over-stretched skin (the lip corners) back and leaves compressed skin where the
+    muscles and the jaw put it. ``False`` is Eq. (13) as printed.
 Stopping rule.
     Stop when the mean kinetic energy per free vertex, 1/2 m |v|^2, falls below ``ke_tol``
     (checked after every step, so a network at rest stops after one step), or after
@@ -132,6 +139,7 @@ def relax(
     ke_tol: float = 1e-6,
     max_steps: int = 5000,
     on_unstable: str = "error",
+    tension_only: bool = False,
 ) -> Relaxation:
     """Relax a mass-spring network (Eq. (12)-(13)) from driven positions to rest.
 
@@ -147,6 +155,7 @@ def relax(
     max_steps : step limit.
     on_unstable : ``"error"`` (ValueError) or ``"clamp"`` (warning) when dt exceeds the bound;
         ``"ignore"`` runs it anyway (for demonstrating the bound, never in a stage).
+    tension_only : springs shorter than their rest length exert no force (see module doc).
 
     Returns
     -------
@@ -196,6 +205,8 @@ def relax(
         L = np.sqrt(np.einsum("ij,ij->i", r, r))
         with np.errstate(invalid="ignore", divide="ignore"):
             k = np.where(L > 0, (L - la) / L, 0.0)
+        if tension_only:
+            np.maximum(k, 0.0, out=k)
         g = B @ (k[:, None] * r)
         v *= decay
         v -= kick * g

@@ -1,0 +1,269 @@
+"""expressions: pose the fitted head with Waters muscles, the jaw and the mass-spring skin (PAPER.md §4).
+
+Reads the fit stage's model card (``fit/model.yaml``: the fitted mesh with the card's muscles,
+jaw and regions moved by the fit) and, when the pipeline ran a texture stage before this one,
+its texture. Writes::
+
+    meshes/<preset>.obj   the posed mesh with the model's UVs (``expression.mtl`` -> the texture)
+    meshes/<preset>.ply   the same, binary PLY
+    contact_sheet.png     every preset rendered from the front (textured when a texture exists)
+    expressions.json      per preset: jaw angle, activations and contraction K per muscle,
+                          relaxation steps / convergence, inverted triangles, lip-corner strain
+    animation.json        only with ``timeline``: frame times and per-preset blend weights
+
+Figures (metrics.json ``expressions.*``): ``lip_corner_strain`` (max and p95 of the edge strain
+around the mouth corners at ``strain_jaw_deg`` of jaw opening, with and without the springs, and
+the fraction of p95 the springs remove), ``inverted_triangles`` per preset and their max,
+``relaxation`` (converged and steps per preset, all converged), the time step and its bound.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from workbench.config import StageConfig
+from workbench.errors import InputError
+from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
+from workbench.expression.presets import Expression, animate, load_presets
+from workbench.io.images import write_png
+from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
+from workbench.pipeline import StageContext, write_json
+
+NAME = "expressions"
+NEEDS = ("fit",)
+MESHES, SHEET, INFO, ANIMATION, MTL = "meshes", "contact_sheet.png", "expressions.json", "animation.json", "expression.mtl"
+
+
+class Config(StageConfig):
+    presets_file: str | None = Field(None, description="presets YAML replacing the shipped ones (workbench/expression/presets.yaml)")
+    presets: list[str] | None = Field(None, description="presets to pose and write (default: all in the file)")
+    form: Literal["waters", "paper"] = Field("waters", description="linear muscle: Waters' unit direction (K in mm) or the paper's unnormalised V1 - P")
+    sphincter_depth_mm: float | None = Field(None, gt=0, description="how far off its plane a sphincter reaches, mm (default: its smaller semi-axis)")
+    excluded_regions: list[str] = Field(["eyeballs"], description="model regions the muscles never move")
+    springs: bool = Field(True, description="relax the skin with the mass-spring network after muscles and jaw")
+    stiffness: float = Field(10.0, gt=0, description="spring stiffness c, N/m")
+    mass: float = Field(1e-3, gt=0, description="mass per vertex m, kg")
+    damping: float = Field(0.02, ge=0, description="damping gamma, kg/s")
+    dt: float | None = Field(None, gt=0, description="Euler time step, s (default: dt_safety x the stability bound)")
+    dt_safety: float = Field(0.9, gt=0, le=1, description="fraction of the stability bound used")
+    on_unstable_dt: Literal["error", "clamp"] = Field("error", description="a dt beyond the stability bound is an error, or clamped with a warning")
+    ke_tol: float = Field(1e-5, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
+    max_steps: int = Field(4000, ge=1, description="step limit of one relaxation")
+    tension_only: bool = Field(True, description="compressed springs are slack (no crumpling); false = Eq. (13) as printed")
+    pinned_regions: list[str] = Field(["skull", "eyeballs"], description="regions held in the relaxation")
+    pin_jaw_weight: float = Field(1.0, ge=0, le=1, description="vertices with a jaw weight >= this are held (carried rigidly by the jaw)")
+    pin_muscle_driven: bool = Field(True, description="hold the vertices a muscle moved")
+    free_radius_mm: float = Field(20.0, gt=0, description="only vertices within this of an over-stretched spring relax, mm")
+    free_strain: float = Field(0.02, ge=0, description="a spring stretched by more than this fraction loads the relaxation")
+    corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
+    strain_jaw_deg: float = Field(20.0, gt=0, le=40, description="jaw opening of the lip-corner strain metric, degrees")
+    sheet: bool = Field(True, description="render the contact sheet")
+    sheet_px: int = Field(360, ge=64, le=2048, description="rendered width of one preset, px (height 7/6 of it)")
+    timeline: list[tuple[float, str]] | None = Field(None, description="keyframes [[t_s, preset], ...] for animation.json")
+    fps: float = Field(25.0, gt=0, description="animation frame rate")
+
+
+def _settings(cfg: Config) -> SpringSettings:
+    return SpringSettings(
+        enabled=cfg.springs, stiffness=cfg.stiffness, mass=cfg.mass, damping=cfg.damping, dt=cfg.dt,
+        safety=cfg.dt_safety, ke_tol=cfg.ke_tol, max_steps=cfg.max_steps, on_unstable=cfg.on_unstable_dt,
+        pinned_regions=tuple(cfg.pinned_regions), pin_jaw_weight=cfg.pin_jaw_weight,
+        pin_muscle_driven=cfg.pin_muscle_driven, free_radius_mm=cfg.free_radius_mm, free_strain=cfg.free_strain,
+        tension_only=cfg.tension_only,
+    )
+
+
+def _front_camera(V: np.ndarray, landmarks: dict, width: int):
+    """A pinhole camera in front of the face (+z), framing the head from the chin to the crown."""
+    from workbench.rig.camera import Camera
+
+    height = int(round(width * 7 / 6))
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    centre = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), hi[2]])
+    if "30" in landmarks and "8" in landmarks:  # nose tip to chin: centre the face, not the neck
+        centre[1] = 0.5 * (V[landmarks["30"], 1] + V[landmarks["8"], 1]) + 0.25 * (hi[1] - lo[1]) * 0.5
+    extent = max(hi[0] - lo[0], (hi[1] - lo[1]) * 6 / 7) * 1.05
+    dist = 6.0 * extent
+    f = width * dist / extent
+    C = centre + np.array([0.0, 0.0, dist])
+    R = np.diag([1.0, -1.0, -1.0])  # x right, y down, z into the scene (towards -z)
+    K = np.array([[f, 0, (width - 1) / 2], [0, f, (height - 1) / 2], [0, 0, 1.0]])
+    return Camera("front", width, height, K, R, -R @ C)
+
+
+def _texture(ctx: StageContext, model):
+    """(texture image, UV, FUV, texture path) from an earlier texture stage, or Nones."""
+    folder = ctx.inputs.get("texture")
+    if folder is None or not Path(folder).is_dir():
+        return None, None, None, None
+    from workbench.stages import texture as texture_stage
+
+    tex = texture_stage.load(folder)
+    _, F, UV, FUV = read_obj(tex.obj)
+    if UV is None or F.shape != np.asarray(model.F).shape:
+        return None, None, None, None
+    return tex.texture, UV, FUV, Path(folder) / "texture.png"
+
+
+def run(ctx: StageContext, cfg: Config) -> dict:
+    from workbench.stages import fit as fit_stage
+
+    model = fit_stage.load(ctx.inputs["fit"])
+    library = load_presets(cfg.presets_file)
+    names = cfg.presets or list(library.presets)
+    expressions = [library[n] for n in names]
+    try:
+        rig = ExpressionRig(model, library.gains, cfg.form, tuple(cfg.excluded_regions), cfg.sphincter_depth_mm,
+                            _settings(cfg), cfg.corner_radius_mm)
+    except KeyError as e:
+        raise InputError(ctx.inputs["fit"], "regions", str(e.args[0])) from None
+    if rig.corner_edges.size == 0:
+        ctx.log.warning("the model has no mouth-corner landmarks 48/54: no lip-corner strain")
+    texture, UV, FUV, tex_path = _texture(ctx, model)
+    if UV is None and getattr(model, "UV", None) is not None:
+        UV, FUV = model.UV, model.FUV
+
+    (ctx.out / MESHES).mkdir()
+    mtllib = None
+    if tex_path is not None:
+        write_mtl(ctx.out / MESHES / MTL, "expression", Path("..", "..", tex_path.parent.name, tex_path.name).as_posix())
+        mtllib = MTL
+    info, inverted, relaxation, images, missing = {}, {}, {}, [], set()
+    cam = _front_camera(rig.V, model.landmarks, cfg.sheet_px) if cfg.sheet else None
+    for expr in ctx.progress(expressions, total=len(expressions), description="expressions"):
+        posed = _pose(rig, expr, cfg)
+        missing.update(posed.missing)
+        X = posed.X
+        write_obj(ctx.out / MESHES / f"{expr.name}.obj", X, rig.F, UV, FUV,
+                  material="expression" if mtllib else None, mtllib=mtllib)
+        write_ply(ctx.out / MESHES / f"{expr.name}.ply", X, rig.F)
+        inverted[expr.name] = inverted_triangles(rig.V, X, rig.F)
+        r = posed.relaxation
+        relaxation[expr.name] = {"converged": True if r is None else bool(r.converged), "steps": 0 if r is None else r.steps}
+        strain = rig.lip_corner_strain(X)
+        acts, _ = _activations(rig, expr)
+        info[expr.name] = {
+            "jaw_deg": expr.jaw_deg, "activations": acts,
+            "contractions": {k: round(v, 9) for k, v in rig_contractions(rig, expr).items()},
+            "inverted_triangles": inverted[expr.name], **relaxation[expr.name],
+            "lip_corner_strain_p95": _round(np.percentile(strain, 95)) if strain.size else None,
+            "files": [f"{MESHES}/{expr.name}.obj", f"{MESHES}/{expr.name}.ply"],
+        }
+        if cam is not None:
+            images.append(_render(X, rig.F, cam, texture, UV, FUV))
+    if missing:
+        ctx.log.warning("presets name muscles the model lacks: %s", ", ".join(sorted(missing)))
+    if images:
+        from workbench.render import contact_sheet
+
+        write_png(ctx.out / SHEET, contact_sheet(images, names, cols=min(4, len(images)), tile=cfg.sheet_px))
+
+    figures = {"form": cfg.form, "presets": len(names), "textured": texture is not None,
+               "lip_corner_strain": _corner_strain(rig, cfg),
+               "inverted_triangles": inverted, "inverted_triangles_max": max(inverted.values()),
+               "relaxation": {"all_converged": all(v["converged"] for v in relaxation.values()),
+                              "steps_max": max(v["steps"] for v in relaxation.values()), "per_preset": relaxation},
+               "missing_muscles": sorted(missing)}
+    if cfg.springs:
+        from workbench.expression.springs import max_stable_dt
+
+        bound = max_stable_dt(rig.E, len(rig.V), cfg.stiffness, cfg.mass, cfg.damping)
+        figures["dt_bound_s"] = _round(bound)
+    write_json(ctx.out / INFO, {"form": cfg.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle)},
+                                "presets": info})
+    if cfg.timeline:
+        write_json(ctx.out / ANIMATION, _animation(cfg, library, names))
+    return figures
+
+
+def _activations(rig: ExpressionRig, expr: Expression):
+    from workbench.expression.presets import activations_for
+
+    return activations_for(expr, [m.name for m in rig.model.muscles])
+
+
+def rig_contractions(rig: ExpressionRig, expr: Expression) -> dict[str, float]:
+    from workbench.expression.presets import contractions
+
+    acts, _ = _activations(rig, expr)
+    return contractions(acts, rig.model.muscles, rig.gains, rig.form)
+
+
+def _pose(rig: ExpressionRig, expr: Expression, cfg: Config):
+    try:
+        return rig.pose(expr)
+    except ValueError as e:  # a configured dt beyond the stability bound
+        raise InputError("<pipeline>", "expressions.dt", str(e)) from None
+
+
+def _corner_strain(rig: ExpressionRig, cfg: Config) -> dict:
+    if rig.corner_edges.size == 0:
+        return {}
+    jaw = Expression(f"jaw_{cfg.strain_jaw_deg:g}", {}, cfg.strain_jaw_deg)
+    without = rig.lip_corner_strain(rig.pose(jaw, springs=False).X)
+    out = {"jaw_deg": cfg.strain_jaw_deg, "edges": int(rig.corner_edges.size),
+           "no_springs": {"max": _round(without.max()), "p95": _round(np.percentile(without, 95))}}
+    if cfg.springs:
+        posed = _pose(rig, jaw, cfg)
+        with_ = rig.lip_corner_strain(posed.X)
+        p95 = np.percentile(with_, 95)
+        out["springs"] = {"max": _round(with_.max()), "p95": _round(p95)}
+        base = np.percentile(without, 95)
+        out["p95_cut"] = _round(1.0 - p95 / base) if base > 0 else 0.0
+        r = posed.relaxation
+        out["relaxation"] = {"converged": True if r is None else bool(r.converged), "steps": 0 if r is None else r.steps}
+    return out
+
+
+def _animation(cfg: Config, library, names: list[str]) -> dict:
+    """Frame times and per-preset blend weights (what glTF morph-target weights are)."""
+    for _, p in cfg.timeline:
+        library[p]  # unknown preset -> InputError
+    frames = animate([(t, p) for t, p in cfg.timeline], cfg.fps, library)
+    weights: dict[str, list[float]] = {n: [] for n in names}
+    key_t = [t for t, _ in cfg.timeline]
+    key_p = [p for _, p in cfg.timeline]
+    from workbench.expression.presets import smoothstep
+
+    for t, _ in frames:
+        w = dict.fromkeys(names, 0.0)
+        seg = max(0, min(len(key_t) - 2, int(np.searchsorted(key_t, t, side="right")) - 1))
+        if len(key_t) == 1:
+            w[key_p[0]] = 1.0
+        else:
+            u = smoothstep((t - key_t[seg]) / (key_t[seg + 1] - key_t[seg]))
+            w[key_p[seg]] = w.get(key_p[seg], 0.0) + (1 - u)
+            w[key_p[seg + 1]] = w.get(key_p[seg + 1], 0.0) + u
+        for n in names:
+            weights[n].append(round(w.get(n, 0.0), 6))
+    return {"fps": cfg.fps, "times": [round(t, 6) for t, _ in frames], "weights": weights,
+            "note": "weights of the posed meshes/<preset> relative to neutral; muscle activations blend linearly"}
+
+
+def _render(X, F, cam, texture, UV, FUV) -> np.ndarray:
+    from workbench.render import render
+
+    if texture is not None:
+        return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=2).rgb
+    return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=2).rgb
+
+
+def _round(x: float) -> float:
+    return float(np.round(float(x), 6))
+
+
+def load(stage_dir: Path) -> dict:
+    """The stage's ``expressions.json`` (per preset: activations, K, figures, files) with absolute mesh paths."""
+    stage_dir = Path(stage_dir)
+    info = json.loads((stage_dir / INFO).read_text(encoding="utf-8"))
+    for p in info["presets"].values():
+        p["files"] = [str(stage_dir / f) for f in p["files"]]
+    anim = stage_dir / ANIMATION
+    if anim.is_file():
+        info["animation"] = json.loads(anim.read_text(encoding="utf-8"))
+    return info
