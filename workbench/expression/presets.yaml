@@ -3,8 +3,8 @@
 # zygomatic_major_r) or by a full name for one side. The FACS action units each preset follows
 # are given in its doc; the six basic emotions follow Ekman's prototypes.
 gains:
-  linear_waters_mm: 9.0     # K of a linear muscle at activation 1, Waters' unit-direction form (mm)
-  linear_paper: 0.18        # the same for the paper's unnormalised form (fraction of |V1 - P|)
+  linear_waters_mm: 12.0    # K of a linear muscle at activation 1, Waters' unit-direction form (mm)
+  linear_paper: 0.24        # the same for the paper's unnormalised form (fraction of |V1 - P|)
   sphincter: 0.5            # K of a sphincter at activation 1 (fraction of the in-plane offset)
   muscle:                   # per-muscle factors on the gain of its kind
     orbicularis_oculi: 1.6  # a blink closes the lids, which lie close to the ring's centre

@@ -79,18 +79,17 @@ def _settings(cfg: Config) -> SpringSettings:
 
 
 def _front_camera(V: np.ndarray, landmarks: dict, width: int):
-    """A pinhole camera in front of the face (+z), framing the head from the chin to the crown."""
+    """A pinhole camera in front of the face (+z) framing the landmarks (the face), or the whole mesh."""
     from workbench.rig.camera import Camera
 
     height = int(round(width * 7 / 6))
-    lo, hi = V.min(axis=0), V.max(axis=0)
-    centre = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), hi[2]])
-    if "30" in landmarks and "8" in landmarks:  # nose tip to chin: centre the face, not the neck
-        centre[1] = 0.5 * (V[landmarks["30"], 1] + V[landmarks["8"], 1]) + 0.25 * (hi[1] - lo[1]) * 0.5
-    extent = max(hi[0] - lo[0], (hi[1] - lo[1]) * 6 / 7) * 1.05
+    pts = np.array([V[i] for i in landmarks.values()]) if landmarks else V
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    extent = max(hi[0] - lo[0], (hi[1] - lo[1]) * 6 / 7) * 1.25  # visible width at the face, mm
     dist = 6.0 * extent
     f = width * dist / extent
-    C = centre + np.array([0.0, 0.0, dist])
+    C = np.array([centre[0], centre[1], V[:, 2].max() + dist])
     R = np.diag([1.0, -1.0, -1.0])  # x right, y down, z into the scene (towards -z)
     K = np.array([[f, 0, (width - 1) / 2], [0, f, (height - 1) / 2], [0, 0, 1.0]])
     return Camera("front", width, height, K, R, -R @ C)
