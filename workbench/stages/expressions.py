@@ -134,8 +134,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         mtllib = MTL
     info, inverted, relaxation, images, missing = {}, {}, {}, [], set()
     cam = _front_camera(rig.V, model.landmarks, cfg.sheet_px) if cfg.sheet else None
+    cache: dict = {}
+    corner = _corner_strain(rig, cfg, cache)
     for expr in ctx.progress(expressions, total=len(expressions), description="expressions"):
-        posed = _pose(rig, expr, cfg)
+        posed = _pose(rig, expr, cfg, cache)
         missing.update(posed.missing)
         X = posed.X
         write_obj(ctx.out / MESHES / f"{expr.name}.obj", X, rig.F, UV, FUV,
@@ -163,7 +165,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         write_png(ctx.out / SHEET, contact_sheet(images, names, cols=min(4, len(images)), tile=cfg.sheet_px))
 
     figures = {"form": cfg.form, "presets": len(names), "textured": texture is not None,
-               "lip_corner_strain": _corner_strain(rig, cfg),
+               "lip_corner_strain": corner,
                "inverted_triangles": inverted, "inverted_triangles_max": max(inverted.values()),
                "relaxation": {"all_converged": all(v["converged"] for v in relaxation.values()),
                               "steps_max": max(v["steps"] for v in relaxation.values()), "per_preset": relaxation},
@@ -193,14 +195,18 @@ def rig_contractions(rig: ExpressionRig, expr: Expression) -> dict[str, float]:
     return contractions(acts, rig.model.muscles, rig.gains, rig.form)
 
 
-def _pose(rig: ExpressionRig, expr: Expression, cfg: Config):
-    try:
-        return rig.pose(expr)
-    except ValueError as e:  # a configured dt beyond the stability bound
-        raise InputError("<pipeline>", "expressions.dt", str(e)) from None
+def _pose(rig: ExpressionRig, expr: Expression, cfg: Config, cache: dict):
+    """Pose an expression, reusing an identical pose (same activations and jaw) posed before."""
+    key = (float(expr.jaw_deg), tuple(sorted((k, float(v)) for k, v in expr.muscles.items() if v)))
+    if key not in cache:
+        try:
+            cache[key] = rig.pose(expr)
+        except ValueError as e:  # a configured dt beyond the stability bound
+            raise InputError("<pipeline>", "expressions.dt", str(e)) from None
+    return cache[key]
 
 
-def _corner_strain(rig: ExpressionRig, cfg: Config) -> dict:
+def _corner_strain(rig: ExpressionRig, cfg: Config, cache: dict) -> dict:
     if rig.corner_edges.size == 0:
         return {}
     jaw = Expression(f"jaw_{cfg.strain_jaw_deg:g}", {}, cfg.strain_jaw_deg)
@@ -208,7 +214,7 @@ def _corner_strain(rig: ExpressionRig, cfg: Config) -> dict:
     out = {"jaw_deg": cfg.strain_jaw_deg, "edges": int(rig.corner_edges.size),
            "no_springs": {"max": _round(without.max()), "p95": _round(np.percentile(without, 95))}}
     if cfg.springs:
-        posed = _pose(rig, jaw, cfg)
+        posed = _pose(rig, jaw, cfg, cache)
         with_ = rig.lip_corner_strain(posed.X)
         p95 = np.percentile(with_, 95)
         out["springs"] = {"max": _round(with_.max()), "p95": _round(p95)}

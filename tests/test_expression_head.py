@@ -1,0 +1,96 @@
+"""Expressions on the shipped generic head: lip-corner strain with springs, zones, the fit's warp, inversions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.expression.muscles import angular_falloff, linear_muscle_displacement
+from workbench.expression.pose import ExpressionRig, inverted_triangles
+from workbench.expression.presets import Expression, load_presets
+
+
+@pytest.fixture(scope="module")
+def model():
+    gm = pytest.importorskip("workbench.generic.model")
+    try:
+        return gm.load_model(gm.default_card_path())
+    except Exception as e:  # the shipped head is generated data; absent in a partial checkout
+        pytest.skip(f"the shipped generic head does not load: {e}")
+
+
+@pytest.fixture(scope="module")
+def rig(model):
+    return ExpressionRig(model)
+
+
+def test_springs_cut_lip_corner_strain_by_half_at_20_degrees(rig):
+    jaw = Expression("jaw20", {}, 20.0)
+    without = rig.lip_corner_strain(rig.pose(jaw, springs=False).X)
+    posed = rig.pose(jaw)
+    with_ = rig.lip_corner_strain(posed.X)
+    assert posed.relaxation is not None and posed.relaxation.converged
+    assert np.percentile(without, 95) > 0.5  # the jaw alone over-stretches the corners
+    assert np.percentile(with_, 95) <= 0.5 * np.percentile(without, 95)
+    assert with_.max() < without.max()
+
+
+def test_neutral_moves_nothing(rig):
+    posed = rig.pose(load_presets()["neutral"])
+    np.testing.assert_array_equal(posed.X, rig.V)
+    zero = Expression("zero", {m.name: 0.0 for m in rig.model.muscles}, 0.0)
+    np.testing.assert_array_equal(rig.pose(zero).X, rig.V)
+
+
+def test_nothing_outside_a_muscle_zone_moves(model):
+    m = model.muscle("zygomatic_major_l")
+    V = model.V
+    d = linear_muscle_displacement(V, m, 10.0)
+    D = np.linalg.norm(V - m.attachment, axis=1)
+    A = angular_falloff(V, m.attachment, m.insertion, m.zone_deg)
+    outside = (D > m.rf_mm) | (A == 0)
+    assert outside.sum() > 0.9 * len(V) and (~outside).sum() > 50
+    np.testing.assert_array_equal(d[outside], 0.0)
+    assert np.all(np.linalg.norm(d[~outside & (D < m.rf_mm - 1)], axis=1) > 0)
+
+
+def test_muscles_move_with_the_fit_warp(model):
+    s, t = 1.1, np.array([3.0, -2.0, 5.0])
+    warped = model.warp(lambda X: s * X + t)
+    acts = {"zygomatic_major": 0.7, "frontalis_inner": 0.5, "orbicularis_oris": 0.6}
+    a = ExpressionRig(model, form="paper").muscle_displacement(Expression("e", acts))[0]
+    b = ExpressionRig(warped, form="paper").muscle_displacement(Expression("e", acts))[0]
+    # the paper's form is scale-equivariant: the warped head moves by s times as much
+    np.testing.assert_allclose(b, s * a, atol=1e-6)
+    c = ExpressionRig(model).muscle_displacement(Expression("e", acts))[0]
+    d = ExpressionRig(warped).muscle_displacement(Expression("e", acts))[0]
+    lin = np.linalg.norm(c, axis=1) > 0
+    assert lin.sum() > 100
+    # Waters' form pulls by K mm: the linear part keeps its size (sphincter part scales)
+    only_lin = {k: v for k, v in acts.items() if k != "orbicularis_oris"}
+    c = ExpressionRig(model).muscle_displacement(Expression("e", only_lin))[0]
+    d = ExpressionRig(warped).muscle_displacement(Expression("e", only_lin))[0]
+    np.testing.assert_allclose(d, c, atol=1e-6)
+
+
+def test_every_preset_names_muscles_of_the_head(rig):
+    for name, expr in load_presets().presets.items():
+        _, missing = rig.muscle_displacement(expr)
+        assert missing == [], f"{name}: {missing}"
+
+
+def test_inverted_triangles_counts_flips(rig):
+    X = rig.V.copy()
+    f = rig.F[100]
+    X[f[0]], X[f[1]] = rig.V[f[1]].copy(), rig.V[f[0]].copy()  # swap two corners: that face flips
+    assert inverted_triangles(rig.V, X, rig.F) >= 1
+    assert inverted_triangles(rig.V, rig.V + 5.0, rig.F) == 0
+
+
+@pytest.mark.xfail(strict=True, reason="the shipped head's jaw weights fold the skin under the chin at 14-20 deg "
+                   "(~1500 triangles at 20 deg, before any spring); muscle presets flip a few tiny triangles "
+                   "at the mouth corners / cavity. Target of issue 8, not met yet.")
+def test_no_inverted_triangles_in_any_preset(rig):
+    lib = load_presets()
+    bad = {n: inverted_triangles(rig.V, rig.pose(e, springs=False).X, rig.F) for n, e in lib.presets.items()}
+    assert all(v == 0 for v in bad.values()), bad
