@@ -94,3 +94,17 @@ def test_no_inverted_triangles_in_any_preset(rig):
     lib = load_presets()
     bad = {n: inverted_triangles(rig.V, rig.pose(e, springs=False).X, rig.F) for n, e in lib.presets.items()}
     assert all(v == 0 for v in bad.values()), bad
+
+
+def test_cached_basis_equals_the_pure_muscle_sum(model, rig):
+    from workbench.expression.muscles import expression_displacement
+    from workbench.expression.presets import activations_for, contractions
+
+    for name in ("broad_smile", "anger", "blink", "pucker"):
+        e = load_presets()[name]
+        acts, _ = activations_for(e, [m.name for m in model.muscles])
+        K = contractions(acts, model.muscles, rig.gains, rig.form)
+        pure = expression_displacement(model.V, model.muscles, K, rig.form, rig.movable)
+        np.testing.assert_allclose(rig.muscle_displacement(e)[0], pure, rtol=0, atol=1e-12)
+        assert np.abs(pure).max() > 1.0
+        np.testing.assert_array_equal(pure[~rig.movable], 0.0)  # the eyeballs stay rigid

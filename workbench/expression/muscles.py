@@ -194,6 +194,22 @@ def muscle_displacement(V: np.ndarray, muscle, K: float, form: Form = DEFAULT_FO
     return linear_muscle_displacement(V, muscle, K, form)
 
 
+def muscle_support(V: np.ndarray, muscle, sphincter_depth_mm: float | None = None) -> np.ndarray:
+    """Indices of the vertices a muscle can move at all (a superset of its zone), for caching.
+
+    Linear: within Rf of V1. Sphincter: inside the ellipse's bounding box in its plane and within
+    its slab. Evaluating a muscle on these alone gives the same displacements as on every vertex.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    if is_sphincter(muscle):
+        lM, lm = (float(x) for x in muscle.semi_axes_mm)
+        depth = min(lM, lm) if sphincter_depth_mm is None else float(sphincter_depth_mm)
+        q = np.abs((V - np.asarray(muscle.center, dtype=np.float64)) @ np.asarray(muscle.axes, dtype=np.float64).T)
+        return np.flatnonzero((q[:, 0] < lM) & (q[:, 1] < lm) & (q[:, 2] < depth))
+    d = V - np.asarray(muscle.attachment, dtype=np.float64)
+    return np.flatnonzero(np.einsum("ij,ij->i", d, d) <= float(muscle.rf_mm) ** 2)
+
+
 def expression_displacement(
     V: np.ndarray,
     muscles: Iterable,
@@ -201,6 +217,7 @@ def expression_displacement(
     form: Form = DEFAULT_FORM,
     movable: np.ndarray | None = None,
     sphincter_depth_mm: float | None = None,
+    supports: Mapping[str, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Summed displacement of the muscles of one expression, each computed from the neutral mesh.
 
@@ -212,19 +229,25 @@ def expression_displacement(
         :func:`sphincter_displacement`); muscles not named do not act.
     form : linear-muscle form, ``"paper"`` or ``"waters"``.
     movable : optional (#V,) bool; vertices where it is False (e.g. the eyeballs) never move.
+    supports : optional muscle name -> :func:`muscle_support` indices (already restricted to the
+        movable vertices), computed once per mesh; then only those vertices are evaluated.
 
     Returns
     -------
     dV : (#V, 3) float64, mm.
     """
     V = np.asarray(V, dtype=np.float64)
-    idx = np.arange(len(V)) if movable is None else np.flatnonzero(movable)
-    P = V[idx]
-    dP = np.zeros_like(P)
+    dV = np.zeros_like(V)
     for m in muscles:
         K = float(contractions.get(m.name, 0.0))
-        if K != 0.0:
-            dP += muscle_displacement(P, m, K, form, sphincter_depth_mm)
-    dV = np.zeros_like(V)
-    dV[idx] = dP
+        if K == 0.0:
+            continue
+        if supports is not None:
+            idx = supports[m.name]
+        else:
+            idx = muscle_support(V, m, sphincter_depth_mm)
+            if movable is not None:
+                idx = idx[np.asarray(movable, dtype=bool)[idx]]
+        if idx.size:
+            dV[idx] += muscle_displacement(V[idx], m, K, form, sphincter_depth_mm)
     return dV

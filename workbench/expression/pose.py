@@ -29,10 +29,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from workbench.expression.jaw import jaw_displacement
-from workbench.expression.muscles import DEFAULT_FORM, expression_displacement
+from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
 from workbench.expression.springs import Relaxation, edge_lengths, relax, spring_edges
 
@@ -46,10 +47,10 @@ class SpringSettings:
     enabled: bool = True
     stiffness: float = 10.0
     mass: float = 1e-3
-    damping: float = 0.05
+    damping: float = 0.02
     dt: float | None = None
     safety: float = 0.9
-    ke_tol: float = 1e-6
+    ke_tol: float = 1e-5
     max_steps: int = 4000
     on_unstable: str = "error"
     pinned_regions: tuple[str, ...] = ("skull", "eyeballs")
@@ -115,6 +116,7 @@ class ExpressionRig:
         self.movable = np.ones(n, bool)
         for r in excluded_regions:
             self.movable[self._region(r)] = False
+        self.basis = self._muscle_basis(sphincter_depth_mm)
         self.base_pinned = np.zeros(n, bool)
         for r in springs.pinned_regions:
             self.base_pinned[self._region(r)] = True
@@ -123,6 +125,29 @@ class ExpressionRig:
         self.E = spring_edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
+
+    def _muscle_basis(self, depth: float | None) -> sp.csr_matrix:
+        """(3 #V, #muscles) sparse: column j = muscle j's displacement at K = 1, flattened.
+
+        Both Waters fields are linear in K for fixed neutral positions, so a frame's muscle
+        displacement is one sparse product ``basis @ K`` (the muscle sum of ``muscles.py``).
+        """
+        rows, cols, vals = [], [], []
+        for j, m in enumerate(self.model.muscles):
+            idx = muscle_support(self.V, m, depth)
+            idx = idx[self.movable[idx]]
+            if idx.size == 0:
+                continue
+            u = muscle_displacement(self.V[idx], m, 1.0, self.form, depth)
+            keep = np.any(u != 0, axis=1)
+            idx, u = idx[keep], u[keep]
+            rows.append((3 * idx[:, None] + np.arange(3)).ravel())
+            cols.append(np.full(3 * idx.size, j))
+            vals.append(u.ravel())
+        n, k = 3 * len(self.V), len(self.model.muscles)
+        if not rows:
+            return sp.csr_matrix((n, k))
+        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, k))
 
     def _region(self, name: str) -> np.ndarray:
         regions = getattr(self.model, "regions", {}) or {}
@@ -142,8 +167,10 @@ class ExpressionRig:
         """(#V, 3) summed muscle displacement of an expression (mm) and its preset names the model lacks."""
         acts, missing = activations_for(expression, [m.name for m in self.model.muscles])
         K = contractions(acts, self.model.muscles, self.gains, self.form)
-        dV = expression_displacement(self.V, self.model.muscles, K, self.form, self.movable, self.sphincter_depth_mm)
-        return dV, missing
+        k = np.array([K.get(m.name, 0.0) for m in self.model.muscles])
+        if not k.any():
+            return np.zeros_like(self.V), missing
+        return (self.basis @ k).reshape(-1, 3), missing
 
     def driven(self, expression: Expression) -> tuple[np.ndarray, np.ndarray, list[str]]:
         """Positions driven by muscles + jaw (#V, 3), the muscle displacement, missing names."""

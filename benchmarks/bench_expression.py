@@ -1,0 +1,149 @@
+"""Benchmark: one expression frame (every muscle + the jaw) on the shipped ~24k-vertex head, and the relaxation.
+
+Ours: :meth:`workbench.expression.pose.ExpressionRig.driven`: the muscles as one sparse product
+with the per-head basis of unit-K displacements (Waters' fields are linear in K), plus the
+vectorised Rodrigues jaw rotation. Peer, in the same run
+on the same head: a straightforward reference that loops over muscles and vertices in Python,
+Eq. (7)-(11) and the jaw's Rodrigues rotation written out per vertex; the two must agree.
+Frame times are the best of ``REPEATS`` runs. The mass-spring relaxation of a 20-degree jaw
+opening is timed separately with its step count (first run; the relaxation is deterministic).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from workbench.expression.muscles import expression_displacement
+from workbench.expression.pose import ExpressionRig
+from workbench.expression.presets import Expression, contractions, activations_for
+
+REPEATS = 15
+
+
+def _all_muscles(model, jaw_deg: float = 10.0) -> Expression:
+    return Expression("all", {m.name: 0.5 for m in model.muscles}, jaw_deg)
+
+
+def reference_frame(model, K: dict[str, float], jaw_deg: float, form: str, movable: np.ndarray) -> np.ndarray:
+    """Per-vertex Python loops: the peer implementation (same conventions as workbench.expression)."""
+    V = model.V.tolist()
+    out = [list(p) for p in V]
+    for m in model.muscles:
+        k = K.get(m.name, 0.0)
+        if k == 0.0:
+            continue
+        if hasattr(m, "semi_axes_mm"):
+            C = m.center.tolist()
+            eM, em, en = (a.tolist() for a in m.axes)
+            lM, lm = m.semi_axes_mm
+            depth = min(lM, lm)
+            for i, P in enumerate(V):
+                if not movable[i]:
+                    continue
+                d = [P[0] - C[0], P[1] - C[1], P[2] - C[2]]
+                pM = sum(a * b for a, b in zip(d, eM))
+                pm = sum(a * b for a, b in zip(d, em))
+                pn = sum(a * b for a, b in zip(d, en))
+                f = 1.0 - math.sqrt(lM * lM * pm * pm + lm * lm * pM * pM) / (lM * lm)
+                if f <= 0 or abs(pn) >= depth:
+                    continue
+                w = -k * f * math.cos(math.pi / 2 * abs(pn) / depth)
+                for c in range(3):
+                    out[i][c] += w * (pM * eM[c] + pm * em[c])
+        else:
+            V1 = m.attachment.tolist()
+            ax = (m.insertion - m.attachment) / np.linalg.norm(m.insertion - m.attachment)
+            half = math.radians(m.zone_deg) / 2
+            for i, P in enumerate(V):
+                if not movable[i]:
+                    continue
+                t = [V1[0] - P[0], V1[1] - P[1], V1[2] - P[2]]
+                D = math.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
+                if D == 0 or D > m.rf_mm:
+                    continue
+                mu = math.acos(max(-1.0, min(1.0, -(t[0] * ax[0] + t[1] * ax[1] + t[2] * ax[2]) / D)))
+                if mu >= half:
+                    continue
+                A = math.cos(mu / half * math.pi / 2)
+                R = math.cos((1 - D / m.rs_mm) * math.pi / 2) if D <= m.rs_mm else math.cos((D - m.rs_mm) / (m.rf_mm - m.rs_mm) * math.pi / 2)
+                w = k * A * R / (D if form == "waters" else 1.0)
+                for c in range(3):
+                    out[i][c] += w * t[c]
+    a0 = np.asarray(model.jaw_axis[0], float)
+    kx = np.asarray(model.jaw_axis[1], float) - a0
+    kx = kx / np.linalg.norm(kx)
+    if kx[0] < 0:
+        kx = -kx
+    for i, P in enumerate(V):
+        w = model.jaw_weights[i]
+        if w <= 0:
+            continue
+        th = w * math.radians(jaw_deg)
+        p = np.array(P) - a0
+        r = p * math.cos(th) + np.cross(kx, p) * math.sin(th) + kx * (kx @ p) * (1 - math.cos(th)) + a0
+        for c in range(3):
+            out[i][c] += r[c] - P[c]
+    return np.array(out)
+
+
+def _best(fn) -> tuple[float, object]:
+    best, res = math.inf, None
+    for _ in range(REPEATS):
+        t = time.perf_counter()
+        res = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, res
+
+
+def run() -> list[dict]:
+    from workbench.generic.model import default_card_path, load_model
+
+    model = load_model(default_card_path())
+    t = time.perf_counter()
+    rig = ExpressionRig(model)
+    t_build = time.perf_counter() - t
+    expr = _all_muscles(model)
+    t_ours, (X, _, _) = _best(lambda: rig.driven(expr))
+    acts, _ = activations_for(expr, [m.name for m in model.muscles])
+    K = contractions(acts, model.muscles, rig.gains, rig.form)
+    t_pure, dM = _best(lambda: expression_displacement(model.V, model.muscles, K, rig.form, rig.movable))
+    t = time.perf_counter()
+    Xref = reference_frame(model, K, expr.jaw_deg, rig.form, rig.movable)
+    t_ref = time.perf_counter() - t
+    err = float(np.abs(X - Xref).max())
+    n = len(model.V)
+    rows = [
+        {"figure": f"expression frame, {len(model.muscles)} muscles + jaw, {n} vertices", "unit": "ms",
+         "ours": 1e3 * t_ours, "peer": 1e3 * t_ref, "peer_name": "per-vertex Python loops", "target": "<= 16"},
+        {"figure": "max |ours - reference| of that frame", "unit": "mm", "ours": err, "peer": None,
+         "peer_name": None, "target": "< 1e-9"},
+        {"figure": "muscles only: cached K=1 basis (sparse) vs pure function per call", "unit": "ms",
+         "ours": 1e3 * _best(lambda: rig.muscle_displacement(expr))[0], "peer": 1e3 * t_pure,
+         "peer_name": "expression_displacement", "target": None},
+        {"figure": "rig build per head (springs, basis, vertex sets), once", "unit": "ms", "ours": 1e3 * t_build,
+         "peer": None, "peer_name": None, "target": None},
+    ]
+    jaw = Expression("jaw20", {}, 20.0)
+    t = time.perf_counter()
+    posed = rig.pose(jaw)
+    t_relax = time.perf_counter() - t
+    r = posed.relaxation
+    free = int(len(model.V) - rig.pinned(posed.driven, np.zeros_like(rig.V)).sum())
+    rows += [
+        {"figure": f"spring relaxation, jaw 20 deg ({free} free vertices)", "unit": "ms", "ours": 1e3 * t_relax,
+         "peer": None, "peer_name": None, "target": None},
+        {"figure": "spring relaxation steps (converged)" if r.converged else "spring relaxation steps (NOT converged)",
+         "unit": "steps", "ours": float(r.steps), "peer": None, "peer_name": None, "target": None},
+        {"figure": "spring time step / stability bound", "unit": "ms", "ours": 1e3 * r.dt, "peer": 1e3 * r.dt_max,
+         "peer_name": "bound", "target": None},
+    ]
+    return rows
+
+
+if __name__ == "__main__":
+    for r in run():
+        peer = "" if r["peer"] is None else f"  {r['peer_name']}: {r['peer']:.4g}"
+        print(f"{r['figure']:<60} {r['ours']:.4g} {r['unit']}{peer}  target {r['target']}")
