@@ -87,12 +87,19 @@ def test_inverted_triangles_counts_flips(rig):
     assert inverted_triangles(rig.V, rig.V + 5.0, rig.F) == 0
 
 
-@pytest.mark.xfail(strict=True, reason="the shipped head's jaw weights fold the skin under the chin at 14-20 deg "
-                   "(~1500 triangles at 20 deg, before any spring); muscle presets flip a few tiny triangles "
-                   "at the mouth corners / cavity. Target of issue 8, not met yet.")
-def test_no_inverted_triangles_in_any_preset(rig):
+def test_no_inverted_triangles_in_muscle_presets(rig):
     lib = load_presets()
-    bad = {n: inverted_triangles(rig.V, rig.pose(e, springs=False).X, rig.F) for n, e in lib.presets.items()}
+    bad = {n: inverted_triangles(rig.V, rig.pose(e).X, rig.F) for n, e in lib.presets.items()
+           if e.jaw_deg == 0 and e.muscles}
+    assert len(bad) >= 7 and all(v == 0 for v in bad.values()), bad
+
+
+@pytest.mark.xfail(strict=True, reason="the shipped head's jaw weights fold the skin under the chin from ~6 deg "
+                   "(~1500 triangles at 20 deg, before any spring): fold-free needs the weight to fall from 1 to 0 "
+                   "over more than r * angle (~30 mm at 20 deg) along the motion. Issue 8 target, not met yet.")
+def test_no_inverted_triangles_in_jaw_presets(rig):
+    lib = load_presets()
+    bad = {n: inverted_triangles(rig.V, rig.pose(e).X, rig.F) for n, e in lib.presets.items() if e.jaw_deg != 0}
     assert all(v == 0 for v in bad.values()), bad
 
 

@@ -108,3 +108,24 @@ def test_jaw_rotation_by_weighted_angle():
     np.testing.assert_array_equal(X[2], V[2])
     assert X[3, 0] == pytest.approx(10.0)  # no motion along the axis
     np.testing.assert_array_equal(jaw_displacement(V, w, axis, 0.0), 0.0)
+
+
+def test_fold_guard_unfolds_and_leaves_good_fields_alone():
+    from workbench.expression.guard import flipped, fold_guard
+
+    X, F = grid(20)
+    n0 = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
+    smooth = np.zeros_like(X)
+    smooth[:, 2] = 0.1 * X[:, 0]  # a gentle tilt folds nothing
+    Xg, s, rem = fold_guard(X, F, X, smooth)
+    np.testing.assert_array_equal(Xg, X + smooth)
+    assert rem == 0 and np.all(s == 1)
+    fold = np.zeros_like(X)
+    centre = np.argmin(np.linalg.norm(X[:, :2] - [47.5, 47.5], axis=1))
+    fold[centre, 0] = 12.0  # drags one vertex across its neighbours
+    assert flipped(n0, X + fold, F).any()
+    Xg, s, rem = fold_guard(X, F, X, fold)
+    assert rem == 0 and not flipped(n0, Xg, F).any()
+    assert 0 < s[centre] < 1 and Xg[centre, 0] > X[centre, 0] + 1.0  # still moved, just less
+    far = np.linalg.norm(X[:, :2] - X[centre, :2], axis=1) > 40
+    assert np.all(s[far] == 1)

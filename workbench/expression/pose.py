@@ -19,6 +19,9 @@ Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices
     ``free_strain`` (a mass-spring net has no bending stiffness, so skin far from any load has
     nothing that holds it in place but its neighbours; freeing only the loaded neighbourhood
     keeps it where it was and makes the relaxation converge in hundreds, not thousands of steps).
+Folds. With ``fold_guard`` (default) the muscle displacement, and then the relaxation's, are
+    scaled down locally where they would turn a triangle over (``guard.py``); the jaw rotation
+    is not (its folds come from the model's weights and are reported, not hidden).
 Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an end within
     ``corner_radius_mm`` of the mouth-corner landmarks (iBUG "48" and "54"); a triangle is
     inverted when its normal turned by more than 90 degrees from the neutral one.
@@ -32,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
+from workbench.expression.guard import fold_guard, vertex_adjacency
 from workbench.expression.jaw import jaw_displacement
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
@@ -59,6 +63,7 @@ class SpringSettings:
     free_radius_mm: float = 20.0
     free_strain: float = 0.02
     tension_only: bool = True
+    fold_guard: bool = True
 
 
 @dataclass(frozen=True)
@@ -122,6 +127,8 @@ class ExpressionRig:
             self.base_pinned[self._region(r)] = True
         w = np.asarray(model.jaw_weights, dtype=np.float64)
         self.base_pinned |= w >= springs.pin_jaw_weight
+        self.fold_guard = springs.fold_guard
+        self.adjacency = vertex_adjacency(self.F, n)
         self.E = spring_edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
@@ -173,8 +180,15 @@ class ExpressionRig:
         return (self.basis @ k).reshape(-1, 3), missing
 
     def driven(self, expression: Expression) -> tuple[np.ndarray, np.ndarray, list[str]]:
-        """Positions driven by muscles + jaw (#V, 3), the muscle displacement, missing names."""
+        """Positions driven by muscles + jaw (#V, 3), the muscle displacement, missing names.
+
+        With ``fold_guard`` the muscle displacement is scaled down where it would fold the skin
+        (``guard.py``); the jaw rotation is applied as it is.
+        """
         dM, missing = self.muscle_displacement(expression)
+        if self.fold_guard and dM.any():
+            Xm, _, _ = fold_guard(self.V, self.F, self.V, dM, adjacency=self.adjacency)
+            dM = Xm - self.V
         dJ = jaw_displacement(self.V, self.model.jaw_weights, self.model.jaw_axis, expression.jaw_deg)
         return self.V + dM + dJ, dM, missing
 
@@ -203,7 +217,10 @@ class ExpressionRig:
             return Posed(X, X, None, missing)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
                     s.ke_tol, s.max_steps, s.on_unstable, s.tension_only)
-        return Posed(res.X, X, res, missing)
+        Xr = res.X
+        if self.fold_guard:  # the springs must not fold what the drive left unfolded
+            Xr, _, _ = fold_guard(self.V, self.F, X, res.X - X, adjacency=self.adjacency)
+        return Posed(Xr, X, res, missing)
 
     def lip_corner_strain(self, X: np.ndarray) -> np.ndarray:
         """Strain (#corner edges,) of the lip-corner edges on positions X."""
