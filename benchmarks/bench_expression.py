@@ -5,7 +5,10 @@ with the per-head basis of unit-K displacements (Waters' fields are linear in K)
 vectorised Rodrigues jaw rotation. Peer, in the same run
 on the same head: a straightforward reference that loops over muscles and vertices in Python,
 Eq. (7)-(11) and the jaw's Rodrigues rotation written out per vertex; the two must agree.
-Frame times are the best of ``REPEATS`` runs. The mass-spring relaxation of a 20-degree jaw
+Frame times are the best of ``REPEATS`` runs. The fold guard (``guard.py``) is timed apart: it
+costs one triangle-orientation check when nothing folds, and a few rounds of checks where it must
+scale a field down (all 19 muscles at half strength do fold; so does the smile preset's
+zygomatic pull at the mouth corners). The mass-spring relaxation of a 20-degree jaw
 opening is timed separately with its step count (first run; the relaxation is deterministic).
 """
 
@@ -18,7 +21,7 @@ import numpy as np
 
 from workbench.expression.muscles import expression_displacement
 from workbench.expression.pose import ExpressionRig
-from workbench.expression.presets import Expression, contractions, activations_for
+from workbench.expression.presets import Expression, activations_for, contractions, load_presets
 
 REPEATS = 15
 
@@ -106,7 +109,12 @@ def run() -> list[dict]:
     rig = ExpressionRig(model)
     t_build = time.perf_counter() - t
     expr = _all_muscles(model)
+    rig.fold_guard = False  # the Waters + jaw frame itself, comparable with the reference
     t_ours, (X, _, _) = _best(lambda: rig.driven(expr))
+    rig.fold_guard = True
+    t_guard, _ = _best(lambda: rig.driven(expr))
+    smile = load_presets()["smile"]
+    t_smile, _ = _best(lambda: rig.driven(smile))
     acts, _ = activations_for(expr, [m.name for m in model.muscles])
     K = contractions(acts, model.muscles, rig.gains, rig.form)
     t_pure, dM = _best(lambda: expression_displacement(model.V, model.muscles, K, rig.form, rig.movable))
@@ -118,6 +126,10 @@ def run() -> list[dict]:
     rows = [
         {"figure": f"expression frame, {len(model.muscles)} muscles + jaw, {n} vertices", "unit": "ms",
          "ours": 1e3 * t_ours, "peer": 1e3 * t_ref, "peer_name": "per-vertex Python loops", "target": "<= 16"},
+        {"figure": "same frame with the fold guard (it folds: guard active)", "unit": "ms", "ours": 1e3 * t_guard,
+         "peer": None, "peer_name": None, "target": None},
+        {"figure": "smile preset frame with the fold guard (guard active)", "unit": "ms", "ours": 1e3 * t_smile,
+         "peer": None, "peer_name": None, "target": None},
         {"figure": "max |ours - reference| of that frame", "unit": "mm", "ours": err, "peer": None,
          "peer_name": None, "target": "< 1e-9"},
         {"figure": "muscles only: cached K=1 basis (sparse) vs pure function per call", "unit": "ms",

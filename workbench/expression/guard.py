@@ -54,32 +54,45 @@ def fold_guard(V0: np.ndarray, F: np.ndarray, X0: np.ndarray, dX: np.ndarray, ma
     Returns
     -------
     X : (#V, 3) guarded positions; s : (#V,) scales in [0, 1];
-    remaining : triangles still flipped (those already flipped in X0 cannot be unflipped here).
+    remaining : triangles this displacement still flips (those already flipped in X0 are not
+        counted: the guard cannot unflip them).
     """
     F = np.asarray(F, dtype=np.int64)
-    N0 = _normals(np.asarray(V0, dtype=np.float64), F)
+    moving = np.any(dX != 0, axis=1)
     s = np.ones(len(X0))
     X = X0 + dX
-    bad = flipped(N0, X, F)
+    act = np.flatnonzero(moving[F].any(axis=1))  # only triangles with a moving corner can turn over
+    Fa = F[act]
+    N0 = _normals(np.asarray(V0, dtype=np.float64), Fa)
+    bad = flipped(N0, X, Fa)
     if not bad.any():
         return X, s, 0
-    base = flipped(N0, X0, F)  # already folded before this displacement: not ours to fix
+    base = flipped(N0, X0, Fa)  # already folded before this displacement: not ours to fix
     bad &= ~base
+    # Work on the moving vertices and their one-ring only: a still vertex's scale changes nothing.
+    sub = np.unique(Fa)
     A = adjacency if adjacency is not None else vertex_adjacency(F, len(X0))
-    W = sp.diags(1.0 / np.asarray(A.sum(axis=1)).ravel()) @ A.astype(np.float64)
+    As = A[sub][:, sub].astype(np.float64)
+    W = sp.diags(1.0 / np.asarray(As.sum(axis=1)).ravel()) @ As
+    local = np.full(len(X0), -1, dtype=np.int64)
+    local[sub] = np.arange(sub.size)
+    Fl = local[Fa]
+    ss = np.ones(sub.size)
+    P0, dP = X0[sub], dX[sub]
     for round_ in range(max_halvings + 1):
         if not bad.any():
             break
-        hit = np.zeros(len(X0), dtype=bool)
-        hit[F[bad].ravel()] = True
+        hit = np.zeros(sub.size, dtype=bool)
+        hit[Fl[bad].ravel()] = True
         if round_ < max_halvings:
-            s[hit] *= 0.5
+            ss[hit] *= 0.5
             for _ in range(smooth):  # spread the cut so the scale varies gently, never rising
-                s = np.minimum(s, W @ s)
-            s[s > 0.995] = 1.0  # far from any fold the field stays exactly as given
+                ss = np.minimum(ss, W @ ss)
+            ss[ss > 0.995] = 1.0  # far from any fold the field stays exactly as given
         else:
-            s[hit] = 0.0
-        X = X0 + s[:, None] * dX
-        bad = flipped(N0, X, F) & ~base
-    remaining = int(np.count_nonzero(flipped(N0, X, F)))
+            ss[hit] = 0.0
+        bad = flipped(N0, P0 + ss[:, None] * dP, Fl) & ~base
+    s[sub] = ss
+    X = X0 + s[:, None] * dX
+    remaining = int(np.count_nonzero(bad))
     return X, s, remaining
