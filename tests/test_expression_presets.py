@@ -97,3 +97,20 @@ def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
     info = stage.load(out)
     assert set(info["presets"]) == {"neutral", "smile", "jaw_open"} and len(info["animation"]["times"]) == 3
     assert info["animation"]["weights"]["smile"][-1] == 1.0
+
+
+def test_stage_check_rejects_bad_config_up_front():
+    gm = pytest.importorskip("workbench.generic.model")
+    stage = pytest.importorskip("workbench.stages.expressions")
+    from workbench.pipeline import StageContext
+
+    ctx = StageContext(out=Path("."), inputs={}, rig=None, generic_card=gm.default_card_path(), pipeline=None)
+    stage.check(ctx, stage.Config())
+    with pytest.raises(InputError, match=r"expressions\.presets"):
+        stage.check(ctx, stage.Config(presets=["smile", "smirk"]))
+    with pytest.raises(InputError, match=r"expressions\.timeline"):
+        stage.check(ctx, stage.Config(timeline=[(0, "neutral"), (1, "grin")]))
+    with pytest.raises(InputError, match=r"expressions\.pinned_regions"):
+        stage.check(ctx, stage.Config(pinned_regions=["skull", "tail"]))
+    with pytest.raises(InputError, match=r"expressions\.dt.*stability bound"):
+        stage.check(ctx, stage.Config(dt=0.05))

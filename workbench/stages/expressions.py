@@ -55,6 +55,7 @@ class Config(StageConfig):
     ke_tol: float = Field(1e-5, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
     max_steps: int = Field(4000, ge=1, description="step limit of one relaxation")
     tension_only: bool = Field(True, description="compressed springs are slack (no crumpling); false = Eq. (13) as printed")
+    fold_guard: bool = Field(True, description="scale the muscle field and the relaxation down locally where they would turn a triangle over")
     pinned_regions: list[str] = Field(["skull", "eyeballs"], description="regions held in the relaxation")
     pin_jaw_weight: float = Field(1.0, ge=0, le=1, description="vertices with a jaw weight >= this are held (carried rigidly by the jaw)")
     pin_muscle_driven: bool = Field(True, description="hold the vertices a muscle moved")
@@ -74,7 +75,7 @@ def _settings(cfg: Config) -> SpringSettings:
         safety=cfg.dt_safety, ke_tol=cfg.ke_tol, max_steps=cfg.max_steps, on_unstable=cfg.on_unstable_dt,
         pinned_regions=tuple(cfg.pinned_regions), pin_jaw_weight=cfg.pin_jaw_weight,
         pin_muscle_driven=cfg.pin_muscle_driven, free_radius_mm=cfg.free_radius_mm, free_strain=cfg.free_strain,
-        tension_only=cfg.tension_only,
+        tension_only=cfg.tension_only, fold_guard=cfg.fold_guard,
     )
 
 
@@ -107,6 +108,33 @@ def _texture(ctx: StageContext, model):
     if UV is None or F.shape != np.asarray(model.F).shape:
         return None, None, None, None
     return tex.texture, UV, FUV, Path(folder) / "texture.png"
+
+
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation: the presets file loads, every requested and keyframed preset exists,
+    the generic card has the regions this stage pins and excludes, and a configured dt is stable."""
+    from workbench.generic.model import load_model
+
+    source = getattr(ctx.pipeline, "source", "pipeline")
+    library = load_presets(cfg.presets_file)
+    for field, names in (("presets", cfg.presets or []), ("timeline", [p for _, p in cfg.timeline or []])):
+        unknown = [n for n in names if n not in library.presets]
+        if unknown:
+            raise InputError(source, f"expressions.{field}", f"unknown presets {unknown} (known: {', '.join(library.presets)})")
+    if cfg.timeline and any(t1 <= t0 for (t0, _), (t1, _) in zip(cfg.timeline, cfg.timeline[1:])):
+        raise InputError(source, "expressions.timeline", "keyframe times must increase strictly")
+    generic = load_model(ctx.generic_card)
+    for field, regions in (("excluded_regions", cfg.excluded_regions), ("pinned_regions", cfg.pinned_regions)):
+        missing = [r for r in regions if r not in generic.regions]
+        if missing:
+            raise InputError(source, f"expressions.{field}", f"regions {missing} are not in the generic model {ctx.generic_card}")
+    if cfg.springs and cfg.dt is not None and cfg.on_unstable_dt == "error":
+        from workbench.expression.springs import max_stable_dt, spring_edges
+
+        bound = max_stable_dt(spring_edges(generic.F), len(generic.V), cfg.stiffness, cfg.mass, cfg.damping)
+        if cfg.dt >= bound:
+            raise InputError(source, "expressions.dt", f"{cfg.dt:g} s is beyond the explicit Euler stability bound "
+                             f"{bound:.4g} s for stiffness {cfg.stiffness:g}, mass {cfg.mass:g}, damping {cfg.damping:g}")
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
