@@ -99,7 +99,8 @@ def test_no_inverted_triangles_in_muscle_presets(rig):
                    "over more than r * angle (~30 mm at 20 deg) along the motion. Issue 8 target, not met yet.")
 def test_no_inverted_triangles_in_jaw_presets(rig):
     lib = load_presets()
-    bad = {n: inverted_triangles(rig.V, rig.pose(e).X, rig.F) for n, e in lib.presets.items() if e.jaw_deg != 0}
+    bad = {n: inverted_triangles(rig.V, rig.pose(e, springs=False).X, rig.F) for n, e in lib.presets.items()
+           if e.jaw_deg != 0}
     assert all(v == 0 for v in bad.values()), bad
 
 

@@ -12,7 +12,8 @@ per-vertex scale s_i in [0, 1], starting at 1: while some triangle's normal poin
 neutral normal (by more than 90 degrees), the scales of its vertices are halved and the cut is
 spread over the neighbourhood (``smooth`` rounds of s <- min(s, mean of the one-ring's s), so the
 scale varies gently and does not tear the skin; scales above 0.995 are reset to 1); after
-``max_halvings`` rounds the remaining offenders' vertices are set to s = 0. Where the field folds nothing, it is left exactly as it was, so the guarded shape is
+``max_halvings`` rounds the remaining offenders and their one-rings are set to s = 0, ring by
+ring, until nothing this displacement causes is folded. Where the field folds nothing, it is left exactly as it was, so the guarded shape is
 Eq. (7)-(11) (or the jaw rotation) wherever they are valid, and deterministic.
 """
 
@@ -79,9 +80,8 @@ def fold_guard(V0: np.ndarray, F: np.ndarray, X0: np.ndarray, dX: np.ndarray, ma
     Fl = local[Fa]
     ss = np.ones(sub.size)
     P0, dP = X0[sub], dX[sub]
-    for round_ in range(max_halvings + 1):
-        if not bad.any():
-            break
+    round_ = 0
+    while bad.any() and round_ < max_halvings + 50:
         hit = np.zeros(sub.size, dtype=bool)
         hit[Fl[bad].ravel()] = True
         if round_ < max_halvings:
@@ -89,9 +89,10 @@ def fold_guard(V0: np.ndarray, F: np.ndarray, X0: np.ndarray, dX: np.ndarray, ma
             for _ in range(smooth):  # spread the cut so the scale varies gently, never rising
                 ss = np.minimum(ss, W @ ss)
             ss[ss > 0.995] = 1.0  # far from any fold the field stays exactly as given
-        else:
-            ss[hit] = 0.0
+        else:  # last resort: hold the offenders and their one-ring where they started
+            ss[(W @ hit.astype(np.float64)) > 0] = 0.0
         bad = flipped(N0, P0 + ss[:, None] * dP, Fl) & ~base
+        round_ += 1
     s[sub] = ss
     X = X0 + s[:, None] * dX
     remaining = int(np.count_nonzero(bad))
