@@ -5,9 +5,9 @@
 gains:
   linear_waters_mm: 12.0    # K of a linear muscle at activation 1, Waters' unit-direction form (mm)
   linear_paper: 0.24        # the same for the paper's unnormalised form (fraction of |V1 - P|)
-  sphincter: 0.5            # K of a sphincter at activation 1 (fraction of the in-plane offset)
+  sphincter: 0.8            # K of a sphincter at activation 1 (fraction of the in-plane offset)
   muscle:                   # per-muscle factors on the gain of its kind
-    orbicularis_oculi: 1.6  # a blink closes the lids, which lie close to the ring's centre
+    orbicularis_oculi: 1.5  # a blink closes the lids, which lie close to the ring's centre
 presets:
   neutral:
     doc: rest pose
@@ -37,7 +37,7 @@ presets:
     jaw_deg: 8.0
   pucker:
     doc: AU18, lips pushed together
-    muscles: {orbicularis_oris: 0.9, mentalis: 0.25}
+    muscles: {orbicularis_oris: 1.0, mentalis: 0.25}
   jaw_open:
     doc: AU26/27, jaw dropped 20 degrees
     jaw_deg: 20.0
