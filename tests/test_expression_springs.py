@@ -129,3 +129,16 @@ def test_fold_guard_unfolds_and_leaves_good_fields_alone():
     assert 0 < s[centre] < 1 and Xg[centre, 0] > X[centre, 0] + 1.0  # still moved, just less
     far = np.linalg.norm(X[:, :2] - X[centre, :2], axis=1) > 40
     assert np.all(s[far] == 1)
+
+
+def test_jaw_fold_counts_see_a_steep_weight_step():
+    from workbench.expression.jaw import jaw_fold_counts
+
+    X, F = grid(12)
+    X = X[:, [2, 1, 0]] + [0.0, -60.0, 40.0]  # a sheet in front of and below the axis, facing +x
+    axis = np.array([[-60.0, 0, 0], [60.0, 0, 0]])
+    smooth = np.clip((X[:, 2] - 40.0) / 55.0, 0, 1)  # weight ramps over the whole sheet
+    steep = (X[:, 2] > 67.0).astype(float)  # 0 -> 1 across one row of triangles
+    assert jaw_fold_counts(X, F, smooth, axis, (5, 20)) == {"5": 0, "20": 0}
+    c = jaw_fold_counts(X, F, steep, axis, (1, 20))
+    assert c["20"] > 0

@@ -76,3 +76,28 @@ def jaw_displacement(V: np.ndarray, weights: np.ndarray, jaw_axis: np.ndarray, a
     o, k = jaw_axis_direction(jaw_axis)
     dV[moving] = rotate_about_axis(V[moving], o, k, w[moving] * np.deg2rad(angle_deg)) - V[moving]
     return dV
+
+
+def jaw_fold_counts(V: np.ndarray, F: np.ndarray, weights: np.ndarray, jaw_axis: np.ndarray,
+                    angles_deg=(5.0, 10.0, 15.0, 20.0)) -> dict[str, int]:
+    """Triangles the jaw rotation alone turns over at each opening angle: a check of the jaw weights.
+
+    The weighted rotation folds the skin where the weight drops from 1 to 0 over less than about
+    ``r * angle`` along the motion (r the distance from the axis), typically under the chin, and a
+    sliver triangle that spans the lips' parting line folds at any angle.
+
+    Returns
+    -------
+    {"<angle>": count} with the angle formatted ``%g``.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    V = np.asarray(V, dtype=np.float64)
+    act = (np.asarray(weights) > 0)[F].any(axis=1)
+    Fa = F[act]
+    n0 = np.cross(V[Fa[:, 1]] - V[Fa[:, 0]], V[Fa[:, 2]] - V[Fa[:, 0]])
+    out = {}
+    for a in angles_deg:
+        X = V + jaw_displacement(V, weights, jaw_axis, a)
+        n1 = np.cross(X[Fa[:, 1]] - X[Fa[:, 0]], X[Fa[:, 2]] - X[Fa[:, 0]])
+        out[f"{a:g}"] = int(np.count_nonzero(np.einsum("ij,ij->i", n0, n1) < 0))
+    return out

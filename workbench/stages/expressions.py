@@ -14,7 +14,9 @@ its texture. Writes::
 Figures (metrics.json ``expressions.*``): ``lip_corner_strain`` (max and p95 of the edge strain
 around the mouth corners at ``strain_jaw_deg`` of jaw opening, with and without the springs, and
 the fraction of p95 the springs remove), ``inverted_triangles`` per preset and their max,
-``relaxation`` (converged and steps per preset, all converged), the time step and its bound.
+``relaxation`` (converged and steps per preset, all converged), the time step bound, and
+``jaw_folds_by_deg``: the triangles the model's jaw rotation alone turns over at 5/10/15/20
+degrees (a check on the model card's jaw weights, before any muscle or spring).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from pydantic import Field
 
 from workbench.config import StageConfig
 from workbench.errors import InputError
+from workbench.expression.jaw import jaw_fold_counts
 from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
 from workbench.expression.presets import Expression, animate, load_presets
 from workbench.io.images import write_png
@@ -197,6 +200,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                "inverted_triangles": inverted, "inverted_triangles_max": max(inverted.values()),
                "relaxation": {"all_converged": all(v["converged"] for v in relaxation.values()),
                               "steps_max": max(v["steps"] for v in relaxation.values()), "per_preset": relaxation},
+               "jaw_folds_by_deg": jaw_fold_counts(rig.V, rig.F, model.jaw_weights, model.jaw_axis),
                "missing_muscles": sorted(missing)}
     if cfg.springs:
         from workbench.expression.springs import max_stable_dt
