@@ -6,7 +6,7 @@ import pytest
 
 from workbench.render import Scene, Surface, contact_sheet, render, sample_bilinear
 from workbench.rig.camera import Camera
-from workbench.synth.cameras import look_at
+from workbench.render.views import look_at
 
 SIZE = 200
 

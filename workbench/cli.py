@@ -5,6 +5,7 @@
     workbench config --doc                         # every stage's keys, defaults and docs
     workbench synth RIG_DIR [...]                  # synthetic rig captures with ground truth
     workbench check-colmap RUN_DIR                 # COLMAP export + cross-check
+    workbench view RUN_DIR [--snapshot OUT.png]    # Open3D viewer of the debug layers, or a headless picture
 
 Bad input exits with code 2 and one line naming the file and field; ``-v`` adds tracebacks.
 """
@@ -23,7 +24,7 @@ from workbench.progress import console, progress_for, setup_logging
 log = logging.getLogger("workbench")
 
 # Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
-PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli")
+PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli", "workbench.render.view_cli")
 
 
 def _common() -> argparse.ArgumentParser:

@@ -84,7 +84,7 @@ def _settings(cfg: Config) -> SpringSettings:
 
 def _front_camera(V: np.ndarray, landmarks: dict, width: int):
     """A pinhole camera in front of the face (+z) framing the landmarks (the face), or the whole mesh."""
-    from workbench.rig.camera import Camera
+    from workbench.render.views import look_at_camera
 
     height = int(round(width * 7 / 6))
     pts = np.array([V[i] for i in landmarks.values()]) if landmarks else V
@@ -93,10 +93,8 @@ def _front_camera(V: np.ndarray, landmarks: dict, width: int):
     extent = max(hi[0] - lo[0], (hi[1] - lo[1]) * 6 / 7) * 1.25  # visible width at the face, mm
     dist = 6.0 * extent
     f = width * dist / extent
-    C = np.array([centre[0], centre[1], V[:, 2].max() + dist])
-    R = np.diag([1.0, -1.0, -1.0])  # x right, y down, z into the scene (towards -z)
-    K = np.array([[f, 0, (width - 1) / 2], [0, f, (height - 1) / 2], [0, 0, 1.0]])
-    return Camera("front", width, height, K, R, -R @ C)
+    front = np.array([centre[0], centre[1], V[:, 2].max()])
+    return look_at_camera(front + [0.0, 0.0, dist], front, width, height, f, name="front")
 
 
 def _texture(ctx: StageContext, model):

@@ -277,3 +277,16 @@ def load(stage_dir: Path):
 def load_fit(stage_dir: Path) -> dict:
     """The ``fit.json`` record (similarity, RBF settings, per-landmark residuals)."""
     return json.loads((Path(stage_dir) / FIT_JSON).read_text(encoding="utf-8"))
+
+
+def load_heatmap(stage_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The error heat map ``(V (#V, 3) mm, F (#F, 3), colors (#V, 3) uint8)``, or None when the
+    rig had no ground truth (no ``error_heatmap.ply``)."""
+    path = Path(stage_dir) / HEATMAP_PLY
+    if not path.is_file():
+        return None
+    import open3d as o3d
+
+    m = o3d.io.read_triangle_mesh(str(path))
+    colors = np.clip(np.rint(np.asarray(m.vertex_colors) * 255.0), 0, 255).astype(np.uint8)
+    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.triangles, dtype=np.int32), colors

@@ -13,26 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.render.views import look_at
 from workbench.rig.camera import Camera
-
-
-def look_at(center: np.ndarray, target: np.ndarray, up: np.ndarray = np.array([0.0, 1.0, 0.0]), roll_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """cam_from_world (R, t) of a camera at ``center`` looking at ``target`` with world ``up`` up in the image.
-
-    Returns
-    -------
-    R : (3, 3), t : (3,) with ``X_cam = R X + t`` (OpenCV axes: x right, y down, z forward).
-    """
-    z = np.asarray(target, float) - np.asarray(center, float)
-    z /= np.linalg.norm(z)
-    x = np.cross(-np.asarray(up, float), z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.array([x, y, z])
-    if roll_deg:
-        c, s = np.cos(np.radians(roll_deg)), np.sin(np.radians(roll_deg))
-        R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ R
-    return R, -R @ np.asarray(center, float)
 
 
 def camera_names(n: int) -> list[str]:

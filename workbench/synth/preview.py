@@ -11,7 +11,7 @@ from workbench.render.raycast import Scene
 from workbench.render.sheet import contact_sheet
 from workbench.rig.camera import Camera
 from workbench.rig.rigfile import load_rig
-from workbench.synth.cameras import look_at
+from workbench.render.views import look_at
 from workbench.synth.subject import Subject
 
 VIEWS = (("front", 0.0), ("3/4", 40.0), ("side", 90.0))

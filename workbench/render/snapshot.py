@@ -1,0 +1,128 @@
+"""Headless pictures of debug layers: meshes ray-cast, lines and points drawn with a depth test.
+
+Meshes (:class:`~workbench.render.layers.MeshItem`) go into one
+:class:`~workbench.render.raycast.Scene` and are rendered through the camera; lines and points
+are projected with :meth:`Camera.project` (so lens distortion bends them exactly as it bends the
+meshes) and drawn only where they are not behind the rendered surface: a sample is visible when
+its camera depth is at most the depth buffer at its pixel plus ``depth_tol_mm`` (a landmark
+behind the head is hidden; an edge lying on the surface is shown).
+
+Choices: lines are sampled every half pixel along their projection and drawn 1 px wide
+(``line_px`` widens them); points are discs ``size_px`` across, drawn when their centre passes
+the depth test; meshes are shaded by the renderer's fixed world light; later layers draw over
+earlier ones.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from workbench.render.layers import Layer, LineItem, MeshItem, PointItem
+from workbench.render.raycast import Scene, Surface
+from workbench.render.views import bounding_sphere, orbit_camera
+from workbench.rig.camera import Camera
+
+BACKGROUND = (32, 32, 40)
+
+
+def framing_camera(layers: Sequence[Layer], size: tuple[int, int] = (800, 800), azimuth_deg: float = 20.0,
+                   elevation_deg: float = 10.0) -> Camera:
+    """An orbit camera framing the meshes of ``layers`` (all of their geometry if they have no mesh).
+
+    With a ``cameras`` layer on, the rig's camera centres are framed too.
+    """
+    pts = [it.V for L in layers for it in L.items if isinstance(it, MeshItem) and L.name != "cameras"]
+    if any(L.name == "cameras" for L in layers) or not pts:
+        pts += [it.P for L in layers for it in L.items if isinstance(it, (LineItem, PointItem)) and len(it.P) and L.name != "rays"]
+    if not pts:
+        return orbit_camera(np.zeros(3), 100.0, azimuth_deg, elevation_deg, size, name="snapshot")
+    center, radius = bounding_sphere(np.vstack(pts))
+    return orbit_camera(center, radius, azimuth_deg, elevation_deg, size, name="snapshot")
+
+
+def snapshot(layers: Sequence[Layer], camera: Camera, *, supersample: int = 2, depth_tol_mm: float = 2.0,
+             line_px: int = 1, background: Sequence[int] = BACKGROUND) -> np.ndarray:
+    """(H, W, 3) uint8 picture of ``layers`` seen by ``camera``.
+
+    Parameters
+    ----------
+    layers : what to draw, in order. camera : any :class:`Camera` (rig or virtual).
+    supersample : s x s colour rays per pixel for the meshes.
+    depth_tol_mm : how far behind the surface a line or point sample may be and still show, mm.
+    """
+    surfaces = [Surface(it.V, it.F, texture=it.texture, UV=it.UV, FUV=it.FUV, vertex_colors=it.vertex_colors, color=it.color)
+                for L in layers for it in L.items if isinstance(it, MeshItem)]
+    H, W = camera.height, camera.width
+    if surfaces:
+        r = Scene(surfaces).render(camera, supersample=supersample, background=background)
+        img, depth = r.rgb.copy(), r.depth
+    else:
+        img = np.empty((H, W, 3), np.uint8)
+        img[:] = background
+        depth = np.full((H, W), np.inf)
+    for L in layers:
+        for it in L.items:
+            if isinstance(it, LineItem):
+                draw_lines(img, depth, camera, it.P, it.E, it.color, depth_tol_mm + it.xray_mm, line_px)
+            elif isinstance(it, PointItem):
+                draw_points(img, depth, camera, it.P, it.color, it.size_px, depth_tol_mm)
+    return img
+
+
+def visible(camera: Camera, depth: np.ndarray, X: np.ndarray, tol_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (N, 2) int of points ``X (N, 3)`` and whether each is in the image and not behind the surface."""
+    uv, z = camera.project(X)
+    ok = np.all(np.isfinite(uv), axis=1) & (z > 0)
+    px = np.zeros((len(X), 2), np.int64)
+    px[ok] = np.rint(uv[ok]).astype(np.int64)
+    ok &= (px[:, 0] >= 0) & (px[:, 0] < camera.width) & (px[:, 1] >= 0) & (px[:, 1] < camera.height)
+    ok[ok] = z[ok] <= depth[px[ok, 1], px[ok, 0]] + tol_mm
+    return px, ok
+
+
+def draw_lines(img: np.ndarray, depth: np.ndarray, camera: Camera, P: np.ndarray, E: np.ndarray,
+               color: Sequence[float], tol_mm: float, width_px: int = 1) -> None:
+    """Draw segments ``P[E]`` into ``img`` (in place), sampled every half pixel, depth-tested."""
+    if len(E) == 0:
+        return
+    P = np.asarray(P, dtype=np.float64)
+    A, B = P[E[:, 0]], P[E[:, 1]]
+    a, za = camera.project(A)
+    b, zb = camera.project(B)
+    length = np.linalg.norm(b - a, axis=1)
+    # Segments crossing behind the camera or off to infinity: sample by 3D length instead.
+    bad = ~np.isfinite(length) | (za <= 0) | (zb <= 0)
+    length[bad] = 0.0
+    n = np.clip(np.ceil(2 * length).astype(np.int64) + 1, 2, 20000)
+    seg = np.repeat(np.arange(len(E)), n)
+    start = np.cumsum(n) - n
+    s = (np.arange(n.sum()) - start[seg]) / (n[seg] - 1)
+    X = A[seg] + s[:, None] * (B[seg] - A[seg])
+    px, ok = visible(camera, depth, X, tol_mm)
+    _splat(img, px[ok], color, width_px)
+
+
+def draw_points(img: np.ndarray, depth: np.ndarray, camera: Camera, P: np.ndarray, color: Sequence[float],
+                size_px: int, tol_mm: float) -> None:
+    """Draw discs ``size_px`` across at the visible projections of ``P (N, 3)`` (in place)."""
+    import cv2
+
+    if len(P) == 0:
+        return
+    px, ok = visible(camera, depth, np.asarray(P, dtype=np.float64), tol_mm)
+    c = tuple(int(round(255 * x)) for x in color)
+    for u, v in px[ok]:
+        cv2.circle(img, (int(u), int(v)), max(1, size_px // 2), c, -1, lineType=cv2.LINE_8)
+
+
+def _splat(img: np.ndarray, px: np.ndarray, color: Sequence[float], width_px: int) -> None:
+    c = np.array([round(255 * x) for x in color], dtype=np.uint8)
+    H, W = img.shape[:2]
+    r = max(0, width_px - 1)
+    for dy in range(-(r // 2), r - r // 2 + 1):
+        for dx in range(-(r // 2), r - r // 2 + 1):
+            u, v = px[:, 0] + dx, px[:, 1] + dy
+            k = (u >= 0) & (u < W) & (v >= 0) & (v < H)
+            img[v[k], u[k]] = c

@@ -1,0 +1,101 @@
+"""``workbench view RUN_DIR``: the Open3D viewer of a run's debug layers, or a headless snapshot.
+
+    workbench view RUN_DIR [--layers a,b,...] [--preset NAME]
+    workbench view RUN_DIR --snapshot OUT.png [--layers ...] [--camera NAME] [--size WxH]
+
+Layers: cameras, landmarks, rays, generic, fitted, textured, heatmap, muscles, jaw_axis, springs,
+presets (or preset:NAME). Without ``--layers`` the viewer loads every layer the run has and the
+snapshot draws :data:`SNAPSHOT_DEFAULT` (those the run has). Without a display the viewer says so
+in one line and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from workbench.errors import EXIT_BAD_INPUT, InputError
+
+SNAPSHOT_DEFAULT = ("textured", "landmarks")
+"""Layers of a snapshot without ``--layers`` (``fitted`` stands in for ``textured`` when there is no texture)."""
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("view", help="view a run's layers (Open3D), or --snapshot a headless picture",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run folder (runs/<name>)")
+    p.add_argument("--layers", help="comma-separated layer names (default: all in the viewer; textured,landmarks in a snapshot)")
+    p.add_argument("--preset", help="expression preset to show (adds layer preset:NAME)")
+    p.add_argument("--snapshot", type=Path, metavar="OUT.png", help="write a headless picture instead of opening the viewer")
+    p.add_argument("--camera", help="snapshot through this rig camera (calibrated) instead of a framing camera")
+    p.add_argument("--size", help="snapshot size WxH px (default: the rig camera's, or 800x800)")
+    p.add_argument("--azimuth", type=float, default=20.0, help="framing camera azimuth about +y from the front, degrees")
+    p.add_argument("--elevation", type=float, default=10.0, help="framing camera elevation, degrees")
+    p.add_argument("--supersample", type=int, default=2, help="s x s rays per pixel for the meshes")
+    p.set_defaults(func=main)
+    return p
+
+
+def _size(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise InputError("--size", text, "expected WxH, e.g. 800x600") from None
+    if not (8 <= w <= 8192 and 8 <= h <= 8192):
+        raise InputError("--size", text, "width and height must be 8..8192 px")
+    return w, h
+
+
+def _names(args, run, snapshot: bool) -> list[str] | None:
+    from workbench.render.layers import available
+
+    names = [n.strip() for n in args.layers.split(",") if n.strip()] if args.layers else None
+    if names is None and snapshot:
+        have = available(run)
+        names = [n for n in SNAPSHOT_DEFAULT if n in have]
+        if "textured" not in have and "fitted" in have:
+            names.insert(0, "fitted")
+        if not names:
+            names = ["generic"]
+    if args.preset:
+        if names is None:
+            names = [n for n in available(run) if not n.startswith("preset:")]
+        names.append(f"preset:{args.preset}")
+    return names
+
+
+def main(args: argparse.Namespace) -> int:
+    from workbench.render.layers import RunFolder, build_layers
+
+    if args.snapshot is None and (args.camera or args.size):
+        raise InputError("workbench view", "--camera/--size", "only with --snapshot OUT.png")
+    if args.snapshot is None:
+        from workbench.render.viewer import display_available
+
+        if not display_available():
+            print("error: no display (DISPLAY / WAYLAND_DISPLAY unset); use --snapshot OUT.png for a headless picture",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+    run = RunFolder(args.run_dir)
+    layers = build_layers(run, _names(args, run, args.snapshot is not None))
+    if args.snapshot is None:
+        from workbench.render.viewer import show
+
+        show(layers, title=f"workbench view {args.run_dir}")
+        return 0
+    from workbench.io.images import write_png
+    from workbench.render.snapshot import framing_camera, snapshot
+    from workbench.render.views import resized
+
+    size = _size(args.size)
+    if args.camera:
+        cam = run.camera(args.camera)
+        if size is not None:
+            cam = resized(cam, *size)
+    else:
+        cam = framing_camera(layers, size or (800, 800), args.azimuth, args.elevation)
+    write_png(args.snapshot, snapshot(layers, cam, supersample=max(1, args.supersample)))
+    return 0
