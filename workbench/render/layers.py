@@ -329,8 +329,8 @@ def available(run: RunFolder) -> list[str]:
 def build_layers(run: RunFolder, names: Sequence[str] | None = None) -> list[Layer]:
     """The named layers of a run (default: every available one), in :data:`LAYERS` order.
 
-    ``presets`` selects every preset layer; ``preset:<name>`` one. An unknown or unavailable name
-    raises :class:`InputError` listing what the run has.
+    ``presets`` selects every preset layer (hidden in the viewer until ticked); ``preset:<name>``
+    one (shown). An unknown or unavailable name raises :class:`InputError` listing what the run has.
     """
     have = available(run)
     wanted = have if names is None else _expand(list(names), have, run.root)
@@ -339,7 +339,7 @@ def build_layers(run: RunFolder, names: Sequence[str] | None = None) -> list[Lay
         if name not in wanted:
             continue
         if name.startswith("preset:"):
-            out.append(_preset_layer(run, name.split(":", 1)[1], visible=names is not None))
+            out.append(_preset_layer(run, name.split(":", 1)[1], visible=names is not None and name in names))
         else:
             out.append(Layer(name, tuple(_builders()[name][0](run))))
     return out
