@@ -154,3 +154,29 @@ def test_viewer_geometries_are_named_and_grouped(run):
     tex = next(d for d in items if d["name"] == "textured")["geometry"]
     assert len(tex.triangle_uvs) == 3 * len(run.fitted.F)
     assert not display_available({}, "linux") and display_available({"WAYLAND_DISPLAY": "w"}, "linux") and display_available({}, "darwin")
+
+
+def test_viewer_opens_with_every_layer_and_the_defaults_shown(run, monkeypatch):
+    import open3d as o3d
+
+    from workbench.render.viewer import show
+
+    seen = {}
+    monkeypatch.setattr(o3d.visualization, "draw", lambda geoms, **kw: seen.update(geoms=geoms, **kw))
+    show(build_layers(run))
+    shown = sorted(d["name"].split(":")[0] for d in seen["geoms"] if d["is_visible"])
+    assert set(shown) == {"cameras", "landmarks", "textured"}
+    assert {d["name"] for d in seen["geoms"]} >= {"springs", "heatmap", "generic", "jaw_axis"} | {f"preset:{p}" for p in PRESETS}
+    assert np.linalg.norm(np.asarray(seen["eye"]) - run.fitted.V.mean(axis=0)) > 300  # outside the head, looking at it
+
+
+def test_preset_snapshot_poses_the_head(run, tmp_path):
+    out = {}
+    for preset in PRESETS:
+        out[preset] = tmp_path / f"{preset}.png"
+        assert cli_main(["view", str(run.root), "--snapshot", str(out[preset]), "--preset", preset, "--layers", "fitted",
+                         "--size", "120x120", "--supersample", "1", "--azimuth", "0", "--elevation", "0"]) == 0
+    a, b = (read_image(out[p]).astype(int) for p in PRESETS)
+    diff = np.abs(a - b).sum(axis=2) > 30
+    ys, _ = np.nonzero(diff)
+    assert diff.sum() > 40 and ys.mean() > 60  # the jaw opens: changes below the image centre

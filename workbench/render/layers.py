@@ -326,22 +326,39 @@ def available(run: RunFolder) -> list[str]:
     return out
 
 
-def build_layers(run: RunFolder, names: Sequence[str] | None = None) -> list[Layer]:
+DEFAULT_SHOWN = ("cameras", "landmarks", "textured")
+"""Layers the viewer shows at first when given no names (``fitted`` stands in for a missing
+``textured``, ``generic`` for a missing fit); the others are loaded but hidden until ticked."""
+
+
+def default_shown(have: Sequence[str]) -> list[str]:
+    """:data:`DEFAULT_SHOWN` among the available layer names ``have``, with the stand-ins."""
+    shown = [n for n in DEFAULT_SHOWN if n in have]
+    if "textured" not in have:
+        shown.append("fitted" if "fitted" in have else "generic")
+    return shown
+
+
+def build_layers(run: RunFolder, names: Sequence[str] | None = None, shown: Sequence[str] | None = None) -> list[Layer]:
     """The named layers of a run (default: every available one), in :data:`LAYERS` order.
 
-    ``presets`` selects every preset layer (hidden in the viewer until ticked); ``preset:<name>``
-    one (shown). An unknown or unavailable name raises :class:`InputError` listing what the run has.
+    ``presets`` selects every preset layer, ``preset:<name>`` one. ``shown``: the layers visible
+    at first in the viewer (default: those named, except the ones ``presets`` brought in; with no
+    names, :func:`default_shown`). An unknown or unavailable name raises :class:`InputError`
+    listing what the run has.
     """
     have = available(run)
-    wanted = have if names is None else _expand(list(names), have, run.root)
+    wanted = set(have) if names is None else _expand(list(names), have, run.root)
+    if shown is None:
+        shown = default_shown(have) if names is None else [n for n in names if n in wanted]
     out = []
     for name in have:
         if name not in wanted:
             continue
         if name.startswith("preset:"):
-            out.append(_preset_layer(run, name.split(":", 1)[1], visible=names is not None and name in names))
+            out.append(_preset_layer(run, name.split(":", 1)[1], visible=name in shown))
         else:
-            out.append(Layer(name, tuple(_builders()[name][0](run))))
+            out.append(Layer(name, tuple(_builders()[name][0](run)), visible=name in shown))
     return out
 
 

@@ -27,18 +27,19 @@ from workbench.rig.camera import Camera
 BACKGROUND = (32, 32, 40)
 
 
-def framing_camera(layers: Sequence[Layer], size: tuple[int, int] = (800, 800), azimuth_deg: float = 20.0,
-                   elevation_deg: float = 10.0) -> Camera:
-    """An orbit camera framing the meshes of ``layers`` (all of their geometry if they have no mesh).
-
-    With a ``cameras`` layer on, the rig's camera centres are framed too.
-    """
+def framing_sphere(layers: Sequence[Layer]) -> tuple[np.ndarray, float]:
+    """Centre (3,) and radius (mm) of what a framing camera frames: the meshes of ``layers`` (all
+    of their geometry if they have no mesh; the camera centres too with a ``cameras`` layer)."""
     pts = [it.V for L in layers for it in L.items if isinstance(it, MeshItem) and L.name != "cameras"]
     if any(L.name == "cameras" for L in layers) or not pts:
         pts += [it.P for L in layers for it in L.items if isinstance(it, (LineItem, PointItem)) and len(it.P) and L.name != "rays"]
-    if not pts:
-        return orbit_camera(np.zeros(3), 100.0, azimuth_deg, elevation_deg, size, name="snapshot")
-    center, radius = bounding_sphere(np.vstack(pts))
+    return bounding_sphere(np.vstack(pts)) if pts else (np.zeros(3), 100.0)
+
+
+def framing_camera(layers: Sequence[Layer], size: tuple[int, int] = (800, 800), azimuth_deg: float = 20.0,
+                   elevation_deg: float = 10.0) -> Camera:
+    """An orbit camera (:func:`~workbench.render.views.orbit_camera`) framing :func:`framing_sphere`."""
+    center, radius = framing_sphere(layers)
     return orbit_camera(center, radius, azimuth_deg, elevation_deg, size, name="snapshot")
 
 

@@ -4,9 +4,11 @@
     workbench view RUN_DIR --snapshot OUT.png [--layers ...] [--camera NAME] [--size WxH]
 
 Layers: cameras, landmarks, rays, generic, fitted, textured, heatmap, muscles, jaw_axis, springs,
-presets (or preset:NAME). Without ``--layers`` the viewer loads every layer the run has and the
-snapshot draws :data:`SNAPSHOT_DEFAULT` (those the run has). Without a display the viewer says so
-in one line and exits with code 2.
+presets (or preset:NAME). Without ``--layers`` the viewer loads every layer the run has and shows
+:data:`~workbench.render.layers.DEFAULT_SHOWN` at first (the rest is ticked on in the scene
+panel; presets form a group), and the snapshot draws the same minus the cameras. ``--preset NAME``
+shows that posed preset (in a snapshot instead of the neutral head). Without a display the viewer
+says so in one line and exits with code 2. A snapshot draws every layer it is given.
 """
 
 from __future__ import annotations
@@ -17,8 +19,6 @@ from pathlib import Path
 
 from workbench.errors import EXIT_BAD_INPUT, InputError
 
-SNAPSHOT_DEFAULT = ("textured", "landmarks")
-"""Layers of a snapshot without ``--layers`` (``fitted`` stands in for ``textured`` when there is no texture)."""
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -49,22 +49,23 @@ def _size(text: str | None) -> tuple[int, int] | None:
     return w, h
 
 
-def _names(args, run, snapshot: bool) -> list[str] | None:
-    from workbench.render.layers import available
+def _names(args, run, snapshot: bool) -> tuple[list[str] | None, list[str] | None]:
+    """(layer names to build, names shown at first) from --layers and --preset."""
+    from workbench.render.layers import available, default_shown
 
     names = [n.strip() for n in args.layers.split(",") if n.strip()] if args.layers else None
     if names is None and snapshot:
-        have = available(run)
-        names = [n for n in SNAPSHOT_DEFAULT if n in have]
-        if "textured" not in have and "fitted" in have:
-            names.insert(0, "fitted")
-        if not names:
-            names = ["generic"]
+        names = [n for n in default_shown(available(run)) if n != "cameras"]
+    shown = None
     if args.preset:
-        if names is None:
-            names = [n for n in available(run) if not n.startswith("preset:")]
-        names.append(f"preset:{args.preset}")
-    return names
+        preset = f"preset:{args.preset}"
+        shown = (list(names) if names is not None else default_shown(available(run))) + [preset]
+        if snapshot:  # the posed preset replaces the neutral head
+            shown = [n for n in shown if n not in ("textured", "fitted", "generic")]
+            names = shown
+        elif names is not None:
+            names.append(preset)
+    return names, shown
 
 
 def main(args: argparse.Namespace) -> int:
@@ -80,7 +81,8 @@ def main(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return EXIT_BAD_INPUT
     run = RunFolder(args.run_dir)
-    layers = build_layers(run, _names(args, run, args.snapshot is not None))
+    names, shown = _names(args, run, args.snapshot is not None)
+    layers = build_layers(run, names, shown)
     if args.snapshot is None:
         from workbench.render.viewer import show
 

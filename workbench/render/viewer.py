@@ -79,7 +79,16 @@ def draw_list(layers: Sequence[Layer]) -> list[dict]:
 
 
 def show(layers: Sequence[Layer], title: str = "workbench view") -> None:
-    """Open the viewer (blocks until the window closes). Call only when :func:`display_available`."""
+    """Open the viewer (blocks until the window closes). Call only when :func:`display_available`.
+
+    The first view is the snapshot's framing camera (in front of the face, a little to its left
+    and above), looking at the centre of the shown meshes.
+    """
     import open3d as o3d
 
-    o3d.visualization.draw(draw_list(layers), title=title, bg_color=(0.12, 0.12, 0.15, 1.0), show_ui=True)
+    from workbench.render.snapshot import framing_camera, framing_sphere
+
+    shown = [L for L in layers if L.visible] or list(layers)
+    cam = framing_camera(shown)
+    o3d.visualization.draw(draw_list(layers), title=title, bg_color=(0.12, 0.12, 0.15, 1.0), show_ui=True,
+                           lookat=framing_sphere(shown)[0], eye=cam.center, up=-cam.R[1], field_of_view=40.0)
