@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from test_export_gltf import validate
@@ -42,17 +44,29 @@ def test_glb_is_valid_with_texture_morph_targets_and_animation(run):
 
 
 def test_export_is_deterministic(run, tmp_path):
+    from workbench.io.yamlfile import read_yaml
     from workbench.pipeline import StageContext
+    from workbench.rig.rigfile import load_rig
 
+    config = read_yaml(run / "config.yaml")
     outs = []
     for k in range(2):
         out = tmp_path / str(k)
         out.mkdir()
-        ctx = StageContext(out=out, inputs={s: run / s for s in ("fit", "texture", "expressions")}, rig=None,
-                           generic_card=None, pipeline=None)
-        export.run(ctx, export.Config(obj=False, ply=False))
+        ctx = StageContext(out=out, inputs={s: run / s for s in ("landmarks", "triangulate", "fit", "texture", "expressions")},
+                           rig=load_rig(config["rig"]), generic_card=Path(config["generic"]), pipeline=None)
+        export.run(ctx, export.Config(obj=False, ply=False, preview=k == 0))
         outs.append((out / export.GLB).read_bytes())
     assert outs[0] == outs[1] == (run / "export" / export.GLB).read_bytes()
+    assert (tmp_path / "0" / export.PREVIEW).read_bytes() == (run / "export" / export.PREVIEW).read_bytes()
+
+
+def test_preview_shows_three_views(run):
+    img = read_image(run / "export" / export.PREVIEW)
+    assert img.shape[1] == 3 * export.Config().preview_px
+    for k in range(3):  # every view has content besides the background
+        tile = img[: export.Config().preview_px, k * img.shape[1] // 3:(k + 1) * img.shape[1] // 3]
+        assert (np.abs(tile.astype(int) - [32, 32, 40]).sum(axis=2) > 30).mean() > 0.05
 
 
 def test_glb_loads_with_trimesh(run):

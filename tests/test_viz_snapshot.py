@@ -10,7 +10,8 @@ from workbench.cli import main as cli_main
 from workbench.errors import InputError
 from workbench.generic.model import LinearMuscle
 from workbench.io.images import read_image, read_mask
-from workbench.render.layers import COLORS, RunFolder, available, build_layers
+from workbench.render.layers import COLORS
+from workbench.render.runfolder import RunFolder, available, build_layers
 from workbench.render.scene import RayScene
 from workbench.render.snapshot import BACKGROUND, framing_camera, snapshot
 

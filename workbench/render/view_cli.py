@@ -51,7 +51,7 @@ def _size(text: str | None) -> tuple[int, int] | None:
 
 def _names(args, run, snapshot: bool) -> tuple[list[str] | None, list[str] | None]:
     """(layer names to build, names shown at first) from --layers and --preset."""
-    from workbench.render.layers import available, default_shown
+    from workbench.render.runfolder import available, default_shown
 
     names = [n.strip() for n in args.layers.split(",") if n.strip()] if args.layers else None
     if names is None and snapshot:
@@ -69,7 +69,7 @@ def _names(args, run, snapshot: bool) -> tuple[list[str] | None, list[str] | Non
 
 
 def main(args: argparse.Namespace) -> int:
-    from workbench.render.layers import RunFolder, build_layers
+    from workbench.render.runfolder import RunFolder, build_layers
 
     if args.snapshot is None and (args.camera or args.size):
         raise InputError("workbench view", "--camera/--size", "only with --snapshot OUT.png")

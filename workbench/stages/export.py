@@ -10,6 +10,8 @@ presets and animation (each through its stage's ``load``). Writes (``runs/<run>/
     head.glb                       glTF 2.0: the textured mesh, one morph target per expression
                                    preset (POSITION deltas, named), the animation's keyframed
                                    morph weights (LINEAR); metres (node scale 0.001)
+    preview.png                    the run's debug layers from three views
+                                   (:func:`workbench.render.snapshot.overview`; the report shows it)
 
 Choices: the UVs are the texture stage's (the OBJ it wrote) when there is one, else the model
 card's atlas; every preset becomes a target, ``neutral`` included (a zero target keeps the
@@ -35,6 +37,7 @@ NAME = "export"
 NEEDS = ("fit",)
 BASENAME, MATERIAL = "head", "head"
 OBJ, MTL, PNG, PLY, GLB = (f"{BASENAME}.{ext}" for ext in ("obj", "mtl", "png", "ply", "glb"))
+PREVIEW = "preview.png"
 
 
 class Config(StageConfig):
@@ -43,6 +46,8 @@ class Config(StageConfig):
     glb: bool = Field(True, description="write head.glb (glTF 2.0 binary)")
     morph_targets: bool = Field(True, description="expression presets as glTF morph targets (needs an expressions stage)")
     animation: bool = Field(True, description="the expressions timeline as a glTF animation of the morph weights")
+    preview: bool = Field(True, description="write preview.png: the debug layers seen from three views (for the report)")
+    preview_px: int = Field(360, ge=64, le=2048, description="size of one preview view, px")
 
 
 def _texture(ctx: StageContext, F: np.ndarray):
@@ -118,6 +123,11 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                        animation_keys=0 if anim is None else len(anim[0]))
     if not tex and cfg.obj:
         ctx.log.info("export: no texture stage in the pipeline; %s has the model's UVs and no material", OBJ)
+    if cfg.preview:
+        from workbench.render.runfolder import RunFolder
+        from workbench.render.snapshot import overview
+
+        write_png(ctx.out / PREVIEW, overview(RunFolder.from_context(ctx), cfg.preview_px))
     figures["bytes"] = {p.name: p.stat().st_size for p in sorted(ctx.out.iterdir()) if p.is_file()}
     return figures
 
