@@ -12,6 +12,7 @@ from viz_run import PRESETS, sample_run
 from workbench.io.gltf import read_glb_json
 from workbench.io.images import read_image
 from workbench.io.mesh import read_mesh, read_obj
+from workbench.render.snapshot import BACKGROUND
 from workbench.stages import export, fit, texture
 
 
@@ -66,7 +67,7 @@ def test_preview_shows_three_views(run):
     assert img.shape[1] == 3 * export.Config().preview_px
     for k in range(3):  # every view has content besides the background
         tile = img[: export.Config().preview_px, k * img.shape[1] // 3:(k + 1) * img.shape[1] // 3]
-        assert (np.abs(tile.astype(int) - [32, 32, 40]).sum(axis=2) > 30).mean() > 0.05
+        assert (np.abs(tile.astype(int) - BACKGROUND).sum(axis=2) > 30).mean() > 0.05
 
 
 def test_glb_loads_with_trimesh(run):

@@ -181,3 +181,11 @@ def test_preset_snapshot_poses_the_head(run, tmp_path):
     diff = np.abs(a - b).sum(axis=2) > 30
     ys, _ = np.nonzero(diff)
     assert diff.sum() > 40 and ys.mean() > 60  # the jaw opens: changes below the image centre
+
+
+def test_camera_and_size_need_a_snapshot(run, capsys):
+    assert cli_main(["view", str(run.root), "--camera", "center"]) == 2
+    assert cli_main(["view", str(run.root), "--snapshot", "x.png", "--size", "12by4"]) == 2
+    assert cli_main(["view", str(run.root), "--snapshot", "x.png", "--camera", "nobody"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 3 and "--snapshot" in err[0] and "WxH" in err[1] and "nobody" in err[2]
