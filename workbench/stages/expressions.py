@@ -67,7 +67,7 @@ class Config(StageConfig):
     corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
     strain_jaw_deg: float = Field(20.0, gt=0, le=40, description="jaw opening of the lip-corner strain metric, degrees")
     sheet: bool = Field(True, description="render the contact sheet")
-    sheet_px: int = Field(360, ge=64, le=2048, description="rendered width of one preset, px (height 7/6 of it)")
+    sheet_px: int = Field(400, ge=64, le=2048, description="rendered width of one preset, px (height 7/6 of it)")
     timeline: list[tuple[float, str]] | None = Field(None, description="keyframes [[t_s, preset], ...] for animation.json")
     fps: float = Field(25.0, gt=0, description="animation frame rate")
 
@@ -286,8 +286,8 @@ def _render(X, F, cam, texture, UV, FUV) -> np.ndarray:
     from workbench.render import render
 
     if texture is not None:
-        return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=2).rgb
-    return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=2).rgb
+        return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=1).rgb
+    return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=1).rgb
 
 
 def _round(x: float) -> float:
