@@ -104,8 +104,11 @@ def _texture(ctx: StageContext, model):
     folder = ctx.inputs.get("texture")
     if folder is None or not Path(folder).is_dir():
         return None, None, None, None
-    from workbench.stages import texture as texture_stage
-
+    try:
+        from workbench.stages import texture as texture_stage
+    except ImportError:  # a texture folder without its stage module: render untextured
+        ctx.log.warning("texture stage module not available: the contact sheet is untextured")
+        return None, None, None, None
     tex = texture_stage.load(folder)
     _, F, UV, FUV = read_obj(tex.obj)
     if UV is None or F.shape != np.asarray(model.F).shape:
