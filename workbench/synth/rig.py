@@ -10,7 +10,7 @@ Layout (paths relative to the rig folder)::
     calib/board_<cam>_<k>.png     planar ChArUco board, pose k simultaneous in every capture camera (grey)
     ground_truth/rig.yaml         every camera with its TRUE K, dist, R, t (held-out included)
     ground_truth/subject.ply      true surface (mm, world) with albedo vertex colours
-    ground_truth/subject.obj      the same mesh (with UVs, subject.mtl and subject_albedo.png when it has UVs)
+    ground_truth/subject.obj      with subject.mtl and subject_albedo.png: only when the subject has UVs
     ground_truth/landmarks.json   {name: [x, y, z]} mm
     ground_truth/board_poses.yaml world_from_board (R, t) of every board pose
     ground_truth/synth.yaml       the options the rig was made with
@@ -84,8 +84,11 @@ def neck_cut(subject: Subject) -> float:
 
 
 def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = SynthOptions(), *,
-                   force: bool = False, log=None) -> dict:
+                   force: bool = False, log=None, command: str | None = None) -> dict:
     """Render and write a synthetic rig folder (see the module docstring).
+
+    ``command`` (the CLI line that made it, without machine-specific paths) goes into
+    ``ground_truth/synth.yaml`` so the rig can be regenerated.
 
     Returns
     -------
@@ -101,7 +104,7 @@ def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = S
         (tmp / sub).mkdir(parents=True)
     say = log or (lambda msg: None)
     try:
-        summary = _write(tmp, subject, opts, say)
+        summary = _write(tmp, subject, opts, say, command)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -115,7 +118,7 @@ def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = S
     return summary
 
 
-def _write(root: Path, subject: Subject, o: SynthOptions, say) -> dict:
+def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | None = None) -> dict:
     target = head_target(subject)
     cams, held = rig_cameras(o.cameras, target, np.random.default_rng([o.seed, 1]), image_size=o.image_size)
     allcams = cams + [held]
@@ -204,6 +207,7 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say) -> dict:
         "poses": [{"R": [[float(x) for x in row] for row in R], "t": [float(x) for x in t]} for R, t in poses],
     })
     write_yaml(gt / "synth.yaml", {
+        "command": command,
         "subject": subject.name,
         "seed": o.seed,
         "cameras": o.cameras,
@@ -233,8 +237,6 @@ def _write_subject(gt: Path, subject: Subject, texture_size: int) -> None:
         write_png(gt / "subject_albedo.png", tex)
         write_mtl(gt / "subject.mtl", "subject", "subject_albedo.png")
         write_obj(gt / "subject.obj", V, F, subject.UV, subject.FUV, material="subject", mtllib="subject.mtl")
-    else:
-        write_obj(gt / "subject.obj", V, F)
 
 
 def _vertex_albedo_from_texture(subject: Subject, sample) -> np.ndarray:
