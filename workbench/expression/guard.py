@@ -81,6 +81,7 @@ def fold_guard(V0: np.ndarray, F: np.ndarray, X0: np.ndarray, dX: np.ndarray, ma
     ss = np.ones(sub.size)
     P0, dP = X0[sub], dX[sub]
     round_ = 0
+    prev = ss.copy()
     while bad.any() and round_ < max_halvings + 50:
         hit = np.zeros(sub.size, dtype=bool)
         hit[Fl[bad].ravel()] = True
@@ -91,7 +92,10 @@ def fold_guard(V0: np.ndarray, F: np.ndarray, X0: np.ndarray, dX: np.ndarray, ma
             ss[ss > 0.995] = 1.0  # far from any fold the field stays exactly as given
         else:  # last resort: hold the offenders and their one-ring where they started
             ss[(W @ hit.astype(np.float64)) > 0] = 0.0
-        bad = flipped(N0, P0 + ss[:, None] * dP, Fl) & ~base
+        changed = ss != prev
+        redo = np.flatnonzero(changed[Fl].any(axis=1))  # only triangles whose corners moved
+        bad[redo] = flipped(N0[redo], P0 + ss[:, None] * dP, Fl[redo]) & ~base[redo]
+        prev = ss.copy()
         round_ += 1
     s[sub] = ss
     X = X0 + s[:, None] * dX
