@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from workbench.config import StageConfig
+from workbench.config import StageConfig, path_field
 from workbench.errors import InputError
 from workbench.expression.jaw import jaw_fold_counts
 from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
@@ -43,7 +43,7 @@ MESHES, SHEET, INFO, ANIMATION, MTL = "meshes", "contact_sheet.png", "expression
 
 
 class Config(StageConfig):
-    presets_file: str | None = Field(None, description="presets YAML replacing the shipped ones (workbench/expression/presets.yaml)")
+    presets_file: str | None = path_field("presets YAML replacing the shipped ones (workbench/expression/presets.yaml)")
     presets: list[str] | None = Field(None, description="presets to pose and write (default: all in the file)")
     form: Literal["waters", "paper"] = Field("waters", description="linear muscle: Waters' unit direction (K in mm) or the paper's unnormalised V1 - P")
     sphincter_depth_mm: float | None = Field(None, gt=0, description="how far off its plane a sphincter reaches, mm (default: its smaller semi-axis)")
