@@ -84,7 +84,7 @@ def rig_rows() -> list[dict]:
         for method in ("dlt", "zhang"):
             out = Path(tmp) / f"run_{method}" / "calibrate"
             out.mkdir(parents=True)
-            ctx = types.SimpleNamespace(out=out, rig=rig, log=logging.getLogger("bench"))
+            ctx = types.SimpleNamespace(out=out, rig=rig, log=logging.getLogger("bench"), progress=lambda it, total=None, description="": it)
             t0 = time.perf_counter()
             stage.run(ctx, stage.Config(method=method))
             rows.append({"figure": f"{label}: calibrate stage wall time ({method})", "unit": "s", "ours": time.perf_counter() - t0,

@@ -28,11 +28,14 @@ def ensure_pipeline_module() -> None:
 
 @dataclass
 class Ctx:
-    """Only what the calibrate stage uses: out, rig, log."""
+    """Only what the calibrate stage uses: out, rig, log, progress."""
 
     out: Path
     rig: object
     log: logging.Logger = logging.getLogger("test")
+
+    def progress(self, iterable, total=None, description=""):
+        return iterable
 
 
 def run_stage(rig_path: Path, out: Path, **cfg):

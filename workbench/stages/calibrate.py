@@ -56,7 +56,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     rig = ctx.rig
     entries = rig.entries("capture")
     templates = [_template(e) for e in entries]
-    obs, names, n_boards = detect_all(rig, templates, cfg, ctx.log)
+    obs, names, n_boards = detect_all(rig, templates, cfg, ctx.log, ctx.progress)
     sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine, cfg.distortion)
     rec = verify.build_reconstruction(sol.cameras, obs, sol.world_from_board, names)
     reproj = verify.reprojection_errors(rec, sol.cameras)
@@ -90,7 +90,7 @@ def load(stage_dir: Path) -> list[Camera]:
 
 
 # ---------------------------------------------------------------------------- detection
-def detect_all(rig, templates: list[Camera], cfg: Config, log) -> tuple[Observations, dict, int]:
+def detect_all(rig, templates: list[Camera], cfg: Config, log, progress=None) -> tuple[Observations, dict, int]:
     """Detect every calibration target of the rig; returns observations, image names, board count."""
     cal = rig.doc.calibration
     obj, board = cal.object, (cal.board if cfg.use_board else None)
@@ -124,7 +124,8 @@ def detect_all(rig, templates: list[Camera], cfg: Config, log) -> tuple[Observat
         return targets.detect_board(gray, board, rig.path)
 
     with ThreadPoolExecutor(max_workers=2) as pool:  # OpenCV releases the GIL while detecting
-        dets = list(pool.map(one, jobs))
+        it = pool.map(one, jobs)
+        dets = list(progress(it, total=len(jobs), description="detecting targets") if progress else it)
     parts, names = [], {}
     n_boards = 0
     board_count = {i: 0 for i in range(len(templates))}
