@@ -175,7 +175,7 @@ def image_board_poses(n: int = 5, seed: int = 0) -> np.ndarray:
     return out
 
 
-def write_image_rig(folder, model: str = "OPENCV", n_boards: int = 5, with_object: bool = True) -> list[Camera]:
+def write_image_rig(folder, model: str = "OPENCV", n_boards: int = 5, with_object: bool = True, ss: int = 2) -> list[Camera]:
     """Write a synthetic rig folder (rig.yaml, calib images, ground_truth/rig.yaml); returns the true cameras."""
     from pathlib import Path
 
@@ -190,11 +190,11 @@ def write_image_rig(folder, model: str = "OPENCV", n_boards: int = 5, with_objec
     obj_images, board_images = {}, {}
     for c in cams:
         if with_object:
-            write_png(folder / f"calib/object_{c.name}.png", render_planes(c, object_planes()))
+            write_png(folder / f"calib/object_{c.name}.png", render_planes(c, object_planes(), ss=ss))
             obj_images[c.name] = f"calib/object_{c.name}.png"
         board_images[c.name] = []
         for k, T in enumerate(poses):
-            write_png(folder / f"calib/board_{c.name}_{k:02d}.png", render_planes(c, [board_plane(T)]))
+            write_png(folder / f"calib/board_{c.name}_{k:02d}.png", render_planes(c, [board_plane(T)], ss=ss))
             board_images[c.name].append(f"calib/board_{c.name}_{k:02d}.png")
     cal = {"board": {"type": "charuco", "dictionary": "DICT_5X5_1000", "squares": [9, 7], "square_mm": 30.0, "marker_mm": 22.0, "images": board_images}}
     if with_object:

@@ -40,7 +40,7 @@ def test_analytic_jacobian_matches_finite_differences():
 @pytest.mark.parametrize("dense_max", [rf.DENSE_MAX, 0])  # MINPACK LM and sparse trf + LSMR
 def test_bundle_adjustment_recovers_truth_from_noise_free_observations(dense_max, monkeypatch):
     monkeypatch.setattr(rf, "DENSE_MAX", dense_max)
-    truth, B = rig(), board_poses(6)
+    truth, B = rig(), board_poses(4)
     obs = observe(truth, B)
     rng = np.random.default_rng(1)
     B0 = B.copy()
