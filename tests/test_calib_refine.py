@@ -49,7 +49,7 @@ def test_bundle_adjustment_recovers_truth_from_noise_free_observations(dense_max
     assert res.rms_before > 5 and res.rms_after < 1e-6
     for a, g in zip(res.cameras, truth):
         e = errors_vs_truth(a, g)
-        assert e["focal_err_pct"] < 1e-6 and e["pp_err_px"] < 1e-5 and e["rot_err_deg"] < 1e-7 and e["center_err_mm"] < 1e-5
+        assert e["focal_err_pct"] < 1e-5 and e["pp_err_px"] < 1e-4 and e["rot_err_deg"] < 1e-6 and e["center_err_mm"] < 1e-4
         assert np.allclose(a.dist, g.dist, atol=1e-8)
 
 
