@@ -20,7 +20,7 @@ import pycolmap
 from scipy.spatial.transform import Rotation
 
 from workbench.calib.epipolar import fundamental_from_cameras
-from workbench.calib.observations import OBJECT, Observations
+from workbench.calib.observations import Observations
 from workbench.rig.camera import Camera
 
 COLMAP_OFFSET = 0.5

@@ -27,8 +27,8 @@ import numpy as np
 from pydantic import Field
 
 from workbench.calib import targets, verify
-from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.dlt import check_non_coplanar
+from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.solve import calibrate, opencv_route
 from workbench.errors import InputError
 from workbench.io.images import read_gray
@@ -57,7 +57,12 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     entries = rig.entries("capture")
     templates = [_template(e) for e in entries]
     obs, names, n_boards = detect_all(rig, templates, cfg, ctx.log, ctx.progress)
-    sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine, cfg.distortion)
+    try:
+        sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine, cfg.distortion)
+    except InputError as e:  # the algorithms name no file; the rig file is the input at fault
+        if e.source.startswith("<"):
+            raise InputError(rig.path, e.field, e.message) from None
+        raise
     rec = verify.build_reconstruction(sol.cameras, obs, sol.world_from_board, names)
     reproj = verify.reprojection_errors(rec, sol.cameras)
     metrics: dict = {
