@@ -8,6 +8,7 @@ our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python bench
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import tempfile
 import time
@@ -18,24 +19,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 SAMPLE = ROOT / "sample_rigs" / "synthetic_3cam" / "rig.yaml"
-STEREO = Path("/work/shared/assets/opencv_stereo")
+ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets"))
+STEREO = ASSETS / "opencv_stereo"
 KEYS = (("focal_err_pct", "%", "<= 0.2"), ("pp_err_px", "px", "<= 1 (aim 0.5)"), ("rot_err_deg", "deg", "<= 0.05"), ("center_err_mm", "mm", "<= 0.5 (aim 0.2)"))
 ROUTES = (("dlt", "from_target"), ("dlt", "epipolar"), ("zhang", "from_target"), ("zhang", "epipolar"))
-
-
-def _pipeline_module() -> None:
-    try:
-        import workbench.pipeline  # noqa: F401
-    except ImportError:  # the runner is not there yet: a stand-in with what the stage imports
-        from pydantic import BaseModel, ConfigDict
-
-        m = types.ModuleType("workbench.pipeline")
-
-        class StageConfig(BaseModel):
-            model_config = ConfigDict(extra="forbid")
-
-        m.StageConfig, m.StageContext = StageConfig, object
-        sys.modules["workbench.pipeline"] = m
 
 
 def _rig_path(tmp: Path) -> tuple[Path, str]:
@@ -57,7 +44,6 @@ def _truth_errors(rig, cams) -> dict:
 
 
 def rig_rows() -> list[dict]:
-    _pipeline_module()
     from workbench.calib.solve import calibrate, opencv_route
     from workbench.rig.rigfile import load_rig
     from workbench.stages import calibrate as stage

@@ -1,29 +1,10 @@
-"""A minimal StageContext for running the calibrate stage before/without the pipeline runner."""
+"""A minimal StageContext for running the calibrate stage alone (no pipeline file, no runner)."""
 
 from __future__ import annotations
 
 import logging
-import sys
-import types
 from dataclasses import dataclass
 from pathlib import Path
-
-from pydantic import BaseModel, ConfigDict
-
-
-def ensure_pipeline_module() -> None:
-    """Install a stand-in ``workbench.pipeline`` (StageConfig, StageContext) when the real one is absent."""
-    try:
-        import workbench.pipeline  # noqa: F401
-    except ImportError:
-        m = types.ModuleType("workbench.pipeline")
-
-        class StageConfig(BaseModel):
-            model_config = ConfigDict(extra="forbid")
-
-        m.StageConfig = StageConfig
-        m.StageContext = object
-        sys.modules["workbench.pipeline"] = m
 
 
 @dataclass
@@ -40,10 +21,12 @@ class Ctx:
 
 def run_stage(rig_path: Path, out: Path, **cfg):
     """Run the calibrate stage on a rig file into ``out``; returns (metrics, cameras loaded back)."""
-    ensure_pipeline_module()
     from workbench.rig.rigfile import load_rig
     from workbench.stages import calibrate
 
     out.mkdir(parents=True, exist_ok=True)
-    metrics = calibrate.run(Ctx(out, load_rig(rig_path)), calibrate.Config(**cfg))
+    ctx = Ctx(out, load_rig(rig_path))
+    c = calibrate.Config(**cfg)
+    calibrate.check(ctx, c)
+    metrics = calibrate.run(ctx, c)
     return metrics, calibrate.load(out)

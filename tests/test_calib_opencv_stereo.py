@@ -1,22 +1,16 @@
 """Real photographs: OpenCV's stereo chessboard samples; our stereo RMS vs cv2.stereoCalibrate."""
 
-from pathlib import Path
-
 import pytest
+from conftest import asset
 
 from workbench.calib.solve import calibrate, opencv_route
-
-ASSETS = Path(__file__).resolve().parents[1] / ".." / ".." / "shared" / "assets" / "opencv_stereo"
-ASSETS = ASSETS if ASSETS.is_dir() else Path("/work/shared/assets/opencv_stereo")
 
 
 @pytest.fixture(scope="module")
 def stereo():
-    if not (ASSETS / "left01.jpg").is_file():
-        pytest.skip(f"OpenCV stereo sample photos not found in {ASSETS}")
     from workbench.calib.stereo_photos import load_observations
 
-    return load_observations(ASSETS)
+    return load_observations(asset("opencv_stereo", "left01.jpg").parent)
 
 
 def test_all_pairs_detected(stereo):

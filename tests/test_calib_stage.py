@@ -123,3 +123,10 @@ def test_compare_opencv_reports_the_peer(rigdir, tmp_path):
     peer = m["opencv_alone"]
     assert set(peer) >= {"rms_px", "focal_err_pct", "pp_err_px", "rot_err_deg", "center_err_mm"}
     assert m["rms_px"]["overall"] <= peer["rms_px"]["overall"]
+
+
+def test_check_refuses_a_missing_calibration_image_before_any_work(rigdir, tmp_path):
+    rig = _copy_rig(rigdir[0], tmp_path / "rig")
+    (tmp_path / "rig/calib/board_cam2_03.png").unlink()
+    with pytest.raises(InputError, match=r"calibration.board.images.cam2\[3\].*not found"):
+        run_stage(rig, tmp_path / "out", method="zhang")

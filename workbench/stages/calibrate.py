@@ -52,6 +52,38 @@ class Config(StageConfig):
     compare_opencv: bool = Field(False, description="also report what OpenCV alone gives (calibrateCamera + stereoCalibrate) on the same detections")
 
 
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation (before any stage runs): the captures the method needs, every file present."""
+    rig = ctx.rig
+    cal = rig.doc.calibration
+    if cfg.method == "dlt" and cal.object is None:
+        raise InputError(rig.path, "calibration.object", "method dlt needs a 3D calibration object (calibration.object)")
+    if cfg.method == "zhang" and cal.board is None:
+        raise InputError(rig.path, "calibration.board", "method zhang needs a planar calibration board (calibration.board)")
+    names = [e.name for e in rig.entries("capture")]
+    if cal.object is not None:
+        for name, rel in cal.object.images.items():
+            _check_file(rig, rel, f"calibration.object.images.{name}")
+        if cfg.method == "dlt":
+            for name in names:
+                if name not in cal.object.images:
+                    raise InputError(rig.path, f"calibration.object.images.{name}", f"camera {name!r} has no image of the calibration object")
+    if cal.board is not None:
+        for name, rels in cal.board.images.items():
+            for k, rel in enumerate(rels):
+                _check_file(rig, rel, f"calibration.board.images.{name}[{k}]")
+    known = set(e.name for e in rig.doc.cameras)
+    for kind, imgs in (("object", cal.object.images if cal.object else {}), ("board", cal.board.images if cal.board else {})):
+        for name in imgs:
+            if name not in known:
+                raise InputError(rig.path, f"calibration.{kind}.images.{name}", f"no camera named {name!r} in the rig")
+
+
+def _check_file(rig, rel: str, field: str) -> None:
+    if not rig.resolve(rel).is_file():
+        raise InputError(rig.path, field, f"calibration image not found: {rig.resolve(rel)}")
+
+
 def run(ctx: StageContext, cfg: Config) -> dict:
     rig = ctx.rig
     entries = rig.entries("capture")
