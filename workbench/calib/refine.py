@@ -168,10 +168,12 @@ def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray,
     if n_dist_cams == 0:
         names = names[-1:]
     best = None
-    for name in names:
+    cams, boards = cameras, world_from_board
+    for name in names:  # nested models, each warm-started from the previous one's optimum
         terms = DISTORTION_MODELS[name]
-        start = [_with_dist(c, terms) for c in cameras]
-        res = bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **kw)
+        start = [_with_dist(c, terms) for c in cams]
+        res = bundle_adjust(start, boards, obs, distortion_terms=terms, **kw)
+        cams, boards = res.cameras, res.world_from_board
         score = bic(res.rms_after, 2 * len(obs), n_dist_cams * len(terms))
         if best is None or score < best[0]:
             best = (score, res, name)
