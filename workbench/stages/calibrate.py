@@ -56,10 +56,7 @@ def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation (before any stage runs): the captures the method needs, every file present."""
     rig = ctx.rig
     cal = rig.doc.calibration
-    if cfg.method == "dlt" and cal.object is None:
-        raise InputError(rig.path, "calibration.object", "method dlt needs a 3D calibration object (calibration.object)")
-    if cfg.method == "zhang" and cal.board is None:
-        raise InputError(rig.path, "calibration.board", "method zhang needs a planar calibration board (calibration.board)")
+    _require_captures(rig, cfg)
     names = [e.name for e in rig.entries("capture")]
     if cal.object is not None:
         for name, rel in cal.object.images.items():
@@ -77,6 +74,14 @@ def check(ctx: StageContext, cfg: Config) -> None:
         for name in imgs:
             if name not in known:
                 raise InputError(rig.path, f"calibration.{kind}.images.{name}", f"no camera named {name!r} in the rig")
+
+
+def _require_captures(rig, cfg: Config) -> None:
+    cal = rig.doc.calibration
+    if cfg.method == "dlt" and cal.object is None:
+        raise InputError(rig.path, "calibration.object", "method dlt needs a 3D calibration object (calibration.object)")
+    if cfg.method == "zhang" and cal.board is None:
+        raise InputError(rig.path, "calibration.board", "method zhang needs a planar calibration board (calibration.board)")
 
 
 def _check_file(rig, rel: str, field: str) -> None:
@@ -130,14 +135,10 @@ def load(stage_dir: Path) -> list[Camera]:
 def detect_all(rig, templates: list[Camera], cfg: Config, log, progress=None) -> tuple[Observations, dict, int]:
     """Detect every calibration target of the rig; returns observations, image names, board count."""
     cal = rig.doc.calibration
-    obj, board = cal.object, (cal.board if cfg.use_board else None)
-    if cfg.method == "dlt" and obj is None:
-        raise InputError(rig.path, "calibration.object", "method dlt needs a 3D calibration object (calibration.object)")
-    if cfg.method == "zhang" and cal.board is None:
-        raise InputError(rig.path, "calibration.board", "method zhang needs a planar calibration board (calibration.board)")
-    if cfg.method == "zhang":
-        board = cal.board
-    jobs = []  # (cam index, frame, path, field, kind)
+    _require_captures(rig, cfg)
+    obj = cal.object
+    board = cal.board if (cfg.use_board or cfg.method == "zhang") else None
+    jobs = []  # (camera index, frame, rig-relative path, rig-file field)
     for i, t in enumerate(templates):
         if obj is not None:
             rel = obj.images.get(t.name)
