@@ -99,6 +99,7 @@ def object_planes() -> list[dict]:
 
 
 _RAYS: dict = {}
+_TEX: dict = {}
 
 
 def render_planes(cam: Camera, planes: list[dict], dictionary: str = "DICT_5X5_1000", ss: int = 2, ppm: float = 6.0) -> np.ndarray:
@@ -117,29 +118,43 @@ def render_planes(cam: Camera, planes: list[dict], dictionary: str = "DICT_5X5_1
         xn = cv2.undistortPoints(uv, cam.K, dist, R=np.eye(3), P=np.eye(3), criteria=crit).reshape(-1, 2)
         ray = np.column_stack([xn, np.ones(len(xn))]) @ cam.R
         _RAYS[key] = ray / np.linalg.norm(ray, axis=1, keepdims=True)
-    d = _RAYS[key]
+    rays = _RAYS[key]
     C = cam.center
-    best = np.full(len(d), np.inf)
-    out = np.full(len(d), 128.0)
+    Ws = cam.width * ss
+    best = np.full(len(rays), np.inf)
+    out = np.full(len(rays), 128.0)
     for p in planes:
         sx, sy = p["squares"]
         W, H = sx * p["square_mm"], sy * p["square_mm"]
-        board = charuco_board((sx, sy), p["square_mm"], p["marker_mm"], dictionary, p["first_id"])
-        tex = board.generateImage((int(round(W * ppm)), int(round(H * ppm))), marginSize=0).astype(np.float32)
+        tkey = (sx, sy, p["square_mm"], p["marker_mm"], dictionary, p["first_id"], ppm)
+        if tkey not in _TEX:
+            board = charuco_board((sx, sy), p["square_mm"], p["marker_mm"], dictionary, p["first_id"])
+            _TEX[tkey] = board.generateImage((int(round(W * ppm)), int(round(H * ppm))), marginSize=0).astype(np.float32)
+        tex = _TEX[tkey]
         o, x, y = (np.asarray(p[k], float) for k in ("origin", "x_axis", "y_axis"))
+        # only the pixels near the plane's projection (bounding box of its outline + margin)
+        t = np.linspace(0, 1, 9)[:, None]
+        outline = np.vstack([o + t * W * x, o + W * x + t * H * y, o + H * y + t * W * x, o + t * H * y])
+        uv, z = cam.project(outline)
+        if not np.any(z > 0):
+            continue
+        lo = np.floor((np.nanmin(uv, axis=0) - 8 + 0.5) * ss).astype(int).clip(0, [Ws - 1, cam.height * ss - 1])
+        hi = np.ceil((np.nanmax(uv, axis=0) + 8 + 0.5) * ss).astype(int).clip(0, [Ws - 1, cam.height * ss - 1])
+        idx = (np.arange(lo[1], hi[1] + 1)[:, None] * Ws + np.arange(lo[0], hi[0] + 1)[None, :]).ravel()
+        d = rays[idx]
         n = np.cross(x, y)
         with np.errstate(divide="ignore", invalid="ignore"):
-            s = ((o - C) @ n) / (d @ n)
-        hit = C + s[:, None] * d
+            s_ = ((o - C) @ n) / (d @ n)
+        hit = C + s_[:, None] * d
         a, b = (hit - o) @ x, (hit - o) @ y
-        ok = (s > 0) & (s < best) & (a >= 0) & (a <= W) & (b >= 0) & (b <= H)
+        ok = (s_ > 0) & (s_ < best[idx]) & (a >= 0) & (a <= W) & (b >= 0) & (b <= H)
         n_ok = int(ok.sum())
         cols = 4096
         pad = (-n_ok) % cols
         mx = np.concatenate([a[ok] * ppm - 0.5, np.zeros(pad)]).astype(np.float32).reshape(-1, cols)
         my = np.concatenate([b[ok] * ppm - 0.5, np.zeros(pad)]).astype(np.float32).reshape(-1, cols)
-        out[ok] = cv2.remap(tex, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).reshape(-1)[:n_ok]
-        best[ok] = s[ok]
+        out[idx[ok]] = cv2.remap(tex, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).reshape(-1)[:n_ok]
+        best[idx[ok]] = s_[ok]
     img = out.reshape(cam.height, ss, cam.width, ss).mean(axis=(1, 3))
     return np.clip(np.round(img), 0, 255).astype(np.uint8)
 

@@ -8,6 +8,7 @@ from calib_stagectx import run_stage
 SAMPLE = Path(__file__).resolve().parents[1] / "sample_rigs" / "synthetic_3cam" / "rig.yaml"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not SAMPLE.is_file(), reason="sample_rigs/synthetic_3cam not present (synth branch not merged)")
 def test_sample_rig_calibrates_within_the_data_limited_bounds(tmp_path):
     m, cams = run_stage(SAMPLE, tmp_path / "run" / "calibrate", method="dlt")
