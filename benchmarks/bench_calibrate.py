@@ -3,6 +3,12 @@
 Rig: ``sample_rigs/synthetic_3cam`` when present, else a synthetic rig rendered into a temporary
 folder (tests/calib_synthdata.py). Also: the OpenCV stereo sample photos (real photographs),
 our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python benchmarks/bench_calibrate.py [RIG_YAML]``.
+
+Note on the sample rig (f ~ 2970 px, 1024 px images, 12 poses of a 7x5 board near the image
+centre): the principal point and with it the rotation are weakly determined by these captures.
+Re-running the solver on the same corner sets with ideal i.i.d. noise (0.07 px, the detections'
+level) gives principal-point errors of 1-7 px across noise seeds: the 1 px target needs richer
+captures (more, larger, more tilted board poses reaching the image corners), not another solver.
 """
 
 from __future__ import annotations

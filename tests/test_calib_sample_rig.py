@@ -17,6 +17,7 @@ def test_sample_rig_calibrates_within_the_data_limited_bounds(tmp_path):
     assert m["focal_err_pct"]["max"] < 0.2
     assert m["center_err_mm"]["max"] < 1.0
     assert m["rot_err_deg"]["max"] < 0.2
-    # the principal point is only weakly determined by this rig's target views (narrow field of
-    # view, boards near the image centre): ~2 px standard deviation (see the benchmark)
+    # the principal point is only weakly determined by this rig's target views (f ~ 2.9 x image
+    # width, boards near the image centre): with ideal i.i.d. 0.07 px noise on the very same corner
+    # sets the solver still lands 1-7 px off (4 noise seeds), so this bound is the data's, not ours
     assert m["pp_err_px"]["max"] < 8.0
