@@ -83,8 +83,10 @@ class StageContext:
 
     def cameras(self, role: str = "capture") -> list[Camera]:
         """The calibrated cameras: the calibrate stage's rig if this run has one, else the rig file's priors."""
-        if "calibrate" in self.inputs:
-            return load_rig(self.inputs["calibrate"] / "rig.yaml").cameras(role)
+        if "calibrate" in self.inputs and role == "capture":
+            from workbench.stages import calibrate  # the one reader of its output
+
+            return calibrate.load(self.inputs["calibrate"])
         return self.rig.cameras(role)
 
 
