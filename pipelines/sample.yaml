@@ -1,0 +1,16 @@
+# The main job: the whole pipeline on the shipped synthetic 3-camera rig (make demo).
+# Every key has a default; `workbench config pipelines/sample.yaml` prints them all,
+# `workbench config --doc` documents them, `--set stage.key=value` overrides any of them.
+name: sample
+rig: ../sample_rigs/synthetic_3cam/rig.yaml
+stages: [calibrate, landmarks, triangulate, fit, expressions, report]
+calibrate:
+  method: dlt            # the paper's route: DLT + RQ on the 3D calibration object
+  extrinsics: from_target
+  refine: true
+fit:
+  kernel: linear         # phi(r) = r, biharmonic in 3D
+  silhouette_rounds: 2   # our extension: pull the outline onto the head masks
+expressions:
+  presets: [neutral, smile, broad_smile, surprise, anger, sadness, disgust, fear, pucker, jaw_open, blink, brow_raise]
+  timeline: [[0.0, neutral], [0.5, smile], [1.0, surprise], [1.5, neutral]]
