@@ -1,0 +1,121 @@
+"""A rendered ICT-FaceKit head with painted brows, lips and irises, for the detection tests.
+
+The head is read from ``../shared/assets`` (skipped by the caller when absent), scaled from cm
+to mm and shifted so the origin sits near the centre of the head. Ground truth: the 68 iBUG
+landmark vertices listed in the asset's SOURCE.md (ICT-FaceKit README), projected through the
+same :class:`Camera` the renderer casts rays with, and the rendered silhouette as the mask.
+The painting only gives the detector the cues a real face has (brows, lip colour, irises); it is
+placed from the same landmark vertices, so "true" positions keep ICT's definition.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from _tri_synth import look_at
+
+ASSETS = Path(__file__).resolve().parents[2] / "shared" / "assets"
+ICT = Path("/work/shared/assets/ict_facekit")
+for _p in (ASSETS / "ict_facekit", ICT):
+    if (_p / "identities").is_dir():
+        ICT = _p
+        break
+
+ICT_IBUG68 = (
+    1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
+    3443, 268, 493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942, 4857, 1140,
+    2075, 1147, 4269, 3360, 1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732,
+    5708, 5695, 2081, 0, 4275, 6200, 6213, 6346, 6461, 5518, 5957, 5841, 5702, 5711, 5533, 6216,
+    6207, 6470, 5517, 5966,
+)
+"""ICT-FaceKit vertex index of each iBUG-68 landmark (from the ICT-FaceKit README)."""
+
+SKIN = 14062  # vertices 0..14061: face, scalp, ears, neck, sockets (one shell)
+EYES = (21451, 24591)
+SHIFT = np.array([0.0, 20.0, 10.0])  # mm: head centre to the origin
+
+
+def available() -> bool:
+    return (ICT / "identities" / "ict_identity_seed1.obj").is_file()
+
+
+@dataclass
+class Head:
+    V: np.ndarray  # (#V, 3) mm
+    F: np.ndarray  # (#F, 3)
+    colors: np.ndarray  # (#V, 3) in [0, 1]
+    landmarks: np.ndarray  # (68, 3) mm, iBUG order
+
+
+def load_head(seed: int = 1) -> Head:
+    from workbench.io.mesh import read_mesh
+
+    V, F = read_mesh(ICT / "identities" / f"ict_identity_seed{seed}.obj")
+    V = V * 10.0 - SHIFT
+    keep = np.all(F < SKIN, axis=1) | np.all((F >= EYES[0]) & (F < EYES[1]), axis=1)
+    F = F[keep]
+    L = V[list(ICT_IBUG68)]
+    return Head(V, F, _paint(V, L), L)
+
+
+def _paint(V: np.ndarray, L: np.ndarray) -> np.ndarray:
+    from matplotlib.path import Path as Poly
+
+    col = np.tile([0.86, 0.66, 0.55], (len(V), 1))
+    skin = np.arange(SKIN)
+    front = V[skin, 2] > L[30, 2] - 60.0
+    # Brows: a band whose upper edge holds the brow landmarks (iBUG marks the upper edge).
+    for a, b in ((17, 22), (22, 27)):
+        P = L[a:b]
+        for p, q in zip(P[:-1], P[1:]):
+            d = q[:2] - p[:2]
+            s = np.clip(((V[skin, :2] - p[:2]) @ d) / (d @ d), 0, 1)
+            foot = p + s[:, None] * (q - p)
+            dy = V[skin, 1] - foot[:, 1]
+            dx = np.linalg.norm(V[skin][:, [0, 2]] - foot[:, [0, 2]], axis=1)
+            sel = front & (dy > -6.0) & (dy < 1.0) & (dx < 6.0)
+            col[skin[sel]] = [0.32, 0.22, 0.16]
+    # Lips: inside the outer lip contour (48..59) seen from the front.
+    lips = Poly(L[48:60, :2]).contains_points(V[skin, :2]) & (V[skin, 2] > L[51, 2] - 15.0)
+    col[skin[lips]] = [0.72, 0.38, 0.38]
+    # Eyeballs: white sclera, dark iris facing forward.
+    eye = np.arange(*EYES)
+    for side in (V[eye, 0] > 0, V[eye, 0] <= 0):
+        e = eye[side]
+        d = V[e] - V[e].mean(axis=0)
+        cosz = d[:, 2] / np.maximum(np.linalg.norm(d, axis=1), 1e-9)
+        col[e] = [0.92, 0.92, 0.9]
+        col[e[cosz > 0.93]] = [0.28, 0.18, 0.12]
+    return col
+
+
+def cameras(size: int = 1024, f: float | None = None, distance: float = 600.0, yaws=(-30.0, 0.0, 30.0)):
+    """Cameras on a horizontal arc looking at the head (names right/front/left by yaw sign)."""
+    f = 2000.0 * size / 1024 if f is None else f
+    names = {-1: "right", 0: "front", 1: "left"}
+    out = []
+    for yaw in yaws:
+        a = np.radians(yaw)
+        name = names[int(np.sign(yaw))] if len(yaws) <= 3 else f"cam{len(out)}"
+        out.append(look_at(name, (distance * np.sin(a), 40.0, distance * np.cos(a)), f=f, size=(size, size)))
+    return out
+
+
+def render_views(head: Head, cams, supersample: int = 2, background=(90, 100, 110)):
+    """Render every camera: list of (rgb uint8, mask bool, true 2D landmarks (68, 2) px, NaN if hidden)."""
+    from workbench.render.raycast import Scene, Surface
+
+    scene = Scene([Surface(head.V, head.F, vertex_colors=head.colors)])
+    out = []
+    for cam in cams:
+        r = scene.render(cam, supersample=supersample, background=background)
+        uv, _ = cam.project(head.landmarks)
+        d = head.landmarks - cam.center
+        t = np.linalg.norm(d, axis=1)
+        hidden = scene.rays.occluded(np.broadcast_to(cam.center, d.shape), d / t[:, None], tfar=t - 1.0)
+        uv[hidden] = np.nan
+        out.append((r.rgb, r.mask, uv))
+    return out
