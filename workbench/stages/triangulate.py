@@ -8,15 +8,18 @@ pycolmap bundle adjustment refines them with every camera held fixed, and the la
 to our points is ``colmap_max_diff_mm`` (same objective: ~1e-9 mm expected).
 
 Outputs:
-- ``points3d.json``: ``{"sigma_px", "points": {name: {"xyz", "sigma_mm", "sigma_xyz_mm", "cov_mm2",
-  "angle_deg", "views", "dropped_views", "residuals_px": {camera: [dx, dy]}}}, "skipped": [...]}``
+- ``points3d.json``: ``{"sigma_px", "points": {name: {"xyz", "sigma_mm", "sigma_xyz_mm",
+  "cov_mm2", "angle_deg", "views", "dropped_views", "inconsistent",
+  "residuals_px": {camera: [dx, dy]}}}, "skipped": [...]}``
 - ``points3d.ply``: the points (binary PLY, no faces).
 - ``overlays/<camera>.png``: marked landmarks, reprojections, residuals magnified.
 
-Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``reproj_rms_px``, ``reproj_max_px``,
-``sigma_px``, ``min_angle_deg``, ``sigma_pred_mm`` (RMS over points of the predicted 1-sigma
-``sqrt(trace cov)``); with ground truth ``rmse_mm``, ``max_err_mm`` (so ``rmse_mm`` sits next to
-``sigma_pred_mm``); with the check ``colmap_max_diff_mm`` and ``colmap_tri_max_diff_mm``
+Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``n_inconsistent``, ``reproj_rms_px``,
+``reproj_max_px``, ``sigma_px``, ``min_angle_deg``, ``sigma_pred_mm`` (RMS over points of the
+predicted 1-sigma ``sqrt(trace cov)``), ``per_view_rms_px`` {camera: px}, ``sigma_mm`` (per
+point, list); with ground truth ``rmse_mm``, ``max_err_mm``, ``sigma_pred_over_rmse`` (predicted
+1-sigma of the same points over the measured RMSE: ~1 when the pixel noise is the only error),
+``err_mm`` (list); with the check ``colmap_max_diff_mm`` and ``colmap_tri_max_diff_mm``
 (pycolmap's own triangulation before BA, which minimises an angular error: differs with noise).
 """
 
@@ -82,11 +85,15 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     cams = [c.name for c in lv.cameras]
     for n, v, r in tri.dropped:
         ctx.log.warning("landmark %s: view %s dropped as an outlier (residual %.1f px)", lv.names[n], cams[v], r)
+    bad = [lv.names[n] for n in np.flatnonzero(tri.inconsistent)]
+    if bad:
+        ctx.log.warning("views disagree by more than %g px and no single view explains it (kept all views): %s",
+                        cfg.outlier_px, ", ".join(bad))
     skipped = [lv.names[n] for n in np.flatnonzero(~tri.valid)]
     if skipped:
         ctx.log.warning("not triangulated (fewer than 2 views): %s", ", ".join(skipped))
     _write_points(ctx.out, lv.names, cams, tri, skipped)
-    metrics = _metrics(tri)
+    metrics = _metrics(tri, cams)
     gt = _ground_truth(ctx)
     if gt is not None:
         metrics |= _truth_metrics(lv.names, tri, gt)
@@ -104,10 +111,15 @@ def load(stage_dir: Path) -> Points3D:
     names = list(pts)
     return Points3D(
         names=names,
-        X=np.array([pts[n]["xyz"] for n in names], dtype=np.float64).reshape(-1, 3),
-        sigma_mm=np.array([np.nan if pts[n]["sigma_mm"] is None else pts[n]["sigma_mm"] for n in names], dtype=np.float64),
-        cov=np.array([[[np.nan if x is None else x for x in row] for row in pts[n]["cov_mm2"]] for n in names], dtype=np.float64).reshape(-1, 3, 3),
+        X=_array([pts[n]["xyz"] for n in names]).reshape(-1, 3),
+        sigma_mm=_array([pts[n]["sigma_mm"] for n in names]),
+        cov=_array([pts[n]["cov_mm2"] for n in names]).reshape(-1, 3, 3),
     )
+
+
+def _array(nested) -> np.ndarray:
+    """float64 array from JSON lists, ``null`` -> NaN."""
+    return np.array(nested, dtype=object).astype(np.float64) if nested else np.zeros(0)
 
 
 def _write_points(out: Path, names: list[str], cams: list[str], tri: Triangulation, skipped: list[str]) -> None:
@@ -123,6 +135,7 @@ def _write_points(out: Path, names: list[str], cams: list[str], tri: Triangulati
             "angle_deg": _num(tri.angle_deg[n]),
             "views": [cams[v] for v in np.flatnonzero(tri.used[:, n])],
             "dropped_views": [cams[v] for v in observed if (n, v) in dropped],
+            "inconsistent": bool(tri.inconsistent[n]),
             "residuals_px": {cams[v]: _nums(tri.residuals[v, n]) for v in observed},
         }
     write_json(out / FILE, {"sigma_px": _num(tri.sigma_px), "points": points, "skipped": skipped})
@@ -139,18 +152,23 @@ def _nums(a: np.ndarray) -> list[float | None]:
     return [_num(x) for x in a]
 
 
-def _metrics(tri: Triangulation) -> dict:
+def _metrics(tri: Triangulation, cams: list[str]) -> dict:
     r = tri.residual_norms[tri.used]
     v = tri.valid
+    per_view = {c: float(np.sqrt(np.mean(tri.residual_norms[k][tri.used[k]] ** 2))) if tri.used[k].any() else None
+                for k, c in enumerate(cams)}
     return {
         "n_points": int(v.sum()),
         "n_skipped": int((~v).sum()),
         "n_dropped_views": len(tri.dropped),
+        "n_inconsistent": int(tri.inconsistent.sum()),
         "reproj_rms_px": tri.reproj_rms_px(),
         "reproj_max_px": float(r.max()) if r.size else float("nan"),
         "sigma_px": float(tri.sigma_px),
         "min_angle_deg": float(tri.angle_deg[v].min()) if v.any() else float("nan"),
         "sigma_pred_mm": float(np.sqrt(np.mean(tri.sigma_mm[v] ** 2))) if v.any() else float("nan"),
+        "per_view_rms_px": per_view,
+        "sigma_mm": [float(x) for x in tri.sigma_mm[v]],
     }
 
 
@@ -165,7 +183,10 @@ def _truth_metrics(names: list[str], tri: Triangulation, gt: dict[str, np.ndarra
     if not idx:
         return {}
     err = np.linalg.norm(tri.X[idx] - np.array([gt[names[n]] for n in idx]), axis=1)
-    return {"n_truth": len(idx), "rmse_mm": float(np.sqrt(np.mean(err**2))), "max_err_mm": float(err.max())}
+    rmse = float(np.sqrt(np.mean(err**2)))
+    pred = float(np.sqrt(np.mean(tri.sigma_mm[idx] ** 2)))
+    return {"n_truth": len(idx), "rmse_mm": rmse, "max_err_mm": float(err.max()),
+            "sigma_pred_over_rmse": pred / rmse if rmse > 0 else None, "err_mm": [float(e) for e in err]}
 
 
 def _colmap_metrics(lv, tri: Triangulation) -> dict:
