@@ -11,18 +11,14 @@ placed from the same landmark vertices, so "true" positions keep ICT's definitio
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from _tri_synth import look_at
 
-ASSETS = Path(__file__).resolve().parents[2] / "shared" / "assets"
-ICT = Path("/work/shared/assets/ict_facekit")
-for _p in (ASSETS / "ict_facekit", ICT):
-    if (_p / "identities").is_dir():
-        ICT = _p
-        break
+from conftest import ASSETS
+
+ICT = ASSETS / "ict_facekit"
 
 ICT_IBUG68 = (
     1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
@@ -119,3 +115,26 @@ def render_views(head: Head, cams, supersample: int = 2, background=(90, 100, 11
         uv[hidden] = np.nan
         out.append((r.rgb, r.mask, uv))
     return out
+
+
+_CACHE: dict = {}
+
+
+def rendered(seed: int = 1, size: int = 512, background: str | None = None):
+    """(head, cameras, views) rendered once per test session (see :func:`render_views`).
+
+    ``background``: None for a flat grey, or the name of an OpenCV sample photo in
+    ``opencv_stereo`` (a cluttered scene behind the head).
+    """
+    key = (seed, size, background)
+    if key not in _CACHE:
+        head = load_head(seed)
+        cams = cameras(size)
+        bg = (90, 100, 110)
+        if background is not None:
+            from workbench.io.images import read_image
+            import cv2
+
+            bg = cv2.resize(read_image(ASSETS / "opencv_stereo" / background), (size, size), interpolation=cv2.INTER_AREA)
+        _CACHE[key] = (head, cams, render_views(head, cams, supersample=1, background=bg))
+    return _CACHE[key]

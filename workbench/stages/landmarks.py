@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -39,7 +40,14 @@ FILE = "landmarks.json"
 
 
 class Config(StageConfig):
+    source: Literal["files", "detect"] = Field(
+        "files", description="files: the rig's landmark files; detect: find them in the images (needs the detect extra)"
+    )
     skip_missing: bool = Field(False, description="skip capture cameras that name no landmark file instead of stopping")
+    detector: Literal["dlib"] = Field("dlib", description="source: detect: detector backend")
+    detect_px: int = Field(640, ge=64, description="source: detect: longest side (px) of the copy the face is searched in")
+    outlier_frac: float = Field(0.03, gt=0, description="source: detect: multi-view inlier gate, fraction of the face-box size")
+    outlier_min_px: float = Field(3.0, gt=0, description="source: detect: smallest multi-view inlier gate, px")
 
 
 @dataclass
@@ -64,6 +72,10 @@ class LandmarkViews:
 
 def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: every capture camera's landmark file parses and lies inside its image."""
+    if cfg.source == "detect":
+        from workbench.stages import landmarks_detect
+
+        return landmarks_detect.check(ctx, cfg)
     for i, entry in enumerate(ctx.rig.doc.cameras):
         if entry.role != "capture":
             continue
@@ -75,6 +87,10 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
+    if cfg.source == "detect":
+        from workbench.stages import landmarks_detect
+
+        return landmarks_detect.run(ctx, cfg)
     rig = ctx.rig
     cameras = {c.name: c for c in ctx.cameras()}
     views = []

@@ -1,0 +1,151 @@
+"""Landmarks of a whole rig from its images: detect in every view, check across views, report.
+
+The glue between the per-view detector (:mod:`workbench.landmarks.detect`) and the multi-view
+check (:mod:`workbench.landmarks.consistency`), as pure functions over images, cameras and
+arrays; the landmarks stage (``source: detect``) calls :func:`detect_views` and writes what
+:func:`kept_points` and :func:`figures` return.
+
+Figures (``metrics.json`` under ``landmarks``):
+
+- ``detected``: observations the detector returned, summed over views (68 per found face);
+- ``rejected``: observations the consistency check dropped (per-view outliers plus every view of
+  points no two views agree on); ``kept`` = detected - rejected;
+- ``faces_found``: views in which a face was found; ``points_rejected``: landmarks rejected in
+  every view;
+- ``per_view``: ``{camera: {"detected", "rejected", "residual_px": {"median", "p95", "max"},
+  "threshold_px", "score"}}``, residuals of the kept observations against the consistent point;
+- ``confidence``: ``{"median", "min"}`` over the points kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.landmarks.consistency import ViewCheck, check_views, view_thresholds
+from workbench.landmarks.detect import Detection, detect
+from workbench.landmarks.scheme import IBUG68
+from workbench.rig.camera import Camera
+
+
+@dataclass
+class DetectedViews:
+    """Detections of V views over the N = 68 iBUG names, and their multi-view check.
+
+    Attributes
+    ----------
+    names : N landmark names (iBUG-68 order).
+    detections : V detections (None where no face was found).
+    obs : (V, N, 2) detected pixels, NaN where absent (no face, or outside the image).
+    check : the :class:`~workbench.landmarks.consistency.ViewCheck` of ``obs``.
+    """
+
+    names: list[str]
+    detections: list[Detection | None]
+    obs: np.ndarray
+    check: ViewCheck
+
+
+def detect_views(
+    images: list[np.ndarray],
+    cameras: list[Camera],
+    backend: str = "dlib",
+    detect_px: int = 640,
+    outlier_frac: float = 0.03,
+    outlier_min_px: float = 3.0,
+) -> DetectedViews:
+    """Detect the face in every view and keep the observations the views agree on.
+
+    Parameters
+    ----------
+    images : V RGB uint8 images, ``images[v]`` taken by ``cameras[v]`` (same size).
+    cameras : V calibrated cameras.
+    backend, detect_px : see :func:`workbench.landmarks.detect.detect`.
+    outlier_frac, outlier_min_px : the inlier gate ``max(outlier_min_px, outlier_frac * box)``
+        per view, ``box`` the face-box side (px) (:func:`~workbench.landmarks.consistency.view_thresholds`).
+    """
+    names = list(IBUG68)
+    V = len(cameras)
+    obs = np.full((V, len(names), 2), np.nan)
+    dets: list[Detection | None] = []
+    boxes = np.full(V, np.nan)
+    for v, (img, cam) in enumerate(zip(images, cameras)):
+        if img.shape[:2] != (cam.height, cam.width):
+            raise ValueError(f"view {cam.name}: image {img.shape[1]}x{img.shape[0]} but camera {cam.width}x{cam.height}")
+        d = detect(img, backend, detect_px)
+        dets.append(d)
+        if d is None:
+            continue
+        inside = cam.in_image(d.points)
+        obs[v, inside] = d.points[inside]
+        boxes[v] = np.sqrt((d.box[2] - d.box[0]) * (d.box[3] - d.box[1]))
+    chk = check_views(cameras, obs, view_thresholds(boxes, outlier_frac, outlier_min_px))
+    return DetectedViews(names, dets, obs, chk)
+
+
+def kept_points(dv: DetectedViews, v: int) -> dict[str, tuple[float, float]]:
+    """View ``v``'s observations that passed the check, ``{name: (x, y)}`` px."""
+    keep = dv.check.inlier[v]
+    return {n: (float(x), float(y)) for n, (x, y), k in zip(dv.names, dv.obs[v], keep) if k}
+
+
+def figures(dv: DetectedViews, camera_names: list[str]) -> dict:
+    """The metrics.json figures of a detection (see the module docstring)."""
+    c = dv.check
+    per_view = {}
+    for v, name in enumerate(camera_names):
+        r = c.residuals[v][c.inlier[v]]
+        d = dv.detections[v]
+        per_view[name] = {
+            "detected": int(c.observed[v].sum()),
+            "rejected": int(c.rejected[v].sum()),
+            "residual_px": _stats(r),
+            "threshold_px": float(c.threshold[v]),
+            "score": None if d is None else float(d.score),
+        }
+    conf = c.confidence[c.valid]
+    return {
+        "source": "detect",
+        "backend": next((d.backend for d in dv.detections if d is not None), None),
+        "faces_found": int(sum(d is not None for d in dv.detections)),
+        "detected": int(c.observed.sum()),
+        "rejected": int(c.rejected.sum()),
+        "kept": int(c.inlier.sum()),
+        "points_rejected": int((c.observed.any(axis=0) & ~c.valid).sum()),
+        "confidence": {"median": _f(np.median(conf)) if conf.size else None, "min": _f(conf.min()) if conf.size else None},
+        "per_view": per_view,
+    }
+
+
+def detections_doc(dv: DetectedViews, camera_names: list[str]) -> dict:
+    """The ``detections.json`` document: raw detections, per-observation residual and verdict, confidences.
+
+    ``{"names": [...], "confidence": {name: c}, "views": {camera: {"box": [l, t, r, b] | null,
+    "score": s | null, "points": {name: {"xy": [x, y], "residual_px": r | null, "kept": bool}}}}}``
+    """
+    c = dv.check
+    views = {}
+    for v, cam in enumerate(camera_names):
+        d = dv.detections[v]
+        pts = {}
+        for j, n in enumerate(dv.names):
+            if not c.observed[v, j]:
+                continue
+            r = c.residuals[v, j]
+            pts[n] = {"xy": [float(dv.obs[v, j, 0]), float(dv.obs[v, j, 1])],
+                      "residual_px": _f(r) if np.isfinite(r) else None, "kept": bool(c.inlier[v, j])}
+        views[cam] = {"box": None if d is None else [float(b) for b in d.box], "score": None if d is None else float(d.score),
+                      "points": pts}
+    return {"names": dv.names, "confidence": {n: _f(x) for n, x in zip(dv.names, c.confidence)}, "views": views}
+
+
+def _stats(r: np.ndarray) -> dict:
+    r = r[np.isfinite(r)]
+    if r.size == 0:
+        return {"median": None, "p95": None, "max": None}
+    return {"median": _f(np.median(r)), "p95": _f(np.percentile(r, 95)), "max": _f(r.max())}
+
+
+def _f(x) -> float:
+    return round(float(x), 6)

@@ -1,0 +1,113 @@
+"""The ``source: detect`` branch of stage ``landmarks``: landmarks found in the capture images.
+
+Not a stage of its own (the registry does not list it): :mod:`workbench.stages.landmarks`
+hands over to :func:`check` and :func:`run` when its config says ``source: detect``, and the
+output is the landmarks stage's own ``landmarks.json`` (same schema: per view the camera, the
+``source`` (here the image path as the rig names it), ``observed`` and ``undistorted`` points),
+holding only the observations the multi-view check kept, so the triangulate stage needs no
+change. Algorithms: :mod:`workbench.landmarks.autodetect` (detector + consistency check).
+
+Extra output ``detections.json`` (:func:`workbench.landmarks.autodetect.detections_doc`): every raw
+detection with its residual against the consistent point, whether it was kept, and a confidence
+in [0, 1] per landmark. Figures: see :mod:`workbench.landmarks.autodetect`; with ground truth
+(a synthetic rig's ``ground_truth/rig.yaml`` + ``landmarks.json``) also ``gt_err_px``
+(detected vs true projected landmark, kept observations, per view and overall) and
+``gt_err_mm`` (the consistent 3D point vs the true one).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.io.images import read_image
+from workbench.io.jsonfile import write_json
+from workbench.landmarks import autodetect
+from workbench.landmarks.detect import DetectorUnavailable, available
+from workbench.pipeline import StageContext
+
+DETECTIONS = "detections.json"
+
+
+def check(ctx: StageContext, cfg) -> None:
+    """Every capture camera names an image, and the detector's packages are installed."""
+    for i, entry in enumerate(ctx.rig.doc.cameras):
+        if entry.role == "capture" and entry.image is None:
+            raise InputError(ctx.rig.path, f"cameras[{i}].image", f"camera {entry.name!r} names no image to detect landmarks in")
+    if not available(cfg.detector):
+        raise InputError("pipeline", "landmarks.source", f"detector {cfg.detector!r} is not installed: pip install '.[detect]'")
+
+
+def run(ctx: StageContext, cfg) -> dict:
+    from workbench.stages.landmarks import FILE
+
+    check(ctx, cfg)
+    rig = ctx.rig
+    cams = {c.name: c for c in ctx.cameras()}
+    entries = [(i, e) for i, e in enumerate(rig.doc.cameras) if e.role == "capture"]
+    cameras, images = [], []
+    for i, e in ctx.progress(entries, total=len(entries), description="landmarks: detect"):
+        if e.name not in cams:
+            raise InputError(rig.path, f"cameras[{i}]", f"no calibrated camera named {e.name!r}")
+        cameras.append(cams[e.name])
+        images.append(read_image(rig.resolve(e.image), (e.width, e.height), f"cameras[{i}].image"))
+    if len(cameras) < 2:
+        raise InputError(rig.path, "cameras", f"need at least 2 capture cameras with images, found {len(cameras)}")
+    try:
+        dv = autodetect.detect_views(images, cameras, cfg.detector, cfg.detect_px, cfg.outlier_frac, cfg.outlier_min_px)
+    except DetectorUnavailable as e:
+        raise InputError("pipeline", "landmarks.source", str(e)) from None
+    names_cam = [c.name for c in cameras]
+    views = []
+    for v, (cam, (i, e)) in enumerate(zip(cameras, entries)):
+        pts = autodetect.kept_points(dv, v)
+        names = list(pts)
+        xy = np.array([pts[n] for n in names], dtype=np.float64).reshape(-1, 2)
+        und = cam.undistort_pixels(xy) if len(xy) else xy
+        views.append({
+            "camera": cam.to_dict(),
+            "source": e.image,
+            "observed": {n: [float(a), float(b)] for n, (a, b) in zip(names, xy)},
+            "undistorted": {n: [float(a), float(b)] for n, (a, b) in zip(names, und)},
+        })
+        ctx.log.info("%s: %d landmarks detected, %d kept", cam.name, int(dv.check.observed[v].sum()), len(names))
+    kept = [n for n, ok in zip(dv.names, dv.check.valid) if ok]
+    write_json(ctx.out / FILE, {"names": kept, "views": views})
+    write_json(ctx.out / DETECTIONS, autodetect.detections_doc(dv, names_cam))
+    figures = autodetect.figures(dv, names_cam)
+    figures |= {"n_views": len(views), "n_names": len(kept), "n_triangulable": len(kept),
+                "per_view_count": {v["camera"]["name"]: len(v["observed"]) for v in views}}
+    gt = _ground_truth_errors(ctx, dv, cameras)
+    if gt:
+        figures |= gt
+    return figures
+
+
+def _ground_truth_errors(ctx: StageContext, dv, cameras) -> dict | None:
+    """Errors against a synthetic rig's ground truth (true cameras and 3D landmarks), if it has one."""
+    if ctx.rig.doc.ground_truth is None:
+        return None
+    from workbench.landmarks.io import read_points3d
+    from workbench.rig.rigfile import load_rig
+
+    root = ctx.rig.resolve(ctx.rig.doc.ground_truth)
+    if not (root / "landmarks.json").is_file() or not (root / "rig.yaml").is_file():
+        return None
+    truth = read_points3d(root / "landmarks.json")
+    true_rig = load_rig(root / "rig.yaml")
+    names = [n for n in dv.names if n in truth]
+    if not names:
+        return None
+    cols = [dv.names.index(n) for n in names]
+    X = np.array([truth[n] for n in names])
+    per_view, allv = {}, []
+    for v, cam in enumerate(cameras):
+        true_cam = true_rig.camera(cam.name)
+        uv, _ = true_cam.project(X)
+        keep = dv.check.inlier[v, cols]
+        e = np.linalg.norm(dv.obs[v, cols] - uv, axis=1)[keep]
+        per_view[cam.name] = autodetect._stats(e)
+        allv.append(e)
+    e3 = np.linalg.norm(dv.check.X[cols] - X, axis=1)
+    return {"gt_err_px": {"all": autodetect._stats(np.concatenate(allv)), "per_view": per_view},
+            "gt_err_mm": autodetect._stats(e3)}
