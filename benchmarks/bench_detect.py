@@ -78,7 +78,7 @@ def run(seeds=SEEDS, size=SIZE) -> list[dict]:
     detect_dlib._models()
     load_s = time.perf_counter() - t
     subjects = _render(seeds, size)
-    det_s, px_err, mm_err, mm_err_inner, ious, mask_s, rejected = [], [], [], [], [], [], 0
+    det_s, px_err, mm_err, mm_err_inner, ious, mask_s, rejected, vec = [], [], [], [], [], [], 0, []
     images = []
     tmp = Path(tempfile.mkdtemp(prefix="bench_detect_"))
     for s, head, cams, views in subjects:
@@ -107,8 +107,18 @@ def run(seeds=SEEDS, size=SIZE) -> list[dict]:
         tri = triangulate(cams, np.where(chk.inlier[:, :, None], obs, np.nan))
         e3 = np.linalg.norm(tri.X - head.landmarks, axis=1)
         mm_err.append(e3[np.isfinite(e3)])
+        vec.append(tri.X - head.landmarks)
         mm_err_inner.append(e3[17:][np.isfinite(e3[17:])])
     px, mm, mmi = np.concatenate(px_err), np.concatenate(mm_err), np.concatenate(mm_err_inner)
+    # How much of the 3D error is a per-landmark offset common to all heads (the detector's
+    # annotation convention vs ICT's vertex choice)? Remove the mean offset of the OTHER heads.
+    vec = np.array(vec)  # (heads, 68, 3)
+    loo = []
+    for k in range(len(vec)):
+        if len(vec) > 1:
+            off = np.nanmean(np.delete(vec, k, axis=0), axis=0)
+            e = np.linalg.norm(vec[k] - off, axis=1)
+            loo.append(e[np.isfinite(e)])
     n_views = len(det_s)
     rows = [
         {"figure": f"detection time per {size}x{size} view (dlib HOG + 68-point predictor)", "unit": "s",
@@ -122,6 +132,8 @@ def run(seeds=SEEDS, size=SIZE) -> list[dict]:
         {"figure": "landmark error after triangulation, p95", "unit": "mm", "ours": float(np.percentile(mm, 95))},
         {"figure": "landmark error after triangulation without the jaw contour (17-67), median", "unit": "mm",
          "ours": float(np.median(mmi))},
+        {"figure": "  ... after removing the per-landmark convention offset (leave-one-head-out), median", "unit": "mm",
+         "ours": float(np.median(np.concatenate(loo))) if loo else None},
         {"figure": "observations rejected by the multi-view check", "unit": "count", "ours": float(rejected)},
         {"figure": "head mask IoU (GrabCut seeded by the landmarks), median", "unit": "IoU", "ours": float(np.median(ious)),
          "target": ">= 0.95"},
