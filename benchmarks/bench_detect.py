@@ -49,6 +49,18 @@ def _render(seeds, size):
     return out
 
 
+def _convention(size):
+    """Detector-convention landmark vertices on the ICT neutral mesh (the identities' mean), 5 views."""
+    import _detect_scene as scene
+
+    from workbench.landmarks.convention import convention_vertices
+
+    head = scene.load_head(seed=None)
+    cams = scene.cameras(size, yaws=(-30.0, -15.0, 0.0, 15.0, 30.0))
+    views = scene.render_views(head, cams, supersample=1)
+    return convention_vertices(head.V, head.F, cams, [v[0] for v in views])[0]
+
+
 def _mediapipe(images: list[Path]) -> dict | None:
     py = os.environ.get("WORKBENCH_MEDIAPIPE_PYTHON")
     if not py or not Path(py).exists():
@@ -77,8 +89,9 @@ def run(seeds=SEEDS, size=SIZE) -> list[dict]:
     t = time.perf_counter()
     detect_dlib._models()
     load_s = time.perf_counter() - t
+    conv = _convention(size)
     subjects = _render(seeds, size)
-    det_s, px_err, mm_err, mm_err_inner, ious, mask_s, rejected, vec = [], [], [], [], [], [], 0, []
+    det_s, px_err, mm_err, mm_err_inner, ious, mask_s, rejected, vec, mm_conv = [], [], [], [], [], [], 0, [], []
     images = []
     tmp = Path(tempfile.mkdtemp(prefix="bench_detect_"))
     for s, head, cams, views in subjects:
@@ -109,6 +122,9 @@ def run(seeds=SEEDS, size=SIZE) -> list[dict]:
         mm_err.append(e3[np.isfinite(e3)])
         vec.append(tri.X - head.landmarks)
         mm_err_inner.append(e3[17:][np.isfinite(e3[17:])])
+        names = [n for n in conv if int(n) >= 0]
+        ec = np.linalg.norm(tri.X[[int(n) for n in names]] - head.V[[conv[n] for n in names]], axis=1)
+        mm_conv.append(ec[np.isfinite(ec)])
     px, mm, mmi = np.concatenate(px_err), np.concatenate(mm_err), np.concatenate(mm_err_inner)
     # How much of the 3D error is a per-landmark offset common to all heads (the detector's
     # annotation convention vs ICT's vertex choice)? Remove the mean offset of the OTHER heads.
@@ -134,6 +150,9 @@ def run(seeds=SEEDS, size=SIZE) -> list[dict]:
          "ours": float(np.median(mmi))},
         {"figure": "  ... after removing the per-landmark convention offset (leave-one-head-out), median", "unit": "mm",
          "ours": float(np.median(np.concatenate(loo))) if loo else None},
+        {"figure": "  ... vs the detector-convention vertices derived on the ICT neutral head, median", "unit": "mm",
+         "ours": float(np.median(np.concatenate(mm_conv))), "target": "<= 3 mm"},
+        {"figure": "  ... vs the detector-convention vertices, p95", "unit": "mm", "ours": float(np.percentile(np.concatenate(mm_conv), 95))},
         {"figure": "observations rejected by the multi-view check", "unit": "count", "ours": float(rejected)},
         {"figure": "head mask IoU (GrabCut seeded by the landmarks), median", "unit": "IoU", "ours": float(np.median(ious)),
          "target": ">= 0.95"},

@@ -46,10 +46,12 @@ class Head:
     landmarks: np.ndarray  # (68, 3) mm, iBUG order
 
 
-def load_head(seed: int = 1) -> Head:
+def load_head(seed: int | None = 1) -> Head:
+    """ICT identity ``seed`` (1-4), or the neutral (mean) head for None."""
     from workbench.io.mesh import read_mesh
 
-    V, F = read_mesh(ICT / "identities" / f"ict_identity_seed{seed}.obj")
+    path = ICT / "generic_neutral_mesh.obj" if seed is None else ICT / "identities" / f"ict_identity_seed{seed}.obj"
+    V, F = read_mesh(path)
     V = V * 10.0 - SHIFT
     keep = np.all(F < SKIN, axis=1) | np.all((F >= EYES[0]) & (F < EYES[1]), axis=1)
     F = F[keep]
