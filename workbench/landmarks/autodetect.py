@@ -100,7 +100,7 @@ def figures(dv: DetectedViews, camera_names: list[str]) -> dict:
         per_view[name] = {
             "detected": int(c.observed[v].sum()),
             "rejected": int(c.rejected[v].sum()),
-            "residual_px": _stats(r),
+            "residual_px": stats(r),
             "threshold_px": float(c.threshold[v]),
             "score": None if d is None else float(d.score),
         }
@@ -140,7 +140,8 @@ def detections_doc(dv: DetectedViews, camera_names: list[str]) -> dict:
     return {"names": dv.names, "confidence": {n: _f(x) for n, x in zip(dv.names, c.confidence)}, "views": views}
 
 
-def _stats(r: np.ndarray) -> dict:
+def stats(r: np.ndarray) -> dict:
+    """``{"median", "p95", "max"}`` of the finite values of r (None when there are none)."""
     r = r[np.isfinite(r)]
     if r.size == 0:
         return {"median": None, "p95": None, "max": None}

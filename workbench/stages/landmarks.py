@@ -6,6 +6,9 @@ names, finite, inside the image) and undistorts every point with the camera mode
 are ``ctx.cameras()``: the calibrate stage's result when the pipeline ran one, else the rig's
 prior calibration.
 
+With ``source: detect`` the points are found in the capture images instead and checked across
+the views (:mod:`workbench.stages.landmarks_detect`); the output has the same schema.
+
 Output ``landmarks.json``::
 
     {"names": [...],                       # every name seen in >= 1 view, canonical order

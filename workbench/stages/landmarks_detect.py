@@ -106,8 +106,8 @@ def _ground_truth_errors(ctx: StageContext, dv, cameras) -> dict | None:
         uv, _ = true_cam.project(X)
         keep = dv.check.inlier[v, cols]
         e = np.linalg.norm(dv.obs[v, cols] - uv, axis=1)[keep]
-        per_view[cam.name] = autodetect._stats(e)
+        per_view[cam.name] = autodetect.stats(e)
         allv.append(e)
     e3 = np.linalg.norm(dv.check.X[cols] - X, axis=1)
-    return {"gt_err_px": {"all": autodetect._stats(np.concatenate(allv)), "per_view": per_view},
-            "gt_err_mm": autodetect._stats(e3)}
+    return {"gt_err_px": {"all": autodetect.stats(np.concatenate(allv)), "per_view": per_view},
+            "gt_err_mm": autodetect.stats(e3)}
