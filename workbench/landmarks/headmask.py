@@ -44,12 +44,12 @@ class MaskParams:
     """Parameters of :func:`head_mask` (lengths in units of L, the chin-to-nose-bridge distance)."""
 
     neck: float = 0.35
-    neck_band: float = 0.75
+    neck_band: float = 0.9
     jaw_inset: float = 0.15
     head_up: float = 0.3
-    head_width: float = 1.0
+    head_width: float = 1.15
     head_height: float = 1.0
-    back: float = 1.0
+    back: float = 1.5
     margin: float = 0.3
     work_px: int = 512
     iterations: int = 5
