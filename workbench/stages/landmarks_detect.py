@@ -9,7 +9,8 @@ change. Algorithms: :mod:`workbench.landmarks.autodetect` (detector + consistenc
 
 Extra output ``detections.json`` (:func:`workbench.landmarks.autodetect.detections_doc`): every raw
 detection with its residual against the consistent point, whether it was kept, and a confidence
-in [0, 1] per landmark. Figures: see :mod:`workbench.landmarks.autodetect`; with ground truth
+in [0, 1] per landmark; ``overlays/<camera>.png``: every detection (green kept, magenta
+dropped) and its reprojection from the consistent 3D point (residuals x5). Figures: see :mod:`workbench.landmarks.autodetect`; with ground truth
 (a synthetic rig's ``ground_truth/rig.yaml`` + ``landmarks.json``) also ``gt_err_px``
 (detected vs true projected landmark, kept observations, per view and overall) and
 ``gt_err_mm`` (the consistent 3D point vs the true one).
@@ -20,10 +21,11 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.io.images import read_image
+from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import write_json
 from workbench.landmarks import autodetect
 from workbench.landmarks.detect import DetectorUnavailable, available
+from workbench.landmarks.overlay import draw_residuals
 from workbench.pipeline import StageContext
 
 DETECTIONS = "detections.json"
@@ -71,6 +73,12 @@ def run(ctx: StageContext, cfg) -> dict:
             "undistorted": {n: [float(a), float(b)] for n, (a, b) in zip(names, und)},
         })
         ctx.log.info("%s: %d landmarks detected, %d kept", cam.name, int(dv.check.observed[v].sum()), len(names))
+    (ctx.out / "overlays").mkdir()
+    for v, cam in enumerate(cameras):
+        reproj = cam.project(np.nan_to_num(dv.check.X))[0]
+        reproj[~dv.check.valid] = np.nan
+        write_png(ctx.out / "overlays" / f"{cam.name}.png",
+                  draw_residuals(images[v], dv.obs[v], reproj, dv.check.inlier[v], magnify=5.0))
     kept = [n for n, ok in zip(dv.names, dv.check.valid) if ok]
     write_json(ctx.out / FILE, {"names": kept, "views": views})
     write_json(ctx.out / DETECTIONS, autodetect.detections_doc(dv, names_cam))
