@@ -8,10 +8,12 @@ right), so the mapping is the identity. Checked on rendered ICT-FaceKit heads ag
 ICT-FaceKit README's iBUG vertex list (tests/test_detect_landmarks.py).
 
 Not given by the backend, hence never produced: the ear points ``ear_{r,l}_*`` (no packaged
-detector marks ears) and dense correspondences (dlib has none beyond the 68). A backend with
-dense points returns them in :attr:`Detection.dense` as an (M, 2) array in the backend's own
-fixed order (NaN = not found); the landmarks stage stores them per view in ``dense.json``
-(``{"backend": str, "views": {camera: [[x, y] | null, ...]}}``) as extra correspondences.
+detector we can install beside headless OpenCV marks ears) and dense correspondences (dlib has
+none beyond the 68). :attr:`Detection.dense` is the slot for a backend that has them: an (M, 2)
+array in the backend's own fixed order, NaN = not found. No backend fills it today, so nothing
+downstream reads it yet; the intended file is ``dense.json`` in the landmarks stage folder,
+``{"backend": str, "views": {camera: [[x, y] | null, ...]}}`` (MediaPipe's 468/478-point mesh,
+measured as the peer in benchmarks/bench_detect.py, would be the candidate).
 
 Jaw-contour caveat: iBUG's points 0-16 follow the visible outline of the cheek and chin, so in a
 view turned away from one side they slide along the silhouette instead of staying on the same
