@@ -28,7 +28,7 @@ $(STAMP): pyproject.toml | sysdeps
 	@test -n "$(PYTHON)" || { echo "Python 3.11 is required (python3.11 not found)" >&2; exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,detect]'
 	rm -f $(VENV)/.installed-*
 	touch $@
 
@@ -54,10 +54,10 @@ browser:
 	fi
 
 test: setup $(GLTF_VALIDATOR) browser
-	$(BIN)/python -m pytest
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest
 
 bench: setup
-	$(BIN)/python benchmarks/run.py
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/run.py
 
 # Regenerate the shipped sample rig from its seed (byte-identical to the committed one).
 sample: setup
