@@ -31,7 +31,8 @@ def _disc_points(radius, center=(200.0, 210.0), n=4000, seed=0):
 def test_hull_points_land_on_the_outline_and_references_stay():
     mask = _disc_mask()
     uv = _disc_points(110.0)  # the "fitted model" projects 10 px too large
-    warp = fit_silhouette_warp(uv, mask)
+    warp = fit_silhouette_warp(uv, mask, band_frac=0.2)  # band 22 px: the 10 px gap is not capped
+    assert warp.capped == 0
     outline = mask_outline(mask)
     moved = warp(uv[hull_vertices(uv)])
     # Every hull vertex goes exactly to its nearest outline pixel (exact interpolation) ...
@@ -50,7 +51,7 @@ def test_hull_points_land_on_the_outline_and_references_stay():
 def test_the_warp_also_pulls_a_too_small_projection_out_to_the_outline():
     mask = _disc_mask()
     uv = _disc_points(92.0)
-    warp = fit_silhouette_warp(uv, mask)
+    warp = fit_silhouette_warp(uv, mask, band_frac=0.2)
     r = np.linalg.norm(warp(uv[hull_vertices(uv)]) - [200, 210], axis=1)
     assert np.abs(r - 100).max() < 1.5
 

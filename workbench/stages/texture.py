@@ -69,7 +69,7 @@ class Config(StageConfig):
     angle_power: float = Field(2.0, ge=0, description="view weight ~ cos(viewing angle)^angle_power")
     feather_px: float = Field(6.0, gt=0, description="weights ramp from 0 to 1 over this distance from mask edges and depth discontinuities, px")
     depth_jump_mm: float = Field(10.0, gt=0, description="neighbouring depths differing by more than this are a depth discontinuity, mm")
-    warp_band_frac: float = Field(0.2, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
+    warp_band_frac: float = Field(0.1, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
     warp_exclude_regions: list[str] = Field(["neck"], description="card regions that are never warp sources nor counted as leakage: a head mask's neck cut is no silhouette")
     warp_kernel: Literal["thin_plate", "linear", "cubic", "gaussian", "multiquadric"] = Field("thin_plate", description="kernel of the 2D silhouette RBF")
     compare_warp: bool = Field(True, description="also bake with the warp switched the other way, for the warp_on / warp_off figures")

@@ -81,7 +81,7 @@ class BakeOptions:
     w_min: float = 1e-3
     leak_band_px: float = 6.0
     occlusion_eps_mm: float = 0.05
-    warp_band_frac: float = 0.2
+    warp_band_frac: float = 0.1
     warp_kernel: str = "thin_plate"
     pad: bool = True
 

@@ -15,7 +15,10 @@ Choices the paper leaves open
   least ``band`` pixels inside the hull boundary, with ``band = band_frac * r_eq`` and
   ``r_eq = sqrt(hull area / pi)`` (the radius of the disc of the hull's area); grid spacing
   ``band``. The warp therefore acts in a band of width ``band`` along the silhouette and is
-  (close to) the identity inside it, where the fit is trusted.
+  (close to) the identity inside it, where the fit is trusted. Default ``band_frac = 0.1``:
+  on the synthetic rig it halves the leakage of a good fit at a held-out cost of < 0.1 dB,
+  and on a fit 3 % too large it cuts leakage by ~75 % and gains ~0.5 dB; 0.2 cuts leakage
+  further but smears correctly registered texture (-0.4 dB on the good fit).
 * **Displacement cap**: a source moves at most ``max_shift_frac * band`` towards its outline
   point; a larger gap (a missing or wrong mask, a grossly misfit model) would fold the map
   across the reference points. The cap and the number of capped sources are reported.
@@ -119,7 +122,7 @@ def reference_grid(poly: np.ndarray, band_px: float) -> np.ndarray:
 def fit_silhouette_warp(
     uv: np.ndarray,
     mask: np.ndarray,
-    band_frac: float = 0.2,
+    band_frac: float = 0.1,
     max_shift_frac: float = 0.75,
     kernel: str = "thin_plate",
     smoothing: float = 0.0,
