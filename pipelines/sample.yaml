@@ -3,7 +3,7 @@
 # `workbench config --doc` documents them, `--set stage.key=value` overrides any of them.
 name: sample
 rig: ../sample_rigs/synthetic_3cam/rig.yaml
-stages: [calibrate, landmarks, triangulate, fit, expressions, report]
+stages: [calibrate, landmarks, triangulate, fit, texture, expressions, report]
 calibrate:
   method: dlt            # the paper's route: DLT + RQ on the 3D calibration object
   extrinsics: from_target
@@ -11,6 +11,10 @@ calibrate:
 fit:
   kernel: linear         # phi(r) = r, biharmonic in 3D
   silhouette_rounds: 2   # our extension: pull the outline onto the head masks
+texture:
+  resolution: 2048       # texels per side of the shared atlas
+  silhouette_warp: true  # the paper's modified interpolation against background bleeding
+  compare_warp: true     # also bake without the warp and on a 5 % misfit: metrics for both
 expressions:
   presets: [neutral, smile, broad_smile, surprise, anger, sadness, disgust, fear, pucker, jaw_open, blink, brow_raise]
   timeline: [[0.0, neutral], [0.5, smile], [1.0, surprise], [1.5, neutral]]

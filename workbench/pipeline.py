@@ -89,6 +89,21 @@ class StageContext:
             return calibrate.load(self.inputs["calibrate"])
         return self.rig.cameras(role)
 
+    def masks(self) -> dict[str, np.ndarray | None]:
+        """Head masks (H, W) bool of the capture cameras, by name: the masks stage's if this run
+        has one, else the rig's mask files (None for a camera without one)."""
+        if "masks" in self.inputs:
+            from workbench.stages import masks  # the one reader of its output
+
+            return masks.load(self.inputs["masks"])
+        from workbench.io.images import read_mask
+
+        return {
+            e.name: read_mask(self.rig.resolve(e.mask), (e.width, e.height), f"cameras[{i}].mask") if e.mask else None
+            for i, e in enumerate(self.rig.doc.cameras)
+            if e.role == "capture"
+        }
+
 
 def file_digest(path: Path) -> str:
     h = hashlib.sha256()

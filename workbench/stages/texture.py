@@ -111,15 +111,16 @@ def check(ctx: StageContext, cfg: Config) -> None:
 def _views(ctx: StageContext) -> list[View]:
     cams = ctx.cameras()
     entries = {e.name: e for e in ctx.rig.entries("capture")}
+    masks = ctx.masks()  # the masks stage's when the run has one, else the rig's files
     views = []
     for cam in cams:
         e = entries[cam.name]
         if e.image is None:
             raise InputError(ctx.rig.path, f"cameras[{cam.name}].image", "the texture stage needs an image for every capture camera")
         img = read_image(ctx.rig.resolve(e.image), (cam.width, cam.height), f"cameras[{cam.name}].image")
-        mask = read_mask(ctx.rig.resolve(e.mask), (cam.width, cam.height), f"cameras[{cam.name}].mask") if e.mask else None
+        mask = masks.get(cam.name)
         if mask is not None and not mask.any():
-            raise InputError(ctx.rig.resolve(e.mask), f"cameras[{cam.name}].mask", "the head mask is empty")
+            raise InputError(ctx.rig.resolve(e.mask) if e.mask else ctx.rig.path, f"cameras[{cam.name}].mask", "the head mask is empty")
         views.append(View(cam, img, mask))
     if not views:
         raise InputError(ctx.rig.path, "cameras", "no capture cameras to take texture from")
