@@ -42,10 +42,11 @@ import numpy as np
 import workbench
 from workbench.config import Pipeline, StageConfig
 from workbench.errors import InputError
+from workbench.io.jsonfile import dumps_json, write_json
 from workbench.rig.camera import Camera
 from workbench.rig.rigfile import Rig, load_rig
 
-__all__ = ["StageConfig", "StageContext", "run_pipeline", "file_digest", "tree_digest", "write_json"]
+__all__ = ["StageConfig", "StageContext", "run_pipeline", "file_digest", "tree_digest"]
 
 log = logging.getLogger("workbench")
 MANIFEST = "manifest.json"
@@ -121,29 +122,6 @@ def tree_digest(root: Path, pattern: str = "**/*") -> str:
         h.update(p.relative_to(root).as_posix().encode())
         h.update(file_digest(p).encode())
     return h.hexdigest()
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return o.as_posix()
-    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
-
-
-def to_json(data: Any) -> str:
-    """Deterministic JSON text (sorted keys are NOT used: insertion order is the documented order)."""
-    return json.dumps(data, indent=2, default=_json_default, allow_nan=False) + "\n"
-
-
-def write_json(path: Path, data: Any) -> None:
-    """Write JSON deterministically and atomically (temporary file, then ``os.replace``)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(to_json(data), encoding="utf-8")
-    os.replace(tmp, path)
 
 
 def _clean_figures(fig: Any) -> Any:
@@ -222,7 +200,7 @@ def stage_key(stage: ModuleType, pipe: Pipeline, rig_digest: str, generic_digest
         "generic": generic_digest,
         "upstream": upstream,
     }
-    return hashlib.sha256(to_json(payload).encode()).hexdigest()
+    return hashlib.sha256(dumps_json(payload).encode()).hexdigest()
 
 
 def _read_manifest(folder: Path) -> dict | None:

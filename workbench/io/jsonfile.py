@@ -7,9 +7,12 @@ bit-identical; arrays of scalars stay on one line (``[x, y, z]``), everything el
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from workbench.errors import InputError
 
@@ -30,12 +33,28 @@ def read_json(path: str | Path) -> Any:
         raise InputError(path, f"line {e.lineno}", f"not valid JSON ({e.msg})") from None
 
 
+def _default(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return o.as_posix()
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+
 def dumps_json(doc: Any) -> str:
-    """``doc`` as indented JSON text with scalar lists on one line, ending in a newline."""
-    text = json.dumps(doc, indent=2, allow_nan=False)
+    """``doc`` as indented JSON text with scalar lists on one line, ending in a newline.
+
+    NumPy scalars and arrays are written as numbers and lists; NaN and inf are refused.
+    """
+    text = json.dumps(doc, indent=2, allow_nan=False, default=_default)
     return _SCALAR_LIST.sub(lambda m: "[" + ", ".join(re.findall(_SCALAR, m.group(1))) + "]", text) + "\n"
 
 
 def write_json(path: str | Path, doc: Any) -> None:
-    """Write ``doc`` with :func:`dumps_json` (byte-stable for the same input)."""
-    Path(path).write_text(dumps_json(doc), encoding="utf-8")
+    """Write ``doc`` with :func:`dumps_json`: byte-stable, and atomic (temporary file, then rename)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(dumps_json(doc), encoding="utf-8")
+    os.replace(tmp, path)

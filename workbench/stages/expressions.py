@@ -35,7 +35,8 @@ from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_tr
 from workbench.expression.presets import Expression, animate, load_presets
 from workbench.io.images import write_png
 from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
-from workbench.pipeline import StageContext, write_json
+from workbench.io.jsonfile import write_json
+from workbench.pipeline import StageContext
 
 NAME = "expressions"
 NEEDS = ("fit",)

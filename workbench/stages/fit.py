@@ -35,7 +35,8 @@ from workbench.errors import InputError
 from workbench.fit.model_fit import LandmarkFit, fit_model
 from workbench.fit.rbf import KERNELS
 from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
-from workbench.pipeline import StageConfig, StageContext, write_json
+from workbench.io.jsonfile import write_json
+from workbench.pipeline import StageConfig, StageContext
 
 NAME = "fit"
 NEEDS = ("triangulate",)

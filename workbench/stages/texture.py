@@ -40,7 +40,8 @@ from workbench.config import StageConfig
 from workbench.errors import InputError
 from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.mesh import write_mtl, write_obj
-from workbench.pipeline import StageContext, write_json
+from workbench.io.jsonfile import write_json
+from workbench.pipeline import StageContext
 from workbench.texture.atlas import rasterize
 from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 
