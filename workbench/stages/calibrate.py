@@ -27,8 +27,8 @@ import numpy as np
 from pydantic import Field
 
 from workbench.calib import targets, verify
-from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.dlt import check_non_coplanar
+from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.solve import calibrate, opencv_route
 from workbench.errors import InputError
 from workbench.io.images import read_gray
@@ -52,12 +52,54 @@ class Config(StageConfig):
     compare_opencv: bool = Field(False, description="also report what OpenCV alone gives (calibrateCamera + stereoCalibrate) on the same detections")
 
 
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation (before any stage runs): the captures the method needs, every file present."""
+    rig = ctx.rig
+    cal = rig.doc.calibration
+    _require_captures(rig, cfg)
+    names = [e.name for e in rig.entries("capture")]
+    if cal.object is not None:
+        for name, rel in cal.object.images.items():
+            _check_file(rig, rel, f"calibration.object.images.{name}")
+        if cfg.method == "dlt":
+            for name in names:
+                if name not in cal.object.images:
+                    raise InputError(rig.path, f"calibration.object.images.{name}", f"camera {name!r} has no image of the calibration object")
+    if cal.board is not None:
+        for name, rels in cal.board.images.items():
+            for k, rel in enumerate(rels):
+                _check_file(rig, rel, f"calibration.board.images.{name}[{k}]")
+    known = set(e.name for e in rig.doc.cameras)
+    for kind, imgs in (("object", cal.object.images if cal.object else {}), ("board", cal.board.images if cal.board else {})):
+        for name in imgs:
+            if name not in known:
+                raise InputError(rig.path, f"calibration.{kind}.images.{name}", f"no camera named {name!r} in the rig")
+
+
+def _require_captures(rig, cfg: Config) -> None:
+    cal = rig.doc.calibration
+    if cfg.method == "dlt" and cal.object is None:
+        raise InputError(rig.path, "calibration.object", "method dlt needs a 3D calibration object (calibration.object)")
+    if cfg.method == "zhang" and cal.board is None:
+        raise InputError(rig.path, "calibration.board", "method zhang needs a planar calibration board (calibration.board)")
+
+
+def _check_file(rig, rel: str, field: str) -> None:
+    if not rig.resolve(rel).is_file():
+        raise InputError(rig.path, field, f"calibration image not found: {rig.resolve(rel)}")
+
+
 def run(ctx: StageContext, cfg: Config) -> dict:
     rig = ctx.rig
     entries = rig.entries("capture")
     templates = [_template(e) for e in entries]
-    obs, names, n_boards = detect_all(rig, templates, cfg, ctx.log)
-    sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine, cfg.distortion)
+    obs, names, n_boards = detect_all(rig, templates, cfg, ctx.log, ctx.progress)
+    try:
+        sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine, cfg.distortion)
+    except InputError as e:  # the algorithms name no file; the rig file is the input at fault
+        if e.source.startswith("<"):
+            raise InputError(rig.path, e.field, e.message) from None
+        raise
     rec = verify.build_reconstruction(sol.cameras, obs, sol.world_from_board, names)
     reproj = verify.reprojection_errors(rec, sol.cameras)
     metrics: dict = {
@@ -90,17 +132,13 @@ def load(stage_dir: Path) -> list[Camera]:
 
 
 # ---------------------------------------------------------------------------- detection
-def detect_all(rig, templates: list[Camera], cfg: Config, log) -> tuple[Observations, dict, int]:
+def detect_all(rig, templates: list[Camera], cfg: Config, log, progress=None) -> tuple[Observations, dict, int]:
     """Detect every calibration target of the rig; returns observations, image names, board count."""
     cal = rig.doc.calibration
-    obj, board = cal.object, (cal.board if cfg.use_board else None)
-    if cfg.method == "dlt" and obj is None:
-        raise InputError(rig.path, "calibration.object", "method dlt needs a 3D calibration object (calibration.object)")
-    if cfg.method == "zhang" and cal.board is None:
-        raise InputError(rig.path, "calibration.board", "method zhang needs a planar calibration board (calibration.board)")
-    if cfg.method == "zhang":
-        board = cal.board
-    jobs = []  # (cam index, frame, path, field, kind)
+    _require_captures(rig, cfg)
+    obj = cal.object
+    board = cal.board if (cfg.use_board or cfg.method == "zhang") else None
+    jobs = []  # (camera index, frame, rig-relative path, rig-file field)
     for i, t in enumerate(templates):
         if obj is not None:
             rel = obj.images.get(t.name)
@@ -124,7 +162,8 @@ def detect_all(rig, templates: list[Camera], cfg: Config, log) -> tuple[Observat
         return targets.detect_board(gray, board, rig.path)
 
     with ThreadPoolExecutor(max_workers=2) as pool:  # OpenCV releases the GIL while detecting
-        dets = list(pool.map(one, jobs))
+        it = pool.map(one, jobs)
+        dets = list(progress(it, total=len(jobs), description="detecting targets") if progress else it)
     parts, names = [], {}
     n_boards = 0
     board_count = {i: 0 for i in range(len(templates))}

@@ -28,14 +28,15 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from workbench.config import StageConfig
+from workbench.config import StageConfig, path_field
 from workbench.errors import InputError
 from workbench.expression.jaw import jaw_fold_counts
 from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
 from workbench.expression.presets import Expression, animate, load_presets
 from workbench.io.images import write_png
 from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
-from workbench.pipeline import StageContext, write_json
+from workbench.io.jsonfile import write_json
+from workbench.pipeline import StageContext
 
 NAME = "expressions"
 NEEDS = ("fit",)
@@ -43,7 +44,7 @@ MESHES, SHEET, INFO, ANIMATION, MTL = "meshes", "contact_sheet.png", "expression
 
 
 class Config(StageConfig):
-    presets_file: str | None = Field(None, description="presets YAML replacing the shipped ones (workbench/expression/presets.yaml)")
+    presets_file: str | None = path_field("presets YAML replacing the shipped ones (workbench/expression/presets.yaml)")
     presets: list[str] | None = Field(None, description="presets to pose and write (default: all in the file)")
     form: Literal["waters", "paper"] = Field("waters", description="linear muscle: Waters' unit direction (K in mm) or the paper's unnormalised V1 - P")
     sphincter_depth_mm: float | None = Field(None, gt=0, description="how far off its plane a sphincter reaches, mm (default: its smaller semi-axis)")
@@ -67,7 +68,7 @@ class Config(StageConfig):
     corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
     strain_jaw_deg: float = Field(20.0, gt=0, le=40, description="jaw opening of the lip-corner strain metric, degrees")
     sheet: bool = Field(True, description="render the contact sheet")
-    sheet_px: int = Field(360, ge=64, le=2048, description="rendered width of one preset, px (height 7/6 of it)")
+    sheet_px: int = Field(400, ge=64, le=2048, description="rendered width of one preset, px (height 7/6 of it)")
     timeline: list[tuple[float, str]] | None = Field(None, description="keyframes [[t_s, preset], ...] for animation.json")
     fps: float = Field(25.0, gt=0, description="animation frame rate")
 
@@ -102,8 +103,11 @@ def _texture(ctx: StageContext, model):
     folder = ctx.inputs.get("texture")
     if folder is None or not Path(folder).is_dir():
         return None, None, None, None
-    from workbench.stages import texture as texture_stage
-
+    try:
+        from workbench.stages import texture as texture_stage
+    except ImportError:  # a texture folder without its stage module: render untextured
+        ctx.log.warning("texture stage module not available: the contact sheet is untextured")
+        return None, None, None, None
     tex = texture_stage.load(folder)
     _, F, UV, FUV = read_obj(tex.obj)
     if UV is None or F.shape != np.asarray(model.F).shape:
@@ -284,8 +288,8 @@ def _render(X, F, cam, texture, UV, FUV) -> np.ndarray:
     from workbench.render import render
 
     if texture is not None:
-        return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=2).rgb
-    return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=2).rgb
+        return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=1).rgb
+    return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=1).rgb
 
 
 def _round(x: float) -> float:

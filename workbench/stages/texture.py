@@ -40,7 +40,8 @@ from workbench.config import StageConfig
 from workbench.errors import InputError
 from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.mesh import write_mtl, write_obj
-from workbench.pipeline import StageContext, write_json
+from workbench.io.jsonfile import write_json
+from workbench.pipeline import StageContext
 from workbench.texture.atlas import rasterize
 from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 
@@ -69,7 +70,7 @@ class Config(StageConfig):
     angle_power: float = Field(2.0, ge=0, description="view weight ~ cos(viewing angle)^angle_power")
     feather_px: float = Field(6.0, gt=0, description="weights ramp from 0 to 1 over this distance from mask edges and depth discontinuities, px")
     depth_jump_mm: float = Field(10.0, gt=0, description="neighbouring depths differing by more than this are a depth discontinuity, mm")
-    warp_band_frac: float = Field(0.2, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
+    warp_band_frac: float = Field(0.1, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
     warp_exclude_regions: list[str] = Field(["neck"], description="card regions that are never warp sources nor counted as leakage: a head mask's neck cut is no silhouette")
     warp_kernel: Literal["thin_plate", "linear", "cubic", "gaussian", "multiquadric"] = Field("thin_plate", description="kernel of the 2D silhouette RBF")
     compare_warp: bool = Field(True, description="also bake with the warp switched the other way, for the warp_on / warp_off figures")
@@ -111,15 +112,16 @@ def check(ctx: StageContext, cfg: Config) -> None:
 def _views(ctx: StageContext) -> list[View]:
     cams = ctx.cameras()
     entries = {e.name: e for e in ctx.rig.entries("capture")}
+    masks = ctx.masks()  # the masks stage's when the run has one, else the rig's files
     views = []
     for cam in cams:
         e = entries[cam.name]
         if e.image is None:
             raise InputError(ctx.rig.path, f"cameras[{cam.name}].image", "the texture stage needs an image for every capture camera")
         img = read_image(ctx.rig.resolve(e.image), (cam.width, cam.height), f"cameras[{cam.name}].image")
-        mask = read_mask(ctx.rig.resolve(e.mask), (cam.width, cam.height), f"cameras[{cam.name}].mask") if e.mask else None
+        mask = masks.get(cam.name)
         if mask is not None and not mask.any():
-            raise InputError(ctx.rig.resolve(e.mask), f"cameras[{cam.name}].mask", "the head mask is empty")
+            raise InputError(ctx.rig.resolve(e.mask) if e.mask else ctx.rig.path, f"cameras[{cam.name}].mask", "the head mask is empty")
         views.append(View(cam, img, mask))
     if not views:
         raise InputError(ctx.rig.path, "cameras", "no capture cameras to take texture from")
