@@ -17,8 +17,8 @@ import open3d as o3d
 
 from workbench.render import raycast
 from workbench.render.raycast import Scene, Surface, camera_directions
-from workbench.rig.camera import Camera
 from workbench.render.views import look_at
+from workbench.rig.camera import Camera
 
 
 def _setup():

@@ -7,7 +7,7 @@ meshes) and drawn only where they are not behind the rendered surface: a sample 
 its camera depth is at most the depth buffer at its pixel plus ``depth_tol_mm`` (a landmark
 behind the head is hidden; an edge lying on the surface is shown).
 
-Choices: lines are sampled every half pixel along their projection and drawn 1 px wide
+Choices: lines are sampled once per pixel (Chebyshev distance: no gaps) and drawn 1 px wide
 (``line_px`` widens them); points are discs ``size_px`` across, drawn when their centre passes
 the depth test; meshes are shaded by the renderer's fixed world light; later layers draw over
 earlier ones.
@@ -75,8 +75,12 @@ def snapshot(layers: Sequence[Layer], camera: Camera, *, supersample: int = 2, d
 def visible(camera: Camera, depth: np.ndarray, X: np.ndarray, tol_mm: float) -> tuple[np.ndarray, np.ndarray]:
     """Pixels (N, 2) int of points ``X (N, 3)`` and whether each is in the image and not behind the surface."""
     uv, z = camera.project(X)
+    return _depth_test(camera, depth, uv, z, tol_mm)
+
+
+def _depth_test(camera: Camera, depth: np.ndarray, uv: np.ndarray, z: np.ndarray, tol_mm: float) -> tuple[np.ndarray, np.ndarray]:
     ok = np.all(np.isfinite(uv), axis=1) & (z > 0)
-    px = np.zeros((len(X), 2), np.int64)
+    px = np.zeros((len(uv), 2), np.int64)
     px[ok] = np.rint(uv[ok]).astype(np.int64)
     ok &= (px[:, 0] >= 0) & (px[:, 0] < camera.width) & (px[:, 1] >= 0) & (px[:, 1] < camera.height)
     ok[ok] = z[ok] <= depth[px[ok, 1], px[ok, 0]] + tol_mm
@@ -85,23 +89,39 @@ def visible(camera: Camera, depth: np.ndarray, X: np.ndarray, tol_mm: float) -> 
 
 def draw_lines(img: np.ndarray, depth: np.ndarray, camera: Camera, P: np.ndarray, E: np.ndarray,
                color: Sequence[float], tol_mm: float, width_px: int = 1) -> None:
-    """Draw segments ``P[E]`` into ``img`` (in place), sampled every half pixel, depth-tested."""
+    """Draw segments ``P[E]`` into ``img`` (in place), sampled every pixel (Chebyshev), depth-tested.
+
+    Without lens distortion a segment's image is a segment: samples are interpolated in the
+    image, with ``1/z`` interpolated linearly (exact perspective depth). With distortion the
+    samples are 3D points on the segment, each projected (lines bend as the meshes do).
+    """
     if len(E) == 0:
         return
     P = np.asarray(P, dtype=np.float64)
     A, B = P[E[:, 0]], P[E[:, 1]]
     a, za = camera.project(A)
     b, zb = camera.project(B)
-    length = np.linalg.norm(b - a, axis=1)
-    # Segments crossing behind the camera or off to infinity: sample by 3D length instead.
-    bad = ~np.isfinite(length) | (za <= 0) | (zb <= 0)
-    length[bad] = 0.0
-    n = np.clip(np.ceil(2 * length).astype(np.int64) + 1, 2, 20000)
+    front = (za > 0) & (zb > 0) & np.all(np.isfinite(a) & np.isfinite(b), axis=1)
+    # Segments crossing behind the camera: sampled in 3D, a few hundred points.
+    length = np.where(front, np.abs(b - a).max(axis=1, initial=0.0), 256.0)
+    n = np.clip(np.ceil(length).astype(np.int64) + 1, 2, 20000)
     seg = np.repeat(np.arange(len(E)), n)
-    start = np.cumsum(n) - n
-    s = (np.arange(n.sum()) - start[seg]) / (n[seg] - 1)
-    X = A[seg] + s[:, None] * (B[seg] - A[seg])
-    px, ok = visible(camera, depth, X, tol_mm)
+    s = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    s = s / (n[seg] - 1)
+    if camera.dist.size == 0 or not np.any(camera.dist):
+        ok = front[seg]
+        uv = a[seg] + s[:, None] * (b[seg] - a[seg])
+        with np.errstate(divide="ignore"):
+            inv = 1.0 / za[seg] + s * (1.0 / zb[seg] - 1.0 / za[seg])
+            z = np.where(ok, 1.0 / inv, -1.0)
+        uv[~ok] = np.nan
+        back = np.flatnonzero(~front)
+        if back.size:  # exact 3D sampling for the few segments that leave the view frustum's front
+            sel = np.isin(seg, back)
+            uv[sel], z[sel] = camera.project(A[seg[sel]] + s[sel, None] * (B[seg[sel]] - A[seg[sel]]))
+        px, ok = _depth_test(camera, depth, uv, z, tol_mm)
+    else:
+        px, ok = visible(camera, depth, A[seg] + s[:, None] * (B[seg] - A[seg]), tol_mm)
     _splat(img, px[ok], color, width_px)
 
 
