@@ -189,3 +189,16 @@ def test_camera_and_size_need_a_snapshot(run, capsys):
     assert cli_main(["view", str(run.root), "--snapshot", "x.png", "--camera", "nobody"]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 3 and "--snapshot" in err[0] and "WxH" in err[1] and "nobody" in err[2]
+
+
+def test_rays_seen_from_their_own_camera_land_on_the_marked_pixels(run):
+    """A camera sees its own rays end-on: each collapses onto the pixel it was marked at."""
+    cam = run.camera("center")
+    assert cam.dist.size and np.any(cam.dist)
+    layers = build_layers(run, ["rays"])
+    img = snapshot(layers, cam, supersample=1)
+    marks = run.marks
+    v = [c.name for c in marks.cameras].index("center")
+    uv = marks.observed[v][np.all(np.isfinite(marks.observed[v]), axis=1)]
+    px = np.rint(uv).astype(int)
+    assert np.all(img[px[:, 1], px[:, 0]] == rgb("rays"))
