@@ -74,8 +74,7 @@ def test_glb_loads_with_trimesh(run):
     trimesh = pytest.importorskip("trimesh", reason="trimesh is not installed (optional: pip install trimesh)")
     scene = trimesh.load(export.load(run / "export")["glb"])
     model = fit.load(run / "fit")
-    merged = scene.to_geometry()
-    assert np.allclose(merged.bounds, 0.001 * np.array([model.V.min(axis=0), model.V.max(axis=0)]), atol=1e-6)  # metres
+    assert np.allclose(scene.bounds, 0.001 * np.array([model.V.min(axis=0), model.V.max(axis=0)]), atol=1e-6)  # metres
     geom = next(iter(scene.geometry.values()))
     tex = texture.load(run / "texture").texture
     assert geom.visual.material.baseColorTexture.size == (tex.shape[1], tex.shape[0])

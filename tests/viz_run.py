@@ -6,7 +6,9 @@ fitted mesh then matches the rig's masks), the texture is baked small and two pr
 
 from __future__ import annotations
 
+import atexit
 import functools
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -43,6 +45,7 @@ def _build() -> Path:
     from workbench.stages import expressions, export, fit, landmarks, texture, triangulate
 
     folder = Path(tempfile.mkdtemp(prefix="viz-run-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
     rig = calibrated_rig(folder)
     registry = (landmarks, triangulate, fit, texture, expressions, export)
     write_yaml(folder / "pipe.yaml", {
