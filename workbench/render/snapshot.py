@@ -9,8 +9,9 @@ behind the head is hidden; an edge lying on the surface is shown).
 
 Choices: lines are sampled once per pixel (Chebyshev distance: no gaps) and drawn 1 px wide
 (``line_px`` widens them); points are discs ``size_px`` across, drawn when their centre passes
-the depth test; meshes are shaded by the renderer's fixed world light; later layers draw over
-earlier ones.
+the depth test; meshes are lit by a headlight (from just above and right of the camera, so
+every view is lit, the back of the head and the camera pictures included); later layers draw
+over earlier ones.
 """
 
 from __future__ import annotations
@@ -57,7 +58,8 @@ def snapshot(layers: Sequence[Layer], camera: Camera, *, supersample: int = 2, d
                 for L in layers for it in L.items if isinstance(it, MeshItem)]
     H, W = camera.height, camera.width
     if surfaces:
-        r = Scene(surfaces).render(camera, supersample=supersample, background=background)
+        light = -camera.R[2] - 0.3 * camera.R[1] + 0.2 * camera.R[0]  # a headlight, a little above and right
+        r = Scene(surfaces).render(camera, light_dir=light, supersample=supersample, background=background)
         img, depth = r.rgb.copy(), r.depth
     else:
         img = np.empty((H, W, 3), np.uint8)
