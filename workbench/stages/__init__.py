@@ -6,6 +6,6 @@ optionally ``check(ctx, cfg)`` (up-front validation before any stage runs), ``lo
 (the one reader of its output files) and ``PUBLISH`` (files also copied to the run root).
 """
 
-from workbench.stages import calibrate, expressions, fit, landmarks, masks, report, texture, triangulate
+from workbench.stages import calibrate, export, expressions, fit, landmarks, masks, report, texture, triangulate
 
-STAGES: tuple = (calibrate, landmarks, triangulate, masks, fit, texture, expressions, report)
+STAGES: tuple = (calibrate, landmarks, triangulate, masks, fit, texture, expressions, export, report)
