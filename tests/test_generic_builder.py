@@ -33,11 +33,16 @@ def test_subject_landmarks_lie_on_its_surface(subject):
 
 
 def test_identity_parameters_change_the_shape(subject):
-    wide = build_head(HeadParams(mouth_width=1.15, nose_projection=1.15), resolution_mm=2.0, n_vertices=9000)
-    base = build_head(HeadParams(), resolution_mm=2.0, n_vertices=9000)
-    d = lambda h, a, b: np.linalg.norm(h.landmark_points[a] - h.landmark_points[b])  # noqa: E731
+    from workbench.generic.features import surface_landmarks
+    from workbench.generic.shape import anatomy
+
+    wide = surface_landmarks(anatomy(HeadParams(mouth_width=1.15, nose_projection=1.15, head_width=1.08)))
+    base = surface_landmarks(anatomy(HeadParams()))
+    d = lambda L, a, b: np.linalg.norm(L[a] - L[b])  # noqa: E731
     assert d(wide, "48", "54") > d(base, "48", "54") + 2.5
-    assert wide.landmark_points["30"][2] > base.landmark_points["30"][2] + 2.5
+    assert wide["30"][2] > base["30"][2] + 2.5
+    assert d(wide, "ear_l_tragus", "ear_r_tragus") > d(base, "ear_l_tragus", "ear_r_tragus") + 8.0
+    assert d(wide, "36", "45") == pytest.approx(d(base, "36", "45"), abs=3.0)
 
 def test_subjects_get_another_tessellation_than_the_generic_head(subject):
     from workbench.generic.builder import GENERIC_TESSELLATION, SUBJECT_TESSELLATION

@@ -105,4 +105,5 @@ def test_regions_are_plausible(model):
     face_lm = [model.landmarks[str(i)] for i in range(17, 68)]
     assert np.isin(face_lm, R["face"]).mean() > 0.8
     assert not np.isin(lm, R["eyeballs"]).any()
-    assert V[R["skull"], 1].max() > 100  # the top of the head is pinned
+    assert np.argmax(V[:, 1]) in set(R["skull"])  # the top of the head is pinned
+    assert np.argmin(V[:, 2]) in set(R["skull"])  # and the back of it

@@ -123,9 +123,9 @@ def project_to_surface(f: Callable[[np.ndarray], np.ndarray], Q: np.ndarray, ite
     return Q
 
 
-def surface_landmarks(a: Anatomy) -> dict[str, np.ndarray]:
+def surface_landmarks(a: Anatomy, design=None) -> dict[str, np.ndarray]:
     """Landmark name -> (3,) point on the skin surface of the head with anatomy ``a`` (mm)."""
     A = anchors(a)
     names = list(A)
-    Q = project_to_surface(lambda P: skin_sdf(P, a), np.stack([A[n] for n in names]))
+    Q = project_to_surface(lambda P: skin_sdf(P, a, design), np.stack([A[n] for n in names]))
     return dict(zip(names, Q))

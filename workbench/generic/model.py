@@ -349,6 +349,40 @@ def _muscle_card(m: Muscle) -> dict:
             "axes": [r(a) for a in m.axes], "semi_axes_mm": r(m.semi_axes_mm)}
 
 
+def write_card(card_path: str | Path, mesh: str | Path, *, landmarks: dict[str, int], jaw_weights: np.ndarray,
+               jaw_axis: np.ndarray, regions: dict[str, np.ndarray], muscles: list[Muscle], mesh_units: str = "mm",
+               UV: np.ndarray | None = None, FUV: np.ndarray | None = None) -> None:
+    """Write a card (YAML + ``<stem>.npz``) for an existing mesh file, e.g. an artist-made head.
+
+    ``mesh`` is stored as given (relative paths are relative to the card). Without ``UV`` the
+    card takes the texture coordinates from the (OBJ) mesh (``uv_from_mesh: true``). All
+    coordinates are mm whatever ``mesh_units`` says about the mesh file.
+    """
+    card_path = Path(card_path)
+    card_path.parent.mkdir(parents=True, exist_ok=True)
+    stem = card_path.stem
+    arrays = {"jaw_weights": np.asarray(jaw_weights, dtype=np.float32)}
+    if UV is not None:
+        arrays["uv"] = np.asarray(UV, dtype=np.float32)
+        arrays["fuv"] = np.asarray(FUV, dtype=np.int32)
+    for name in sorted(regions):
+        arrays[f"region_{name}"] = np.asarray(regions[name], dtype=np.int32)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    (card_path.parent / f"{stem}.npz").write_bytes(buf.getvalue())
+    card = {
+        "format": FORMAT,
+        "mesh": str(mesh),
+        "mesh_units": mesh_units,
+        "arrays": f"{stem}.npz",
+        "uv_from_mesh": UV is None,
+        "landmarks": {k: int(v) for k, v in landmarks.items()},
+        "jaw_axis": [[round(float(x), 6) for x in p] for p in jaw_axis],
+        "muscles": [_muscle_card(m) for m in muscles],
+    }
+    write_yaml(card_path, card)
+
+
 def save_model(model: GenericModel, card_path: str | Path) -> None:
     """Write ``model`` as a card ``card_path`` (YAML) + ``<stem>.ply`` + ``<stem>.npz`` beside it.
 
@@ -357,23 +391,6 @@ def save_model(model: GenericModel, card_path: str | Path) -> None:
     """
     card_path = Path(card_path)
     card_path.parent.mkdir(parents=True, exist_ok=True)
-    stem = card_path.stem
-    write_ply(card_path.parent / f"{stem}.ply", model.V, model.F)
-    arrays = {"jaw_weights": np.asarray(model.jaw_weights, dtype=np.float32),
-              "uv": np.asarray(model.UV, dtype=np.float32), "fuv": np.asarray(model.FUV, dtype=np.int32)}
-    for name in sorted(model.regions):
-        arrays[f"region_{name}"] = np.asarray(model.regions[name], dtype=np.int32)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    (card_path.parent / f"{stem}.npz").write_bytes(buf.getvalue())
-    card = {
-        "format": FORMAT,
-        "mesh": f"{stem}.ply",
-        "mesh_units": "mm",
-        "arrays": f"{stem}.npz",
-        "uv_from_mesh": False,
-        "landmarks": {k: int(v) for k, v in model.landmarks.items()},
-        "jaw_axis": [[round(float(x), 6) for x in p] for p in model.jaw_axis],
-        "muscles": [_muscle_card(m) for m in model.muscles],
-    }
-    write_yaml(card_path, card)
+    write_ply(card_path.parent / f"{card_path.stem}.ply", model.V, model.F)
+    write_card(card_path, f"{card_path.stem}.ply", landmarks=model.landmarks, jaw_weights=model.jaw_weights,
+               jaw_axis=model.jaw_axis, regions=model.regions, muscles=model.muscles, UV=model.UV, FUV=model.FUV)

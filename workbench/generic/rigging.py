@@ -64,6 +64,19 @@ def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, c
     return np.clip(w, 0.0, 1.0)
 
 
+def estimate_jaw_axis(L: dict[str, np.ndarray]) -> np.ndarray:
+    """(2, 3) approximate temporomandibular joints (right, left) from the jaw-line landmarks 0 and 16.
+
+    The joint sits about 18 mm below and 25 mm behind the top of the jaw line, 22 % nearer
+    the midline (adult proportions); for heads whose card gives no axis.
+    """
+    out = []
+    for n in ("0", "16"):
+        p = np.asarray(L[n], dtype=np.float64)
+        out.append([0.78 * p[0], p[1] - 18.0, p[2] - 25.0])
+    return np.array(out)
+
+
 def _inward(p: np.ndarray, centre: np.ndarray, depth: float) -> np.ndarray:
     d = centre - p
     return p + depth * d / np.linalg.norm(d)

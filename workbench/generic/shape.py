@@ -173,67 +173,126 @@ def eye_fissure_sdf(X: np.ndarray, a: Anatomy) -> np.ndarray:
     return np.maximum(np.maximum(up, dn), front)
 
 
-def skin_sdf(P: np.ndarray, a: Anatomy) -> np.ndarray:
+# The sculpture's masses: name -> (operation, blend k mm, anchor, spec). spec = centre (3),
+# semi-axes (3), yaw, pitch, roll (degrees) on the generic head; the anchor says which feature
+# the primitive follows for other identities (see ``_place``). Symmetric parts are written
+# once for the subject's left (x >= 0); entries centred at x = 0 are midline masses.
+DESIGN: dict[str, tuple[str, float, str, tuple[float, ...]]] = {
+    "vault": ("union", 0.00, "head", (0.00, 15.00, -5.00, 78.00, 97.00, 92.00, 0.00, 0.00, 0.00)),
+    "cranium": ("union", 10.00, "head", (0.00, 12.23, 3.10, 74.99, 77.54, 94.54, 0.00, -21.99, 0.00)),
+    "face_mid": ("union", 19.97, "face", (0.00, -20.09, 40.29, 62.09, 33.80, 65.98, 0.00, -8.47, 0.00)),
+    "maxilla": ("union", 7.92, "sub", (0.00, -52.12, 66.74, 51.86, 23.21, 35.52, 0.00, -2.01, 0.00)),
+    "lower_face": ("union", 8.05, "jaw", (0.00, -71.57, 66.20, 48.72, 42.84, 29.56, 0.00, 12.00, 0.00)),
+    "jaw_body": ("union", 7.44, "jaw", (28.17, -97.42, 56.64, 26.62, 7.81, 16.33, 65.00, -14.86, 3.25)),
+    "ramus": ("union", 7.03, "jaw", (53.90, -47.37, 7.15, 7.72, 38.38, 8.74, 5.84, -8.11, -3.04)),
+    "masseter": ("union", 14.00, "jaw", (50.00, -60.00, 20.00, 18.00, 30.00, 28.00, 0.00, -15.00, 0.00)),
+    "jaw_angle": ("union", 12.00, "jaw", (42.00, -86.00, 25.00, 15.00, 14.00, 24.00, 0.00, 0.00, 0.00)),
+    "chin": ("union", 13.80, "jaw", (0.00, -97.11, 79.73, 24.28, 15.15, 20.60, 0.00, -7.03, 0.00)),
+    "cheek": ("union", 18.00, "cheek", (38.02, -32.00, 66.61, 23.24, 10.07, 27.51, 21.33, 14.37, -14.07)),
+    "cheek_low": ("union", 11.24, "jaw", (43.10, -58.59, 48.79, 16.95, 23.40, 9.81, 50.00, -12.55, -14.67)),
+    "brow": ("union", 14.08, "brow", (26.14, 16.28, 76.93, 27.73, 12.10, 14.24, 16.04, -6.86, -14.96)),
+    "orbit": ("subtract", 10.43, "eye", (32.95, -1.89, 95.79, 23.73, 19.30, 7.98, 9.61, -1.85, -14.99)),
+    "nose_tip": ("nose", 6.14, "nose", (0.00, -30.38, 111.74, 13.57, 11.66, 6.65, 0.00, -14.99, 0.00)),
+    "ala": ("nose", 8.98, "ala", (11.34, -38.43, 103.34, 8.82, 4.94, 6.31, 19.10, -14.76, -13.95)),
+    "upper_lip": ("lips", 8.24, "mouth", (0.00, -59.28, 99.22, 20.88, 9.85, 6.65, 0.00, -7.87, 0.00)),
+    "lower_lip": ("lips", 5.00, "mouth", (0.00, -78.92, 92.23, 21.43, 4.78, 14.30, 0.00, -15.00, 0.00)),
+}
+MIDLINE = {k for k, v in DESIGN.items() if v[3][0] == 0.0}
+
+_G = None  # the generic anatomy (reference for _place), computed on first use
+
+
+def _place(name: str, a: Anatomy, design=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centre, semi-axes and rotation of a DESIGN primitive on the head with anatomy ``a``."""
+    global _G
+    if _G is None:
+        _G = anatomy(HeadParams())
+    g, p = _G, a.p
+    _, _, anchor, spec = (design or DESIGN)[name]
+    c0, r0 = np.array(spec[0:3]), np.array(spec[3:6])
+    R = rot(*spec[6:9])
+    fh = p.face_height
+    if anchor == "head":
+        s = np.array([p.head_width, p.head_height, p.head_depth])
+        c, r = c0 * s, r0 * s
+    elif anchor == "face":
+        c, r = c0 * [p.head_width, 1.0, 1.0] + [0.0, (c0[1] - g.nasion[1]) * (fh - 1.0), 0.0], r0 * [p.head_width, fh, 1.0]
+    elif anchor == "sub":
+        c, r = c0 * [p.mouth_width, 1.0, 1.0] + (a.subnasale - g.subnasale) * [0, 1, 1], r0 * [p.mouth_width, 1.0, 1.0]
+    elif anchor == "jaw":
+        k = p.chin_height * fh
+        c = np.array([c0[0] * p.jaw_width, a.mouth_y + (c0[1] - g.mouth_y) * k, c0[2] + (a.chin[2] - g.chin[2])])
+        r = r0 * [p.jaw_width, k, 1.0]
+    elif anchor == "cheek":
+        c, r = c0 * [p.head_width, 1.0, 1.0], r0 * (0.8 + 0.2 * p.cheekbones)
+    elif anchor == "brow":
+        c = c0 * [p.eye_spacing, 1.0, 1.0] + [0.0, a.eye_c[1] - g.eye_c[1], 2.0 * (p.brow_ridge - 1.0)]
+        r = r0
+    elif anchor == "eye":
+        c, r = c0 + (a.eye_c - g.eye_c), r0
+    elif anchor == "nose":
+        c, r = c0 + (a.nose_tip - g.nose_tip), r0 * [p.nose_width, p.nose_length, p.nose_projection]
+    elif anchor == "ala":
+        c = np.array([c0[0] * p.nose_width, c0[1] + a.subnasale[1] - g.subnasale[1], c0[2] + a.subnasale[2] - g.subnasale[2]])
+        r = r0 * [p.nose_width, 1.0, 1.0]
+    elif anchor == "mouth":
+        c = np.array([c0[0] * p.mouth_width, a.mouth_y + (c0[1] - g.mouth_y) * p.lip_fullness, c0[2] + a.mouth_z - g.mouth_z])
+        r = r0 * [p.mouth_width, p.lip_fullness, 0.8 + 0.2 * p.lip_fullness]
+    else:
+        raise ValueError(anchor)
+    return c, r, R
+
+
+def _prim(name: str, a: Anatomy, design=None):
+    c, r, R = _place(name, a, design)
+    return (lambda Y: sdf.ellipsoid(Y, c, r, R)), c, float(r.max())
+
+
+def skin_sdf(P: np.ndarray, a: Anatomy, design=None) -> np.ndarray:
     """Signed distance (approximate, mm) to the closed skin surface at ``P`` (N, 3); negative inside."""
+    D = design or DESIGN
     X = _fold(P)
-    p = a.p
-    E = sdf.ellipsoid
     S = sdf.Sculpture(X)
-    # --- base: cranium, face mass, jaw, neck
-    S.union(lambda Y: E(Y, a.cranium_c, a.cranium_r, rot(pitch_deg=-8.0)), 0.0, a.cranium_c, a.cranium_r.max())
-    fm_c, fm_r = [0.0, -28.0, 50.0], [60.0 * p.head_width, 46.0, 52.0]
-    S.union(lambda Y: E(Y, fm_c, fm_r), 12.0, fm_c, max(fm_r))
-    mx_c, mx_r = [0.0, a.subnasale[1] - 6.0, 66.0], [40.0 * p.mouth_width, 26.0, 38.0]
-    S.union(lambda Y: E(Y, mx_c, mx_r), 10.0, mx_c, max(mx_r))
-    g = a.gonion
-    chin_c = np.array([12.0, a.chin[1] + 9.0, a.chin[2] - 9.0])
-    ram_a = np.array([g[0] + 3.0, a.tmj[1] - 2.0, a.tmj[2] + 2.0])
-    lf_c, lf_r = [0.0, a.mouth_y - 14.0, 58.0], [44.0 * p.jaw_width, 32.0 * p.chin_height, 42.0]
-    cb_c, cb_r = [0.0, a.chin[1] + 12.0, a.chin[2] - 8.0], [19.0, 13.0, 14.0]
 
-    def jaw(Y):
-        j = np.minimum(sdf.capsule(Y, g, chin_c, 11.0, 10.0), sdf.capsule(Y, ram_a, g, 12.0, 11.0))
-        j = sdf.smooth_union(j, E(Y, lf_c, lf_r), 14.0)
-        return sdf.smooth_union(j, E(Y, cb_c, cb_r), 8.0)
+    def put(name):
+        op, k = D[name][0], D[name][1]
+        f, c, rmax = _prim(name, a, D)
+        (S.subtract if op == "subtract" else S.union)(f, k, c, rmax)
 
-    S.union(jaw, 14.0, [30.0, a.mouth_y - 20.0, 50.0], 95.0)
+    # --- base masses
+    for name in ("vault", "cranium", "face_mid", "maxilla", "lower_face", "jaw_body", "ramus", "masseter", "jaw_angle", "chin"):
+        put(name)
 
     def neck(Y):
         n = sdf.capsule(Y, [0.0, -40.0, -22.0], [0.0, -150.0, -28.0], 52.0, 56.0)
         return sdf.smooth_intersect(n, -(Y[1] + 165.0), 4.0)
 
     S.union(neck, 16.0, [0.0, -100.0, -25.0], 125.0)
-    # --- cheekbones and brow ridge
-    ck_c = [48.0, -22.0, 60.0]
-    S.union(lambda Y: E(Y, ck_c, [18.0, 14.0, 20.0], rot(yaw_deg=35.0)) + 3.0 * (1.0 - p.cheekbones), 12.0, ck_c, 20.0)
-    br_c = [28.0, a.eye_c[1] + 18.0, 84.0]
-    S.union(lambda Y: E(Y, br_c, [26.0, 8.0, 12.0], rot(yaw_deg=25.0)) + 2.5 * (1.0 - p.brow_ridge), 9.0, br_c, 26.0)
-    # --- orbits: recess, lid dome
-    ob_c = a.eye_c + [1.0, 0.0, 15.0]
-    S.subtract(lambda Y: E(Y, ob_c, [19.0, 14.0, 11.0]), 6.0, ob_c, 19.0)
+    for name in ("cheek", "cheek_low", "brow", "orbit"):
+        put(name)
+    # --- eyelid domes
     S.union(lambda Y: sdf.sphere(Y, a.eye_c, a.eye_r + 3.2), 4.0, a.eye_c, a.eye_r + 3.2)
-    # --- nose: bridge, tip, alae, nostrils
+    # --- nose: bridge from the nasion to the tip, tip and alae; nostrils
     nt = a.nose_tip
     b0, b1 = a.nasion + [0.0, 0.0, -4.0], nt + [0.0, 3.0, -7.0]
-    tip_c, tip_r = nt + [0.0, 0.0, -9.0], [10.0 * p.nose_width, 8.5, 9.5]
-    al_c = [a.alar_half * 0.72, a.subnasale[1] + 4.0, a.subnasale[2] - 6.0]
+    f_tip, _, _ = _prim("nose_tip", a, D)
+    f_ala, _, _ = _prim("ala", a, D)
 
     def nose(Y):
-        n = sdf.smooth_union(sdf.capsule(Y, b0, b1, 6.0, 8.0), E(Y, tip_c, tip_r), 6.0)
-        return sdf.smooth_union(n, E(Y, al_c, [7.5, 7.0, 9.0], rot(yaw_deg=30.0)), 5.0)
+        n = sdf.smooth_union(sdf.capsule(Y, b0, b1, 6.0, 8.0), f_tip(Y), D["nose_tip"][1])
+        return sdf.smooth_union(n, f_ala(Y), D["ala"][1])
 
     S.union(nose, 5.0, (a.nasion + nt) / 2, 0.5 * np.linalg.norm(a.nasion - nt) + 25.0)
     ns_c = [a.alar_half * 0.38, a.subnasale[1] + 2.0, nt[2] - 11.0]
-    S.subtract(lambda Y: E(Y, ns_c, [3.0, 2.2, 5.5], rot(yaw_deg=15.0, pitch_deg=-25.0)), 1.0, ns_c, 5.5)
+    S.subtract(lambda Y: sdf.ellipsoid(Y, ns_c, [3.0, 2.2, 5.5], rot(yaw_deg=15.0, pitch_deg=-25.0)), 1.0, ns_c, 5.5)
     # --- lips
-    up_c = [0.0, a.mouth_y + a.lip_th * 0.7, a.mouth_z - 4.0]
-    up_r = [a.mouth_half, a.lip_th, 7.5 + a.lip_th * 0.3]
-    lo_c = [0.0, a.mouth_y - a.lip_th * 0.75, a.mouth_z - 5.0]
-    lo_r = [a.mouth_half * 0.9, a.lip_th * 1.05, 7.5 + a.lip_th * 0.3]
-    S.union(lambda Y: np.minimum(E(Y, up_c, up_r), E(Y, lo_c, lo_r)), 5.0, [0.0, a.mouth_y, a.mouth_z - 4.0], a.mouth_half + 2.0)
+    f_up, c_up, r_up = _prim("upper_lip", a, D)
+    f_lo, c_lo, r_lo = _prim("lower_lip", a, D)
+    S.union(lambda Y: np.minimum(f_up(Y), f_lo(Y)), D["upper_lip"][1], 0.5 * (c_up + c_lo), max(r_up, r_lo) + 8.0)
     # --- ears: a tilted plate with a bowl, joined to the head side
     ec, s = a.ear_c, a.ear_s
     Re = rot(yaw_deg=-25.0, pitch_deg=-8.0)
+    E = sdf.ellipsoid
 
     def ear(Y):
         e = sdf.smooth_union(E(Y, ec + [4.0, 0.0, -4.0], [5.0 * s, 31.0 * s, 17.0 * s], Re),

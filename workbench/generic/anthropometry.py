@@ -1,0 +1,66 @@
+"""The anthropometric check of a generic head: how well it takes the shape of a real head
+when fitted by similarity + RBF from the 68 landmarks alone.
+
+The generic head is aligned to the target's landmarks by a similarity (Umeyama), then warped
+by an RBF interpolant of the landmark residuals (phi(r) = r with an affine part, Eq. (2)-(5),
+here via SciPy's ``RBFInterpolator``). The figure is the distance of the warped "inner face"
+vertices (outer skin within ``radius_mm`` of a landmark; eyeballs, eye sockets and mouth
+cavity excluded) to the target surface. What it measures is the shape BETWEEN the landmarks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.generic.model import GenericModel
+from workbench.landmarks.scheme import IBUG68
+
+
+def similarity(P: np.ndarray, Q: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Least-squares similarity (s, R, t) with ``Q ~ s R P + t`` (Umeyama 1991); P, Q (n, 3)."""
+    mp, mq = P.mean(0), Q.mean(0)
+    A, B = P - mp, Q - mq
+    U, S, Vt = np.linalg.svd(B.T @ A)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
+    R = U @ D @ Vt
+    s = float(np.trace(np.diag(S) @ D) / (A * A).sum())
+    return s, R, mq - s * R @ mp
+
+
+def landmark_fit(model: GenericModel, target_landmarks: np.ndarray, names=IBUG68):
+    """The similarity + RBF map taking the model's landmarks ``names`` onto ``target_landmarks`` (n, 3)."""
+    from scipy.interpolate import RBFInterpolator
+
+    P = model.V[[model.landmarks[n] for n in names]]
+    s, R, t = similarity(P, target_landmarks)
+    Ps = s * P @ R.T + t
+    rbf = RBFInterpolator(Ps, target_landmarks - Ps, kernel="linear", degree=1)
+
+    def f(X: np.ndarray) -> np.ndarray:
+        Xs = s * np.asarray(X) @ R.T + t
+        return Xs + rbf(Xs)
+
+    return f
+
+
+def inner_face(model: GenericModel, radius_mm: float = 25.0, names=IBUG68) -> np.ndarray:
+    """Vertex ids of the outer skin within ``radius_mm`` of any of the landmarks ``names``."""
+    from scipy.spatial import cKDTree
+
+    P = model.V[[model.landmarks[n] for n in names]]
+    near = np.isfinite(cKDTree(P).query(model.V, distance_upper_bound=radius_mm)[0])
+    hidden = np.zeros(len(model.V), dtype=bool)
+    for r in ("eyeballs", "eye_sockets", "mouth_cavity"):
+        if r in model.regions:
+            hidden[model.regions[r]] = True
+    return np.flatnonzero(near & ~hidden)
+
+
+def inner_face_distances(model: GenericModel, target_V: np.ndarray, target_F: np.ndarray, target_landmarks: np.ndarray,
+                         radius_mm: float = 25.0) -> np.ndarray:
+    """(k,) distances (mm) of the fitted inner-face vertices to the target surface."""
+    from workbench.render.scene import RayScene
+
+    f = landmark_fit(model, target_landmarks)
+    ids = inner_face(model, radius_mm)
+    return RayScene(target_V, target_F).distance(f(model.V[ids]))
