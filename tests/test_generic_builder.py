@@ -51,3 +51,15 @@ def test_subjects_get_another_tessellation_than_the_generic_head(subject):
     assert SUBJECT_TESSELLATION["resolution_mm"] != GENERIC_TESSELLATION["resolution_mm"]
     assert SUBJECT_TESSELLATION["n_vertices"] != GENERIC_TESSELLATION["n_vertices"]
     assert len(subject.V) != len(load_model(default_card_path()).V)
+
+
+@pytest.mark.slow
+def test_rebuilding_the_shipped_head_is_byte_identical(tmp_path):
+    """``python -m workbench.generic.builder`` regenerates the committed files exactly (~50 s)."""
+    from workbench.generic.builder import main
+    from workbench.generic.model import default_card_path
+
+    main(["--out", str(tmp_path)])
+    shipped = default_card_path()
+    for suffix in (".yaml", ".ply", ".npz"):
+        assert (tmp_path / shipped.name).with_suffix(suffix).read_bytes() == shipped.with_suffix(suffix).read_bytes(), suffix

@@ -145,6 +145,15 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
                      regions=regions, muscles=muscles, params=params, n_skin=n_skin)
 
 
+def build_subject(seed: int) -> BuiltHead:
+    """A random subject (identity ``random_subject(seed)``) at the subject tessellation.
+
+    Its ``V, F`` differ in topology from the generic head; ``landmark_points`` are its true
+    3D landmarks (mm, head frame, on its surface).
+    """
+    return build_head(random_subject(seed), **SUBJECT_TESSELLATION)
+
+
 def uv_atlas(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """xatlas UV atlas of a mesh: UV (#T, 2) in [0, 1], FUV (#F, 3) int32 (seconds: compute once)."""
     import xatlas

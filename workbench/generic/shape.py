@@ -283,8 +283,8 @@ def skin_sdf(P: np.ndarray, a: Anatomy, design=None) -> np.ndarray:
         return sdf.smooth_union(n, f_ala(Y), D["ala"][1])
 
     S.union(nose, 5.0, (a.nasion + nt) / 2, 0.5 * np.linalg.norm(a.nasion - nt) + 25.0)
-    ns_c = [a.alar_half * 0.38, a.subnasale[1] + 2.0, nt[2] - 11.0]
-    S.subtract(lambda Y: sdf.ellipsoid(Y, ns_c, [3.0, 2.2, 5.5], rot(yaw_deg=15.0, pitch_deg=-25.0)), 1.0, ns_c, 5.5)
+    ns_c = [a.alar_half * 0.41, a.subnasale[1] + 6.0, nt[2] - 13.0]
+    S.subtract(lambda Y: sdf.ellipsoid(Y, ns_c, [3.0, 3.0, 4.5], rot(yaw_deg=15.0, pitch_deg=-10.0)), 1.0, ns_c, 4.5)
     # --- lips
     f_up, c_up, r_up = _prim("upper_lip", a, D)
     f_lo, c_lo, r_lo = _prim("lower_lip", a, D)
