@@ -32,7 +32,7 @@ from workbench.generic.model import GenericModel, Muscle, save_model
 from workbench.generic.shape import HeadParams, anatomy, random_subject  # noqa: F401  (re-exported)
 
 GENERIC_TESSELLATION = {"resolution_mm": 1.0, "n_vertices": 24000}
-SUBJECT_TESSELLATION = {"resolution_mm": 1.3, "n_vertices": 30000}
+SUBJECT_TESSELLATION = {"resolution_mm": 1.5, "n_vertices": 30000}
 BOUNDS_LO = np.array([-100.0, -172.0, -112.0])
 BOUNDS_HI = np.array([100.0, 125.0, 135.0])
 
@@ -62,14 +62,17 @@ class BuiltHead:
     n_skin: int = 0
 
 
-def build_skin(a: shape.Anatomy, resolution_mm: float, n_vertices: int) -> tuple[np.ndarray, np.ndarray]:
-    """The closed skin shell: marching cubes of the skin distance, then decimation."""
+def build_skin(a: shape.Anatomy, resolution_mm: float, n_vertices: int, repair: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The closed skin shell: marching cubes of the skin distance, decimation, and (``repair``)
+    local smoothing of any self-intersection the decimation made."""
     lo = BOUNDS_LO * [a.p.head_width, 1.0, a.p.head_depth] - 5.0
     hi = BOUNDS_HI * [a.p.head_width, a.p.head_height, 1.0] + 5.0
     V, F = meshing.polygonise(lambda P: shape.skin_sdf(P, a), lo, hi, resolution_mm)
     if len(V) > n_vertices:
         V, F = meshing.decimate(V, F, n_vertices)
-    V = meshing.relax_self_intersections(V.astype(np.float32).astype(np.float64), F)
+    V = V.astype(np.float32).astype(np.float64)
+    if repair:
+        V = meshing.relax_self_intersections(V, F)
     return V, F
 
 
@@ -91,7 +94,8 @@ def _regions(V: np.ndarray, n_skin: int, a: shape.Anatomy) -> dict[str, np.ndarr
 
 
 def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_TESSELLATION["resolution_mm"],
-               n_vertices: int = GENERIC_TESSELLATION["n_vertices"], snap_landmarks: bool = True) -> BuiltHead:
+               n_vertices: int = GENERIC_TESSELLATION["n_vertices"], snap_landmarks: bool = True,
+               repair: bool = True) -> BuiltHead:
     """Build the head with identity ``params`` (default: the generic head).
 
     Parameters
@@ -100,6 +104,8 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
     many vertices the whole mesh (skin + eyeballs) gets. Different tessellation parameters
     give a different topology of (nearly) the same surface. snap_landmarks : move each
     landmark's vertex onto the exact landmark point (so the landmark vertices are symmetric).
+    repair : check for self-intersections (exact test, ~5-20 s) and smooth them away; the
+    shipped generic head is built with it, synthetic subjects may skip it.
     """
     from workbench.render.scene import RayScene
 
@@ -107,7 +113,7 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
     a = anatomy(params)
     eye_lat, eye_lon = (16, 24) if resolution_mm <= 1.1 else (14, 22)
     n_eye = 2 * ((eye_lat - 1) * eye_lon + 2)
-    Vs, Fs = build_skin(a, resolution_mm, n_vertices - n_eye)
+    Vs, Fs = build_skin(a, resolution_mm, n_vertices - n_eye, repair)
     parts_V, parts_F, n = [Vs], [Fs], len(Vs)
     for s in (-1.0, 1.0):
         c = a.eye_c * [s, 1.0, 1.0]
@@ -130,7 +136,8 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
     idx = tri[np.arange(len(tri)), best]
     if snap_landmarks:  # put the landmark vertices exactly on the analytic landmark points
         V[idx] = Q.astype(np.float32).astype(np.float64)
-        V[:n_skin] = meshing.relax_self_intersections(V[:n_skin], Fs, keep=idx)
+        if repair:
+            V[:n_skin] = meshing.relax_self_intersections(V[:n_skin], Fs, keep=idx)
         q = V[idx]
     landmarks = {k: int(i) for k, i in zip(names, idx)}
     landmark_points = {k: q[i] for i, k in enumerate(names)}
@@ -145,13 +152,13 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
                      regions=regions, muscles=muscles, params=params, n_skin=n_skin)
 
 
-def build_subject(seed: int) -> BuiltHead:
+def build_subject(seed: int, repair: bool = False) -> BuiltHead:
     """A random subject (identity ``random_subject(seed)``) at the subject tessellation.
 
     Its ``V, F`` differ in topology from the generic head; ``landmark_points`` are its true
-    3D landmarks (mm, head frame, on its surface).
+    3D landmarks (mm, head frame, on its surface). Deterministic for a given seed.
     """
-    return build_head(random_subject(seed), **SUBJECT_TESSELLATION)
+    return build_head(random_subject(seed), repair=repair, **SUBJECT_TESSELLATION)
 
 
 def uv_atlas(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
