@@ -88,6 +88,12 @@ def test_jaw_rotation_opens_the_mouth(model):
     assert gap1 > gap0 + 10.0
 
 
+def test_landmarks_are_distinct_skin_vertices(model):
+    idx = list(model.landmarks.values())
+    assert len(set(idx)) == len(idx)
+    assert not np.isin(idx, model.regions["eyeballs"]).any()
+
+
 def test_landmarks_are_mirror_symmetric(model):
     P = {k: model.V[i] for k, i in model.landmarks.items()}
     for k, p in P.items():

@@ -147,7 +147,9 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
     w[n_skin:] = 0.0
     w = w.astype(np.float32).astype(np.float64)
     regions = _regions(V, n_skin, a)
-    muscles = rigging.place_muscles(landmark_points, head_centre=np.array([0.0, -20.0, 0.0]))
+    skin_scene = RayScene(V, skin_F)
+    muscles = rigging.place_muscles(landmark_points, head_centre=np.array([0.0, -20.0, 0.0]),
+                                    surface=lambda P: skin_scene.closest(P)[0])
     return BuiltHead(V=V, F=F, landmarks=landmarks, landmark_points=landmark_points, jaw_weights=w, jaw_axis=jaw_axis,
                      regions=regions, muscles=muscles, params=params, n_skin=n_skin)
 

@@ -22,10 +22,9 @@ from workbench.generic.sdf import rot
 from workbench.generic.shape import Anatomy, skin_sdf
 from workbench.landmarks.scheme import NAMES
 
-# Jaw line (right side, 0..8) relative to the feature points, in the generic head's frame:
-# (x / x_ref, y, z) rows where x is a fraction of the gonion or head half-width.
+# Jaw line (subject's right, iBUG 0..8): (|x|, y, z) mm on the generic head; x scales with the
+# head width at the top and the jaw width at the chin, y with the chin height (see anchors()).
 _JAW = np.array([
-    # x (mm), y (mm), z (mm) on the generic head; scaled per identity below
     [73.6, 1.8, 26.6], [72.8, -20.1, 29.3], [69.4, -39.6, 35.3], [65.6, -58.6, 41.7], [57.2, -79.9, 51.3],
     [43.0, -97.1, 63.5], [30.5, -104.1, 77.7], [15.4, -107.6, 92.7], [0.0, -110.7, 94.3],
 ])

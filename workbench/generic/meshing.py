@@ -108,46 +108,6 @@ def decimate(V: np.ndarray, F: np.ndarray, n_vertices: int) -> tuple[np.ndarray,
     return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.triangles, dtype=np.int32)
 
 
-def split_long_edges(V: np.ndarray, F: np.ndarray, max_len: float, project=None, rounds: int = 30) -> tuple[np.ndarray, np.ndarray]:
-    """Bisect every edge longer than ``max_len`` mm (longest-edge bisection, Rivara).
-
-    Each round splits the edges that are the longest edge of all their faces (so no face
-    has two split edges); new vertices go to the edge midpoints, then through ``project``
-    ((N, 3) -> (N, 3), e.g. onto the implicit surface) when given.
-    """
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
-    for _ in range(rounds):
-        ea, eb = F, np.roll(F, -1, axis=1)                      # edge e of face f: F[f,e] -> F[f,e+1]
-        L = np.linalg.norm(V[ea] - V[eb], axis=2)               # (#F, 3)
-        longest = L.argmax(axis=1)
-        key = np.sort(np.stack([ea, eb], -1), axis=-1).reshape(-1, 2)
-        uk, inv = np.unique(key, axis=0, return_inverse=True)
-        inv = inv.reshape(-1, 3)
-        is_longest = np.zeros_like(L, dtype=bool)
-        is_longest[np.arange(len(F)), longest] = True
-        ok = np.ones(len(uk), dtype=bool)
-        np.logical_and.at(ok, inv.ravel(), is_longest.ravel())
-        elen = np.zeros(len(uk))
-        elen[inv.ravel()] = L.ravel()
-        sel = ok & (elen > max_len)
-        if not sel.any():
-            break
-        new_id = -np.ones(len(uk), dtype=np.int64)
-        new_id[sel] = len(V) + np.arange(sel.sum())
-        mid = 0.5 * (V[uk[sel, 0]] + V[uk[sel, 1]])
-        if project is not None:
-            mid = project(mid)
-        V = np.vstack([V, mid])
-        fsel = sel[inv[np.arange(len(F)), longest]]
-        f = np.flatnonzero(fsel)
-        e = longest[f]
-        a, b, c = F[f, e], F[f, (e + 1) % 3], F[f, (e + 2) % 3]
-        m = new_id[inv[f, e]]
-        F = np.vstack([F[~fsel], np.stack([a, m, c], 1), np.stack([m, b, c], 1)])
-    return V, F.astype(np.int32)
-
-
 def self_intersecting_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """(k,) sorted ids of faces that intersect a non-adjacent face (Open3D's exact test)."""
     import open3d as o3d

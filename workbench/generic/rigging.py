@@ -116,7 +116,7 @@ def _frame(major: np.ndarray) -> np.ndarray:
 
 
 def place_muscles(L: dict[str, np.ndarray], head_centre: np.ndarray, bone_depth_mm: float = 6.0,
-                  falloff_mm: float = 18.0) -> list[LinearMuscle | Sphincter]:
+                  falloff_mm: float = 18.0, surface=None) -> list[LinearMuscle | Sphincter]:
     """The Waters muscle set of a head from its landmark positions (mm, head frame).
 
     The right side is placed by the same rules on the mirror image of the landmarks, so an
@@ -126,6 +126,8 @@ def place_muscles(L: dict[str, np.ndarray], head_centre: np.ndarray, bone_depth_
     ----------
     L : landmark name -> (3,) skin position (iBUG-68 names are used).
     head_centre : (3,) a point well inside the head; attachments move towards it.
+    surface : optional map (N, 3) -> (N, 3) to the closest skin points; when given, the
+        insertions and the skin points above the attachments are first put on the skin.
 
     Returns
     -------
@@ -140,6 +142,8 @@ def place_muscles(L: dict[str, np.ndarray], head_centre: np.ndarray, bone_depth_
     muscles: list[LinearMuscle | Sphincter] = []
     for (name, a, b, zone), (_, am, bm, _) in zip(left, right):
         for side, aa, bb in (("l", a, b), ("r", am * flip, bm * flip)):
+            if surface is not None:
+                aa, bb = np.asarray(surface(np.stack([aa, bb])), dtype=np.float64)
             aa = _inward(aa, head_centre, bone_depth_mm)
             rs = float(np.linalg.norm(bb - aa))
             muscles.append(LinearMuscle(f"{name}_{side}", aa, bb, zone, rs, rs + falloff_mm))

@@ -1,0 +1,49 @@
+"""Anthropometric check of the shipped generic head against the ICT-FaceKit heads.
+
+The generic head is fitted to each ICT-FaceKit head (generic neutral + 4 identities) by
+similarity + RBF from the 68 landmarks alone; the figure is the distance of the fitted
+inner-face vertices (outer skin within 25 mm of a landmark) to the true surface.
+Run alone: ``python benchmarks/bench_generic_anthropometry.py``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from workbench.generic.anthropometry import inner_face_distances
+from workbench.generic.model import default_card_path, load_model
+from workbench.io.mesh import read_obj
+
+ICT = Path(__file__).resolve().parents[1].parent.parent / "shared" / "assets" / "ict_facekit"
+if not ICT.is_dir():
+    ICT = Path("/work/shared/assets/ict_facekit")
+ICT_68 = [1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
+          3443, 268, 493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942, 4857, 1140,
+          2075, 1147, 4269, 3360, 1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732,
+          5708, 5695, 2081, 0, 4275, 6200, 6213, 6346, 6461, 5518, 5957, 5841, 5702, 5711, 5533, 6216,
+          6207, 6470, 5517, 5966]
+SKIN = 14062
+
+
+def run() -> list[dict]:
+    if not (ICT / "generic_neutral_mesh.obj").is_file():
+        return []
+    model = load_model(default_card_path())
+    rows = []
+    paths = [ICT / "generic_neutral_mesh.obj"] + sorted((ICT / "identities").glob("ict_identity_seed*.obj"))
+    for p in paths:
+        V, F, _, _ = read_obj(p)
+        V = V * 10.0
+        d = inner_face_distances(model, V, F[np.all(F < SKIN, axis=1)], V[ICT_68])
+        rows.append({"figure": f"inner-face distance median, {p.stem}", "unit": "mm", "ours": float(np.median(d)),
+                     "peer": None, "peer_name": None, "target": "<= 1.5"})
+        rows.append({"figure": f"inner-face distance p95, {p.stem}", "unit": "mm", "ours": float(np.percentile(d, 95)),
+                     "peer": None, "peer_name": None, "target": "<= 5"})
+    return rows
+
+
+if __name__ == "__main__":
+    for r in run():
+        print(f"{r['figure']:<55} {r['ours']:6.2f} {r['unit']}  (target {r['target']})")
