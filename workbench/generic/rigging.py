@@ -26,7 +26,7 @@ def _smoothstep(t: np.ndarray) -> np.ndarray:
     return t * t * (3.0 - 2.0 * t)
 
 
-def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, corner_softness: float = 0.5) -> np.ndarray:
+def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, corner_softness: float = 1.0) -> np.ndarray:
     """(#V,) weights in [0, 1] of the jaw region.
 
     The mouth plane contains the jaw axis and the mouth line (midpoint of iBUG 62 and 66).
