@@ -128,10 +128,15 @@ def anatomy(p: HeadParams) -> Anatomy:
                    chin=chin, gonion=gonion, tmj=tmj, ear_c=ear_c, ear_s=p.ear_size)
 
 
+FOLD_MM = 3.0
+"""Width of the rounded fold at the midline: x is folded as sqrt(x^2 + FOLD_MM^2), so the two
+mirrored copies of a left-side primitive meet at x = 0 without a crease."""
+
+
 def _fold(P: np.ndarray) -> np.ndarray:
     """(N, 3) points -> (3, N) with x folded onto the left side (the head is mirror-symmetric)."""
     X = np.array(np.asarray(P, dtype=np.float64).T, order="C")
-    np.abs(X[0], out=X[0])
+    X[0] = np.sqrt(X[0] * X[0] + FOLD_MM * FOLD_MM)
     return X
 
 
