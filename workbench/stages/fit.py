@@ -1,0 +1,280 @@
+"""fit: the generic head fitted to the triangulated landmarks (similarity, then RBF, Eq. 2-5).
+
+Reads the triangulate stage's ``points3d.json`` and the generic model card; writes the fitted
+model (``model.yaml`` card + mesh, a valid card with the generic topology: every part moved by
+the same warp), ``fit.json`` (the similarity, the RBF settings, condition numbers, per-landmark
+residuals) and, when the rig has a ground-truth surface, the accuracy figures and an error heat
+map (``error_heatmap.ply`` with per-vertex colours, ``error_heatmap.png`` rendered).
+
+metrics.json keys (``fit.``): ``n_landmarks``, ``kernel``, ``epsilon``, ``cond``, ``cond_saddle``,
+``ill_conditioned``, ``solver``, ``landmark_residual_mm.{rbf,similarity}.{median,p95,max}``,
+``similarity_scale``; with ground truth: ``surface_err_mm.{median,p95,max}`` (inner face, RBF),
+``surface_err_mm_head`` (whole head, RBF), ``similarity_surface_err_mm`` and
+``similarity_surface_err_mm_head`` (similarity alone), ``inner_face_vertices``; with
+``silhouette_rounds > 0`` ``silhouette_targets`` (targets per round).
+
+Choices: the similarity (Umeyama) is fitted first and reported as the baseline; the RBF kernel
+defaults to ``phi(r) = -r``; ``smoothing: auto`` picks lambda by leave-one-out; ``use_weights``
+turns the triangulation sigmas into weights ``(median sigma / sigma_i)^2``; the inner face is
+the skin vertices of the generic model within ``inner_radius_mm`` of an iBUG-68 landmark;
+interior card regions (:data:`INTERIOR_REGIONS`) are never measured.  ``silhouette_rounds``
+(off by default: the paper fits landmarks only) adds targets from the head masks
+(:mod:`workbench.fit.silhouette_fit`).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field
+
+from workbench.errors import InputError
+from workbench.fit.model_fit import LandmarkFit, fit_model
+from workbench.fit.rbf import KERNELS
+from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
+from workbench.io.jsonfile import write_json
+from workbench.pipeline import StageConfig, StageContext
+
+NAME = "fit"
+NEEDS = ("triangulate",)
+
+MODEL_CARD = "model.yaml"
+FIT_JSON = "fit.json"
+HEATMAP_PLY = "error_heatmap.ply"
+HEATMAP_PNG = "error_heatmap.png"
+
+INTERIOR_REGIONS = ("eyeballs", "mouth_cavity", "teeth", "eye_sockets")
+"""Card regions without a counterpart on a true skin surface: excluded from the error sets."""
+
+FACE_LANDMARKS = tuple(str(i) for i in range(68))
+"""Landmarks that define the inner face (iBUG-68), whatever subset the fit used."""
+
+Kernel = Literal[tuple(KERNELS)]  # type: ignore[valid-type]
+
+PRESETS = {
+    "sparse20": ["0", "4", "8", "12", "16", "19", "24", "27", "30", "31", "33", "35",
+                 "36", "39", "42", "45", "48", "51", "54", "57"],
+}
+"""Named landmark subsets. ``sparse20``: 20 iBUG points spread over jaw, brows, eyes, nose and
+mouth, no ears: a deliberately loose fit whose outline misses the head's silhouette (the
+texture stage's silhouette warp is tested on it)."""
+
+
+class Config(StageConfig):
+    kernel: Kernel = Field("linear", description="RBF kernel phi (linear = -r, biharmonic in 3D)")
+    epsilon: float | None = Field(None, gt=0, description="kernel shape parameter, 1/mm (default: 1 for linear/cubic/thin_plate, 1/mean landmark spacing otherwise)")
+    smoothing: Annotated[float, Field(ge=0)] | Literal["auto"] = Field(
+        0.0, description="smoothing lambda added to the kernel diagonal (0 = exact interpolation; auto = leave-one-out choice)")
+    use_weights: bool = Field(False, description="weight landmarks by 1/sigma^2 from triangulation (similarity and smoothing)")
+    landmarks: list[str] | Literal[tuple(PRESETS)] | None = Field(  # type: ignore[valid-type]
+        None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
+    inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm")
+    heatmap_vmax_mm: float = Field(5.0, gt=0, description="error mapped to the top of the heat-map colour scale, mm")
+    heatmap_png: bool = Field(True, description="also render the heat map (front and both sides) as error_heatmap.png")
+    silhouette_rounds: int = Field(0, ge=0, le=10, description="rounds of silhouette targets from the head masks added to the landmarks (0 = landmarks only, the paper's fit)")
+    silhouette_smoothing: float = Field(10.0, gt=0, description="smoothing lambda of the silhouette targets (landmarks stay interpolated)")
+    silhouette_max_px: float = Field(40.0, gt=0, description="largest distance from a rim vertex's projection to the mask outline that is used, px")
+
+
+def _load_points(stage_dir: Path) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+    """The triangulate stage's landmarks (through its reader): name -> (3,) mm, name -> sigma mm."""
+    from workbench.stages import triangulate
+
+    pts = triangulate.load(stage_dir)
+    ok = np.all(np.isfinite(pts.X), axis=1)
+    points = {n: x for n, x, k in zip(pts.names, pts.X, ok) if k}
+    sigma = {n: float(s) for n, s, k in zip(pts.names, pts.sigma_mm, ok) if k and np.isfinite(s)}
+    return points, sigma
+
+
+def _skin_mask(model) -> np.ndarray:
+    keep = np.ones(len(model.V), dtype=bool)
+    for name in INTERIOR_REGIONS:
+        idx = model.regions.get(name) if getattr(model, "regions", None) else None
+        if idx is not None:
+            keep[np.asarray(idx, dtype=np.int64)] = False
+    return keep
+
+
+def _ground_truth_mesh(ctx: StageContext) -> Path | None:
+    gt = ctx.rig.doc.ground_truth
+    if gt is None:
+        return None
+    path = ctx.rig.resolve(gt) / "subject.ply"
+    return path if path.is_file() else None
+
+
+SIGNIFICANT = 9
+"""Significant digits of the numbers the stage writes: last-bit BLAS differences (thread count)
+do not reach the files, so outputs stay byte-identical across machines of the same build."""
+
+
+def _rounded(x):
+    """Nested figures with every float rounded to :data:`SIGNIFICANT` digits (NaN/inf -> None)."""
+    if isinstance(x, dict):
+        return {k: _rounded(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_rounded(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _rounded(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (float, np.floating)):
+        return float(f"{float(x):.{SIGNIFICANT}g}") if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def _landmark_residuals(fit: LandmarkFit, lm_fit: LandmarkFit) -> np.ndarray:
+    """(n,) |f(p_i) - q_i| over the landmarks (not the silhouette targets), mm."""
+    return np.linalg.norm(fit(lm_fit.source) - lm_fit.target, axis=1)
+
+
+def _masks(ctx: StageContext):
+    """The calibrated capture cameras and their head masks (every capture camera needs one)."""
+    from workbench.io.images import read_mask
+
+    cams, masks = ctx.cameras(), []
+    for i, (cam, entry) in enumerate(zip(cams, ctx.rig.entries())):
+        if entry.mask is None:
+            raise InputError(ctx.rig.path, f"cameras[{i}].mask", "silhouette_rounds > 0 needs a head mask for every capture camera")
+        masks.append(read_mask(ctx.rig.resolve(entry.mask), (cam.width, cam.height), f"cameras[{i}].mask"))
+    return cams, masks
+
+
+def _fit_json(fit: LandmarkFit, lm_fit: LandmarkFit, weights_used: bool, silhouette: dict | None) -> dict:
+    r, rs = _landmark_residuals(fit, lm_fit), lm_fit.similarity_residuals()
+    return {
+        "similarity": {"scale": lm_fit.similarity.scale, "R": lm_fit.similarity.R, "t": lm_fit.similarity.t},
+        "rbf": {"kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon, "smoothing": fit.rbf.smoothing,
+                "weights": weights_used, "solver": fit.rbf.solver, "cond": _finite(fit.rbf.cond),
+                "cond_saddle": _finite(fit.rbf.cond_saddle)},
+        "landmarks": {k: {"target": lm_fit.target[i], "residual_mm": float(r[i]),
+                          "similarity_residual_mm": float(rs[i])} for i, k in enumerate(lm_fit.names)},
+        "silhouette": silhouette,
+    }
+
+
+def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: float) -> tuple[np.ndarray, dict]:
+    """Surface errors of the similarity-only and the RBF fit against the true mesh.
+
+    Returns (per-vertex RBF error, mm, NaN outside the sets; figures for metrics.json).
+    """
+    from workbench.io.mesh import read_mesh
+    from workbench.render.scene import RayScene
+
+    Vt, Ft = read_mesh(true_mesh)
+    scene = RayScene(Vt, Ft)
+    skin = _skin_mask(generic)
+    V_sim = fit.similarity(generic.V)
+    face = [generic.landmarks[k] for k in FACE_LANDMARKS if k in generic.landmarks]
+    # Inner face on the generic model itself: the same vertex set whatever the fit settings.
+    inner = skin & near_landmarks(generic.V, generic.V[face], radius_mm) if face else np.zeros_like(skin)
+    masks = {"inner": inner, "head": skin}
+    d_rbf, rbf = error_report(fitted.V, scene, masks)
+    _, sim = error_report(V_sim, scene, masks)
+    return d_rbf, {
+        "surface_err_mm": rbf["inner"], "surface_err_mm_head": rbf["head"],
+        "similarity_surface_err_mm": sim["inner"], "similarity_surface_err_mm_head": sim["head"],
+        "inner_face_vertices": int(inner.sum()),
+    }
+
+
+def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path, vmax_mm: float) -> bool:
+    """Render the heat-map mesh from the front and both sides into one PNG; False without a renderer."""
+    try:
+        from workbench.fit.heatmap import heatmap_views
+    except ImportError:
+        return False
+    from workbench.io.images import write_png
+
+    write_png(out, heatmap_views(V, F, colors, caption=f"| error 0-{vmax_mm:g} mm (inferno)"))
+    return True
+
+
+def _subset(cfg: Config) -> list[str] | None:
+    return PRESETS[cfg.landmarks] if isinstance(cfg.landmarks, str) else cfg.landmarks
+
+
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation: the generic card loads and knows every requested landmark."""
+    from workbench.generic.model import load_model
+
+    generic = load_model(ctx.generic_card)
+    subset = _subset(cfg)
+    if subset is not None:
+        unknown = [k for k in subset if k not in generic.landmarks]
+        source = getattr(ctx.pipeline, "source", "pipeline")
+        if unknown:
+            raise InputError(source, "fit.landmarks", f"not landmarks of the generic model {ctx.generic_card}: {unknown[:10]}")
+        if len(set(subset)) < 4:
+            raise InputError(source, "fit.landmarks", "at least 4 distinct landmarks are needed for the affine term")
+
+
+def run(ctx: StageContext, cfg: Config) -> dict:
+    from workbench.generic.model import load_model, save_model
+    from workbench.io.mesh import write_ply
+
+    points, sigma = _load_points(ctx.inputs["triangulate"])
+    generic = load_model(ctx.generic_card)
+    subset = _subset(cfg)
+    if cfg.use_weights:
+        names = subset or [k for k in generic.landmarks if k in points]
+        missing = [k for k in names if k in points and k not in sigma]
+        if missing:
+            raise InputError(ctx.inputs["triangulate"] / "points3d.json", missing[0], "use_weights needs sigma_mm for every landmark")
+    fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
+                            cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit")
+    lm_fit, silhouette = fit, None
+    if cfg.silhouette_rounds:
+        from workbench.fit.silhouette_fit import refine_with_silhouettes
+
+        cams, masks = _masks(ctx)
+        fitted, fit, silhouette = refine_with_silhouettes(generic, lm_fit, cams, masks, cfg.silhouette_rounds,
+                                                          cfg.silhouette_smoothing, cfg.silhouette_max_px)
+    if fit.rbf.ill_conditioned:
+        ctx.log.warning("fit: ill-conditioned RBF system (cond %.3g, saddle %.3g); consider smoothing > 0",
+                        fit.rbf.cond, fit.rbf.cond_saddle)
+    save_model(fitted, ctx.out / MODEL_CARD)
+    write_json(ctx.out / FIT_JSON, _rounded(_fit_json(fit, lm_fit, cfg.use_weights, silhouette)))
+    figures = {
+        "n_landmarks": len(lm_fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
+        "smoothing": lm_fit.rbf.smoothing, "solver": fit.rbf.solver, "cond": fit.rbf.cond,
+        "cond_saddle": fit.rbf.cond_saddle, "ill_conditioned": fit.rbf.ill_conditioned,
+        "similarity_scale": lm_fit.similarity.scale,
+        "landmark_residual_mm": {"rbf": summarize(_landmark_residuals(fit, lm_fit)),
+                                 "similarity": summarize(lm_fit.similarity_residuals())},
+    }
+    if silhouette is not None:
+        figures["silhouette_targets"] = [r["targets"] for r in silhouette["rounds"]]
+    true_mesh = _ground_truth_mesh(ctx)
+    if true_mesh is None:
+        ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
+        return _rounded(figures)
+    d, err = evaluate(generic, fitted, lm_fit, true_mesh, cfg.inner_radius_mm)
+    figures.update(err)
+    colors = error_colors(d, cfg.heatmap_vmax_mm)
+    write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)
+    if cfg.heatmap_png and not render_heatmap(fitted.V, fitted.F, colors, ctx.out / HEATMAP_PNG, cfg.heatmap_vmax_mm):
+        ctx.log.info("fit: no renderer available; wrote only %s", HEATMAP_PLY)
+    return _rounded(figures)
+
+
+def load(stage_dir: Path):
+    """The fitted :class:`~workbench.generic.model.GenericModel` of a finished fit stage."""
+    from workbench.generic.model import load_model
+
+    return load_model(Path(stage_dir) / MODEL_CARD)
+
+
+def load_fit(stage_dir: Path) -> dict:
+    """The ``fit.json`` record (similarity, RBF settings, per-landmark residuals)."""
+    return json.loads((Path(stage_dir) / FIT_JSON).read_text(encoding="utf-8"))
