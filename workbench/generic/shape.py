@@ -8,8 +8,13 @@ mm offsets where noted); :func:`anatomy` turns it into feature points in mm (hea
 +z forward, +x subject's left, origin near the middle of the head); :func:`skin_sdf` is the
 closed skin surface (negative inside) that the builder polygonises.
 
-The default proportions were measured on an adult head (eye, nose, mouth and jaw positions,
-mid-sagittal and transverse profiles) and are plain numbers here, not copied geometry.
+The default proportions are plain numbers, not copied geometry: the feature positions were
+read off an adult head (eye, nose, mouth and jaw positions, mid-sagittal and transverse
+profiles), and the centres, semi-axes, angles and blend radii of the masses in ``DESIGN`` were
+then tuned once, by robust least squares, so that the generic head fitted by similarity + RBF
+from 68 landmarks lies close to the ICT-FaceKit heads (the anthropometric check of
+:mod:`workbench.generic.anthropometry`, residuals both ways, mass parameters kept near
+hand-placed starting values). Nothing of those heads is stored.
 """
 
 from __future__ import annotations
