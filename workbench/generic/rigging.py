@@ -26,7 +26,7 @@ def _smoothstep(t: np.ndarray) -> np.ndarray:
     return t * t * (3.0 - 2.0 * t)
 
 
-def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, corner_softness: float = 0.5) -> np.ndarray:
+def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, corner_softness: float = 1.0) -> np.ndarray:
     """(#V,) weights in [0, 1] of the jaw region.
 
     The mouth plane contains the jaw axis and the mouth line (midpoint of iBUG 62 and 66).
@@ -62,6 +62,19 @@ def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, c
     # nothing above the joints moves with the jaw
     w *= _smoothstep((mid[1] - V[:, 1]) / 10.0)
     return np.clip(w, 0.0, 1.0)
+
+
+def estimate_jaw_axis(L: dict[str, np.ndarray]) -> np.ndarray:
+    """(2, 3) approximate temporomandibular joints (right, left) from the jaw-line landmarks 0 and 16.
+
+    The joint sits about 18 mm below and 25 mm behind the top of the jaw line, 22 % nearer
+    the midline (adult proportions); for heads whose card gives no axis.
+    """
+    out = []
+    for n in ("0", "16"):
+        p = np.asarray(L[n], dtype=np.float64)
+        out.append([0.78 * p[0], p[1] - 18.0, p[2] - 25.0])
+    return np.array(out)
 
 
 def _inward(p: np.ndarray, centre: np.ndarray, depth: float) -> np.ndarray:
@@ -103,7 +116,7 @@ def _frame(major: np.ndarray) -> np.ndarray:
 
 
 def place_muscles(L: dict[str, np.ndarray], head_centre: np.ndarray, bone_depth_mm: float = 6.0,
-                  falloff_mm: float = 18.0) -> list[LinearMuscle | Sphincter]:
+                  falloff_mm: float = 18.0, surface=None) -> list[LinearMuscle | Sphincter]:
     """The Waters muscle set of a head from its landmark positions (mm, head frame).
 
     The right side is placed by the same rules on the mirror image of the landmarks, so an
@@ -113,6 +126,8 @@ def place_muscles(L: dict[str, np.ndarray], head_centre: np.ndarray, bone_depth_
     ----------
     L : landmark name -> (3,) skin position (iBUG-68 names are used).
     head_centre : (3,) a point well inside the head; attachments move towards it.
+    surface : optional map (N, 3) -> (N, 3) to the closest skin points; when given, the
+        insertions and the skin points above the attachments are first put on the skin.
 
     Returns
     -------
@@ -127,6 +142,8 @@ def place_muscles(L: dict[str, np.ndarray], head_centre: np.ndarray, bone_depth_
     muscles: list[LinearMuscle | Sphincter] = []
     for (name, a, b, zone), (_, am, bm, _) in zip(left, right):
         for side, aa, bb in (("l", a, b), ("r", am * flip, bm * flip)):
+            if surface is not None:
+                aa, bb = np.asarray(surface(np.stack([aa, bb])), dtype=np.float64)
             aa = _inward(aa, head_centre, bone_depth_mm)
             rs = float(np.linalg.norm(bb - aa))
             muscles.append(LinearMuscle(f"{name}_{side}", aa, bb, zone, rs, rs + falloff_mm))

@@ -8,8 +8,13 @@ mm offsets where noted); :func:`anatomy` turns it into feature points in mm (hea
 +z forward, +x subject's left, origin near the middle of the head); :func:`skin_sdf` is the
 closed skin surface (negative inside) that the builder polygonises.
 
-The default proportions were measured on an adult head (eye, nose, mouth and jaw positions,
-mid-sagittal and transverse profiles) and are plain numbers here, not copied geometry.
+The default proportions are plain numbers, not copied geometry: the feature positions were
+read off an adult head (eye, nose, mouth and jaw positions, mid-sagittal and transverse
+profiles), and the centres, semi-axes, angles and blend radii of the masses in ``DESIGN`` were
+then tuned once, by robust least squares, so that the generic head fitted by similarity + RBF
+from 68 landmarks lies close to the ICT-FaceKit heads (the anthropometric check of
+:mod:`workbench.generic.anthropometry`, residuals both ways, mass parameters kept near
+hand-placed starting values). Nothing of those heads is stored.
 """
 
 from __future__ import annotations
@@ -128,10 +133,15 @@ def anatomy(p: HeadParams) -> Anatomy:
                    chin=chin, gonion=gonion, tmj=tmj, ear_c=ear_c, ear_s=p.ear_size)
 
 
+FOLD_MM = 3.0
+"""Width of the rounded fold at the midline: x is folded as sqrt(x^2 + FOLD_MM^2), so the two
+mirrored copies of a left-side primitive meet at x = 0 without a crease."""
+
+
 def _fold(P: np.ndarray) -> np.ndarray:
     """(N, 3) points -> (3, N) with x folded onto the left side (the head is mirror-symmetric)."""
     X = np.array(np.asarray(P, dtype=np.float64).T, order="C")
-    np.abs(X[0], out=X[0])
+    X[0] = np.sqrt(X[0] * X[0] + FOLD_MM * FOLD_MM)
     return X
 
 
@@ -173,67 +183,126 @@ def eye_fissure_sdf(X: np.ndarray, a: Anatomy) -> np.ndarray:
     return np.maximum(np.maximum(up, dn), front)
 
 
-def skin_sdf(P: np.ndarray, a: Anatomy) -> np.ndarray:
+# The sculpture's masses: name -> (operation, blend k mm, anchor, spec). spec = centre (3),
+# semi-axes (3), yaw, pitch, roll (degrees) on the generic head; the anchor says which feature
+# the primitive follows for other identities (see ``_place``). Symmetric parts are written
+# once for the subject's left (x >= 0); entries centred at x = 0 are midline masses.
+DESIGN: dict[str, tuple[str, float, str, tuple[float, ...]]] = {
+    "vault": ("union", 0.00, "head", (0.00, 17.19, -1.83, 75.15, 100.85, 93.85, 0.00, 3.46, 0.00)),
+    "cranium": ("union", 10.52, "head", (0.00, 9.24, 6.98, 72.48, 80.89, 89.96, 0.00, -11.91, 0.00)),
+    "face_mid": ("union", 20.00, "face", (0.00, -14.69, 39.44, 63.97, 24.57, 65.28, 0.00, -1.76, 0.00)),
+    "maxilla": ("union", 7.92, "sub", (0.00, -52.12, 66.74, 51.86, 23.21, 35.52, 0.00, -2.01, 0.00)),
+    "lower_face": ("union", 13.59, "jaw", (0.00, -70.11, 64.50, 48.48, 36.78, 31.39, 0.00, 8.68, 0.00)),
+    "jaw_body": ("union", 10.74, "jaw", (27.79, -94.83, 53.33, 26.91, 11.92, 19.37, 68.92, -28.93, 7.05)),
+    "ramus": ("union", 5.83, "jaw", (49.91, -46.67, 4.56, 6.25, 38.17, 7.39, 3.35, -2.83, -9.26)),
+    "masseter": ("union", 12.36, "jaw", (47.68, -52.11, 18.97, 16.43, 35.66, 23.02, 6.56, -19.26, -9.09)),
+    "jaw_angle": ("union", 7.88, "jaw", (37.99, -81.22, 24.16, 12.79, 12.38, 23.22, -1.59, -4.01, 0.15)),
+    "chin": ("union", 15.55, "jaw", (0.00, -97.29, 77.28, 24.46, 15.96, 23.28, 0.00, -2.62, 0.00)),
+    "cheek": ("union", 17.02, "cheek", (38.08, -31.49, 73.30, 27.78, 14.60, 19.47, 35.85, 17.55, -1.49)),
+    "cheek_low": ("union", 17.34, "jaw", (45.01, -52.67, 49.42, 16.43, 33.75, 12.85, 45.55, 2.41, -12.00)),
+    "brow": ("union", 15.91, "brow", (27.35, 12.86, 71.28, 27.37, 10.15, 20.40, 16.24, -15.60, -15.29)),
+    "orbit": ("subtract", 16.40, "eye", (36.70, -6.57, 97.24, 21.38, 16.54, 5.64, 1.90, -6.82, -29.99)),
+    "nose_tip": ("nose", 6.14, "nose", (0.00, -30.38, 111.74, 13.57, 11.66, 6.65, 0.00, -14.99, 0.00)),
+    "ala": ("nose", 8.98, "ala", (11.34, -38.43, 103.34, 8.82, 4.94, 6.31, 19.10, -14.76, -13.95)),
+    "upper_lip": ("lips", 8.24, "mouth", (0.00, -59.28, 99.22, 20.88, 9.85, 6.65, 0.00, -7.87, 0.00)),
+    "lower_lip": ("lips", 5.00, "mouth", (0.00, -78.92, 92.23, 21.43, 4.78, 14.30, 0.00, -15.00, 0.00)),
+}
+MIDLINE = {k for k, v in DESIGN.items() if v[3][0] == 0.0}
+
+_G = None  # the generic anatomy (reference for _place), computed on first use
+
+
+def _place(name: str, a: Anatomy, design=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centre, semi-axes and rotation of a DESIGN primitive on the head with anatomy ``a``."""
+    global _G
+    if _G is None:
+        _G = anatomy(HeadParams())
+    g, p = _G, a.p
+    _, _, anchor, spec = (design or DESIGN)[name]
+    c0, r0 = np.array(spec[0:3]), np.array(spec[3:6])
+    R = rot(*spec[6:9])
+    fh = p.face_height
+    if anchor == "head":
+        s = np.array([p.head_width, p.head_height, p.head_depth])
+        c, r = c0 * s, r0 * s
+    elif anchor == "face":
+        c, r = c0 * [p.head_width, 1.0, 1.0] + [0.0, (c0[1] - g.nasion[1]) * (fh - 1.0), 0.0], r0 * [p.head_width, fh, 1.0]
+    elif anchor == "sub":
+        c, r = c0 * [p.mouth_width, 1.0, 1.0] + (a.subnasale - g.subnasale) * [0, 1, 1], r0 * [p.mouth_width, 1.0, 1.0]
+    elif anchor == "jaw":
+        k = p.chin_height * fh
+        c = np.array([c0[0] * p.jaw_width, a.mouth_y + (c0[1] - g.mouth_y) * k, c0[2] + (a.chin[2] - g.chin[2])])
+        r = r0 * [p.jaw_width, k, 1.0]
+    elif anchor == "cheek":
+        c, r = c0 * [p.head_width, 1.0, 1.0], r0 * (0.8 + 0.2 * p.cheekbones)
+    elif anchor == "brow":
+        c = c0 * [p.eye_spacing, 1.0, 1.0] + [0.0, a.eye_c[1] - g.eye_c[1], 2.0 * (p.brow_ridge - 1.0)]
+        r = r0
+    elif anchor == "eye":
+        c, r = c0 + (a.eye_c - g.eye_c), r0
+    elif anchor == "nose":
+        c, r = c0 + (a.nose_tip - g.nose_tip), r0 * [p.nose_width, p.nose_length, p.nose_projection]
+    elif anchor == "ala":
+        c = np.array([c0[0] * p.nose_width, c0[1] + a.subnasale[1] - g.subnasale[1], c0[2] + a.subnasale[2] - g.subnasale[2]])
+        r = r0 * [p.nose_width, 1.0, 1.0]
+    elif anchor == "mouth":
+        c = np.array([c0[0] * p.mouth_width, a.mouth_y + (c0[1] - g.mouth_y) * p.lip_fullness, c0[2] + a.mouth_z - g.mouth_z])
+        r = r0 * [p.mouth_width, p.lip_fullness, 0.8 + 0.2 * p.lip_fullness]
+    else:
+        raise ValueError(anchor)
+    return c, r, R
+
+
+def _prim(name: str, a: Anatomy, design=None):
+    c, r, R = _place(name, a, design)
+    return (lambda Y: sdf.ellipsoid(Y, c, r, R)), c, float(r.max())
+
+
+def skin_sdf(P: np.ndarray, a: Anatomy, design=None) -> np.ndarray:
     """Signed distance (approximate, mm) to the closed skin surface at ``P`` (N, 3); negative inside."""
+    D = design or DESIGN
     X = _fold(P)
-    p = a.p
-    E = sdf.ellipsoid
     S = sdf.Sculpture(X)
-    # --- base: cranium, face mass, jaw, neck
-    S.union(lambda Y: E(Y, a.cranium_c, a.cranium_r, rot(pitch_deg=-8.0)), 0.0, a.cranium_c, a.cranium_r.max())
-    fm_c, fm_r = [0.0, -28.0, 50.0], [60.0 * p.head_width, 46.0, 52.0]
-    S.union(lambda Y: E(Y, fm_c, fm_r), 12.0, fm_c, max(fm_r))
-    mx_c, mx_r = [0.0, a.subnasale[1] - 6.0, 66.0], [40.0 * p.mouth_width, 26.0, 38.0]
-    S.union(lambda Y: E(Y, mx_c, mx_r), 10.0, mx_c, max(mx_r))
-    g = a.gonion
-    chin_c = np.array([12.0, a.chin[1] + 9.0, a.chin[2] - 9.0])
-    ram_a = np.array([g[0] + 3.0, a.tmj[1] - 2.0, a.tmj[2] + 2.0])
-    lf_c, lf_r = [0.0, a.mouth_y - 14.0, 58.0], [44.0 * p.jaw_width, 32.0 * p.chin_height, 42.0]
-    cb_c, cb_r = [0.0, a.chin[1] + 12.0, a.chin[2] - 8.0], [19.0, 13.0, 14.0]
 
-    def jaw(Y):
-        j = np.minimum(sdf.capsule(Y, g, chin_c, 11.0, 10.0), sdf.capsule(Y, ram_a, g, 12.0, 11.0))
-        j = sdf.smooth_union(j, E(Y, lf_c, lf_r), 14.0)
-        return sdf.smooth_union(j, E(Y, cb_c, cb_r), 8.0)
+    def put(name):
+        op, k = D[name][0], D[name][1]
+        f, c, rmax = _prim(name, a, D)
+        (S.subtract if op == "subtract" else S.union)(f, k, c, rmax)
 
-    S.union(jaw, 14.0, [30.0, a.mouth_y - 20.0, 50.0], 95.0)
+    # --- base masses
+    for name in ("vault", "cranium", "face_mid", "maxilla", "lower_face", "jaw_body", "ramus", "masseter", "jaw_angle", "chin"):
+        put(name)
 
     def neck(Y):
         n = sdf.capsule(Y, [0.0, -40.0, -22.0], [0.0, -150.0, -28.0], 52.0, 56.0)
         return sdf.smooth_intersect(n, -(Y[1] + 165.0), 4.0)
 
     S.union(neck, 16.0, [0.0, -100.0, -25.0], 125.0)
-    # --- cheekbones and brow ridge
-    ck_c = [48.0, -22.0, 60.0]
-    S.union(lambda Y: E(Y, ck_c, [18.0, 14.0, 20.0], rot(yaw_deg=35.0)) + 3.0 * (1.0 - p.cheekbones), 12.0, ck_c, 20.0)
-    br_c = [28.0, a.eye_c[1] + 18.0, 84.0]
-    S.union(lambda Y: E(Y, br_c, [26.0, 8.0, 12.0], rot(yaw_deg=25.0)) + 2.5 * (1.0 - p.brow_ridge), 9.0, br_c, 26.0)
-    # --- orbits: recess, lid dome
-    ob_c = a.eye_c + [1.0, 0.0, 15.0]
-    S.subtract(lambda Y: E(Y, ob_c, [19.0, 14.0, 11.0]), 6.0, ob_c, 19.0)
+    for name in ("cheek", "cheek_low", "brow", "orbit"):
+        put(name)
+    # --- eyelid domes
     S.union(lambda Y: sdf.sphere(Y, a.eye_c, a.eye_r + 3.2), 4.0, a.eye_c, a.eye_r + 3.2)
-    # --- nose: bridge, tip, alae, nostrils
+    # --- nose: bridge from the nasion to the tip, tip and alae; nostrils
     nt = a.nose_tip
     b0, b1 = a.nasion + [0.0, 0.0, -4.0], nt + [0.0, 3.0, -7.0]
-    tip_c, tip_r = nt + [0.0, 0.0, -9.0], [10.0 * p.nose_width, 8.5, 9.5]
-    al_c = [a.alar_half * 0.72, a.subnasale[1] + 4.0, a.subnasale[2] - 6.0]
+    f_tip, _, _ = _prim("nose_tip", a, D)
+    f_ala, _, _ = _prim("ala", a, D)
 
     def nose(Y):
-        n = sdf.smooth_union(sdf.capsule(Y, b0, b1, 6.0, 8.0), E(Y, tip_c, tip_r), 6.0)
-        return sdf.smooth_union(n, E(Y, al_c, [7.5, 7.0, 9.0], rot(yaw_deg=30.0)), 5.0)
+        n = sdf.smooth_union(sdf.capsule(Y, b0, b1, 6.0, 8.0), f_tip(Y), D["nose_tip"][1])
+        return sdf.smooth_union(n, f_ala(Y), D["ala"][1])
 
     S.union(nose, 5.0, (a.nasion + nt) / 2, 0.5 * np.linalg.norm(a.nasion - nt) + 25.0)
-    ns_c = [a.alar_half * 0.38, a.subnasale[1] + 2.0, nt[2] - 11.0]
-    S.subtract(lambda Y: E(Y, ns_c, [3.0, 2.2, 5.5], rot(yaw_deg=15.0, pitch_deg=-25.0)), 1.0, ns_c, 5.5)
+    ns_c = [a.alar_half * 0.41, a.subnasale[1] + 6.0, nt[2] - 13.0]
+    S.subtract(lambda Y: sdf.ellipsoid(Y, ns_c, [3.0, 3.0, 4.5], rot(yaw_deg=15.0, pitch_deg=-10.0)), 1.0, ns_c, 4.5)
     # --- lips
-    up_c = [0.0, a.mouth_y + a.lip_th * 0.7, a.mouth_z - 4.0]
-    up_r = [a.mouth_half, a.lip_th, 7.5 + a.lip_th * 0.3]
-    lo_c = [0.0, a.mouth_y - a.lip_th * 0.75, a.mouth_z - 5.0]
-    lo_r = [a.mouth_half * 0.9, a.lip_th * 1.05, 7.5 + a.lip_th * 0.3]
-    S.union(lambda Y: np.minimum(E(Y, up_c, up_r), E(Y, lo_c, lo_r)), 5.0, [0.0, a.mouth_y, a.mouth_z - 4.0], a.mouth_half + 2.0)
+    f_up, c_up, r_up = _prim("upper_lip", a, D)
+    f_lo, c_lo, r_lo = _prim("lower_lip", a, D)
+    S.union(lambda Y: np.minimum(f_up(Y), f_lo(Y)), D["upper_lip"][1], 0.5 * (c_up + c_lo), max(r_up, r_lo) + 8.0)
     # --- ears: a tilted plate with a bowl, joined to the head side
     ec, s = a.ear_c, a.ear_s
     Re = rot(yaw_deg=-25.0, pitch_deg=-8.0)
+    E = sdf.ellipsoid
 
     def ear(Y):
         e = sdf.smooth_union(E(Y, ec + [4.0, 0.0, -4.0], [5.0 * s, 31.0 * s, 17.0 * s], Re),
