@@ -2,10 +2,19 @@
 
 Choices the paper leaves open (Sec. 3, 3.2):
 
-- Jaw region: a vertex's weight is 1 below the plane through the jaw axis and the mouth line
-  (iBUG 60, 64 and the midpoint of 62/66), blended to 0 over ``blend_deg`` degrees above it,
-  and faded out behind the jaw angle (towards the neck and ears) and below the chin (the
-  throat), so only the mandible's skin turns with it.
+- Jaw region: each vertex turns by ``w * angle`` about the jaw axis, which folds the skin
+  wherever w falls along the way the skin moves faster than 1 / (r * angle) per mm (r the
+  distance from the axis): in cylindrical coordinates about the axis the turn maps the angle
+  phi to ``phi + angle * w``, one-to-one while dw/dphi > -1 / angle. So w falls (``trail``)
+  only with the angle phi about the axis, over ``trail_deg`` = 40 degrees below the chin
+  (fold-free up to ~30 degrees of opening; the iBUG 8 chin stays at 1), and every other
+  change of w is one the opening stretches: 0 -> 1 downwards across the lips' parting line
+  (``lead``; the mouth corners and the skin beside them widen that step upwards, since a
+  weight that fell sideways below the line would fall along the cheek as the cheek curves
+  back), and a fade down the neck. The parting line is the landmark lip line (iBUG 48, 60,
+  61-67 pairs, 64, 54), level in depth like the slit; behind the slit (the mouth cavity) the
+  step widens upwards too. Fold counts of the weighted rotation alone on the generic head:
+  0 at 5-25 degrees (:func:`workbench.expression.jaw.jaw_fold_counts`).
 - Muscles: the standard Waters set (zygomatic major, levator labii superioris, depressor
   anguli oris, frontalis inner/outer, corrugator, risorius, mentalis, left and right;
   orbicularis oris and oculi sphincters). Insertions sit in the skin at landmark-derived
@@ -26,39 +35,110 @@ def _smoothstep(t: np.ndarray) -> np.ndarray:
     return t * t * (3.0 - 2.0 * t)
 
 
-def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, corner_softness: float = 0.5) -> np.ndarray:
-    """(#V,) weights in [0, 1] of the jaw region.
+def _ramp(t: np.ndarray, e: float = 0.15) -> np.ndarray:
+    """0 -> 1 over t in [0, 1]: linear with quadratic blends of length ``e`` at both ends (C1),
+    steepest slope 1 / (1 - e) (a smoothstep's is 1.5)."""
+    t = np.clip(t, 0.0, 1.0)
+    s = 1.0 / (1.0 - e)
+    return np.where(t < e, 0.5 * s * t * t / e, np.where(t > 1.0 - e, 1.0 - 0.5 * s * (1.0 - t) ** 2 / e, s * (t - 0.5 * e)))
 
-    The mouth plane contains the jaw axis and the mouth line (midpoint of iBUG 62 and 66).
-    Between the mouth corners the step across it is sharp (0.3 mm: the lips are separate);
-    beyond the corners it softens by ``corner_softness`` mm per mm, so the cheeks stretch.
 
-    Parameters
-    ----------
-    V : (#V, 3) vertices, mm. L : landmark name -> (3,) position (needs "4", "8", "12", "48",
-    "54", "62", "66"). jaw_axis : (2, 3) the temporomandibular joints.
-    """
-    a0, a1 = jaw_axis
+def _mouth_frame(L: dict[str, np.ndarray], jaw_axis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Origin (3,), axis (3,) towards +x, ``ref`` (3,) towards the mouth line and ``down`` (3,)
+    = axis x ref (the way the mouth line moves when the jaw opens), all unit but the origin."""
+    a0, a1 = np.asarray(jaw_axis[0], dtype=np.float64), np.asarray(jaw_axis[1], dtype=np.float64)
     axis = (a1 - a0) / np.linalg.norm(a1 - a0)
+    if axis[0] < 0:
+        axis = -axis
     mid = 0.5 * (a0 + a1)
-    mouth = 0.5 * (L["62"] + L["66"])
-    ref = mouth - mid
+    ref = 0.5 * (L["62"] + L["66"]) - mid
     ref -= (ref @ axis) * axis
     ref /= np.linalg.norm(ref)
     down = np.cross(axis, ref)
-    if down @ (L["8"] - mouth) < 0:
-        down = -down
-    q = V - mid
-    a, b = q @ ref, q @ down
-    below_mm = np.arctan2(b, a) * np.hypot(a, b)        # arc length below the mouth plane
+    if down @ (L["8"] - L["62"]) < 0:
+        down, axis = -down, -axis
+    return mid, axis, ref, down
+
+
+def jaw_opening_angle(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray) -> np.ndarray:
+    """(#V,) degrees each point lies below the plane through the jaw axis and the mouth line,
+    measured about the axis in the direction the mandible turns when the mouth opens."""
+    mid, _, ref, down = _mouth_frame(L, jaw_axis)
+    q = np.asarray(V, dtype=np.float64) - mid
+    return np.degrees(np.arctan2(q @ down, q @ ref))
+
+
+def _lip_line(L: dict[str, np.ndarray]) -> np.ndarray:
+    """(7, 3) the lips' parting line, sorted by x: the mouth corners (iBUG 48, 54), the inner
+    corners (60, 64) and the midpoints of the inner-lip pairs 61/67, 62/66, 63/65."""
+    pts = [L["48"], L["60"], 0.5 * (L["61"] + L["67"]), 0.5 * (L["62"] + L["66"]),
+           0.5 * (L["63"] + L["65"]), L["64"], L["54"]]
+    P = np.array([np.asarray(p, dtype=np.float64) for p in pts])
+    return P[np.argsort(P[:, 0], kind="stable")]
+
+
+def mouth_line_height(V: np.ndarray, L: dict[str, np.ndarray]) -> np.ndarray:
+    """(#V,) mm each point lies above the lips' parting line (the head frame's +y is up).
+
+    The line (:func:`_lip_line`) is interpolated linearly in x and keeps the corner heights
+    beyond the corners; the slit between the lips is level from the face into the mouth.
+    """
+    P, V = _lip_line(L), np.asarray(V, dtype=np.float64)
+    return V[:, 1] - np.interp(V[:, 0], P[:, 0], P[:, 1])
+
+
+def mouth_line_depth(V: np.ndarray, L: dict[str, np.ndarray]) -> np.ndarray:
+    """(#V,) mm each point lies behind the lips' parting line (along -z): how deep into the
+    slit, and beyond it the mouth cavity, a point sits."""
+    P, V = _lip_line(L), np.asarray(V, dtype=np.float64)
+    return np.interp(V[:, 0], P[:, 0], P[:, 2]) - V[:, 2]
+
+
+def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, corner_mm: float = 12.0,
+                corner_top_mm: float = 8.0, corner_bottom_mm: float = 2.0, cheek_top: float = 0.3,
+                cheek_bottom: float = 0.1, slit_mm: float = 5.0, cavity_top: float = 0.5, trail_deg: float = 40.0,
+                neck_fade_mm: tuple[float, float] = (15.0, 55.0)) -> np.ndarray:
+    """(#V,) weights in [0, 1] of the jaw region: how much of the jaw's turn each vertex makes.
+
+    ``w = lead * trail * neck * below_joints`` (see the module docstring):
+
+    - lead: 0 above the lips' parting line, 1 below it (:func:`mouth_line_height`), a 0.6 mm
+      step between the lips; over the last ``corner_mm`` before each corner the step widens
+      to ``corner_top_mm`` above and ``corner_bottom_mm`` below the line, and beyond the corners
+      by ``cheek_top`` / ``cheek_bottom`` mm per mm (the cheeks stretch); deeper than
+      ``slit_mm`` behind the line (the mouth cavity) its top rises by ``cavity_top`` mm per mm;
+    - trail: 1 down to 1 degree below the chin (iBUG 8) about the jaw axis, then a ramp to 0
+      over ``trail_deg`` degrees (:func:`jaw_opening_angle`): under the chin, behind the jaw
+      angles, towards the ears and the neck;
+    - neck: 1 down to ``neck_fade_mm[0]`` below the chin, smoothstep to 0 at ``neck_fade_mm[1]``;
+    - below_joints: nothing above the joints moves.
+
+    The weighted rotation folds no triangle at angles up to about ``0.8 * trail_deg``, see
+    :func:`workbench.expression.jaw.jaw_fold_counts`.
+
+    Parameters
+    ----------
+    V : (#V, 3) vertices, mm. L : landmark name -> (3,) position (needs "8" and "48"-"67").
+    jaw_axis : (2, 3) the temporomandibular joints.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    mid, axis, _, _ = _mouth_frame(L, jaw_axis)
+    h = mouth_line_height(V, L)
+    centre = 0.25 * (L["48"] + L["54"] + L["62"] + L["66"])
     half = 0.5 * abs((L["54"] - L["48"]) @ axis)
-    lateral = np.abs((V - mouth) @ axis)
-    soft = 0.3 + corner_softness * np.maximum(0.0, lateral - half)
-    w = _smoothstep((below_mm + soft) / (2.0 * soft))
-    # fade behind the jaw angles (neck, ears) and below the chin (throat)
-    gon_z = 0.5 * (L["4"][2] + L["12"][2])
-    w *= _smoothstep((V[:, 2] - (gon_z - 25.0)) / 20.0)
-    w *= _smoothstep((V[:, 1] - (L["8"][1] - 30.0)) / 20.0)
+    beyond = np.abs((V - centre) @ axis) - (half - corner_mm)
+    grow, cheek = _smoothstep(beyond / corner_mm), np.maximum(0.0, beyond - corner_mm)
+    inside = 1.0 - _smoothstep((beyond - corner_mm) / 10.0)
+    depth = np.maximum(0.0, mouth_line_depth(V, L) - slit_mm) * inside
+    top = 0.3 + (corner_top_mm - 0.3) * grow + cheek_top * cheek + cavity_top * depth
+    bottom = 0.3 + (corner_bottom_mm - 0.3) * grow + cheek_bottom * cheek
+    lead = _smoothstep((top - h) / (top + bottom))
+    phi = jaw_opening_angle(V, L, jaw_axis)
+    phi_chin = jaw_opening_angle(L["8"][None], L, jaw_axis)[0] + 1.0
+    trail = _ramp((phi_chin + trail_deg - phi) / trail_deg)
+    y_chin = L["8"][1]
+    neck = _smoothstep((V[:, 1] - (y_chin - neck_fade_mm[1])) / (neck_fade_mm[1] - neck_fade_mm[0]))
+    w = lead * trail * neck
     # nothing above the joints moves with the jaw
     w *= _smoothstep((mid[1] - V[:, 1]) / 10.0)
     return np.clip(w, 0.0, 1.0)
