@@ -24,11 +24,10 @@ def head():
 
 
 def test_jaw_rotation_alone_folds_no_triangle(head):
-    model, _, w = head
+    model, L, w = head
     counts = jaw_fold_counts(model.V, model.F, w, model.jaw_axis, (5.0, 10.0, 15.0, 20.0))
     assert counts == {"5": 0, "10": 0, "15": 0, "20": 0}
-    # the steep weights this replaced fold hundreds: the check sees a too-short falloff
-    L = head[1]
+    # a weight that drops to 0 within 10 mm under the chin folds hundreds: the check can fail
     steep = (jaw_opening_angle(model.V, L, model.jaw_axis) > 0) & (model.V[:, 1] > L["8"][1] - 10.0)
     assert jaw_fold_counts(model.V, model.F, steep.astype(float), model.jaw_axis, (20.0,))["20"] > 100
 
