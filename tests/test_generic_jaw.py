@@ -11,15 +11,17 @@ import pytest
 
 from workbench.expression.jaw import jaw_displacement, jaw_fold_counts
 from workbench.generic.model import default_card_path, load_model
-from workbench.generic.rigging import jaw_opening_angle, jaw_weights, mouth_line_depth, mouth_line_height
+from workbench.generic.rigging import even_out_folds, jaw_opening_angle, jaw_weights, mouth_line_depth, mouth_line_height
 
 
 @pytest.fixture(scope="module")
 def head():
     model = load_model(default_card_path())
     L = {k: model.V[i] for k, i in model.landmarks.items()}
-    w = jaw_weights(model.V, L, model.jaw_axis)
-    w[model.regions["eyeballs"]] = 0.0
+    eyes = model.regions["eyeballs"]
+    skin_F = model.F[~np.isin(model.F, eyes).any(axis=1)]
+    w = jaw_weights(model.V, L, model.jaw_axis, F=skin_F)  # as the builder computes them
+    w[eyes] = 0.0
     return model, L, w.astype(np.float32).astype(np.float64)
 
 
@@ -63,3 +65,15 @@ def test_weights_vanish_above_the_mouth_line_and_behind_the_joints(head):
     assert np.all(w[V[:, 1] > model.jaw_axis[:, 1].max()] == 0.0)  # skull above the joints
     assert np.all(w[V[:, 2] < model.jaw_axis[:, 2].min() - 5.0] == 0.0)  # back of the head and neck
     assert np.count_nonzero(w == 1.0) > 1000  # the chin, lower lip and jaw
+
+
+def test_even_out_folds_makes_a_folding_sliver_rigid():
+    # a strip of two triangles under the chin, the far one a sliver across a weight step
+    axis = np.array([[-50.0, 0.0, 0.0], [50.0, 0.0, 0.0]])
+    V = np.array([[0.0, -100.0, 60.0], [10.0, -100.0, 60.0], [5.0, -100.0, 50.0], [5.0, -100.0, 49.8]])
+    F = np.array([[0, 2, 1], [1, 2, 3]])
+    w = np.array([1.0, 1.0, 1.0, 0.0])
+    assert jaw_fold_counts(V, F, w, axis, (10.0,))["10"] >= 1
+    fixed = even_out_folds(V, F, w, axis)
+    assert jaw_fold_counts(V, F, fixed, axis, (5.0, 10.0, 15.0, 20.0, 25.0)) == {"5": 0, "10": 0, "15": 0, "20": 0, "25": 0}
+    assert np.all((fixed >= 0.0) & (fixed <= 1.0)) and fixed[0] == 1.0

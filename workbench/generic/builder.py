@@ -136,7 +136,7 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
     landmark_points = {k: q[i] for i, k in enumerate(names)}
 
     jaw_axis = np.stack([a.tmj * [-1.0, 1.0, 1.0], a.tmj])
-    w = rigging.jaw_weights(V, landmark_points, jaw_axis)
+    w = rigging.jaw_weights(V, landmark_points, jaw_axis, F=skin_F)
     w[n_skin:] = 0.0
     w = w.astype(np.float32).astype(np.float64)
     regions = _regions(V, n_skin, a)

@@ -94,7 +94,47 @@ def mouth_line_depth(V: np.ndarray, L: dict[str, np.ndarray]) -> np.ndarray:
     return np.interp(V[:, 0], P[:, 0], P[:, 2]) - V[:, 2]
 
 
-def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, corner_mm: float = 12.0,
+def even_out_folds(V: np.ndarray, F: np.ndarray, w: np.ndarray, jaw_axis: np.ndarray,
+                   angles_deg=(5.0, 10.0, 15.0, 20.0, 25.0), max_rounds: int = 20) -> np.ndarray:
+    """Weights with every triangle the jaw rotation still turns over made rigid: a repair for slivers.
+
+    A sliver (a nearly flat triangle) turns over under any weight difference across its
+    short side. Each round gives the corners of every triangle the weighted rotation
+    (:func:`~workbench.expression.jaw.jaw_displacement`) turns over at one of ``angles_deg``
+    the mean of their weights (a vertex shared by several gets the mean over them), until
+    none does or ``max_rounds`` rounds have passed.
+
+    Parameters
+    ----------
+    V : (#V, 3) mm; F : (#F, 3) faces; w : (#V,) weights in [0, 1]; jaw_axis : (2, 3).
+
+    Returns
+    -------
+    (#V,) weights (only vertices of folding triangles change).
+    """
+    from workbench.expression.jaw import jaw_displacement
+
+    F = np.asarray(F, dtype=np.int64)
+    w = np.asarray(w, dtype=np.float64).copy()
+    n0 = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    for _ in range(max_rounds):
+        bad = np.zeros(len(F), bool)
+        for a in angles_deg:
+            X = V + jaw_displacement(V, w, jaw_axis, a)
+            bad |= np.einsum("ij,ij->i", n0, np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])) < 0
+        if not bad.any():
+            break
+        Fb = F[bad]
+        total, count = np.zeros(len(w)), np.zeros(len(w))
+        np.add.at(total, Fb.ravel(), np.repeat(w[Fb].mean(axis=1), 3))
+        np.add.at(count, Fb.ravel(), 1.0)
+        hit = count > 0
+        w[hit] = total[hit] / count[hit]
+    return w
+
+
+def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, F: np.ndarray | None = None,
+                corner_mm: float = 12.0,
                 corner_top_mm: float = 8.0, corner_bottom_mm: float = 2.0, cheek_top: float = 0.3,
                 cheek_bottom: float = 0.1, slit_mm: float = 5.0, cavity_top: float = 0.5, trail_deg: float = 40.0,
                 neck_fade_mm: tuple[float, float] = (15.0, 55.0)) -> np.ndarray:
@@ -119,7 +159,8 @@ def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, c
     Parameters
     ----------
     V : (#V, 3) vertices, mm. L : landmark name -> (3,) position (needs "8" and "48"-"67").
-    jaw_axis : (2, 3) the temporomandibular joints.
+    jaw_axis : (2, 3) the temporomandibular joints. F : (#F, 3) the mesh's faces, optional:
+    with them, triangles that still turn over are repaired by :func:`even_out_folds`.
     """
     V = np.asarray(V, dtype=np.float64)
     mid, axis, _, _ = _mouth_frame(L, jaw_axis)
@@ -141,6 +182,8 @@ def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, c
     w = lead * trail * neck
     # nothing above the joints moves with the jaw
     w *= _smoothstep((mid[1] - V[:, 1]) / 10.0)
+    if F is not None:  # slivers: make the few triangles that still turn over rigid
+        w = even_out_folds(V, F, np.clip(w, 0.0, 1.0), jaw_axis)
     return np.clip(w, 0.0, 1.0)
 
 
