@@ -128,14 +128,19 @@ def test_calibration_targets_detectable_and_where_truth_says(rig_dir):
     bd = rig.doc.calibration.board
     board = Board(tuple(bd.squares), bd.square_mm, bd.marker_mm)
     poses = read_yaml(rig_dir / "ground_truth" / "board_poses.yaml")["poses"]
+    seen_by = [0] * len(poses)
     for cam_name, rels in bd.images.items():
-        for rel, pose in zip(rels, poses):
+        for k, (rel, pose) in enumerate(zip(rels, poses)):
             corners, ids, _, _ = cv2.aruco.CharucoDetector(board.cv()).detectBoard(read_gray(rig.resolve(rel)))
-            assert ids is not None and len(ids) >= 0.75 * (bd.squares[0] - 1) * (bd.squares[1] - 1)
+            if ids is None or len(ids) < 0.75 * (bd.squares[0] - 1) * (bd.squares[1] - 1):
+                continue  # a pose placed for another camera (see workbench.synth.targets.board_poses)
+            seen_by[k] += 1
             P = board.cv().getChessboardCorners()[ids.ravel()]
             X = P @ np.array(pose["R"]).T + np.array(pose["t"])
             uv, _ = cams[cam_name].project(X)
             assert np.median(np.linalg.norm(corners.reshape(-1, 2) - uv, axis=1)) < 0.3
+    assert seen_by[0] >= 2, seen_by  # the first pose is shared by every camera (448 px: small markers)
+    assert min(seen_by) >= 1
 
 
 def test_byte_identical_rerun(tmp_path):

@@ -36,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cameras", type=int, default=3, help="number of capture cameras (plus one held-out)")
     p.add_argument("--noise-px", type=float, default=0.5, help="landmark pixel noise (standard deviation)")
     p.add_argument("--image-size", type=int, default=1024, help="square image size, px")
-    p.add_argument("--board-poses", type=int, default=12, help="poses of the planar calibration board")
+    p.add_argument("--board-poses", type=int, default=24, help="poses of the planar calibration board")
     p.add_argument("--supersample", type=int, default=2, help="anti-aliasing rays per pixel along each axis")
     p.add_argument("--preview", action="store_true", help="also write RIG_DIR/preview.png (a contact sheet of heads and the rig's images)")
     p.add_argument("--force", action="store_true", help="replace an existing RIG_DIR")

@@ -49,7 +49,7 @@ HEAD_BACKGROUND = (72, 84, 98)
 CALIB_BACKGROUND = (118, 118, 118)
 CALIB_AMBIENT = 0.7
 OBJECT_BOARD = Board((7, 5), 30.0, 22.0)
-PLANAR_BOARD = Board((7, 5), 30.0, 22.0)
+PLANAR_BOARD = Board((10, 7), 22.0, 16.0)
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,7 @@ class SynthOptions:
     cameras: int = 3
     noise_px: float = 0.5
     image_size: int = 1024
-    board_poses: int = 12
+    board_poses: int = 24
     seed: int = 0
     supersample: int = 2
     texture_size: int = 1024

@@ -10,8 +10,15 @@ white quiet zone.
 Choices: the 3D calibration object is two perpendicular boards meeting in a horizontal ridge
 pointed at the cameras (faces tilted +-45 degrees up and down), so cameras spread in yaw all see
 both faces at about 50 degrees; a vertical third face would be seen edge-on by the centre camera.
-The planar board shows ``n`` poses, each drawn at random (tilts up to ~30 degrees, shifts of a
-few cm) and redrawn until every capture camera sees the whole board.
+The planar board poses are captured the way a careful practitioner would for narrow-angle
+cameras (f ~ 3000 px at 1024 px, ~20 degrees of field): a quarter of them are *shared* (facing
+the rig, tilts up to 25 degrees, wholly seen by every camera: they link the extrinsics), the
+rest are *targeted* at one camera in turn, slid into one cell of a 3 x 3 grid over its image
+(corners first, the board's image reaching into the image corner) and tilted 20-50 degrees
+about a random in-plane axis; the other cameras may see part of such a pose or nothing
+(the calibrate stage skips views with too few corners). With a board that fills a large part
+of the frame this reaches the image periphery, where the principal point, the rotation and
+the distortion terms differ (near the centre they are interchangeable).
 """
 
 from __future__ import annotations
@@ -133,8 +140,17 @@ def plane_surfaces(planes: list[dict], gap_mm: float = 15.0, margin_mm: float = 
 
 
 def board_poses(board: Board, center: np.ndarray, cameras: list[Camera], n: int, rng: np.random.Generator,
-                max_tilt_deg: float = 30.0, shift_mm: float = 40.0, margin_px: float = 20.0) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``n`` random board poses, each fully visible in every camera.
+                shared_fraction: float = 0.25, shared_tilt_deg: float = 25.0, min_tilt_deg: float = 20.0,
+                max_tilt_deg: float = 50.0, shift_mm: float = 40.0, margin_px: float = 12.0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``n`` board poses as a calibration practitioner captures them.
+
+    Two kinds, interleaved: *shared* poses (``shared_fraction`` of them, at least one with
+    several cameras) face the rig with tilts up to ``shared_tilt_deg`` and are fully seen by
+    every camera (they link the extrinsics); *targeted* poses are assigned to the cameras in
+    turn, each placed so the board lies in one cell of a 3 x 3 grid over that camera's image
+    (corners and edges included, cycling through the cells) and tilted by ``min_tilt_deg`` ..
+    ``max_tilt_deg`` about a random in-plane axis; it must be fully seen by its camera only
+    (other cameras may see part of it or nothing). Every pose is redrawn until it qualifies.
 
     Returns
     -------
@@ -143,25 +159,102 @@ def board_poses(board: Board, center: np.ndarray, cameras: list[Camera], n: int,
     W, H = board.size_mm
     corners = np.array([[0, 0, 0], [W, 0, 0], [W, H, 0], [0, H, 0]], dtype=np.float64)
     mid = np.array([W / 2, H / 2, 0.0])
-    base = np.diag([1.0, -1.0, -1.0])  # board x -> world x, board y (down) -> world -y, printed side -> +z
-    poses = []
-    for _ in range(1000 * n):
-        if len(poses) == n:
-            break
-        yaw, pitch, roll = np.radians(rng.uniform(-max_tilt_deg, max_tilt_deg, 3) * np.array([1, 1, 0.7]))
-        R = _rot_y(yaw) @ _rot_x(pitch) @ _rot_z(roll) @ base
-        t = np.asarray(center) + rng.uniform(-shift_mm, shift_mm, 3) * np.array([1, 1, 2]) - R @ mid
-        X = corners @ R.T + t
-        ok = True
-        for cam in cameras:
-            uv, z = cam.project(X)
-            normal = R @ np.array([0.0, 0.0, -1.0])  # printed side
-            ok &= bool(np.all(z > 0) and np.all(cam.in_image(uv, margin_px)) and normal @ (cam.center - X.mean(0)) > 0)
-        if ok:
-            poses.append((R, t))
-    if len(poses) < n:
-        raise RuntimeError(f"could only place {len(poses)} of {n} board poses in view of all cameras")
+    n_shared = 0 if len(cameras) < 2 else max(1, int(round(shared_fraction * n)))
+    kinds = _interleave(n, n_shared)
+    poses, visits = [], {i: 0 for i in range(len(cameras))}
+    targeted = 0
+    for shared in kinds:
+        if shared:
+            pose = _shared_pose(corners, mid, center, cameras, rng, shared_tilt_deg, shift_mm, margin_px)
+        else:
+            i = targeted % len(cameras)
+            targeted += 1
+            pose = _targeted_pose(corners, mid, center, cameras[i], rng, visits[i], min_tilt_deg, max_tilt_deg, margin_px)
+            visits[i] += 1
+        if pose is None:
+            raise RuntimeError(f"could not place board pose {len(poses)} ({'shared' if shared else 'targeted'})")
+        poses.append(pose)
     return poses
+
+
+def _interleave(n: int, n_shared: int) -> list[bool]:
+    """``n`` flags, ``n_shared`` of them True, spread evenly (the first pose is shared)."""
+    if n_shared == 0:
+        return [False] * n
+    at = {int(np.floor(j * n / n_shared)) for j in range(n_shared)}
+    return [k in at for k in range(n)]
+
+
+def _sees(cam: Camera, X: np.ndarray, R: np.ndarray, margin_px: float) -> bool:
+    """True when ``cam`` sees the printed side of the board with corners ``X`` (4, 3) wholly."""
+    uv, z = cam.project(X)
+    normal = R @ np.array([0.0, 0.0, -1.0])  # printed side
+    return bool(np.all(z > 0) and np.all(cam.in_image(uv, margin_px)) and normal @ (cam.center - X.mean(0)) > 0)
+
+
+def _shared_pose(corners, mid, center, cameras, rng, tilt_deg, shift_mm, margin_px, tries: int = 2000):
+    base = np.diag([1.0, -1.0, -1.0])  # board x -> world x, board y (down) -> world -y, printed side -> +z
+    for k in range(tries):
+        shrink = 1.0 - 0.7 * min(1.0, k / (0.5 * tries))  # smaller tilts and shifts when the board does not fit
+        yaw, pitch, roll = np.radians(rng.uniform(-tilt_deg, tilt_deg, 3) * np.array([1, 1, 0.7]) * shrink)
+        R = _rot_y(yaw) @ _rot_x(pitch) @ _rot_z(roll) @ base
+        t = np.asarray(center) + rng.uniform(-shift_mm, shift_mm, 3) * np.array([1, 1, 2]) * shrink - R @ mid
+        X = corners @ R.T + t
+        if all(_sees(cam, X, R, margin_px) for cam in cameras):
+            return R, t
+    return None
+
+
+_CELLS = [(0, 0), (2, 2), (2, 0), (0, 2), (1, 0), (1, 2), (0, 1), (2, 1), (1, 1)]
+"""Grid cells (column, row) of the targeted poses, corners first."""
+
+
+def _targeted_pose(corners, mid, center, cam: Camera, rng, visit: int, min_tilt_deg, max_tilt_deg, margin_px, tries: int = 400):
+    """A tilted board pushed into grid cell ``_CELLS[visit]`` of ``cam``'s image (touching its edges)."""
+    cx, cy = _CELLS[visit % len(_CELLS)]
+    dist = float(np.linalg.norm(np.asarray(center) - cam.center))
+    size = np.array([cam.width - 1, cam.height - 1], dtype=np.float64)
+    for _ in range(tries):
+        depth = dist * rng.uniform(0.92, 1.05)
+        c_world = cam.center + depth * cam.rays((0.5 * size)[None])[0]
+        axis = rng.uniform(0, 2 * np.pi)
+        tilt = np.radians(rng.uniform(min_tilt_deg, max_tilt_deg))
+        a = np.array([np.cos(axis), np.sin(axis), 0.0])
+        R_cam = _rot_axis(a, tilt) @ _rot_z(np.radians(rng.uniform(-20, 20)))  # frontal = identity (printed side -> camera)
+        R = cam.R.T @ R_cam
+        t = c_world - R @ mid
+        slack = rng.uniform(0, 25, 2)
+        for _ in range(3):  # slide the board across the view until its image reaches the cell's edges
+            uv, _ = cam.project(corners @ R.T + t)
+            lo, hi = uv.min(0), uv.max(0)
+            want = np.empty(2)
+            for j, cell in enumerate((cx, cy)):
+                if cell == 0:
+                    want[j] = (margin_px + slack[j]) - lo[j]
+                elif cell == 2:
+                    want[j] = (size[j] - margin_px - slack[j]) - hi[j]
+                else:
+                    want[j] = 0.5 * size[j] + rng.uniform(-0.1, 0.1) * size[j] - 0.5 * (lo[j] + hi[j])
+            t = t + (depth / cam.K[0, 0]) * (cam.R.T[:, 0] * want[0] + cam.R.T[:, 1] * want[1])
+        X = corners @ R.T + t
+        if _sees(cam, X, R, margin_px) and _covers_cell_corner(cam, X, cx, cy):
+            return R, t
+    return None
+
+
+def _covers_cell_corner(cam: Camera, X: np.ndarray, cx: int, cy: int, inset: float = 0.07) -> bool:
+    """For a corner cell: the board's image contains the point ``inset`` of the size from that image corner."""
+    if cx == 1 or cy == 1:
+        return True
+    p = ((inset if cx == 0 else 1 - inset) * cam.width, (inset if cy == 0 else 1 - inset) * cam.height)
+    uv, _ = cam.project(X)
+    return cv2.pointPolygonTest(uv.astype(np.float32).reshape(-1, 1, 2), p, False) > 0
+
+
+def _rot_axis(a: np.ndarray, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` (rad) about the unit axis ``a`` (Rodrigues)."""
+    Kx = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * Kx + (1 - np.cos(angle)) * Kx @ Kx
 
 
 def posed_board_surface(board: Board, R: np.ndarray, t: np.ndarray, margin_mm: float = 15.0) -> Surface:
