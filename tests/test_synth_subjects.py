@@ -71,3 +71,35 @@ def test_toy_head_landmarks_on_surface():
     d = RayScene(s.V, s.F).distance(np.array(list(s.landmarks.values())))
     assert len(s.landmarks) == 68 and d.max() < 1e-3
     assert s.landmarks["36"][0] < s.landmarks["39"][0] < 0 < s.landmarks["42"][0] < s.landmarks["45"][0]
+
+
+def test_textured_mesh_subject_rig_writes_obj_and_albedo(tmp_path):
+    import argparse
+
+    from workbench.io.images import read_image, write_png
+    from workbench.io.mesh import read_obj, write_obj
+    from workbench.io.yamlfile import read_yaml
+    from workbench.synth.cli import add_arguments, main
+
+    s = toy_subject(0)
+    UV = np.column_stack([np.arctan2(s.V[:, 0], s.V[:, 2]) / (2 * np.pi) + 0.5, (s.V[:, 1] + 110) / 220])
+    write_obj(tmp_path / "head.obj", s.V / 10, s.F, UV, s.F)  # in cm
+    tex = np.zeros((64, 64, 3), np.uint8)
+    tex[:, :32] = (200, 120, 90)
+    tex[:, 32:] = (90, 160, 200)
+    write_png(tmp_path / "tex.png", tex)
+    (tmp_path / "lm.json").write_text(json.dumps({k: [float(c) / 10 for c in v] for k, v in s.landmarks.items()}))
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    out = tmp_path / "rig"
+    args = p.parse_args([str(out), "--subject-mesh", str(tmp_path / "head.obj"), "--subject-landmarks", str(tmp_path / "lm.json"),
+                         "--subject-texture", str(tmp_path / "tex.png"), "--subject-scale", "10", "--image-size", "128",
+                         "--board-poses", "1", "--supersample", "1"])
+    assert main(args) == 0
+    gt = out / "ground_truth"
+    V, F, UV2, FUV2 = read_obj(gt / "subject.obj")
+    assert np.allclose(V, s.V, atol=1e-4) and UV2 is not None
+    assert np.array_equal(read_image(gt / "subject_albedo.png"), tex)
+    assert "--subject-scale 10.0" in read_yaml(gt / "synth.yaml")["command"]
+    img = read_image(out / "images" / "center.png").astype(int)
+    assert (np.abs(img - [90, 160, 200]).sum(axis=2) < 120).any() and (np.abs(img - [200, 120, 90]).sum(axis=2) < 120).any()

@@ -194,10 +194,7 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
     gt = root / "ground_truth"
     true_cams = []
     for cam, paths in entries:
-        e = camera_entry(cam, **{k: f"../{v}" for k, v in paths.items()})
-        if cam is held:
-            e = {"role": "heldout", **e}
-            e = {k: e[k] for k in ("name", "width", "height", "model", "role")} | {k: v for k, v in e.items() if k not in ("name", "width", "height", "model", "role")}
+        e = camera_entry(cam, **({"role": "heldout"} if cam is held else {}), **{k: f"../{v}" for k, v in paths.items()})
         true_cams.append(e)
     write_rig(gt / "rig.yaml", {"units": "mm", "cameras": true_cams})
     _write_subject(gt, subject, o.texture_size)
