@@ -1,0 +1,112 @@
+"""Benchmark: RBF with affine term, 100 landmarks -> 100k vertices (fit + evaluate).
+
+Ours (:func:`workbench.fit.rbf.rbf_fit`) against ``scipy.interpolate.RBFInterpolator`` with the
+same kernel, degree 1 and smoothing, in the same run and on the same data.  Also reports the
+largest difference between the two (they solve the same system).  Times are the best of
+``REPEATS`` runs (wall clock, s -> ms).
+
+Accuracy with perfect landmarks (third-party data, when ../shared/assets is present): the
+ICT-FaceKit neutral head fitted to each of the 4 ICT identities through the 68 landmark vertices
+given in ICT's README, inner-face point-to-surface error (median / p95, mm), similarity alone
+and RBF: the floor of what the fit can do on that family before landmark noise.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import RBFInterpolator
+
+from workbench.fit.rbf import SCIPY_NAMES, rbf_fit
+
+N_CENTRES = 100
+N_POINTS = 100_000
+REPEATS = 7
+
+
+def _data(seed: int = 0):
+    rng = np.random.default_rng(seed)
+    P = rng.normal(size=(N_CENTRES, 3)) * 60.0
+    Q = P + rng.normal(size=P.shape) * 3.0
+    X = rng.normal(size=(N_POINTS, 3)) * 70.0
+    return P, Q, X
+
+
+def _best(fn) -> tuple[float, np.ndarray]:
+    best, out = np.inf, None
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def run(kernels=("linear", "thin_plate")) -> list[dict]:
+    """Rows ``{figure, unit, ours, peer, peer_name, target}`` (see CONTRACT.md)."""
+    P, Q, X = _data()
+    rows = []
+    for kernel in kernels:
+        ours_s, a = _best(lambda: rbf_fit(P, Q, kernel)(X))
+        eps = rbf_fit(P, Q, kernel).epsilon
+        peer_s, b = _best(lambda: RBFInterpolator(P, Q, kernel=SCIPY_NAMES[kernel], epsilon=eps, degree=1)(X))
+        rows.append({
+            "figure": f"rbf fit+eval 100 -> 100k ({kernel})", "unit": "ms",
+            "ours": 1e3 * ours_s, "peer": 1e3 * peer_s, "peer_name": "scipy RBFInterpolator",
+            "target": "<= 50 ms and < peer" if kernel == "linear" else "< peer",
+        })
+        rows.append({
+            "figure": f"max |ours - scipy| / max |scipy| ({kernel})", "unit": "1",
+            "ours": float(np.abs(a - b).max() / np.abs(b).max()), "peer": None, "peer_name": None,
+            "target": "<= 1e-8",
+        })
+    t_fit, _ = _best(lambda: rbf_fit(P, Q))
+    rows.append({"figure": "rbf fit only, 100 centres (linear)", "unit": "ms", "ours": 1e3 * t_fit,
+                 "peer": None, "peer_name": None, "target": None})
+    return rows + ict_rows()
+
+
+ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", Path(__file__).resolve().parents[2] / "shared" / "assets"))
+ICT = ASSETS / "ict_facekit"
+ICT_LANDMARKS = [
+    1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
+    3443, 268, 493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942, 4857, 1140,
+    2075, 1147, 4269, 3360, 1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732,
+    5708, 5695, 2081, 0, 4275, 6200, 6213, 6346, 6461, 5518, 5957, 5841, 5702, 5711, 5533, 6216,
+    6207, 6470, 5517, 5966,
+]  # ICT-FaceKit README: Multi-PIE 68-point vertex indices
+ICT_SKIN = 14062  # vertices 0..14061: the skin shell
+
+
+def ict_rows() -> list[dict]:
+    """Inner-face error of the ICT neutral fitted to ICT identities 1-4 (68 exact landmarks)."""
+    if not (ICT / "generic_neutral_mesh.obj").is_file():
+        return []
+    from workbench.fit.model_fit import fit_landmarks
+    from workbench.fit.surface_error import error_report, near_landmarks
+    from workbench.io.mesh import read_mesh
+    from workbench.render.scene import RayScene
+
+    V0, F0 = read_mesh(ICT / "generic_neutral_mesh.obj")
+    V0, F = 10.0 * V0[:ICT_SKIN], F0[np.all(F0 < ICT_SKIN, axis=1)]  # cm -> mm, skin only
+    rows = []
+    for seed in (1, 2, 3, 4):
+        V1 = 10.0 * read_mesh(ICT / "identities" / f"ict_identity_seed{seed}.obj")[0][:ICT_SKIN]
+        fit = fit_landmarks(V0[ICT_LANDMARKS], V1[ICT_LANDMARKS])
+        Vs = fit.similarity(V0)
+        inner = {"inner": near_landmarks(Vs, Vs[ICT_LANDMARKS], 25.0)}
+        scene = RayScene(V1, F)
+        rbf = error_report(fit(V0), scene, inner)[1]["inner"]
+        sim = error_report(Vs, scene, inner)[1]["inner"]
+        for stat in ("median", "p95"):
+            rows.append({"figure": f"ICT identity {seed} inner-face error {stat}, 68 exact landmarks", "unit": "mm",
+                         "ours": rbf[stat], "peer": sim[stat], "peer_name": "similarity only", "target": None})
+    return rows
+
+
+if __name__ == "__main__":
+    for r in run():
+        peer = "" if r["peer"] is None else f"  {r['peer_name']}: {r['peer']:.4g}"
+        print(f"{r['figure']:<48} {r['ours']:.4g} {r['unit']}{peer}  target {r['target']}")
