@@ -107,7 +107,8 @@ def skin_albedo(landmarks: dict[str, np.ndarray], params: SkinParams = SkinParam
         for poly, zmin in features["brows"]:
             w = _band(P, poly, zmin) * (0.55 + 0.45 * _streaks(P, seed + 3))
             hair = np.asarray(params.hair if params.hair is not None else HAIR[1])
-            col = _mix(col, 0.55 * hair + 0.45 * HAIR[1], w)  # brows a little darker than the hair
+            brow = np.minimum(0.55 * hair + 0.45 * HAIR[1], 0.5 * skin)  # darker than hair and skin: always visible
+            col = _mix(col, brow, w)
         if "lips" in features:
             outer, inner, zmin = features["lips"]
             col = _mix(col, skin * np.array([0.88, 0.60, 0.60]), 0.85 * _inside(P, outer, zmin, 0.8))
