@@ -1,0 +1,355 @@
+"""Multi-view texture baking into the UV atlas: projection, sampling, blending, seam padding.
+
+For every texel of the atlas (:func:`workbench.texture.atlas.rasterize`) the surface point on
+the fitted mesh is found, and its position in every view is the barycentric interpolation of its
+triangle's vertices projected with the camera's distortion (``Camera.project``): texture is
+mapped triangle by triangle, as in the paper (an affine map per triangle; for millimetre
+triangles the difference from projecting every texel is a few hundredths of a pixel). The image
+is sampled bilinearly where the point is visible (:mod:`.visibility`: Eq. (6)
+back faces, Embree occlusion rays, image bounds) and, optionally, inside the head mask. With the
+silhouette warp (:mod:`.silhouette`) the sample position is the warped projection.
+
+Choices the paper leaves open (how views are blended per texel)
+---------------------------------------------------------------
+* **Weight of a view** at a texel: ``w = cos(theta)^angle_power * max(f_mask * f_depth, w_min)``
+  where ``theta`` is the angle between the smooth surface normal and the direction to the camera
+  centre, ``f_mask = clip(d_mask / feather_px, 0, 1)`` with ``d_mask`` the distance of the
+  (warped) sample position to the head mask's outline (0 outside) and ``f_depth`` the same for
+  the distance of the (unwarped) projection to the nearest depth discontinuity of the fitted
+  mesh in that view (its silhouette, or a jump of more than ``depth_jump_mm`` between
+  neighbouring pixels of its depth map). Feathering hides the seams where one view takes over
+  from another and keeps the unreliable pixels at occlusion and mask edges out of the blend;
+  ``w_min`` keeps a texel that only one view sees near an edge.
+* **Modes**: ``weighted`` (normalised weighted mean of all valid views) and ``best_view`` (the
+  view of largest weight alone: sharper, visible seams between views).
+* **Holes** (chart texels no view sees) and **gutters** (texels outside every chart) are filled
+  by the colour of the nearest sampled texel (:func:`pad`, OpenCV's labelled distance
+  transform), so bilinear lookups and every mip level stay free of background seams.
+* **Confidence map**: per texel the largest view weight (0 = unseen), and the source view
+  (index of that view, -1 unseen).
+* **Background leakage** (the figure the silhouette warp reduces): over all (texel, view) pairs
+  whose unwarped projection lies within ``leak_band_px`` of the fitted mesh's silhouette in that
+  view and which pass the visibility tests, the fraction whose sample position falls more than
+  ``LEAK_TOL_PX`` outside the head mask. It is measured *before* the mask test, which would
+  otherwise hide leakage by dropping those samples (and the texture they would have given).
+
+See also: :mod:`workbench.texture.atlas`, :mod:`workbench.texture.visibility`,
+:mod:`workbench.texture.silhouette`, :mod:`workbench.texture.viewmaps` (per-view image maps).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Literal
+
+import cv2
+import numpy as np
+
+from workbench.render.scene import RayScene
+from workbench.texture.atlas import TexelCoverage, face_normals, interpolate, rasterize, surface_samples
+from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
+from workbench.texture.viewmaps import depth_map, discontinuity_distance, projected_box, sample_bilinear, signed_mask_distance
+from workbench.texture.visibility import backfacing, visible
+
+
+LEAK_TOL_PX = 1.0
+"""A sample counts as background leakage when it lies more than this outside the mask outline
+(the mask's own pixel quantisation puts exact samples up to half a pixel outside)."""
+
+
+@dataclass(frozen=True)
+class View:
+    """One calibrated photograph: camera, RGB image (H, W, 3) uint8, head mask (H, W) bool or None."""
+
+    camera: Camera
+    image: np.ndarray
+    mask: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class BakeOptions:
+    """Parameters of :func:`bake` (the texture stage's config maps onto these)."""
+
+    resolution: int = 2048
+    mode: Literal["weighted", "best_view"] = "weighted"
+    silhouette_warp: bool = True
+    mask_test: bool = True
+    angle_power: float = 2.0
+    feather_px: float = 6.0
+    depth_jump_mm: float = 10.0
+    w_min: float = 1e-3
+    leak_band_px: float = 6.0
+    occlusion_eps_mm: float = 0.05
+    warp_band_frac: float = 0.1
+    warp_kernel: str = "thin_plate"
+    pad: bool = True
+
+
+@dataclass
+class Bake:
+    """The result of :func:`bake`.
+
+    Attributes
+    ----------
+    texture : (R, R, 3) uint8 RGB, row 0 = top (v = 1); padded when ``BakeOptions.pad``.
+    sampled : (R, R) bool texels that received colour from at least one view.
+    covered : (R, R) bool texels whose centre lies in a chart.
+    source : (R, R) int16 index of the view of largest weight, -1 where unseen.
+    confidence : (R, R) float32 largest view weight in [0, 1], 0 where unseen.
+    stats : dict of JSON-able figures (per view and totals).
+    """
+
+    texture: np.ndarray
+    sampled: np.ndarray
+    covered: np.ndarray
+    source: np.ndarray
+    confidence: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+
+def pad(texture: np.ndarray, sampled: np.ndarray) -> np.ndarray:
+    """Fill every unsampled texel with the colour of the nearest sampled texel.
+
+    Parameters
+    ----------
+    texture : (R, R, C) texture; sampled : (R, R) bool texels that hold colour.
+
+    Returns
+    -------
+    (R, R, C) copy with gutters and holes filled outward from the charts. The nearest sampled
+    texel comes from OpenCV's labelled distance transform (``DIST_LABEL_PIXEL``: each sampled
+    texel is its own label, numbered in raster order), exact to about a texel, deterministic.
+    """
+    if sampled.all() or not sampled.any():
+        return texture.copy()
+    _, labels = cv2.distanceTransformWithLabels((~sampled).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5, labelType=cv2.DIST_LABEL_PIXEL)
+    flat = texture.reshape(-1, texture.shape[-1])[np.flatnonzero(sampled)]
+    return flat[labels.reshape(-1) - 1].reshape(texture.shape)
+
+
+GEOMETRY_FIELDS = ("resolution", "occlusion_eps_mm", "depth_jump_mm", "feather_px", "leak_band_px")
+"""Options that shape what a view sees; variants baked together (:func:`bake_variants`) share them."""
+
+
+@dataclass(frozen=True)
+class ViewGeometry:
+    """What one view sees of the texels, whatever the warp and the blend.
+
+    Attributes
+    ----------
+    sel : (K,) int64 indices of the visible texels (Eq. (6), occlusion, image bounds).
+    uv : (K, 2) float32 their unwarped positions, px.  uvV : (#V, 2) projected vertices, px.
+    geo : (K, 2) float32 distance to the mesh's silhouette and to its nearest depth discontinuity, px.
+    cos : (K,) float32 cosine of the viewing angle (smooth normal vs direction to the camera).
+    n_front : number of front-facing texels (occlusion rays cast at most).
+    """
+
+    sel: np.ndarray
+    uv: np.ndarray
+    uvV: np.ndarray
+    geo: np.ndarray
+    cos: np.ndarray
+    n_front: int
+
+
+def view_geometry(
+    scene: RayScene, view: View, P: np.ndarray, N: np.ndarray, front: np.ndarray, tri: np.ndarray, bary: np.ndarray, o: BakeOptions
+) -> ViewGeometry:
+    """Visibility, unwarped positions, edge distances and viewing angles of the texels in a view.
+
+    Parameters
+    ----------
+    scene : the fitted mesh. view : the photograph. P, N : (M, 3) texel points and smooth
+    normals. front : (M,) bool not back-facing (Eq. (6)). tri, bary : (M,), (M, 3) the texels'
+    triangles and barycentrics. o : options (:data:`GEOMETRY_FIELDS`).
+    """
+    cam = view.camera
+    img = np.asarray(view.image)
+    if img.shape[:2] != (cam.height, cam.width):
+        raise ValueError(f"view {cam.name}: image is {img.shape[1]}x{img.shape[0]}, camera {cam.width}x{cam.height}")
+    uvV, _ = cam.project(scene.V)  # the triangle-by-triangle mapping: vertices are projected
+    sel, uv = visible(scene, cam, P, front, o.occlusion_eps_mm, texel_uv=lambda i: interpolate(uvV, scene.F, tri[i], bary[i]))
+    box = projected_box(uvV, cam, margin=int(np.ceil(o.feather_px + o.leak_band_px)) + 2)
+    sil_d, disc_d = discontinuity_distance(depth_map(scene, cam, box), o.depth_jump_mm)
+    geo = sample_bilinear(np.dstack([sil_d, disc_d]), uv)
+    to_cam = cam.center - P[sel]
+    cos = np.einsum("md,md->m", N[sel], to_cam) / np.sqrt(np.einsum("md,md->m", to_cam, to_cam))
+    return ViewGeometry(sel, uv, uvV, geo, cos.astype(np.float32), int(front.sum()))
+
+
+def view_samples(
+    scene: RayScene, view: View, g: ViewGeometry, tri: np.ndarray, bary: np.ndarray, o: BakeOptions,
+    not_silhouette: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Colour samples and blend weights of one view at its visible texels ``g.sel``.
+
+    Parameters
+    ----------
+    scene : the fitted mesh (its ``V``, ``F`` carry the warp). view : the photograph.
+    g : the view's :class:`ViewGeometry`. tri, bary : (M,), (M, 3) all texels' triangles and
+    barycentrics. o : options. not_silhouette : optional (#V,) bool vertices whose outline is
+    not a head silhouette (no warp sources; their triangles' texels are left out of the
+    leakage figure).
+
+    Returns
+    -------
+    colour : (K, 3) float32 bilinear samples; weight : (K,) float32 blend weights (0 where the
+    sample is rejected); info : dict of figures.
+    """
+    cam, sel, uv = view.camera, g.sel, g.uv
+    info: dict = {"camera": cam.name, "visible_texels": int(len(sel))}
+    uvs = uv
+    if o.silhouette_warp and view.mask is not None and np.all(np.isfinite(g.uvV), axis=1).sum() >= 3 and len(sel):
+        cand = None if not_silhouette is None else ~not_silhouette
+        warp = fit_silhouette_warp(g.uvV, view.mask, band_frac=o.warp_band_frac, kernel=o.warp_kernel, candidates=cand)
+        uvs = uv + texel_displacement(vertex_displacement(warp, g.uvV), scene.F, tri[sel], bary[sel])
+        info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
+                 "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
+                 "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
+    # Geometry layers at the unwarped projection (g.geo), photo layers at the (warped) sample position.
+    layers = [np.asarray(view.image).astype(np.float32)]
+    if view.mask is not None:
+        layers.append(signed_mask_distance(view.mask)[..., None])
+    s = sample_bilinear(np.concatenate(layers, axis=2), uvs)
+    ok = cam.in_image(uvs)
+    f = np.clip(g.geo[:, 1] / o.feather_px, 0, 1)
+    if view.mask is not None:
+        in_m = s[:, 3] >= 0.0  # the nearest pixel is inside the mask
+        near = ok & (g.geo[:, 0] <= o.leak_band_px)
+        if not_silhouette is not None:
+            near &= ~np.any(not_silhouette[scene.F[tri[sel]]], axis=1)
+        info |= {"near_silhouette": int(near.sum()), "leaked": int(np.sum(near & (s[:, 3] < -LEAK_TOL_PX - 0.5)))}
+        f *= np.clip(s[:, 3] / o.feather_px, 0, 1)
+        if o.mask_test:
+            ok &= in_m
+    w = (np.clip(g.cos, 0, 1) ** o.angle_power * np.maximum(f, o.w_min)).astype(np.float32)
+    w[~ok] = 0.0
+    info["sampled_texels"] = int(np.sum(w > 0))
+    return s[:, :3], w, info
+
+
+def bake(
+    V: np.ndarray,
+    F: np.ndarray,
+    UV: np.ndarray,
+    FUV: np.ndarray,
+    views: list[View],
+    options: BakeOptions = BakeOptions(),
+    coverage: TexelCoverage | None = None,
+    not_silhouette: np.ndarray | None = None,
+) -> Bake:
+    """Bake the texture of a mesh from calibrated views.
+
+    Parameters
+    ----------
+    V : (#V, 3) fitted mesh vertices, mm; F : (#F, 3) triangles.
+    UV : (#T, 2) atlas texture coordinates, FUV : (#F, 3) (the generic model's atlas).
+    views : the photographs (:class:`View`).
+    options : :class:`BakeOptions`.
+    coverage : a precomputed :func:`~workbench.texture.atlas.rasterize` of the atlas at
+        ``options.resolution`` (it depends on the atlas only; reuse it across bakes).
+    not_silhouette : optional (#V,) bool vertices whose image outline is not a head silhouette
+        (e.g. the card's ``neck`` region, where head masks end in a cut): never silhouette-warp
+        sources, and their triangles' texels are left out of the leakage figure.
+
+    Returns
+    -------
+    :class:`Bake`.
+    """
+    return bake_variants(V, F, UV, FUV, views, [options], coverage, not_silhouette)[0]
+
+
+def bake_variants(
+    V: np.ndarray,
+    F: np.ndarray,
+    UV: np.ndarray,
+    FUV: np.ndarray,
+    views: list[View],
+    variants: list[BakeOptions],
+    coverage: TexelCoverage | None = None,
+    not_silhouette: np.ndarray | None = None,
+) -> list[Bake]:
+    """:func:`bake` with several option sets that differ only in warp, blend, mask test or padding
+    (equal :data:`GEOMETRY_FIELDS`): visibility rays and depth maps are computed once."""
+    if not variants:
+        return []
+    o0 = variants[0]
+    for o in variants[1:]:
+        bad = [f for f in GEOMETRY_FIELDS if getattr(o, f) != getattr(o0, f)]
+        if bad:
+            raise ValueError(f"bake variants must share {', '.join(bad)}")
+    R = int(o0.resolution)
+    if not_silhouette is not None and not np.any(not_silhouette):
+        not_silhouette = None
+    cov = coverage if coverage is not None else rasterize(UV, FUV, R)
+    if cov.resolution != R:
+        raise ValueError(f"coverage is {cov.resolution}^2, options ask for {R}^2")
+    idx, tri, bary = cov.flat()
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    P, N = surface_samples(V, F, tri, bary)
+    NF, V0 = face_normals(V, F), V[F[:, 0]]
+    scene = RayScene(V, F)
+
+    def one(view: View):
+        front = ~backfacing(NF, V0, view.camera.center)[tri]
+        g = view_geometry(scene, view, P, N, front, tri, bary, o0)
+        return g, [view_samples(scene, view, g, tri, bary, o, not_silhouette) for o in variants]
+
+    # Views are sampled two at a time (NumPy and Embree release the GIL) and blended in order.
+    # One query first: Open3D builds (commits) the BVH lazily, which must not race.
+    scene.cast(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))
+    with ThreadPoolExecutor(max_workers=min(2, max(1, len(views)))) as pool:
+        results = list(pool.map(one, views))
+    rays = sum(g.n_front + v.camera.width * v.camera.height for v, (g, _) in zip(views, results))  # occlusion (upper bound) + depth maps
+    return [_blend(o, idx, cov, [(g.sel, *r[i]) for g, r in results], rays) for i, o in enumerate(variants)]
+
+
+def _blend(o: BakeOptions, idx: np.ndarray, cov: TexelCoverage, per_view: list, rays: int) -> Bake:
+    """Blend the views' samples ``(sel, colour, weight, info)`` into the texture and its maps."""
+    R = cov.resolution
+    M = len(idx)
+    acc = np.zeros((M, 3), dtype=np.float32)
+    wsum = np.zeros(M, dtype=np.float32)
+    best_w = np.zeros(M, dtype=np.float32)
+    best_c = np.zeros((M, 3), dtype=np.float32) if o.mode == "best_view" else None
+    source = np.full(M, -1, dtype=np.int16)
+    leak_total = near_total = 0
+    for k, (sel, col, w, info) in enumerate(per_view):
+        if o.mode == "weighted":
+            acc[sel] += w[:, None] * col
+            wsum[sel] += w
+        better = w > best_w[sel]
+        bi = sel[better]
+        best_w[bi] = w[better]
+        if best_c is not None:
+            best_c[bi] = col[better]
+        source[bi] = k
+        leak_total += info.get("leaked", 0)
+        near_total += info.get("near_silhouette", 0)
+
+    seen = best_w > 0
+    if best_c is None:
+        acc /= np.maximum(wsum, 1e-30)[:, None]
+        best_c = acc
+    tex = np.zeros((R * R, 3), dtype=np.uint8)
+    tex[idx] = np.clip(np.rint(best_c), 0, 255).astype(np.uint8)  # unseen texels: 0 (padded below)
+    sampled = np.zeros(R * R, dtype=bool)
+    sampled[idx[seen]] = True
+    tex = tex.reshape(R, R, 3)
+    sampled = sampled.reshape(R, R)
+    if o.pad:
+        tex = pad(tex, sampled)
+    src = np.full(R * R, -1, dtype=np.int16)
+    src[idx] = source
+    conf = np.zeros(R * R, dtype=np.float32)
+    conf[idx] = best_w
+    stats = {
+        "chart_texels": int(M),
+        "sampled_fraction": float(seen.mean()) if M else 0.0,
+        "bg_leak_fraction": float(leak_total / near_total) if near_total else 0.0,
+        "rays": int(rays),
+        "views": [info for *_, info in per_view],
+    }
+    return Bake(tex, sampled, cov.covered, src.reshape(R, R), conf.reshape(R, R), stats)
