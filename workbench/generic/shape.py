@@ -128,10 +128,15 @@ def anatomy(p: HeadParams) -> Anatomy:
                    chin=chin, gonion=gonion, tmj=tmj, ear_c=ear_c, ear_s=p.ear_size)
 
 
+FOLD_MM = 3.0
+"""Width of the rounded fold at the midline: x is folded as sqrt(x^2 + FOLD_MM^2), so the two
+mirrored copies of a left-side primitive meet at x = 0 without a crease."""
+
+
 def _fold(P: np.ndarray) -> np.ndarray:
     """(N, 3) points -> (3, N) with x folded onto the left side (the head is mirror-symmetric)."""
     X = np.array(np.asarray(P, dtype=np.float64).T, order="C")
-    np.abs(X[0], out=X[0])
+    X[0] = np.sqrt(X[0] * X[0] + FOLD_MM * FOLD_MM)
     return X
 
 
@@ -178,20 +183,20 @@ def eye_fissure_sdf(X: np.ndarray, a: Anatomy) -> np.ndarray:
 # the primitive follows for other identities (see ``_place``). Symmetric parts are written
 # once for the subject's left (x >= 0); entries centred at x = 0 are midline masses.
 DESIGN: dict[str, tuple[str, float, str, tuple[float, ...]]] = {
-    "vault": ("union", 0.00, "head", (0.00, 15.00, -5.00, 78.00, 97.00, 92.00, 0.00, 0.00, 0.00)),
-    "cranium": ("union", 10.00, "head", (0.00, 12.23, 3.10, 74.99, 77.54, 94.54, 0.00, -21.99, 0.00)),
-    "face_mid": ("union", 19.97, "face", (0.00, -20.09, 40.29, 62.09, 33.80, 65.98, 0.00, -8.47, 0.00)),
+    "vault": ("union", 0.00, "head", (0.00, 17.19, -1.83, 75.15, 100.85, 93.85, 0.00, 3.46, 0.00)),
+    "cranium": ("union", 10.52, "head", (0.00, 9.24, 6.98, 72.48, 80.89, 89.96, 0.00, -11.91, 0.00)),
+    "face_mid": ("union", 20.00, "face", (0.00, -14.69, 39.44, 63.97, 24.57, 65.28, 0.00, -1.76, 0.00)),
     "maxilla": ("union", 7.92, "sub", (0.00, -52.12, 66.74, 51.86, 23.21, 35.52, 0.00, -2.01, 0.00)),
-    "lower_face": ("union", 8.05, "jaw", (0.00, -71.57, 66.20, 48.72, 42.84, 29.56, 0.00, 12.00, 0.00)),
-    "jaw_body": ("union", 7.44, "jaw", (28.17, -97.42, 56.64, 26.62, 7.81, 16.33, 65.00, -14.86, 3.25)),
-    "ramus": ("union", 7.03, "jaw", (53.90, -47.37, 7.15, 7.72, 38.38, 8.74, 5.84, -8.11, -3.04)),
-    "masseter": ("union", 14.00, "jaw", (50.00, -60.00, 20.00, 18.00, 30.00, 28.00, 0.00, -15.00, 0.00)),
-    "jaw_angle": ("union", 12.00, "jaw", (42.00, -86.00, 25.00, 15.00, 14.00, 24.00, 0.00, 0.00, 0.00)),
-    "chin": ("union", 13.80, "jaw", (0.00, -97.11, 79.73, 24.28, 15.15, 20.60, 0.00, -7.03, 0.00)),
-    "cheek": ("union", 18.00, "cheek", (38.02, -32.00, 66.61, 23.24, 10.07, 27.51, 21.33, 14.37, -14.07)),
-    "cheek_low": ("union", 11.24, "jaw", (43.10, -58.59, 48.79, 16.95, 23.40, 9.81, 50.00, -12.55, -14.67)),
-    "brow": ("union", 14.08, "brow", (26.14, 16.28, 76.93, 27.73, 12.10, 14.24, 16.04, -6.86, -14.96)),
-    "orbit": ("subtract", 10.43, "eye", (32.95, -1.89, 95.79, 23.73, 19.30, 7.98, 9.61, -1.85, -14.99)),
+    "lower_face": ("union", 13.59, "jaw", (0.00, -70.11, 64.50, 48.48, 36.78, 31.39, 0.00, 8.68, 0.00)),
+    "jaw_body": ("union", 10.74, "jaw", (27.79, -94.83, 53.33, 26.91, 11.92, 19.37, 68.92, -28.93, 7.05)),
+    "ramus": ("union", 5.83, "jaw", (49.91, -46.67, 4.56, 6.25, 38.17, 7.39, 3.35, -2.83, -9.26)),
+    "masseter": ("union", 12.36, "jaw", (47.68, -52.11, 18.97, 16.43, 35.66, 23.02, 6.56, -19.26, -9.09)),
+    "jaw_angle": ("union", 7.88, "jaw", (37.99, -81.22, 24.16, 12.79, 12.38, 23.22, -1.59, -4.01, 0.15)),
+    "chin": ("union", 15.55, "jaw", (0.00, -97.29, 77.28, 24.46, 15.96, 23.28, 0.00, -2.62, 0.00)),
+    "cheek": ("union", 17.02, "cheek", (38.08, -31.49, 73.30, 27.78, 14.60, 19.47, 35.85, 17.55, -1.49)),
+    "cheek_low": ("union", 17.34, "jaw", (45.01, -52.67, 49.42, 16.43, 33.75, 12.85, 45.55, 2.41, -12.00)),
+    "brow": ("union", 15.91, "brow", (27.35, 12.86, 71.28, 27.37, 10.15, 20.40, 16.24, -15.60, -15.29)),
+    "orbit": ("subtract", 16.40, "eye", (36.70, -6.57, 97.24, 21.38, 16.54, 5.64, 1.90, -6.82, -29.99)),
     "nose_tip": ("nose", 6.14, "nose", (0.00, -30.38, 111.74, 13.57, 11.66, 6.65, 0.00, -14.99, 0.00)),
     "ala": ("nose", 8.98, "ala", (11.34, -38.43, 103.34, 8.82, 4.94, 6.31, 19.10, -14.76, -13.95)),
     "upper_lip": ("lips", 8.24, "mouth", (0.00, -59.28, 99.22, 20.88, 9.85, 6.65, 0.00, -7.87, 0.00)),
@@ -283,8 +288,8 @@ def skin_sdf(P: np.ndarray, a: Anatomy, design=None) -> np.ndarray:
         return sdf.smooth_union(n, f_ala(Y), D["ala"][1])
 
     S.union(nose, 5.0, (a.nasion + nt) / 2, 0.5 * np.linalg.norm(a.nasion - nt) + 25.0)
-    ns_c = [a.alar_half * 0.38, a.subnasale[1] + 2.0, nt[2] - 11.0]
-    S.subtract(lambda Y: sdf.ellipsoid(Y, ns_c, [3.0, 2.2, 5.5], rot(yaw_deg=15.0, pitch_deg=-25.0)), 1.0, ns_c, 5.5)
+    ns_c = [a.alar_half * 0.41, a.subnasale[1] + 6.0, nt[2] - 13.0]
+    S.subtract(lambda Y: sdf.ellipsoid(Y, ns_c, [3.0, 3.0, 4.5], rot(yaw_deg=15.0, pitch_deg=-10.0)), 1.0, ns_c, 4.5)
     # --- lips
     f_up, c_up, r_up = _prim("upper_lip", a, D)
     f_lo, c_lo, r_lo = _prim("lower_lip", a, D)
