@@ -26,17 +26,20 @@ log = logging.getLogger("workbench")
 PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli")
 
 
-def _common() -> argparse.ArgumentParser:
+def _common(top: bool = False) -> argparse.ArgumentParser:
+    """-v/-q for the top parser (defaults False) and for subcommands (no defaults: a subcommand
+    must not reset ``workbench -q run ...`` to not-quiet)."""
     p = argparse.ArgumentParser(add_help=False)
     g = p.add_mutually_exclusive_group()
-    g.add_argument("-v", "--verbose", action="store_true", help="debug output and tracebacks")
-    g.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only")
+    default = False if top else argparse.SUPPRESS
+    g.add_argument("-v", "--verbose", action="store_true", default=default, help="debug output and tracebacks")
+    g.add_argument("-q", "--quiet", action="store_true", default=default, help="warnings and errors only")
     return p
 
 
 def build_parser() -> argparse.ArgumentParser:
     common = _common()
-    parser = argparse.ArgumentParser(prog="workbench", description=__doc__.split("\n\n")[0], parents=[common])
+    parser = argparse.ArgumentParser(prog="workbench", description=__doc__.split("\n\n")[0], parents=[_common(top=True)])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     r = sub.add_parser("run", parents=[common], help="run a pipeline")

@@ -30,9 +30,10 @@ from workbench.io.yamlfile import dump_yaml, parse, read_yaml
 
 
 class StageConfig(BaseModel):
-    """Base of every stage's config section: unknown keys are errors."""
+    """Base of every stage's config section: unknown keys are errors, and so are NaN and inf
+    (no stage parameter means anything with them; they would reach the outputs as invalid JSON)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class _PipelineBase(BaseModel):

@@ -5,6 +5,13 @@ A run folder ``runs/<name>/`` holds one folder per completed stage, the resolved
 the stage writes into ``.tmp-<stage>-<pid>/`` and the runner renames it into place, so a
 failing or killed stage leaves nothing half-written and earlier results untouched.
 
+A run that fails (any exception, e.g. an :class:`InputError` found by a stage) leaves the run
+folder byte-for-byte as it was before the run started: stage folders it completed are removed
+and the folders they replaced are moved back (they wait as ``.old-<stage>-<pid>/`` until the
+run ends), ``config.yaml``, ``metrics.json`` and published files get their old bytes back, and
+a run folder the run created is removed. An interrupted run (Ctrl-C, ``kill -9``) keeps the
+stages it completed; the same command again skips them and finishes the rest.
+
 Each stage folder carries ``manifest.json``: the stage's cache key (a hash of the workbench
 source, the stage's config section, the rig folder, the generic model and the keys of the
 upstream stages), the SHA-256 of every file the stage wrote, and its figures. A re-run whose
@@ -274,8 +281,59 @@ def run_pipeline(
         if check is not None:
             check(context(name, run_dir / name), pipe.section(name))
 
+    created_root = _first_missing(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     clean_stale(run_dir)
+    root_files = ("config.yaml", "metrics.json", *(r for m in modules.values() for r in getattr(m, "PUBLISH", ())))
+    saved = {r: (run_dir / r).read_bytes() if (run_dir / r).is_file() else None for r in root_files}
+    replaced: list[tuple[Path, Path | None]] = []  # (stage folder made by this run, its predecessor moved aside)
+    try:
+        metrics = _run_stages(pipe, modules, run_dir, force, context, rig_digest, generic_digest, on_stage, replaced)
+    except Exception:
+        _roll_back(run_dir, replaced, saved, created_root)
+        raise
+    for _, old in replaced:
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    return metrics
+
+
+def _first_missing(path: Path) -> Path | None:
+    """The outermost folder of ``path`` (itself included) that does not exist yet, or None."""
+    missing = None
+    for p in [path, *path.parents]:
+        if p.exists():
+            break
+        missing = p
+    return missing
+
+
+def _roll_back(run_dir: Path, replaced: list[tuple[Path, Path | None]], saved: dict[str, bytes | None],
+               created_root: Path | None) -> None:
+    """Put the run folder back as it was before this run (a failed run changes nothing).
+
+    Stage folders this run completed are removed and their predecessors moved back; the root
+    files (config.yaml, metrics.json, published files) get their old bytes back; a run folder
+    this run created is removed.
+    """
+    for final, old in reversed(replaced):
+        shutil.rmtree(final, ignore_errors=True)
+        if old is not None:
+            os.rename(old, final)
+    if created_root is not None:
+        shutil.rmtree(created_root, ignore_errors=True)
+        return
+    for rel, data in saved.items():
+        p = run_dir / rel
+        if data is None:
+            p.unlink(missing_ok=True)
+        elif not p.is_file() or p.read_bytes() != data:
+            tmp = run_dir / f".{rel}.tmp"
+            tmp.write_bytes(data)
+            os.replace(tmp, p)
+
+
+def _run_stages(pipe, modules, run_dir, force, context, rig_digest, generic_digest, on_stage, replaced) -> dict:
     old_metrics = {}
     if (run_dir / "metrics.json").is_file():
         try:
@@ -317,8 +375,10 @@ def run_pipeline(
         old = run_dir / f".old-{name}-{os.getpid()}"
         if final.exists():
             os.rename(final, old)
+            replaced.append((final, old))
+        else:
+            replaced.append((final, None))
         os.rename(tmp, final)
-        shutil.rmtree(old, ignore_errors=True)
         for rel in getattr(stage, "PUBLISH", ()):  # files the stage also places at the run root
             shutil.copyfile(final / rel, run_dir / f".{rel}.tmp")
             os.replace(run_dir / f".{rel}.tmp", run_dir / rel)

@@ -31,6 +31,7 @@ points (axes re-orthonormalised, Gram-Schmidt from the major axis).
 from __future__ import annotations
 
 import io
+import zipfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Literal, Union
@@ -233,7 +234,7 @@ def load_model(card_path: str | Path) -> GenericModel:
     try:
         with np.load(arr_path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:  # a truncated .npz is a BadZipFile
         raise InputError(card_path, "arrays", f"cannot read {arr_path} as .npz ({e})") from None
 
     # UV atlas

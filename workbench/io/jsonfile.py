@@ -18,12 +18,19 @@ _SCALAR_LIST = re.compile(r"\[\s+(" + _SCALAR + r"(?:,\s+" + _SCALAR + r")*)\s+\
 
 
 def read_json(path: str | Path) -> Any:
-    """Parse a JSON file; a missing or unparsable file raises :class:`InputError`."""
+    """Parse a JSON file; a missing or unparsable file, or a key repeated in one object, raises :class:`InputError`."""
     path = Path(path)
     if not path.is_file():
         raise InputError(path, "", "file not found")
+    def unique(pairs: list[tuple[str, Any]]) -> dict:
+        keys = [k for k, _ in pairs]
+        for i, k in enumerate(keys):
+            if keys.index(k) != i:
+                raise InputError(path, k, "key appears more than once (the file is ambiguous)")
+        return dict(pairs)
+
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"), object_pairs_hook=unique)
     except UnicodeDecodeError:
         raise InputError(path, "", "not a UTF-8 text file") from None
     except json.JSONDecodeError as e:

@@ -43,11 +43,36 @@ def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         V, F, _, _ = read_obj(path)
         return V, F
     if suffix == ".ply":
-        import open3d as o3d
-
-        m = o3d.io.read_triangle_mesh(str(path))
+        m, chatter = _read_ply_quietly(path)
+        if len(m.vertices) == 0 or len(m.triangles) == 0 or chatter:
+            why = f" ({chatter})" if chatter else ""
+            raise InputError(path, "", f"not a readable triangle mesh: {len(m.vertices)} vertices, {len(m.triangles)} "
+                                       f"faces read{why}; truncated, malformed, or a point cloud")
         return check_mesh(np.asarray(m.vertices), np.asarray(m.triangles), path)
     raise InputError(path, "", f"unsupported mesh format {suffix!r} (expected .obj or .ply)")
+
+
+def _read_ply_quietly(path: Path):
+    """Open3D's PLY reader with its C-level stderr messages (RPly's) captured: (mesh, first message)."""
+    import os
+    import sys
+    import tempfile
+
+    import open3d as o3d
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as log:
+        os.dup2(log.fileno(), 2)
+        try:
+            with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+                m = o3d.io.read_triangle_mesh(str(path))
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        log.seek(0)
+        lines = log.read().decode("utf-8", "replace").strip().splitlines()
+    return m, (lines[0].strip() if lines else "")
 
 
 def read_obj(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:

@@ -7,7 +7,8 @@ tools that write a fixed key set still load).
 
 Validation (each failure is an :class:`~workbench.errors.InputError` naming the file and the
 landmark): the file parses as a JSON object; every key is a known name; every value is a pair of
-finite numbers; every point lies inside the image (pixel centres ``-0.5 .. W-0.5``).
+finite numbers; every point lies inside the image (pixel centres ``-0.5 .. W-0.5``); no name
+appears twice; five or more points are not all on one line (:data:`MIN_SPREAD_PX`).
 """
 
 from __future__ import annotations
@@ -72,7 +73,23 @@ def parse_landmarks(
             if not (-0.5 <= x <= width - 0.5 and -0.5 <= y <= height - 0.5):
                 raise InputError(source, name, f"point [{x:.2f}, {y:.2f}] lies outside the {width}x{height} image")
         out[name] = np.array([x, y])
+    _check_spread(out, source)
     return {n: out[n] for n in sorted(out, key=_ORDER.__getitem__)}
+
+
+MIN_SPREAD_PX = 0.5
+"""A view's points whose RMS distance from their best-fitting line is below this (px) are
+degenerate: no face's landmarks are collinear or all in one spot (a tool or export bug)."""
+
+
+def _check_spread(points: dict[str, np.ndarray], source: str | Path) -> None:
+    if len(points) < 5:
+        return
+    xy = np.array(list(points.values()))
+    sv = np.linalg.svd(xy - xy.mean(axis=0), compute_uv=False)
+    if sv[1] / np.sqrt(len(xy)) < MIN_SPREAD_PX:
+        what = "in one spot" if sv[0] / np.sqrt(len(xy)) < MIN_SPREAD_PX else "on one line"
+        raise InputError(source, "", f"all {len(xy)} landmarks lie {what} (a degenerate view: wrong file or export bug)")
 
 
 def write_landmarks(path: str | Path, points: dict[str, np.ndarray | list[float]]) -> None:

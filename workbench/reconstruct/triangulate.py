@@ -195,6 +195,7 @@ def triangulate(
     outlier_px: float | None = 4.0,
     names: list[str] | None = None,
     sources: list[str] | None = None,
+    camera_sources: list[tuple[str, str]] | None = None,
 ) -> Triangulation:
     """Triangulate N landmarks from V views: DLT, refinement, outlier views, covariance.
 
@@ -207,6 +208,8 @@ def triangulate(
     outlier_px : residual length above which a view of a >= 3-view point is tested as an
         outlier; None disables outlier handling.
     names, sources : point names and per-view source names (e.g. landmark files), for messages.
+    camera_sources : optional per-view (file, field) of the camera's calibration: when most
+        points of a view lie behind its camera, the error names the camera, not a landmark.
 
     Returns
     -------
@@ -231,13 +234,13 @@ def triangulate(
     valid = observed.sum(axis=0) >= 2
     used = observed & valid[None, :]
     X0 = triangulate_linear(cameras, undistorted, used)
-    _check_cheirality(cameras, X0, used, names, sources)
+    _check_cheirality(cameras, X0, used, names, sources, camera_sources)
     X = refine_points(cameras, obs, used, X0)[0]
     dropped: list[tuple[int, int, float]] = []
     if outlier_px is not None:
         X, used, dropped = _drop_outlier_views(cameras, obs, undistorted, used, X, outlier_px)
     Xr, H = refine_points(cameras, obs, used, X)
-    _check_cheirality(cameras, Xr, used, names, sources)
+    _check_cheirality(cameras, Xr, used, names, sources, camera_sources)
     res = np.full_like(obs, np.nan)
     for v, cam in enumerate(cameras):
         uv, _ = cam.project(Xr)
@@ -319,10 +322,17 @@ def _drop_outlier_views(cameras, obs, undistorted, used, X, outlier_px):
             X[n] = sols[v, k]
 
 
-def _check_cheirality(cameras, X, used, names, sources):
+def _check_cheirality(cameras, X, used, names, sources, camera_sources=None):
     for v, cam in enumerate(cameras):
         z = cam.to_camera(np.nan_to_num(X))[:, 2]
         bad = np.flatnonzero(used[v] & (z <= 0))
+        if camera_sources is not None and bad.size and 2 * bad.size > used[v].sum():
+            src, field = camera_sources[v]
+            raise InputError(
+                src, field,
+                f"{bad.size} of the {int(used[v].sum())} landmarks seen by camera {cam.name!r} triangulate behind it: "
+                "its calibration (R, t) is wrong or it does not look at the head",
+            )
         if bad.size:
             n = int(bad[0])
             raise InputError(

@@ -152,7 +152,21 @@ def load_rig(path: str | Path) -> Rig:
                 raise InputError(path, f"cameras[{i}].{key}", f"file not found: {rig.resolve(rel)}")
         if c.K is not None:
             rig.camera(c.name)  # validates the prior calibration
+    if doc.calibration.object is not None:
+        for i, plane in enumerate(doc.calibration.object.planes):
+            _check_plane(plane, path, f"calibration.object.planes[{i}]")
     return rig
+
+
+def _check_plane(plane: TargetPlane, path: Path, where: str) -> None:
+    """A target plane's axes must be finite, unit and orthogonal (else the object's corners are wrong)."""
+    import numpy as np
+
+    x, y, o = (np.asarray(v, dtype=np.float64) for v in (plane.x_axis, plane.y_axis, plane.origin))
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)) and np.all(np.isfinite(o))):
+        raise InputError(path, where, "origin and axes must be finite")
+    if abs(np.linalg.norm(x) - 1) > 1e-6 or abs(np.linalg.norm(y) - 1) > 1e-6 or abs(x @ y) > 1e-6:
+        raise InputError(path, where, f"x_axis and y_axis must be orthogonal unit vectors, got {x.tolist()}, {y.tolist()}")
 
 
 def camera_entry(cam: Camera, **paths: str | None) -> dict:

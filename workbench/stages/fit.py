@@ -230,8 +230,15 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         missing = [k for k in names if k in points and k not in sigma]
         if missing:
             raise InputError(ctx.inputs["triangulate"] / "points3d.json", missing[0], "use_weights needs sigma_mm for every landmark")
-    fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
-                            cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit")
+    try:
+        fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
+                                cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit")
+    except InputError as e:  # degenerate correspondences: name the file the user can change
+        if e.source != "fit":
+            raise
+        if subset is not None:
+            raise InputError(ctx.pipeline.source, "fit.landmarks", f"{e.field}: {e.message}") from None
+        raise InputError(ctx.inputs["triangulate"] / "points3d.json", e.field, e.message) from None
     lm_fit, silhouette = fit, None
     if cfg.silhouette_rounds:
         from workbench.fit.silhouette_fit import refine_with_silhouettes

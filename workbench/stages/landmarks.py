@@ -36,6 +36,8 @@ from workbench.rig.camera import Camera
 NAME = "landmarks"
 NEEDS: tuple[str, ...] = ()
 FILE = "landmarks.json"
+MIN_TRIANGULABLE = 4
+"""Fewest landmarks seen in >= 2 views for a usable run (the fit's affine term needs 4)."""
 
 
 class Config(StageConfig):
@@ -63,7 +65,9 @@ class LandmarkViews:
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
-    """Up-front validation: every capture camera's landmark file parses and lies inside its image."""
+    """Up-front validation: every capture camera's landmark file parses and lies inside its image,
+    and at least :data:`MIN_TRIANGULABLE` landmarks are marked in two or more views."""
+    seen: dict[str, int] = {}
     for i, entry in enumerate(ctx.rig.doc.cameras):
         if entry.role != "capture":
             continue
@@ -71,7 +75,12 @@ def check(ctx: StageContext, cfg: Config) -> None:
             if not cfg.skip_missing:
                 raise InputError(ctx.rig.path, f"cameras[{i}].landmarks", f"camera {entry.name!r} names no landmark file")
             continue
-        read_landmarks(ctx.rig.resolve(entry.landmarks), entry.width, entry.height)
+        for name in read_landmarks(ctx.rig.resolve(entry.landmarks), entry.width, entry.height):
+            seen[name] = seen.get(name, 0) + 1
+    n = sum(c >= 2 for c in seen.values())
+    if n < MIN_TRIANGULABLE:
+        raise InputError(ctx.rig.path, "cameras", f"only {n} landmarks are marked in two or more capture views' landmark files "
+                                                  f"(need {MIN_TRIANGULABLE} to triangulate and fit)")
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:

@@ -70,6 +70,22 @@ class Points3D:
         return {n: x for n, x in zip(self.names, self.X)}
 
 
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation: with overlays on, every capture camera's image decodes at the rig's size."""
+    if not cfg.overlays:
+        return
+    for i, entry in enumerate(ctx.rig.doc.cameras):
+        if entry.role == "capture" and entry.image is not None:
+            read_image(ctx.rig.resolve(entry.image), (entry.width, entry.height), f"cameras[{i}].image")
+
+
+def _camera_source(ctx: StageContext, name: str) -> tuple[str, str]:
+    """(file, field) holding camera ``name``'s calibration: the calibrate stage's rig or the rig file."""
+    path = ctx.inputs["calibrate"] / "rig.yaml" if "calibrate" in ctx.inputs else ctx.rig.path
+    i = next((i for i, c in enumerate(ctx.rig.doc.cameras) if c.name == name), None)
+    return str(path), f"cameras[{i}]" if i is not None else "cameras"
+
+
 def run(ctx: StageContext, cfg: Config) -> dict:
     lv = landmarks_stage.load(ctx.inputs["landmarks"])
     sources = [str(ctx.rig.resolve(s)) for s in lv.sources]
@@ -81,6 +97,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         outlier_px=cfg.outlier_px,
         names=lv.names,
         sources=sources,
+        camera_sources=[_camera_source(ctx, c.name) for c in lv.cameras],
     )
     cams = [c.name for c in lv.cameras]
     for n, v, r in tri.dropped:
@@ -207,10 +224,11 @@ def _colmap_metrics(lv, tri: Triangulation) -> dict:
 def _write_overlays(ctx: StageContext, lv, tri: Triangulation, magnify: float) -> None:
     folder = ctx.out / "overlays"
     folder.mkdir()
+    index = {c.name: i for i, c in enumerate(ctx.rig.doc.cameras)}
     for v, cam in enumerate(lv.cameras):
         entry = ctx.rig.entry(cam.name)
         if entry.image is not None:
-            img = read_image(ctx.rig.resolve(entry.image), (cam.width, cam.height), f"{cam.name}.image")
+            img = read_image(ctx.rig.resolve(entry.image), (cam.width, cam.height), f"cameras[{index[cam.name]}].image")
         else:
             img = np.full((cam.height, cam.width, 3), 64, np.uint8)
         reproj = np.full((len(lv.names), 2), np.nan)

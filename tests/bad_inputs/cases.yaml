@@ -1,0 +1,278 @@
+# The bad-input corpus: each entry corrupts a copy of a small valid project and runs a pipeline.
+#
+# Project (tests/rel_project.py): rig/ (toy synthetic rig: rig.yaml without calibration,
+# rig_prior.yaml with every camera's true K, dist, R, t; cameras right=0, center=1, left=2,
+# heldout=3), generic/ (a copy of the shipped generic card), fast.yaml (landmarks, triangulate,
+# fit on rig_prior.yaml) and cal.yaml (calibrate first, on rig.yaml).
+#
+# Keys: id; pipeline (fast|cal); set (--set overrides); prepopulated (the run folder holds a
+# valid earlier run of the same pipeline); via (inprocess|subprocess); corrupt (operations,
+# paths relative to the project, applied in order); expect.file (path, relative to the project,
+# that the error line names) and expect.field (the field the line names right after it).
+#
+# Operations: delete PATH | truncate {file, keep: bytes} | write {file, text} |
+# yaml_set {file, key: dotted.path (list indices as numbers), value} | yaml_del {file, key} |
+# json_set {file, key, value} | resize_image {file, size: [w, h]} |
+# landmarks_on_line {file} (every point moved onto the image diagonal) |
+# npz_scale {file, key, factor}
+
+# ------------------------------------------------------------------ rig.yaml
+- id: rig_missing_image
+  pipeline: fast
+  via: subprocess
+  corrupt: [{delete: rig/images/left.png}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[2].image"}
+- id: rig_truncated_image
+  pipeline: fast
+  set: [triangulate.overlays=true]
+  prepopulated: true
+  corrupt: [{truncate: {file: rig/images/center.png, keep: 300}}]
+  expect: {file: rig/images/center.png, field: "cameras[1].image"}
+- id: rig_image_wrong_size
+  pipeline: fast
+  set: [triangulate.overlays=true]
+  corrupt: [{resize_image: {file: rig/images/center.png, size: [200, 150]}}]
+  expect: {file: rig/images/center.png, field: "cameras[1].image"}
+- id: rig_image_not_an_image
+  pipeline: fast
+  set: [triangulate.overlays=true]
+  corrupt: [{write: {file: rig/images/right.png, text: "this is not a PNG\n"}}]
+  expect: {file: rig/images/right.png, field: "cameras[0].image"}
+- id: rig_mask_truncated
+  pipeline: fast
+  set: [fit.silhouette_rounds=1]
+  prepopulated: true
+  corrupt: [{truncate: {file: rig/masks/left.png, keep: 120}}]
+  expect: {file: rig/masks/left.png, field: "cameras[2].mask"}
+- id: rig_mask_wrong_size
+  pipeline: fast
+  set: [fit.silhouette_rounds=1]
+  corrupt: [{resize_image: {file: rig/masks/right.png, size: [384, 383]}}]
+  expect: {file: rig/masks/right.png, field: "cameras[0].mask"}
+- id: rig_nan_focal_length
+  pipeline: fast
+  via: subprocess
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.K.0.0, value: .nan}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].K"}
+- id: rig_inf_translation
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.1.t.2, value: .inf}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[1].t"}
+- id: rig_negative_focal_length
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.K.1.1, value: -1000.0}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].K"}
+- id: rig_rotation_not_orthonormal
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.2.R.0.0, value: 1.5}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[2].R"}
+- id: rig_rotation_is_a_reflection
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.2.R, value: [[-1, 0, 0], [0, 1, 0], [0, 0, 1]]}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[2].R"}
+- id: rig_camera_behind_the_head
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.1.t.2, value: -1050.0}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[1]"}
+- id: rig_K_wrong_shape
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.K, value: [[1000, 0], [0, 1000]]}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].K"}
+- id: rig_dist_wrong_length
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.dist, value: [0.1]}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].dist"}
+- id: rig_unknown_key
+  pipeline: fast
+  via: subprocess
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.focal, value: 1000}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras.0.focal"}
+- id: rig_wrong_type
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.width, value: wide}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras.0.width"}
+- id: rig_zero_height
+  pipeline: cal
+  corrupt: [{yaml_set: {file: rig/rig.yaml, key: cameras.2.height, value: 0}}]
+  expect: {file: rig/rig.yaml, field: "cameras.2.height"}
+- id: rig_duplicate_camera_name
+  pipeline: cal
+  corrupt: [{yaml_set: {file: rig/rig.yaml, key: cameras.1.name, value: right}}]
+  expect: {file: rig/rig.yaml, field: "cameras[1].name"}
+- id: rig_no_cameras_key
+  pipeline: cal
+  corrupt: [{yaml_del: {file: rig/rig.yaml, key: cameras}}]
+  expect: {file: rig/rig.yaml, field: "cameras"}
+- id: rig_not_yaml
+  pipeline: cal
+  corrupt: [{write: {file: rig/rig.yaml, text: "cameras:\n  - {name: right, width: 384\n"}}]
+  expect: {file: rig/rig.yaml, field: "line 3"}
+- id: rig_units_not_mm
+  pipeline: cal
+  corrupt: [{yaml_set: {file: rig/rig.yaml, key: units, value: inch}}]
+  expect: {file: rig/rig.yaml, field: "units"}
+- id: rig_calibration_image_missing
+  pipeline: cal
+  prepopulated: true
+  corrupt: [{delete: rig/calib/object_left.png}]
+  expect: {file: rig/calib/object_left.png, field: "calibration.object.images.left"}
+- id: rig_board_image_truncated
+  pipeline: cal
+  corrupt: [{truncate: {file: rig/calib/board_center_01.png, keep: 500}}]
+  expect: {file: rig/calib/board_center_01.png, field: "calibration.board.images.center[1]"}
+- id: rig_calibration_plane_axes_parallel
+  pipeline: cal
+  corrupt: [{yaml_set: {file: rig/rig.yaml, key: calibration.object.planes.0.y_axis, value: [1.0, 0.0, 0.0]}}]
+  expect: {file: rig/rig.yaml, field: "calibration.object.planes[0]"}
+- id: rig_board_square_negative
+  pipeline: cal
+  corrupt: [{yaml_set: {file: rig/rig.yaml, key: calibration.board.square_mm, value: -30}}]
+  expect: {file: rig/rig.yaml, field: "calibration.board.square_mm"}
+
+# ------------------------------------------------------------------ landmark files
+- id: landmarks_outside_the_image
+  pipeline: fast
+  via: subprocess
+  prepopulated: true
+  corrupt: [{json_set: {file: rig/landmarks/left.json, key: "30", value: [5000.0, 10.0]}}]
+  expect: {file: rig/landmarks/left.json, field: "30"}
+- id: landmarks_nan
+  pipeline: fast
+  corrupt: [{json_set: {file: rig/landmarks/center.json, key: "8", value: [.nan, 100.0]}}]
+  expect: {file: rig/landmarks/center.json, field: "8"}
+- id: landmarks_unknown_name
+  pipeline: fast
+  corrupt: [{json_set: {file: rig/landmarks/right.json, key: nose_tip, value: [10.0, 10.0]}}]
+  expect: {file: rig/landmarks/right.json, field: "nose_tip"}
+- id: landmarks_wrong_type
+  pipeline: fast
+  corrupt: [{json_set: {file: rig/landmarks/right.json, key: "33", value: "here"}}]
+  expect: {file: rig/landmarks/right.json, field: "33"}
+- id: landmarks_not_json
+  pipeline: fast
+  corrupt: [{write: {file: rig/landmarks/right.json, text: "{\"30\": [1, 2],\n \"31\": [3, \n"}}]
+  expect: {file: rig/landmarks/right.json, field: "line 3"}
+- id: landmarks_not_an_object
+  pipeline: fast
+  corrupt: [{write: {file: rig/landmarks/right.json, text: "[[1, 2], [3, 4]]\n"}}]
+  expect: {file: rig/landmarks/right.json, field: ""}
+- id: landmarks_duplicated_name
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{write: {file: rig/landmarks/left.json, text: "{\"30\": [190.0, 200.0], \"31\": [180.0, 210.0], \"30\": [191.0, 201.0]}\n"}}]
+  expect: {file: rig/landmarks/left.json, field: "30"}
+- id: landmarks_all_collinear
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{landmarks_on_line: {file: rig/landmarks/center.json}}]
+  expect: {file: rig/landmarks/center.json, field: ""}
+- id: landmarks_too_few_views
+  pipeline: fast
+  corrupt:
+    - {write: {file: rig/landmarks/left.json, text: "{}\n"}}
+    - {write: {file: rig/landmarks/center.json, text: "{}\n"}}
+  expect: {file: rig/rig_prior.yaml, field: "cameras"}
+- id: landmarks_fit_subset_collinear
+  pipeline: fast
+  set: ["fit.landmarks=['27', '28', '29', '30']"]
+  prepopulated: true
+  corrupt: []
+  expect: {file: fast.yaml, field: "fit.landmarks"}
+
+# ------------------------------------------------------------------ generic model cards
+- id: card_missing_mesh
+  pipeline: fast
+  corrupt: [{delete: generic/generic_head.ply}]
+  expect: {file: generic/generic_head.yaml, field: "mesh"}
+- id: card_mesh_without_faces
+  pipeline: fast
+  via: subprocess
+  corrupt:
+    - {write: {file: generic/flat.obj, text: "v 0 0 0\nv 1 0 0\nv 0 1 0\n"}}
+    - {yaml_set: {file: generic/generic_head.yaml, key: mesh, value: flat.obj}}
+  expect: {file: generic/flat.obj, field: "faces"}
+- id: card_mesh_index_out_of_range
+  pipeline: fast
+  corrupt:
+    - {write: {file: generic/bad.obj, text: "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"}}
+    - {yaml_set: {file: generic/generic_head.yaml, key: mesh, value: bad.obj}}
+  expect: {file: generic/bad.obj, field: "faces"}
+- id: card_mesh_nan_vertex
+  pipeline: fast
+  corrupt:
+    - {write: {file: generic/nan.obj, text: "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"}}
+    - {yaml_set: {file: generic/generic_head.yaml, key: mesh, value: nan.obj}}
+  expect: {file: generic/nan.obj, field: "vertices"}
+- id: card_mesh_truncated_ply
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{truncate: {file: generic/generic_head.ply, keep: 4000}}]
+  expect: {file: generic/generic_head.ply, field: ""}
+- id: card_arrays_truncated
+  pipeline: fast
+  corrupt: [{truncate: {file: generic/generic_head.npz, keep: 2000}}]
+  expect: {file: generic/generic_head.yaml, field: "arrays"}
+- id: card_landmark_index_out_of_range
+  pipeline: fast
+  corrupt: [{yaml_set: {file: generic/generic_head.yaml, key: landmarks.30, value: 999999}}]
+  expect: {file: generic/generic_head.yaml, field: "landmarks.30"}
+- id: card_unknown_key
+  pipeline: fast
+  corrupt: [{yaml_set: {file: generic/generic_head.yaml, key: colour, value: red}}]
+  expect: {file: generic/generic_head.yaml, field: "colour"}
+- id: card_muscle_zone_too_wide
+  pipeline: fast
+  corrupt: [{yaml_set: {file: generic/generic_head.yaml, key: muscles.0.zone_deg, value: 270}}]
+  expect: {file: generic/generic_head.yaml, field: "muscles.zygomatic_major_l.zone_deg"}
+- id: card_jaw_weights_out_of_range
+  pipeline: fast
+  corrupt: [{npz_scale: {file: generic/generic_head.npz, key: jaw_weights, factor: 3.0}}]
+  expect: {file: generic/generic_head.yaml, field: "arrays.jaw_weights"}
+
+# ------------------------------------------------------------------ pipeline YAML
+- id: pipeline_unknown_key
+  pipeline: fast
+  via: subprocess
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.kernal, value: linear}}]
+  expect: {file: fast.yaml, field: "fit.kernal"}
+- id: pipeline_wrong_type
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.inner_radius_mm, value: big}}]
+  expect: {file: fast.yaml, field: "fit.inner_radius_mm"}
+- id: pipeline_unknown_stage
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: stages.2, value: fitt}}]
+  expect: {file: fast.yaml, field: "stages[2]"}
+- id: pipeline_missing_rig
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{yaml_set: {file: fast.yaml, key: rig, value: rig/nope.yaml}}]
+  expect: {file: fast.yaml, field: "rig"}
+- id: pipeline_negative_value
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: triangulate.outlier_px, value: -1}}]
+  expect: {file: fast.yaml, field: "triangulate.outlier_px"}
+- id: pipeline_stage_order
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: stages, value: [triangulate, landmarks, fit]}}]
+  expect: {file: fast.yaml, field: "stages"}
+- id: pipeline_missing_upstream
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: stages, value: [triangulate, fit]}}]
+  expect: {file: fast.yaml, field: "stages"}
+- id: pipeline_inf_value
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.epsilon, value: .inf}}]
+  expect: {file: fast.yaml, field: "fit.epsilon"}
+- id: pipeline_bad_set_override
+  pipeline: fast
+  set: [fit.kernel=banana]
+  corrupt: []
+  expect: {file: fast.yaml, field: "fit.kernel"}
+- id: pipeline_not_a_mapping
+  pipeline: fast
+  corrupt: [{write: {file: fast.yaml, text: "- landmarks\n- fit\n"}}]
+  expect: {file: fast.yaml, field: ""}
