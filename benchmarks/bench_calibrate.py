@@ -3,11 +3,18 @@
 Rig: ``sample_rigs/synthetic_3cam`` when present, else a synthetic rig rendered into a temporary
 folder (tests/calib_synthdata.py). Also: the OpenCV stereo sample photos (real photographs),
 our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python benchmarks/bench_calibrate.py [RIG_YAML]``.
+
+Note on the sample rig (f ~ 2970 px, 1024 px images, 12 poses of a 7x5 board near the image
+centre): the principal point and with it the rotation are weakly determined by these captures.
+Re-running the solver on the same corner sets with ideal i.i.d. noise (0.07 px, the detections'
+level) gives principal-point errors of 1-7 px across noise seeds: the 1 px target needs richer
+captures (more, larger, more tilted board poses reaching the image corners), not another solver.
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import tempfile
 import time
@@ -18,24 +25,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 SAMPLE = ROOT / "sample_rigs" / "synthetic_3cam" / "rig.yaml"
-STEREO = Path("/work/shared/assets/opencv_stereo")
+ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets"))
+STEREO = ASSETS / "opencv_stereo"
 KEYS = (("focal_err_pct", "%", "<= 0.2"), ("pp_err_px", "px", "<= 1 (aim 0.5)"), ("rot_err_deg", "deg", "<= 0.05"), ("center_err_mm", "mm", "<= 0.5 (aim 0.2)"))
 ROUTES = (("dlt", "from_target"), ("dlt", "epipolar"), ("zhang", "from_target"), ("zhang", "epipolar"))
-
-
-def _pipeline_module() -> None:
-    try:
-        import workbench.pipeline  # noqa: F401
-    except ImportError:  # the runner is not there yet: a stand-in with what the stage imports
-        from pydantic import BaseModel, ConfigDict
-
-        m = types.ModuleType("workbench.pipeline")
-
-        class StageConfig(BaseModel):
-            model_config = ConfigDict(extra="forbid")
-
-        m.StageConfig, m.StageContext = StageConfig, object
-        sys.modules["workbench.pipeline"] = m
 
 
 def _rig_path(tmp: Path) -> tuple[Path, str]:
@@ -57,7 +50,6 @@ def _truth_errors(rig, cams) -> dict:
 
 
 def rig_rows() -> list[dict]:
-    _pipeline_module()
     from workbench.calib.solve import calibrate, opencv_route
     from workbench.rig.rigfile import load_rig
     from workbench.stages import calibrate as stage
@@ -84,7 +76,7 @@ def rig_rows() -> list[dict]:
         for method in ("dlt", "zhang"):
             out = Path(tmp) / f"run_{method}" / "calibrate"
             out.mkdir(parents=True)
-            ctx = types.SimpleNamespace(out=out, rig=rig, log=logging.getLogger("bench"))
+            ctx = types.SimpleNamespace(out=out, rig=rig, log=logging.getLogger("bench"), progress=lambda it, total=None, description="": it)
             t0 = time.perf_counter()
             stage.run(ctx, stage.Config(method=method))
             rows.append({"figure": f"{label}: calibrate stage wall time ({method})", "unit": "s", "ours": time.perf_counter() - t0,
