@@ -117,7 +117,7 @@
   pipeline: cal
   prepopulated: true
   corrupt: [{delete: rig/calib/object_left.png}]
-  expect: {file: rig/calib/object_left.png, field: "calibration.object.images.left"}
+  expect: {file: rig/rig.yaml, field: "calibration.object.images.left"}
 - id: rig_board_image_truncated
   pipeline: cal
   corrupt: [{truncate: {file: rig/calib/board_center_01.png, keep: 500}}]
