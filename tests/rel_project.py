@@ -34,7 +34,14 @@ PIPELINES = {
              "stages": ["landmarks", "triangulate", "fit"],
              "triangulate": {"colmap_check": False, "overlays": False},
              "fit": {"heatmap_png": False}},
+    # the fast chain plus the expressions stage (two presets, no contact sheet)
+    "expr": {"rig": "rig/rig_prior.yaml",
+             "stages": ["landmarks", "triangulate", "fit", "expressions"],
+             "triangulate": {"colmap_check": False, "overlays": False},
+             "fit": {"heatmap_png": False},
+             "expressions": {"presets": ["neutral", "smile"], "sheet": False}},
 }
+PRESETS = REPO / "workbench" / "expression" / "presets.yaml"
 
 
 def env() -> dict:
@@ -72,10 +79,13 @@ def _write_prior_rig(rig: Path) -> None:
 
 def make_project(dst: Path) -> Path:
     """A project folder: ``rig/`` (the toy rig), ``generic/`` (a copy of the shipped card) and
-    ``<name>.yaml`` pipelines (:data:`PIPELINES`) whose run name is ``<name>``."""
+    ``<name>.yaml`` pipelines (:data:`PIPELINES`) whose run name is ``<name>``, and
+    ``presets.yaml`` (a copy of the shipped expression presets)."""
     dst = Path(dst)
     shutil.copytree(toy_rig(), dst / "rig")
     shutil.copytree(GENERIC, dst / "generic")
+    if PRESETS.is_file():
+        shutil.copyfile(PRESETS, dst / "presets.yaml")
     for name, body in PIPELINES.items():
         doc = {"name": name, **body, "generic": "generic/generic_head.yaml"}
         (dst / f"{name}.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))

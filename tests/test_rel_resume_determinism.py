@@ -21,7 +21,8 @@ import yaml
 from rel_project import env, make_project, output_hashes, run_cli
 
 ALL_STAGES = {"name": "all", "rig": "rig/rig.yaml", "generic": "generic/generic_head.yaml",
-              "stages": ["calibrate", "landmarks", "triangulate", "fit", "report"]}
+              "stages": ["calibrate", "landmarks", "triangulate", "masks", "fit", "expressions", "report"],
+              "expressions": {"presets": ["neutral", "smile", "jaw_open"], "sheet_px": 128}}
 
 
 @pytest.fixture(scope="module")

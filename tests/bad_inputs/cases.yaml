@@ -276,3 +276,40 @@
   pipeline: fast
   corrupt: [{write: {file: fast.yaml, text: "- landmarks\n- fit\n"}}]
   expect: {file: fast.yaml, field: ""}
+
+# ------------------------------------------------------------------ expressions stage
+- id: expressions_unknown_preset
+  pipeline: expr
+  set: ["expressions.presets=[neutral, grin]"]
+  corrupt: []
+  expect: {file: expr.yaml, field: "expressions.presets"}
+- id: expressions_presets_file_missing
+  pipeline: expr
+  set: [expressions.presets_file=presets.yaml]
+  corrupt: [{delete: presets.yaml}]
+  expect: {file: expr.yaml, field: "expressions.presets_file"}
+- id: expressions_presets_file_activation_above_one
+  pipeline: expr
+  set: [expressions.presets_file=presets.yaml]
+  corrupt: [{yaml_set: {file: presets.yaml, key: presets.smile.muscles.zygomatic_major, value: 3.0}}]
+  expect: {file: presets.yaml, field: "presets.smile.muscles.zygomatic_major"}
+- id: expressions_presets_file_activation_nan
+  pipeline: expr
+  set: [expressions.presets_file=presets.yaml]
+  corrupt: [{yaml_set: {file: presets.yaml, key: presets.smile.muscles.zygomatic_major, value: .nan}}]
+  expect: {file: presets.yaml, field: "presets.smile.muscles.zygomatic_major"}
+- id: expressions_presets_file_not_yaml
+  pipeline: expr
+  set: [expressions.presets_file=presets.yaml]
+  corrupt: [{write: {file: presets.yaml, text: "presets: {smile: [\n"}}]
+  expect: {file: presets.yaml, field: "line 2"}
+- id: expressions_time_step_unstable
+  pipeline: expr
+  set: [expressions.dt=1.0]
+  corrupt: []
+  expect: {file: expr.yaml, field: "expressions.dt"}
+- id: expressions_unknown_region
+  pipeline: expr
+  set: ["expressions.pinned_regions=[skull, scalp]"]
+  corrupt: []
+  expect: {file: expr.yaml, field: "expressions.pinned_regions"}
