@@ -34,9 +34,9 @@ PIPELINES = {
              "stages": ["landmarks", "triangulate", "fit"],
              "triangulate": {"colmap_check": False, "overlays": False},
              "fit": {"heatmap_png": False}},
-    # the fast chain plus the expressions stage (two presets, no contact sheet)
+    # the fast chain plus the masks and expressions stages (two presets, no contact sheet)
     "expr": {"rig": "rig/rig_prior.yaml",
-             "stages": ["landmarks", "triangulate", "fit", "expressions"],
+             "stages": ["landmarks", "triangulate", "masks", "fit", "expressions"],
              "triangulate": {"colmap_check": False, "overlays": False},
              "fit": {"heatmap_png": False},
              "expressions": {"presets": ["neutral", "smile"], "sheet": False}},

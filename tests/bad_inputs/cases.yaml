@@ -313,3 +313,17 @@
   set: ["expressions.pinned_regions=[skull, scalp]"]
   corrupt: []
   expect: {file: expr.yaml, field: "expressions.pinned_regions"}
+
+# ------------------------------------------------------------------ masks stage
+- id: masks_file_truncated
+  pipeline: expr
+  corrupt: [{truncate: {file: rig/masks/center.png, keep: 100}}]
+  expect: {file: rig/masks/center.png, field: "cameras[1].mask"}
+- id: masks_file_wrong_size
+  pipeline: expr
+  corrupt: [{resize_image: {file: rig/masks/left.png, size: [192, 192]}}]
+  expect: {file: rig/masks/left.png, field: "cameras[2].mask"}
+- id: masks_file_not_named
+  pipeline: expr
+  corrupt: [{yaml_del: {file: rig/rig_prior.yaml, key: cameras.0.mask}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].mask"}

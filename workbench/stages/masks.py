@@ -40,11 +40,14 @@ class Config(StageConfig):
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation: every capture camera names a mask (files: that decodes at the rig's size) or an image (detect)."""
     for i, e in enumerate(ctx.rig.doc.cameras):
         if e.role != "capture":
             continue
         if cfg.source == "files" and e.mask is None:
             raise InputError(ctx.rig.path, f"cameras[{i}].mask", f"camera {e.name!r} names no mask file (or use masks.source: detect)")
+        if cfg.source == "files":
+            read_mask(ctx.rig.resolve(e.mask), (e.width, e.height), f"cameras[{i}].mask")
         if cfg.source == "detect" and e.image is None:
             raise InputError(ctx.rig.path, f"cameras[{i}].image", f"camera {e.name!r} names no image to segment")
 
