@@ -132,3 +132,41 @@ def test_bad_input(case, pristine, capfd):
     if field:
         assert lines[0].startswith(f"error: {where}{field}: "), (lines[0], field)
     assert tree_hashes(work / "runs") == before, "the run folder changed"
+
+
+def test_a_failure_after_a_stage_was_redone_restores_the_whole_run_folder(tmp_path):
+    """Stage alpha is redone (its config changed), then beta fails: alpha's old folder, config.yaml
+    and metrics.json come back byte-for-byte, and no temporary folder is left."""
+    import types
+
+    from pydantic import Field
+
+    from workbench.config import StageConfig, load_pipeline
+    from workbench.errors import InputError
+    from workbench.pipeline import run_pipeline
+
+    def stage(name, fail=False):
+        mod = types.ModuleType(name)
+
+        class Config(StageConfig):
+            gain: float = Field(1.0, description="a gain")
+
+        def run(ctx, cfg):
+            (ctx.out / "v.txt").write_text(f"{cfg.gain}\n")
+            if fail and cfg.gain > 1:
+                raise InputError("beta.yaml", "gain", "too high")
+            return {"gain": cfg.gain}
+
+        mod.NAME, mod.NEEDS, mod.Config, mod.run = name, (), Config, run
+        return mod
+
+    reg = (stage("alpha"), stage("beta", fail=True))
+    (tmp_path / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48}\n")
+    (tmp_path / "card.yaml").write_text("mesh: none\n")
+    (tmp_path / "p.yaml").write_text("name: t\nrig: rig.yaml\ngeneric: card.yaml\nstages: [alpha, beta]\n")
+    out = tmp_path / "runs" / "t"
+    run_pipeline(load_pipeline(tmp_path / "p.yaml", reg), reg, out)
+    before = tree_hashes(out)
+    with pytest.raises(InputError):
+        run_pipeline(load_pipeline(tmp_path / "p.yaml", reg, ["alpha.gain=3", "beta.gain=2"]), reg, out)
+    assert tree_hashes(out) == before
