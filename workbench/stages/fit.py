@@ -237,7 +237,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         if e.source != "fit":
             raise
         if subset is not None:
-            raise InputError(ctx.pipeline.source, "fit.landmarks", f"{e.field}: {e.message}") from None
+            source = getattr(getattr(ctx, "pipeline", None), "source", "pipeline")
+            raise InputError(source, "fit.landmarks", f"{e.field}: {e.message}") from None
         raise InputError(ctx.inputs["triangulate"] / "points3d.json", e.field, e.message) from None
     lm_fit, silhouette = fit, None
     if cfg.silhouette_rounds:
