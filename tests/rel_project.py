@@ -40,6 +40,12 @@ PIPELINES = {
              "triangulate": {"colmap_check": False, "overlays": False},
              "fit": {"heatmap_png": False},
              "expressions": {"presets": ["neutral", "smile"], "sheet": False}},
+    # the fast chain plus a small texture bake
+    "tex": {"rig": "rig/rig_prior.yaml",
+            "stages": ["landmarks", "triangulate", "fit", "texture"],
+            "triangulate": {"colmap_check": False, "overlays": False},
+            "fit": {"heatmap_png": False},
+            "texture": {"resolution": 128, "compare_warp": False, "misfit_scale": 0.0}},
 }
 PRESETS = REPO / "workbench" / "expression" / "presets.yaml"
 

@@ -79,6 +79,13 @@ def corrupt(root: Path, op: dict) -> None:
             s = 20.0 + 300.0 * i / max(1, len(names) - 1)
             doc[n] = [s, s]
         path.write_text(json.dumps(doc))
+    elif kind == "fill_image":
+        img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        cv2.imwrite(str(path), np.full_like(img, arg["value"]))
+    elif kind == "npz_del":
+        with np.load(path) as z:
+            arrays = {k: z[k] for k in z.files if k != arg["key"]}
+        np.savez(path, **arrays)
     elif kind == "npz_scale":
         with np.load(path) as z:
             arrays = {k: z[k] for k in z.files}

@@ -2,8 +2,9 @@
 #
 # Project (tests/rel_project.py): rig/ (toy synthetic rig: rig.yaml without calibration,
 # rig_prior.yaml with every camera's true K, dist, R, t; cameras right=0, center=1, left=2,
-# heldout=3), generic/ (a copy of the shipped generic card), fast.yaml (landmarks, triangulate,
-# fit on rig_prior.yaml) and cal.yaml (calibrate first, on rig.yaml).
+# heldout=3), generic/ (a copy of the shipped generic card), presets.yaml (a copy of the shipped
+# expression presets), fast.yaml (landmarks, triangulate, fit on rig_prior.yaml), cal.yaml
+# (calibrate first, on rig.yaml), expr.yaml (fast + masks + expressions), tex.yaml (fast + texture).
 #
 # Keys: id; pipeline (fast|cal); set (--set overrides); prepopulated (the run folder holds a
 # valid earlier run of the same pipeline); via (inprocess|subprocess); corrupt (operations,
@@ -14,7 +15,8 @@
 # yaml_set {file, key: dotted.path (list indices as numbers), value} | yaml_del {file, key} |
 # json_set {file, key, value} | resize_image {file, size: [w, h]} |
 # landmarks_on_line {file} (every point moved onto the image diagonal) |
-# npz_scale {file, key, factor}
+# fill_image {file, value} (every pixel set to value) | npz_scale {file, key, factor} |
+# npz_del {file, key}
 
 # ------------------------------------------------------------------ rig.yaml
 - id: rig_missing_image
@@ -327,3 +329,28 @@
   pipeline: expr
   corrupt: [{yaml_del: {file: rig/rig_prior.yaml, key: cameras.0.mask}}]
   expect: {file: rig/rig_prior.yaml, field: "cameras[0].mask"}
+
+# ------------------------------------------------------------------ texture stage
+- id: texture_image_truncated
+  pipeline: tex
+  corrupt: [{truncate: {file: rig/images/left.png, keep: 700}}]
+  expect: {file: rig/images/left.png, field: "cameras[2].image"}
+- id: texture_mask_empty
+  pipeline: tex
+  via: subprocess
+  corrupt: [{fill_image: {file: rig/masks/center.png, value: 0}}]
+  expect: {file: rig/masks/center.png, field: "cameras[1].mask"}
+- id: texture_unknown_warp_region
+  pipeline: tex
+  set: ["texture.warp_exclude_regions=[nowhere]"]
+  corrupt: []
+  expect: {file: tex.yaml, field: "texture.warp_exclude_regions"}
+- id: texture_resolution_too_large
+  pipeline: tex
+  set: [texture.resolution=100000]
+  corrupt: []
+  expect: {file: tex.yaml, field: "texture.resolution"}
+- id: card_without_uv_atlas
+  pipeline: tex
+  corrupt: [{npz_del: {file: generic/generic_head.npz, key: uv}}]
+  expect: {file: generic/generic_head.yaml, field: "arrays.uv"}

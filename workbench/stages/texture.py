@@ -107,21 +107,32 @@ def check(ctx: StageContext, cfg: Config) -> None:
     for i, e in enumerate(ctx.rig.doc.cameras):
         if e.role == "capture" and e.image is None:
             raise InputError(ctx.rig.path, f"cameras[{i}].image", "the texture stage needs an image for every capture camera")
+        if e.role == "capture":  # decodes at the rig's size: a bad image stops the run before any work
+            read_image(ctx.rig.resolve(e.image), (e.width, e.height), f"cameras[{i}].image")
+    from workbench.generic.model import load_model
+
+    regions = load_model(ctx.generic_card).regions
+    unknown = [r for r in cfg.warp_exclude_regions if r not in regions]
+    if unknown:
+        source = getattr(getattr(ctx, "pipeline", None), "source", "pipeline")
+        raise InputError(source, "texture.warp_exclude_regions",
+                         f"regions {unknown} are not in the generic model {ctx.generic_card}")
 
 
 def _views(ctx: StageContext) -> list[View]:
     cams = ctx.cameras()
     entries = {e.name: e for e in ctx.rig.entries("capture")}
     masks = ctx.masks()  # the masks stage's when the run has one, else the rig's files
+    index = {c.name: i for i, c in enumerate(ctx.rig.doc.cameras)}
     views = []
     for cam in cams:
-        e = entries[cam.name]
+        e, i = entries[cam.name], index[cam.name]
         if e.image is None:
-            raise InputError(ctx.rig.path, f"cameras[{cam.name}].image", "the texture stage needs an image for every capture camera")
-        img = read_image(ctx.rig.resolve(e.image), (cam.width, cam.height), f"cameras[{cam.name}].image")
+            raise InputError(ctx.rig.path, f"cameras[{i}].image", "the texture stage needs an image for every capture camera")
+        img = read_image(ctx.rig.resolve(e.image), (cam.width, cam.height), f"cameras[{i}].image")
         mask = masks.get(cam.name)
         if mask is not None and not mask.any():
-            raise InputError(ctx.rig.resolve(e.mask) if e.mask else ctx.rig.path, f"cameras[{cam.name}].mask", "the head mask is empty")
+            raise InputError(ctx.rig.resolve(e.mask) if e.mask else ctx.rig.path, f"cameras[{i}].mask", "the head mask is empty")
         views.append(View(cam, img, mask))
     if not views:
         raise InputError(ctx.rig.path, "cameras", "no capture cameras to take texture from")
