@@ -115,11 +115,13 @@ def _toy_rig(dst: Path) -> Path:
     return dst / "rig_prior.yaml"
 
 
-def _stages() -> list[str]:
+def _stages(only: list[str] | None = None) -> list[str]:
+    """The measured stages that exist (``only``: a subset; their upstream stages run as well)."""
     from workbench.stages import STAGES
 
     names = [m.NAME for m in STAGES]
-    return [s for s in ("landmarks", "triangulate", "fit", "texture", "expressions") if s in names]
+    keep = [s for s in ("landmarks", "triangulate", "fit", "texture", "expressions") if s in names]
+    return [s for s in keep if only is None or s in only or s in ("landmarks", "triangulate", "fit")]
 
 
 def _run_stage(pipeline: Path, out: Path, stages: list[str]) -> tuple[float, float]:
@@ -137,7 +139,7 @@ def _run_stage(pipeline: Path, out: Path, stages: list[str]) -> tuple[float, flo
     return rss_mb, float(metrics[stages[-1]]["wall_s"])
 
 
-def run(vertices: int = TARGET_VERTICES) -> list[dict]:
+def run(vertices: int = TARGET_VERTICES, only: list[str] | None = None) -> list[dict]:
     """Rows ``{figure, unit, ours, peer, peer_name, target}`` (see CONTRACT.md)."""
     from workbench.generic.model import save_model
 
@@ -150,7 +152,7 @@ def run(vertices: int = TARGET_VERTICES) -> list[dict]:
         save_model(model, work / "large" / "large_head.yaml")
         rows.append({"figure": f"large model: {len(model.V)} vertices, {len(model.F)} faces, built+saved",
                      "unit": "s", "ours": time.perf_counter() - t0, "peer": None, "peer_name": None, "target": None})
-        stages = _stages()
+        stages = _stages(only)
         doc = {"name": "large", "rig": str(rig), "generic": str(work / "large" / "large_head.yaml"), "stages": stages,
                "triangulate": {"colmap_check": False, "overlays": False},
                "fit": {"heatmap_png": False},
@@ -174,8 +176,9 @@ def run(vertices: int = TARGET_VERTICES) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--vertices", type=int, default=TARGET_VERTICES)
+    ap.add_argument("--stages", help="comma-separated subset of texture,expressions (landmarks..fit always run)")
     args = ap.parse_args()
-    rows = run(args.vertices)
+    rows = run(args.vertices, args.stages.split(",") if args.stages else None)
     print(f"{'figure':70s} {'ours':>10s} unit  target")
     for r in rows:
         print(f"{r['figure']:70s} {r['ours']:10.2f} {r['unit']:4s}  {r['target'] or ''}")
