@@ -89,3 +89,21 @@ def test_killed_run_resumes_to_identical_outputs(project, reference, stage):
     assert proc.returncode == 0, proc.stderr
     resumed = output_hashes(project / "runs" / out)
     assert resumed == reference, sorted(k for k in set(resumed) | set(reference) if resumed.get(k) != reference.get(k))
+
+
+SAMPLE = Path(__file__).resolve().parents[1] / "pipelines" / "sample.yaml"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not SAMPLE.is_file(), reason="pipelines/sample.yaml is absent")
+def test_sample_pipeline_twice_is_byte_identical(tmp_path):
+    """The demo (the shipped sample pipeline on the shipped rig), twice, in two processes."""
+    hashes = []
+    for seed in ("1", "2"):
+        out = tmp_path / f"run{seed}"
+        proc = subprocess.run([sys.executable, "-m", "workbench", "-q", "run", str(SAMPLE), "--out", str(out)],
+                              env=env() | {"PYTHONHASHSEED": seed}, capture_output=True, text=True, timeout=3600)
+        assert proc.returncode == 0, proc.stderr
+        hashes.append(output_hashes(out))
+    differ = sorted(k for k in set(hashes[0]) | set(hashes[1]) if hashes[0].get(k) != hashes[1].get(k))
+    assert not differ, f"files differ between two runs of the sample pipeline: {differ}"
