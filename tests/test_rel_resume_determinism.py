@@ -47,6 +47,7 @@ def reference(project):
     return output_hashes(project / "runs" / "ref")
 
 
+@pytest.mark.slow  # ~40 s: three full runs of an 8-stage pipeline in subprocesses
 def test_two_runs_are_byte_identical(project, reference):
     e = env() | {"PYTHONHASHSEED": "2"}
     proc = subprocess.run([sys.executable, "-m", "workbench", *_cmd(project, "again")], env=e, capture_output=True,
@@ -78,9 +79,11 @@ def _kill_during(project: Path, out: str, stage: str) -> None:
 
 
 @pytest.mark.parametrize("stage", [
-    "fit",
+    pytest.param("fit", marks=pytest.mark.slow),
     pytest.param("calibrate", marks=pytest.mark.slow),
     pytest.param("triangulate", marks=pytest.mark.slow),
+    pytest.param("texture", marks=pytest.mark.slow),
+    pytest.param("expressions", marks=pytest.mark.slow),
 ])
 def test_killed_run_resumes_to_identical_outputs(project, reference, stage):
     out = f"killed-{stage}"
