@@ -88,6 +88,12 @@ def test_jaw_rotation_opens_the_mouth(model):
     assert gap1 > gap0 + 10.0
 
 
+def test_landmarks_are_distinct_skin_vertices(model):
+    idx = list(model.landmarks.values())
+    assert len(set(idx)) == len(idx)
+    assert not np.isin(idx, model.regions["eyeballs"]).any()
+
+
 def test_landmarks_are_mirror_symmetric(model):
     P = {k: model.V[i] for k, i in model.landmarks.items()}
     for k, p in P.items():
@@ -105,4 +111,5 @@ def test_regions_are_plausible(model):
     face_lm = [model.landmarks[str(i)] for i in range(17, 68)]
     assert np.isin(face_lm, R["face"]).mean() > 0.8
     assert not np.isin(lm, R["eyeballs"]).any()
-    assert V[R["skull"], 1].max() > 100  # the top of the head is pinned
+    assert np.argmax(V[:, 1]) in set(R["skull"])  # the top of the head is pinned
+    assert np.argmin(V[:, 2]) in set(R["skull"])  # and the back of it
