@@ -61,7 +61,7 @@ bench: setup
 
 # Regenerate the shipped sample rig from its seed (byte-identical to the committed one).
 sample: setup
-	$(BIN)/workbench synth sample_rigs/synthetic_3cam --subject-seed 7
+	$(BIN)/workbench synth sample_rigs/synthetic_3cam --subject-seed 1 --force
 
 clean:
 	rm -rf $(VENV) runs

@@ -74,7 +74,7 @@ def visible_landmarks(
         if rng is None:
             raise ValueError("noise_px > 0 needs an rng")
         uv = uv + rng.normal(0.0, noise_px, uv.shape)  # drawn for every point: stable across visibility
-    return {n: [round(float(u), 3), round(float(v), 3)] for n, (u, v), k in zip(names, uv, ok) if k}
+    return {n: [float(u), float(v)] for n, (u, v), k in zip(names, uv, ok) if k}  # full precision: noise-free means exact
 
 
 def bake_albedo(albedo: Callable[[np.ndarray], np.ndarray], V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray,

@@ -23,7 +23,6 @@ landmark noise), so the same options give byte-identical files.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from dataclasses import dataclass
@@ -34,6 +33,7 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.io.images import write_png
+from workbench.io.jsonfile import write_json
 from workbench.io.mesh import write_mtl, write_obj, write_ply
 from workbench.io.yamlfile import write_yaml
 from workbench.landmarks.scheme import NAMES
@@ -198,7 +198,7 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
         true_cams.append(e)
     write_rig(gt / "rig.yaml", {"units": "mm", "cameras": true_cams})
     _write_subject(gt, subject, o.texture_size)
-    _write_json(gt / "landmarks.json", {n: [round(float(c), 6) for c in p] for n, p in landmarks.items()})
+    _write_json(gt / "landmarks.json", {n: [float(c) for c in p] for n, p in landmarks.items()})
     write_yaml(gt / "board_poses.yaml", {
         "convention": "X_world = R @ X_board + t (board frame: OpenCV ChArUco object points, mm)",
         "poses": [{"R": [[float(x) for x in row] for row in R], "t": [float(x) for x in t]} for R, t in poses],
@@ -253,7 +253,7 @@ def _ordered(landmarks: dict) -> list[str]:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+    write_json(path, data)
 
 
 def _write_gray(path: Path, r: Render) -> None:
