@@ -95,7 +95,11 @@ def test_landmarks_show_where_visible_and_not_behind_the_head(run, azimuth):
     shown = ~scene.occluded(origins, d / dist[:, None], 0.0, dist - 2.0)  # within the snapshot's 2 mm
     colour = rgb("landmarks")
     if azimuth == 0.0:  # (seen from behind, the shown ones are ear points at grazing angles)
-        assert np.all(lit[px[shown, 1], px[shown, 0]] == colour)
+        # Where the skin is seen at a grazing angle its depth changes by more than the 2 mm
+        # tolerance within one pixel, so only points on skin facing the camera must show.
+        facing = scene.cast(origins, d / dist[:, None]).normal @ cam.R[2] < -0.7
+        assert np.all(lit[px[shown & facing, 1], px[shown & facing, 0]] == colour)
+        assert (shown & facing).sum() >= 25  # not vacuous
     far = np.array([np.min(np.linalg.norm(px[~hidden] - p, axis=1), initial=1e9) > 6 for p in px])
     check = hidden & far
     assert np.array_equal(lit[px[check, 1], px[check, 0]], base[px[check, 1], px[check, 0]])
