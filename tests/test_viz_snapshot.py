@@ -101,7 +101,11 @@ def test_landmarks_show_where_visible_and_not_behind_the_head(run, azimuth):
         assert np.all(lit[px[shown & facing, 1], px[shown & facing, 0]] == colour)
         assert (shown & facing).sum() >= 25  # not vacuous
     far = np.array([np.min(np.linalg.norm(px[~hidden] - p, axis=1), initial=1e9) > 6 for p in px])
-    check = hidden & far
+    # where a depth edge (an outline over the neck or the background) crosses the pixel, its
+    # centre sees another surface than the landmark's exact ray: not a test site
+    t_exact = scene.cast(origins, d / dist[:, None]).t
+    t_pixel = scene.cast(origins, cam.rays(px.astype(np.float64))).t
+    check = hidden & far & (np.abs(t_pixel - t_exact) < 5.0)
     assert np.array_equal(lit[px[check, 1], px[check, 0]], base[px[check, 1], px[check, 0]])
     if azimuth == 0.0:
         assert shown.sum() >= 55  # the face's landmarks face this camera
