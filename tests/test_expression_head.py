@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from workbench.expression.jaw import jaw_displacement
 from workbench.expression.muscles import angular_falloff, linear_muscle_displacement
 from workbench.expression.pose import ExpressionRig, inverted_triangles
 from workbench.expression.presets import Expression, load_presets
@@ -94,14 +95,42 @@ def test_no_inverted_triangles_in_muscle_presets(rig):
     assert len(bad) >= 7 and all(v == 0 for v in bad.values()), bad
 
 
-@pytest.mark.xfail(strict=True, reason="the shipped head's jaw weights fold the skin under the chin from ~6 deg "
-                   "(~1500 triangles at 20 deg, before any spring): fold-free needs the weight to fall from 1 to 0 "
-                   "over more than r * angle (~30 mm at 20 deg) along the motion. Issue 8 target, not met yet.")
 def test_no_inverted_triangles_in_jaw_presets(rig):
+    """Muscles + jaw together fold nothing (the guard checks the combined shape), with and
+    without the springs, and the guard leaves the jaw's opening of the lower lip whole."""
     lib = load_presets()
-    bad = {n: inverted_triangles(rig.V, rig.pose(e, springs=False).X, rig.F) for n, e in lib.presets.items()
-           if e.jaw_deg != 0}
-    assert all(v == 0 for v in bad.values()), bad
+    jaw = {n: e for n, e in lib.presets.items() if e.jaw_deg != 0}
+    assert {"broad_smile", "fear", "surprise", "jaw_open"} <= set(jaw)
+    bad = {n: (inverted_triangles(rig.V, rig.pose(e, springs=False).X, rig.F),
+               inverted_triangles(rig.V, rig.pose(e).X, rig.F)) for n, e in jaw.items()}
+    assert all(v == (0, 0) for v in bad.values()), bad
+    lm = rig.model.landmarks
+    for n in ("broad_smile", "fear"):
+        e = jaw[n]
+        dJ = jaw_displacement(rig.V, rig.model.jaw_weights, rig.model.jaw_axis, e.jaw_deg)
+        X, dM, _ = rig.driven(e)
+        raw, _ = rig.muscle_displacement(e)
+        assert np.abs(dM - raw).max() > 0.1  # the guard did scale the muscle push here...
+        carried = rig.model.jaw_weights >= 1.0
+        np.testing.assert_allclose((X - rig.V - dM)[carried], dJ[carried], atol=1e-12)  # ...never the jaw
+        lower = lm["57"]  # the lower lip's midpoint turns with the jaw by the full angle
+        np.testing.assert_allclose(X[lower] - rig.V[lower], dJ[lower] + raw[lower], atol=1e-9)
+
+
+def test_guard_without_the_jaw_misses_the_combined_folds(rig):
+    """The folds of broad_smile / fear come only from muscles + jaw together: guarding the muscle
+    field alone (on the neutral mesh) leaves some, which is what the combined guard fixes."""
+    from workbench.expression.guard import fold_guard
+
+    missed = 0
+    for n in ("broad_smile", "fear"):
+        e = load_presets()[n]
+        raw, _ = rig.muscle_displacement(e)
+        Xm, _, _ = fold_guard(rig.V, rig.F, rig.V, raw, adjacency=rig.adjacency)
+        dJ = jaw_displacement(rig.V, rig.model.jaw_weights, rig.model.jaw_axis, e.jaw_deg)
+        assert inverted_triangles(rig.V, rig.V + dJ, rig.F) == 0  # the jaw alone folds nothing
+        missed += inverted_triangles(rig.V, Xm + dJ, rig.F)
+    assert missed > 0
 
 
 def test_cached_basis_equals_the_pure_muscle_sum(model, rig):

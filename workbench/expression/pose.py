@@ -19,9 +19,13 @@ Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices
     ``free_strain`` (a mass-spring net has no bending stiffness, so skin far from any load has
     nothing that holds it in place but its neighbours; freeing only the loaded neighbourhood
     keeps it where it was and makes the relaxation converge in hundreds, not thousands of steps).
-Folds. With ``fold_guard`` (default) the muscle displacement, and then the relaxation's, are
-    scaled down locally where they would turn a triangle over (``guard.py``); the jaw rotation
-    is not (its folds come from the model's weights and are reported, not hidden).
+Folds. With ``fold_guard`` (default) the muscle displacement is scaled down locally where the
+    combined shape ``V + dV_jaw + s dV_muscles`` would turn a triangle over (``guard.py``): the
+    guard starts from the jaw-turned mesh, so folds that only the muscle push and the jaw turn
+    make together (the lip corners inside the mouth slit, with the mouth open) are caught, while
+    the jaw rotation itself is never scaled (the mouth opens by the full angle; the jaw's own
+    folds come from the model's weights and are reported by ``jaw_fold_counts``, not hidden).
+    The relaxation's displacement is then guarded from the driven shape the same way.
 Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an end within
     ``corner_radius_mm`` of the mouth-corner landmarks (iBUG "48" and "54"); a triangle is
     inverted when its normal turned by more than 90 degrees from the neutral one.
@@ -180,17 +184,22 @@ class ExpressionRig:
         return (self.basis @ k).reshape(-1, 3), missing
 
     def driven(self, expression: Expression) -> tuple[np.ndarray, np.ndarray, list[str]]:
-        """Positions driven by muscles + jaw (#V, 3), the muscle displacement, missing names.
+        """Positions driven by muscles + jaw (#V, 3), the (guarded) muscle displacement, missing names.
 
-        With ``fold_guard`` the muscle displacement is scaled down where it would fold the skin
-        (``guard.py``); the jaw rotation is applied as it is.
+        With ``fold_guard`` the muscle displacement is scaled down where the *combined* shape
+        (jaw-turned skin + muscle push) would fold (``guard.py``); the jaw rotation is applied as
+        it is, so the mouth opens by the full angle.
         """
         dM, missing = self.muscle_displacement(expression)
-        if self.fold_guard and dM.any():
-            Xm, _, _ = fold_guard(self.V, self.F, self.V, dM, adjacency=self.adjacency)
-            dM = Xm - self.V
         dJ = jaw_displacement(self.V, self.model.jaw_weights, self.model.jaw_axis, expression.jaw_deg)
-        return self.V + dM + dJ, dM, missing
+        XJ = self.V + dJ
+        if self.fold_guard and dM.any():
+            # Guard the combined shape: the muscle field is scaled down on top of the jaw-turned
+            # skin, so a fold that only muscle push + jaw turn make together is caught too, and
+            # the jaw rotation itself is applied untouched.
+            Xm, _, _ = fold_guard(self.V, self.F, XJ, dM, adjacency=self.adjacency)
+            dM = Xm - XJ
+        return XJ + dM, dM, missing
 
     def pinned(self, X: np.ndarray, dM: np.ndarray) -> np.ndarray:
         """(#V,) bool: the vertices held during the relaxation of driven positions X."""
