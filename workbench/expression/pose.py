@@ -19,6 +19,13 @@ Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices
     ``free_strain`` (a mass-spring net has no bending stiffness, so skin far from any load has
     nothing that holds it in place but its neighbours; freeing only the loaded neighbourhood
     keeps it where it was and makes the relaxation converge in hundreds, not thousands of steps).
+Reach of the springs (``corner_reach_mm``). The paper's springs are there to stop the lip
+    corners over-stretching when the jaw turns the lower lip alone. Left to themselves, the
+    tension-only springs also drag every free vertex of the upper lip and cheeks down towards
+    the turned jaw (a flat sheet ending in a step at the edge of the free region). The
+    relaxation's displacement is therefore kept in full within ``r0`` mm of the mouth corners
+    (iBUG 48/54) and tapered by a cosine to nothing at ``r1`` mm (default 10 / 25 mm): the
+    corners relax, the upper lip's middle and the cheeks stay where muscles and jaw put them.
 Folds. With ``fold_guard`` (default) the muscle displacement is scaled down locally where the
     combined shape ``V + dV_jaw + s dV_muscles`` would turn a triangle over (``guard.py``): the
     guard starts from the jaw-turned mesh, so folds that only the muscle push and the jaw turn
@@ -64,10 +71,11 @@ class SpringSettings:
     pinned_regions: tuple[str, ...] = ("skull", "eyeballs")
     pin_jaw_weight: float = 1.0
     pin_muscle_driven: bool = True
-    free_radius_mm: float = 20.0
+    free_radius_mm: float = 25.0
     free_strain: float = 0.02
     tension_only: bool = True
     fold_guard: bool = True
+    corner_reach_mm: tuple[float, float] | None = (10.0, 25.0)
 
 
 @dataclass(frozen=True)
@@ -136,6 +144,7 @@ class ExpressionRig:
         self.E = spring_edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
+        self.spring_weight = self._spring_weight(springs.corner_reach_mm)
 
     def _muscle_basis(self, depth: float | None) -> sp.csr_matrix:
         """(3 #V, #muscles) sparse: column j = muscle j's displacement at K = 1, flattened.
@@ -173,6 +182,20 @@ class ExpressionRig:
             return np.zeros(0, dtype=np.int64)
         d = np.min(np.linalg.norm(self.V[:, None, :] - self.V[idx][None], axis=2), axis=1)
         return np.flatnonzero((d[self.E] <= radius).any(axis=1))
+
+    def _spring_weight(self, reach: tuple[float, float] | None) -> np.ndarray | None:
+        """(#V,) share of the relaxation kept: 1 within reach[0] mm of a mouth corner, a cosine
+        taper to 0 at reach[1] mm (None: the whole relaxation, or no corner landmarks)."""
+        lm = getattr(self.model, "landmarks", {}) or {}
+        idx = [lm[k] for k in MOUTH_CORNERS if k in lm]
+        if reach is None or not idx:
+            return None
+        r0, r1 = (float(x) for x in reach)
+        if not 0 <= r0 < r1:
+            raise ValueError(f"corner_reach_mm must be 0 <= r0 < r1, got {reach}")
+        d = np.min(np.linalg.norm(self.V[:, None, :] - self.V[idx][None], axis=2), axis=1)
+        u = np.clip((r1 - d) / (r1 - r0), 0.0, 1.0)
+        return 0.5 - 0.5 * np.cos(np.pi * u)
 
     def muscle_displacement(self, expression: Expression) -> tuple[np.ndarray, list[str]]:
         """(#V, 3) summed muscle displacement of an expression (mm) and its preset names the model lacks."""
@@ -226,9 +249,12 @@ class ExpressionRig:
             return Posed(X, X, None, missing)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
                     s.ke_tol, s.max_steps, s.on_unstable, s.tension_only)
-        Xr = res.X
+        dR = res.X - X
+        if self.spring_weight is not None:  # the springs act around the lip corners only
+            dR = self.spring_weight[:, None] * dR
+        Xr = X + dR
         if self.fold_guard:  # the springs must not fold what the drive left unfolded
-            Xr, _, _ = fold_guard(self.V, self.F, X, res.X - X, adjacency=self.adjacency)
+            Xr, _, _ = fold_guard(self.V, self.F, X, dR, adjacency=self.adjacency)
         return Posed(Xr, X, res, missing)
 
     def lip_corner_strain(self, X: np.ndarray) -> np.ndarray:
