@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -101,8 +103,9 @@ def test_no_inverted_triangles_in_jaw_presets(rig):
     lib = load_presets()
     jaw = {n: e for n, e in lib.presets.items() if e.jaw_deg != 0}
     assert {"broad_smile", "fear", "surprise", "jaw_open"} <= set(jaw)
-    bad = {n: (inverted_triangles(rig.V, rig.pose(e, springs=False).X, rig.F),
-               inverted_triangles(rig.V, rig.pose(e).X, rig.F)) for n, e in jaw.items()}
+    posed = {n: rig.pose(e) for n, e in jaw.items()}  # .driven: muscles + jaw before the springs
+    bad = {n: (inverted_triangles(rig.V, p.driven, rig.F), inverted_triangles(rig.V, p.X, rig.F))
+           for n, p in posed.items()}
     assert all(v == (0, 0) for v in bad.values()), bad
     lm = rig.model.landmarks
     for n in ("broad_smile", "fear"):
@@ -145,3 +148,21 @@ def test_cached_basis_equals_the_pure_muscle_sum(model, rig):
         np.testing.assert_allclose(rig.muscle_displacement(e)[0], pure, rtol=0, atol=1e-12)
         assert np.abs(pure).max() > 1.0
         np.testing.assert_array_equal(pure[~rig.movable], 0.0)  # the eyeballs stay rigid
+
+
+def test_springs_leave_the_upper_face_where_the_jaw_put_it(rig):
+    """The relaxation acts around the lip corners only: skin farther than the reach's r1 from both
+    corners (the upper lip's middle, the cheeks, the nose) is not dragged down by the springs."""
+    lm = rig.model.landmarks
+    jaw = Expression("jaw20", {}, 20.0)
+    posed = rig.pose(jaw)
+    moved = np.linalg.norm(posed.X - posed.driven, axis=1)
+    corners = rig.V[[lm["48"], lm["54"]]]
+    d = np.min(np.linalg.norm(rig.V[:, None, :] - corners[None], axis=2), axis=1)
+    r0, r1 = rig.springs.corner_reach_mm
+    assert np.all(moved[d >= r1] == 0.0)
+    assert moved[d < r0].max() > 1.0  # the corners do relax
+    assert moved[lm["51"]] == 0.0 and moved[lm["33"]] == 0.0
+    everywhere = ExpressionRig(rig.model, springs=dataclasses.replace(rig.springs, corner_reach_mm=None, max_steps=150))
+    p = everywhere.pose(jaw)
+    assert np.linalg.norm(p.X - p.driven, axis=1)[d >= r1].max() > 5.0  # untapered, they drag the face (150 steps show it)

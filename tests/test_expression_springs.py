@@ -142,3 +142,19 @@ def test_jaw_fold_counts_see_a_steep_weight_step():
     assert jaw_fold_counts(X, F, smooth, axis, (5, 20)) == {"5": 0, "20": 0}
     c = jaw_fold_counts(X, F, steep, axis, (1, 20))
     assert c["20"] > 0
+
+
+def test_relaxation_with_triangles_never_turns_one_over():
+    # a free vertex pulled by a long spring through the opposite edge of its triangle
+    V = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, -3.0, 0.0]])
+    F = np.array([[0, 1, 2]])
+    E = np.array([[0, 2], [1, 2], [2, 3]])
+    rest = np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1)
+    X0 = V.copy()
+    X0[3] = [0.5, -10.0, 0.0]  # the far end is dragged away: the spring pulls vertex 2 down
+    pinned = np.array([True, True, False, True])
+    N0 = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    free = relax(X0, E, rest, pinned, tension_only=True, max_steps=3000)
+    assert free.X[2, 1] < 0  # without the triangles it crosses the edge 0-1: the triangle folds
+    held = relax(X0, E, rest, pinned, tension_only=True, max_steps=3000, F=F, N0=N0)
+    assert 0 < held.X[2, 1] < 0.5 and held.converged  # with them it stops short of the edge

@@ -26,6 +26,9 @@ Reach of the springs (``corner_reach_mm``). The paper's springs are there to sto
     relaxation's displacement is therefore kept in full within ``r0`` mm of the mouth corners
     (iBUG 48/54) and tapered by a cosine to nothing at ``r1`` mm (default 10 / 25 mm): the
     corners relax, the upper lip's middle and the cheeks stay where muscles and jaw put them.
+    Vertices farther than ``r1 + reach_margin_mm`` (10 mm) from both corners are held: the
+    margin is the free skin the tapered zone pulls against (and it makes the relaxation ~200
+    steps instead of ~1000).
 Folds. With ``fold_guard`` (default) the muscle displacement is scaled down locally where the
     combined shape ``V + dV_jaw + s dV_muscles`` would turn a triangle over (``guard.py``): the
     guard starts from the jaw-turned mesh, so folds that only the muscle push and the jaw turn
@@ -76,6 +79,7 @@ class SpringSettings:
     tension_only: bool = True
     fold_guard: bool = True
     corner_reach_mm: tuple[float, float] | None = (10.0, 25.0)
+    reach_margin_mm: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -141,10 +145,11 @@ class ExpressionRig:
         self.base_pinned |= w >= springs.pin_jaw_weight
         self.fold_guard = springs.fold_guard
         self.adjacency = vertex_adjacency(self.F, n)
+        self.N0 = np.cross(self.V[self.F[:, 1]] - self.V[self.F[:, 0]], self.V[self.F[:, 2]] - self.V[self.F[:, 0]])
         self.E = spring_edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
-        self.spring_weight = self._spring_weight(springs.corner_reach_mm)
+        self.spring_weight, self.reach_pinned = self._spring_weight(springs.corner_reach_mm, springs.reach_margin_mm)
 
     def _muscle_basis(self, depth: float | None) -> sp.csr_matrix:
         """(3 #V, #muscles) sparse: column j = muscle j's displacement at K = 1, flattened.
@@ -183,19 +188,21 @@ class ExpressionRig:
         d = np.min(np.linalg.norm(self.V[:, None, :] - self.V[idx][None], axis=2), axis=1)
         return np.flatnonzero((d[self.E] <= radius).any(axis=1))
 
-    def _spring_weight(self, reach: tuple[float, float] | None) -> np.ndarray | None:
+    def _spring_weight(self, reach: tuple[float, float] | None, margin: float):
         """(#V,) share of the relaxation kept: 1 within reach[0] mm of a mouth corner, a cosine
-        taper to 0 at reach[1] mm (None: the whole relaxation, or no corner landmarks)."""
+        taper to 0 at reach[1] mm (None: the whole relaxation, or no corner landmarks); and
+        (#V,) bool the vertices held because they are farther than reach[1] + margin from both
+        corners (None with the weight)."""
         lm = getattr(self.model, "landmarks", {}) or {}
         idx = [lm[k] for k in MOUTH_CORNERS if k in lm]
         if reach is None or not idx:
-            return None
+            return None, None
         r0, r1 = (float(x) for x in reach)
         if not 0 <= r0 < r1:
             raise ValueError(f"corner_reach_mm must be 0 <= r0 < r1, got {reach}")
         d = np.min(np.linalg.norm(self.V[:, None, :] - self.V[idx][None], axis=2), axis=1)
         u = np.clip((r1 - d) / (r1 - r0), 0.0, 1.0)
-        return 0.5 - 0.5 * np.cos(np.pi * u)
+        return 0.5 - 0.5 * np.cos(np.pi * u), d > r1 + margin
 
     def muscle_displacement(self, expression: Expression) -> tuple[np.ndarray, list[str]]:
         """(#V, 3) summed muscle displacement of an expression (mm) and its preset names the model lacks."""
@@ -228,6 +235,8 @@ class ExpressionRig:
         """(#V,) bool: the vertices held during the relaxation of driven positions X."""
         s = self.springs
         pinned = self.base_pinned.copy()
+        if self.reach_pinned is not None:
+            pinned |= self.reach_pinned
         if s.pin_muscle_driven:
             pinned |= np.einsum("ij,ij->i", dM, dM) > 1e-6
         strained = (edge_lengths(X, self.E) - self.rest) / self.rest > s.free_strain
@@ -247,8 +256,9 @@ class ExpressionRig:
         pinned = self.pinned(X, dM)
         if pinned.all():
             return Posed(X, X, None, missing)
+        folds = (self.F, self.N0) if self.fold_guard else (None, None)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
-                    s.ke_tol, s.max_steps, s.on_unstable, s.tension_only)
+                    s.ke_tol, s.max_steps, s.on_unstable, s.tension_only, *folds)
         dR = res.X - X
         if self.spring_weight is not None:  # the springs act around the lip corners only
             dR = self.spring_weight[:, None] * dR

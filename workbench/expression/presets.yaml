@@ -8,12 +8,14 @@ gains:
   sphincter: 0.8            # K of a sphincter at activation 1 (fraction of the in-plane offset)
   muscle:                   # per-muscle factors on the gain of its kind
     orbicularis_oculi: 1.5  # a blink closes the lids, which lie close to the ring's centre
+    corrugator: 1.6         # a short muscle: AU4 must lower and gather the brows visibly
+    orbicularis_oris: 1.4   # the lips narrow visibly in a pucker and pressed lips
 presets:
   neutral:
     doc: rest pose
   smile:
-    doc: AU6+12, a closed-lips smile
-    muscles: {zygomatic_major: 0.65, orbicularis_oculi: 0.08}
+    doc: AU6+12(+14), a closed-lips smile, corners pulled up and out
+    muscles: {zygomatic_major: 0.9, risorius: 0.2, orbicularis_oculi: 0.1}
   broad_smile:
     doc: AU6+12+25, lips parted, cheeks raised
     muscles: {zygomatic_major: 1.0, risorius: 0.35, levator_labii_superioris: 0.35, orbicularis_oculi: 0.15}

@@ -42,6 +42,14 @@ Compression (``tension_only``).
     ``tension_only`` a spring shorter than its rest length is slack (s_j = 0), so the relaxation
     only pulls the over-stretched skin (the lip corners) back and leaves compressed skin where the
     muscles and the jaw put it. ``False`` is Eq. (13) as printed.
+Folds.
+    A net of springs has no notion of a triangle's orientation, so a free vertex can be pulled
+    across its neighbours. Given the triangles and their neutral normals, :func:`relax` makes
+    every step fold-free: a free vertex whose step would turn a triangle over (one not turned
+    at the start) takes half the step, then a quarter, ... (its velocity scaled alike), and
+    after 8 halvings stays where it was; the others move. The net then comes to rest against
+    the fold, a constrained equilibrium. Our addition, like the fold
+    guard of the muscles (``guard.py``).
 Stopping rule.
     Stop when the mean kinetic energy per free vertex, 1/2 m |v|^2, falls below ``ke_tol``
     (checked after every step, so a network at rest stops after one step), or after
@@ -140,6 +148,8 @@ def relax(
     max_steps: int = 5000,
     on_unstable: str = "error",
     tension_only: bool = False,
+    F: np.ndarray | None = None,
+    N0: np.ndarray | None = None,
 ) -> Relaxation:
     """Relax a mass-spring network (Eq. (12)-(13)) from driven positions to rest.
 
@@ -156,6 +166,8 @@ def relax(
     on_unstable : ``"error"`` (ValueError) or ``"clamp"`` (warning) when dt exceeds the bound;
         ``"ignore"`` runs it anyway (for demonstrating the bound, never in a stage).
     tension_only : springs shorter than their rest length exert no force (see module doc).
+    F, N0 : optional (#F, 3) triangles and (#F, 3) their reference (neutral) normals: then no
+        step may turn a triangle over that was not turned at X0 (see "Folds" in the module doc).
 
     Returns
     -------
@@ -197,6 +209,12 @@ def relax(
     )
     a, b = Ea[:, 0], Ea[:, 1]
     v = np.zeros((fidx.size, 3))
+    if F is not None:
+        F = np.asarray(F, dtype=np.int64)
+        watch = free[F].any(axis=1)
+        Fw, Nw = F[watch], np.asarray(N0, dtype=np.float64)[watch]
+        Fw_free = row[Fw]  # local free index of each corner, -1 for pinned corners
+        Fw, Nw, Fw_free = Fw[~_turned(Nw, X, Fw)], Nw[~_turned(Nw, X, Fw)], Fw_free[~_turned(Nw, X, Fw)]
     decay = 1.0 - dt * damping / mass
     kick = dt * stiffness / mass
     steps, ke, converged = 0, 0.0, False
@@ -210,7 +228,10 @@ def relax(
         g = B @ (k[:, None] * r)
         v *= decay
         v -= kick * g
-        X[fidx] += dt * v
+        if F is None:
+            X[fidx] += dt * v
+        else:
+            _fold_free_step(X, fidx, dt * v, v, Fw, Nw, Fw_free)
         steps += 1
         ke = 0.5 * mass * float(np.einsum("ij,ij->", v, v)) / fidx.size
         if not np.isfinite(ke):
@@ -219,3 +240,34 @@ def relax(
             converged = True
             break
     return Relaxation(X, steps, converged, ke, float(dt), dt_max)
+
+
+def _turned(N0: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+    n = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
+    return np.einsum("ij,ij->i", N0, n) < 0
+
+
+def _fold_free_step(X, fidx, step, v, Fw, Nw, Fw_free, halvings: int = 8) -> None:
+    """Move the free vertices by ``step``; a vertex whose step would turn a watched triangle
+    over takes half of it (and half its velocity), again and again, and after ``halvings``
+    halvings stays where it was (velocity 0). At worst every vertex stays, and the previous
+    positions were fold-free, so the result is too."""
+    prev = X[fidx].copy()
+    X[fidx] += step
+    bad = _turned(Nw, X, Fw)
+    if not bad.any():
+        return
+    frac = np.ones(len(fidx))
+    held = np.zeros(len(fidx) + 1, dtype=bool)  # the last slot stands for "pinned corner" (-1)
+    check = np.flatnonzero(bad)
+    bad = check
+    while bad.size:
+        loc = Fw_free[bad].ravel()
+        loc = np.unique(loc[loc >= 0])
+        frac[loc] = np.where(frac[loc] > 0.5 ** halvings, 0.5 * frac[loc], 0.0)
+        X[fidx[loc]] = prev[loc] + frac[loc, None] * step[loc]
+        held[:] = False
+        held[loc] = True
+        check = np.flatnonzero(held[Fw_free].any(axis=1))  # only triangles at a vertex just moved back
+        bad = check[_turned(Nw[check], X, Fw[check])]
+    v *= frac[:, None]
