@@ -26,6 +26,9 @@ Reach of the springs (``corner_reach_mm``). The paper's springs are there to sto
     relaxation's displacement is therefore kept in full within ``r0`` mm of the mouth corners
     (iBUG 48/54) and tapered by a cosine to nothing at ``r1`` mm (default 10 / 25 mm): the
     corners relax, the upper lip's middle and the cheeks stay where muscles and jaw put them.
+    The skin near a spring the muscles alone stretch (within ``free_radius_mm``) relaxes in full
+    wherever it is (the edges of a raised brow, a pulled cheek): the reach limits the jaw's
+    drag, not the muscles' relaxation.
     Vertices farther than ``r1 + reach_margin_mm`` (10 mm) from both corners are held: the
     margin is the free skin the tapered zone pulls against (and it makes the relaxation ~200
     steps instead of ~1000).
@@ -231,20 +234,33 @@ class ExpressionRig:
             dM = Xm - XJ
         return XJ + dM, dM, missing
 
-    def pinned(self, X: np.ndarray, dM: np.ndarray) -> np.ndarray:
-        """(#V,) bool: the vertices held during the relaxation of driven positions X."""
+    def near_stretched(self, X: np.ndarray) -> np.ndarray:
+        """(#V,) bool: vertices within ``free_radius_mm`` of a spring that X stretches by more
+        than ``free_strain``."""
+        s = self.springs
+        strained = (edge_lengths(X, self.E) - self.rest) / self.rest > s.free_strain
+        if not strained.any():
+            return np.zeros(len(X), bool)
+        mid = 0.5 * (self.V[self.E[strained, 0]] + self.V[self.E[strained, 1]])
+        d, _ = cKDTree(mid).query(self.V, distance_upper_bound=s.free_radius_mm)
+        return d <= s.free_radius_mm
+
+    def pinned(self, X: np.ndarray, dM: np.ndarray, muscle_near: np.ndarray | None = None) -> np.ndarray:
+        """(#V,) bool: the vertices held during the relaxation of driven positions X.
+
+        ``muscle_near``: vertices near a spring the muscles alone stretch (:meth:`near_stretched`
+        of ``V + dM``); the corner reach does not hold them.
+        """
         s = self.springs
         pinned = self.base_pinned.copy()
         if self.reach_pinned is not None:
-            pinned |= self.reach_pinned
+            pinned |= self.reach_pinned if muscle_near is None else self.reach_pinned & ~muscle_near
         if s.pin_muscle_driven:
             pinned |= np.einsum("ij,ij->i", dM, dM) > 1e-6
-        strained = (edge_lengths(X, self.E) - self.rest) / self.rest > s.free_strain
-        if not strained.any():
+        near = self.near_stretched(X)
+        if not near.any():
             return np.ones(len(X), bool)
-        mid = 0.5 * (self.V[self.E[strained, 0]] + self.V[self.E[strained, 1]])
-        d, _ = cKDTree(mid).query(self.V, distance_upper_bound=s.free_radius_mm)
-        return pinned | ~(d <= s.free_radius_mm)
+        return pinned | ~near
 
     def pose(self, expression: Expression, springs: bool | None = None) -> Posed:
         """Pose the model: muscles + jaw, then (if enabled) the mass-spring relaxation."""
@@ -253,15 +269,17 @@ class ExpressionRig:
         if not use:
             return Posed(X, X, None, missing)
         s = self.springs
-        pinned = self.pinned(X, dM)
+        muscle_near = self.near_stretched(self.V + dM) if self.spring_weight is not None and dM.any() else None
+        pinned = self.pinned(X, dM, muscle_near)
         if pinned.all():
             return Posed(X, X, None, missing)
         folds = (self.F, self.N0) if self.fold_guard else (None, None)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
                     s.ke_tol, s.max_steps, s.on_unstable, s.tension_only, *folds)
         dR = res.X - X
-        if self.spring_weight is not None:  # the springs act around the lip corners only
-            dR = self.spring_weight[:, None] * dR
+        if self.spring_weight is not None:  # the jaw's stretch is relaxed around the lip corners only
+            w = self.spring_weight if muscle_near is None else np.maximum(self.spring_weight, muscle_near)
+            dR = w[:, None] * dR
         Xr = X + dR
         if self.fold_guard:  # the springs must not fold what the drive left unfolded
             Xr, _, _ = fold_guard(self.V, self.F, X, dR, adjacency=self.adjacency)
