@@ -215,6 +215,9 @@ def relax(
         Fw, Nw = F[watch], np.asarray(N0, dtype=np.float64)[watch]
         Fw_free = row[Fw]  # local free index of each corner, -1 for pinned corners
         Fw, Nw, Fw_free = Fw[~_turned(Nw, X, Fw)], Nw[~_turned(Nw, X, Fw)], Fw_free[~_turned(Nw, X, Fw)]
+        corner = Fw_free >= 0  # free vertex -> its watched triangles
+        tri_of = sp.csr_matrix((np.ones(int(corner.sum())), (Fw_free[corner], np.nonzero(corner)[0])),
+                               shape=(fidx.size, len(Fw)))
     decay = 1.0 - dt * damping / mass
     kick = dt * stiffness / mass
     steps, ke, converged = 0, 0.0, False
@@ -231,7 +234,7 @@ def relax(
         if F is None:
             X[fidx] += dt * v
         else:
-            _fold_free_step(X, fidx, dt * v, v, Fw, Nw, Fw_free)
+            _fold_free_step(X, fidx, dt * v, v, Fw, Nw, Fw_free, tri_of)
         steps += 1
         ke = 0.5 * mass * float(np.einsum("ij,ij->", v, v)) / fidx.size
         if not np.isfinite(ke):
@@ -247,7 +250,7 @@ def _turned(N0: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->i", N0, n) < 0
 
 
-def _fold_free_step(X, fidx, step, v, Fw, Nw, Fw_free, halvings: int = 8) -> None:
+def _fold_free_step(X, fidx, step, v, Fw, Nw, Fw_free, tri_of, halvings: int = 8) -> None:
     """Move the free vertices by ``step``; a vertex whose step would turn a watched triangle
     over takes half of it (and half its velocity), again and again, and after ``halvings``
     halvings stays where it was (velocity 0). At worst every vertex stays, and the previous
@@ -258,16 +261,12 @@ def _fold_free_step(X, fidx, step, v, Fw, Nw, Fw_free, halvings: int = 8) -> Non
     if not bad.any():
         return
     frac = np.ones(len(fidx))
-    held = np.zeros(len(fidx) + 1, dtype=bool)  # the last slot stands for "pinned corner" (-1)
-    check = np.flatnonzero(bad)
-    bad = check
+    bad = np.flatnonzero(bad)
     while bad.size:
         loc = Fw_free[bad].ravel()
         loc = np.unique(loc[loc >= 0])
         frac[loc] = np.where(frac[loc] > 0.5 ** halvings, 0.5 * frac[loc], 0.0)
         X[fidx[loc]] = prev[loc] + frac[loc, None] * step[loc]
-        held[:] = False
-        held[loc] = True
-        check = np.flatnonzero(held[Fw_free].any(axis=1))  # only triangles at a vertex just moved back
+        check = np.unique(tri_of[loc].indices)  # only triangles at a vertex just moved back
         bad = check[_turned(Nw[check], X, Fw[check])]
     v *= frac[:, None]
