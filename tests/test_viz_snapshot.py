@@ -95,9 +95,17 @@ def test_landmarks_show_where_visible_and_not_behind_the_head(run, azimuth):
     shown = ~scene.occluded(origins, d / dist[:, None], 0.0, dist - 2.0)  # within the snapshot's 2 mm
     colour = rgb("landmarks")
     if azimuth == 0.0:  # (seen from behind, the shown ones are ear points at grazing angles)
-        assert np.all(lit[px[shown, 1], px[shown, 0]] == colour)
+        # Where the skin is seen at a grazing angle its depth changes by more than the 2 mm
+        # tolerance within one pixel, so only points on skin facing the camera must show.
+        facing = scene.cast(origins, d / dist[:, None]).normal @ cam.R[2] < -0.7
+        assert np.all(lit[px[shown & facing, 1], px[shown & facing, 0]] == colour)
+        assert (shown & facing).sum() >= 25  # not vacuous
     far = np.array([np.min(np.linalg.norm(px[~hidden] - p, axis=1), initial=1e9) > 6 for p in px])
-    check = hidden & far
+    # where a depth edge (an outline over the neck or the background) crosses the pixel, its
+    # centre sees another surface than the landmark's exact ray: not a test site
+    t_exact = scene.cast(origins, d / dist[:, None]).t
+    t_pixel = scene.cast(origins, cam.rays(px.astype(np.float64))).t
+    check = hidden & far & (np.abs(t_pixel - t_exact) < 5.0)
     assert np.array_equal(lit[px[check, 1], px[check, 0]], base[px[check, 1], px[check, 0]])
     if azimuth == 0.0:
         assert shown.sum() >= 55  # the face's landmarks face this camera
