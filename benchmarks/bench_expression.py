@@ -9,7 +9,8 @@ Frame times are the best of ``REPEATS`` runs. The fold guard (``guard.py``) is t
 costs one triangle-orientation check when nothing folds, and a few rounds of checks where it must
 scale a field down (all 19 muscles at half strength do fold; so does the smile preset's
 zygomatic pull at the mouth corners). The mass-spring relaxation of a 20-degree jaw
-opening is timed separately with its step count (first run; the relaxation is deterministic).
+opening is timed separately with its step count (first run; the relaxation is deterministic):
+it relaxes around the mouth corners only and checks every step for folds (``springs.py``).
 """
 
 from __future__ import annotations

@@ -17,6 +17,10 @@ the fraction of p95 the springs remove), ``inverted_triangles`` per preset and t
 ``relaxation`` (converged and steps per preset, all converged), the time step bound, and
 ``jaw_folds_by_deg``: the triangles the model's jaw rotation alone turns over at 5/10/15/20
 degrees (a check on the model card's jaw weights, before any muscle or spring).
+
+Fold-free by construction (``pose.py``): the muscle field is guarded on the jaw-turned skin (the
+combined shape; the jaw rotation itself is never scaled), every relaxation step is fold-free,
+and the corner-tapered relaxation is guarded once more; ``inverted_triangles`` checks the result.
 """
 
 from __future__ import annotations
