@@ -39,6 +39,11 @@ Folds. With ``fold_guard`` (default) the muscle displacement is scaled down loca
     the jaw rotation itself is never scaled (the mouth opens by the full angle; the jaw's own
     folds come from the model's weights and are reported by ``jaw_fold_counts``, not hidden).
     The relaxation's displacement is then guarded from the driven shape the same way.
+    With ``fold_free_steps`` (default) every Euler step is kept fold-free (``springs.py``), so
+    the guard only has to mend the few folds the corner taper makes. Relaxing freely and
+    guarding afterwards (``False``) scales the relief away wherever the free net folded (p95
+    cut 0.22-0.55 and the odd fold the guard could not mend, against 0.37-0.58 fold-free, on
+    the generic and two fitted heads at 15-25 degrees).
 Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an end within
     ``corner_radius_mm`` of the mouth-corner landmarks (iBUG "48" and "54"); a triangle is
     inverted when its normal turned by more than 90 degrees from the neutral one.
@@ -83,6 +88,7 @@ class SpringSettings:
     fold_guard: bool = True
     corner_reach_mm: tuple[float, float] | None = (10.0, 25.0)
     reach_margin_mm: float = 10.0
+    fold_free_steps: bool = True
 
 
 @dataclass(frozen=True)
@@ -273,7 +279,7 @@ class ExpressionRig:
         pinned = self.pinned(X, dM, muscle_near)
         if pinned.all():
             return Posed(X, X, None, missing)
-        folds = (self.F, self.N0) if self.fold_guard else (None, None)
+        folds = (self.F, self.N0) if self.fold_guard and s.fold_free_steps else (None, None)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
                     s.ke_tol, s.max_steps, s.on_unstable, s.tension_only, *folds)
         dR = res.X - X

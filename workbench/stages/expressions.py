@@ -19,8 +19,9 @@ the fraction of p95 the springs remove), ``inverted_triangles`` per preset and t
 degrees (a check on the model card's jaw weights, before any muscle or spring).
 
 Fold-free by construction (``pose.py``): the muscle field is guarded on the jaw-turned skin (the
-combined shape; the jaw rotation itself is never scaled), every relaxation step is fold-free,
-and the corner-tapered relaxation is guarded once more; ``inverted_triangles`` checks the result.
+combined shape; the jaw rotation itself is never scaled), every relaxation step is kept
+fold-free (``fold_free_steps``) and the corner-tapered relaxation is guarded once more;
+``inverted_triangles`` checks the result.
 """
 
 from __future__ import annotations
@@ -71,6 +72,7 @@ class Config(StageConfig):
     free_strain: float = Field(0.02, ge=0, description="a spring stretched by more than this fraction loads the relaxation")
     corner_reach_mm: tuple[float, float] | None = Field((10.0, 25.0), description="the relaxation acts in full within r0 mm of the mouth corners, tapering to 0 at r1 mm (null: everywhere)")
     reach_margin_mm: float = Field(10.0, ge=0, description="vertices farther than r1 + this from both mouth corners are held in the relaxation, mm")
+    fold_free_steps: bool = Field(True, description="keep every relaxation step fold-free (false: relax freely, then guard the result)")
     corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
     strain_jaw_deg: float = Field(20.0, gt=0, le=40, description="jaw opening of the lip-corner strain metric, degrees")
     sheet: bool = Field(True, description="render the contact sheet")
@@ -87,7 +89,7 @@ def _settings(cfg: Config) -> SpringSettings:
         pin_muscle_driven=cfg.pin_muscle_driven, free_radius_mm=cfg.free_radius_mm, free_strain=cfg.free_strain,
         tension_only=cfg.tension_only, fold_guard=cfg.fold_guard,
         corner_reach_mm=None if cfg.corner_reach_mm is None else tuple(cfg.corner_reach_mm),
-        reach_margin_mm=cfg.reach_margin_mm,
+        reach_margin_mm=cfg.reach_margin_mm, fold_free_steps=cfg.fold_free_steps,
     )
 
 
