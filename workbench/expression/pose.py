@@ -19,9 +19,31 @@ Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices
     ``free_strain`` (a mass-spring net has no bending stiffness, so skin far from any load has
     nothing that holds it in place but its neighbours; freeing only the loaded neighbourhood
     keeps it where it was and makes the relaxation converge in hundreds, not thousands of steps).
-Folds. With ``fold_guard`` (default) the muscle displacement, and then the relaxation's, are
-    scaled down locally where they would turn a triangle over (``guard.py``); the jaw rotation
-    is not (its folds come from the model's weights and are reported, not hidden).
+Reach of the springs (``corner_reach_mm``). The paper's springs are there to stop the lip
+    corners over-stretching when the jaw turns the lower lip alone. Left to themselves, the
+    tension-only springs also drag every free vertex of the upper lip and cheeks down towards
+    the turned jaw (a flat sheet ending in a step at the edge of the free region). The
+    relaxation's displacement is therefore kept in full within ``r0`` mm of the mouth corners
+    (iBUG 48/54) and tapered by a cosine to nothing at ``r1`` mm (default 10 / 25 mm): the
+    corners relax, the upper lip's middle and the cheeks stay where muscles and jaw put them.
+    The skin near a spring the muscles alone stretch (within ``free_radius_mm``) relaxes in full
+    wherever it is (the edges of a raised brow, a pulled cheek): the reach limits the jaw's
+    drag, not the muscles' relaxation.
+    Vertices farther than ``r1 + reach_margin_mm`` (10 mm) from both corners are held: the
+    margin is the free skin the tapered zone pulls against (and it makes the relaxation ~200
+    steps instead of ~1000).
+Folds. With ``fold_guard`` (default) the muscle displacement is scaled down locally where the
+    combined shape ``V + dV_jaw + s dV_muscles`` would turn a triangle over (``guard.py``): the
+    guard starts from the jaw-turned mesh, so folds that only the muscle push and the jaw turn
+    make together (the lip corners inside the mouth slit, with the mouth open) are caught, while
+    the jaw rotation itself is never scaled (the mouth opens by the full angle; the jaw's own
+    folds come from the model's weights and are reported by ``jaw_fold_counts``, not hidden).
+    The relaxation's displacement is then guarded from the driven shape the same way.
+    With ``fold_free_steps`` (default) every Euler step is kept fold-free (``springs.py``), so
+    the guard only has to mend the few folds the corner taper makes. Relaxing freely and
+    guarding afterwards (``False``) scales the relief away wherever the free net folded (p95
+    cut 0.22-0.55 and the odd fold the guard could not mend, against 0.37-0.58 fold-free, on
+    the generic and two fitted heads at 15-25 degrees).
 Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an end within
     ``corner_radius_mm`` of the mouth-corner landmarks (iBUG "48" and "54"); a triangle is
     inverted when its normal turned by more than 90 degrees from the neutral one.
@@ -60,10 +82,13 @@ class SpringSettings:
     pinned_regions: tuple[str, ...] = ("skull", "eyeballs")
     pin_jaw_weight: float = 1.0
     pin_muscle_driven: bool = True
-    free_radius_mm: float = 20.0
+    free_radius_mm: float = 25.0
     free_strain: float = 0.02
     tension_only: bool = True
     fold_guard: bool = True
+    corner_reach_mm: tuple[float, float] | None = (10.0, 25.0)
+    reach_margin_mm: float = 10.0
+    fold_free_steps: bool = True
 
 
 @dataclass(frozen=True)
@@ -129,9 +154,11 @@ class ExpressionRig:
         self.base_pinned |= w >= springs.pin_jaw_weight
         self.fold_guard = springs.fold_guard
         self.adjacency = vertex_adjacency(self.F, n)
+        self.N0 = np.cross(self.V[self.F[:, 1]] - self.V[self.F[:, 0]], self.V[self.F[:, 2]] - self.V[self.F[:, 0]])
         self.E = spring_edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
+        self.spring_weight, self.reach_pinned = self._spring_weight(springs.corner_reach_mm, springs.reach_margin_mm)
 
     def _muscle_basis(self, depth: float | None) -> sp.csr_matrix:
         """(3 #V, #muscles) sparse: column j = muscle j's displacement at K = 1, flattened.
@@ -170,6 +197,22 @@ class ExpressionRig:
         d = np.min(np.linalg.norm(self.V[:, None, :] - self.V[idx][None], axis=2), axis=1)
         return np.flatnonzero((d[self.E] <= radius).any(axis=1))
 
+    def _spring_weight(self, reach: tuple[float, float] | None, margin: float):
+        """(#V,) share of the relaxation kept: 1 within reach[0] mm of a mouth corner, a cosine
+        taper to 0 at reach[1] mm (None: the whole relaxation, or no corner landmarks); and
+        (#V,) bool the vertices held because they are farther than reach[1] + margin from both
+        corners (None with the weight)."""
+        lm = getattr(self.model, "landmarks", {}) or {}
+        idx = [lm[k] for k in MOUTH_CORNERS if k in lm]
+        if reach is None or not idx:
+            return None, None
+        r0, r1 = (float(x) for x in reach)
+        if not 0 <= r0 < r1:
+            raise ValueError(f"corner_reach_mm must be 0 <= r0 < r1, got {reach}")
+        d = np.min(np.linalg.norm(self.V[:, None, :] - self.V[idx][None], axis=2), axis=1)
+        u = np.clip((r1 - d) / (r1 - r0), 0.0, 1.0)
+        return 0.5 - 0.5 * np.cos(np.pi * u), d > r1 + margin
+
     def muscle_displacement(self, expression: Expression) -> tuple[np.ndarray, list[str]]:
         """(#V, 3) summed muscle displacement of an expression (mm) and its preset names the model lacks."""
         acts, missing = activations_for(expression, [m.name for m in self.model.muscles])
@@ -180,30 +223,50 @@ class ExpressionRig:
         return (self.basis @ k).reshape(-1, 3), missing
 
     def driven(self, expression: Expression) -> tuple[np.ndarray, np.ndarray, list[str]]:
-        """Positions driven by muscles + jaw (#V, 3), the muscle displacement, missing names.
+        """Positions driven by muscles + jaw (#V, 3), the (guarded) muscle displacement, missing names.
 
-        With ``fold_guard`` the muscle displacement is scaled down where it would fold the skin
-        (``guard.py``); the jaw rotation is applied as it is.
+        With ``fold_guard`` the muscle displacement is scaled down where the *combined* shape
+        (jaw-turned skin + muscle push) would fold (``guard.py``); the jaw rotation is applied as
+        it is, so the mouth opens by the full angle.
         """
         dM, missing = self.muscle_displacement(expression)
-        if self.fold_guard and dM.any():
-            Xm, _, _ = fold_guard(self.V, self.F, self.V, dM, adjacency=self.adjacency)
-            dM = Xm - self.V
         dJ = jaw_displacement(self.V, self.model.jaw_weights, self.model.jaw_axis, expression.jaw_deg)
-        return self.V + dM + dJ, dM, missing
+        XJ = self.V + dJ
+        if self.fold_guard and dM.any():
+            # Guard the combined shape: the muscle field is scaled down on top of the jaw-turned
+            # skin, so a fold that only muscle push + jaw turn make together is caught too, and
+            # the jaw rotation itself is applied untouched.
+            Xm, _, _ = fold_guard(self.V, self.F, XJ, dM, adjacency=self.adjacency)
+            dM = Xm - XJ
+        return XJ + dM, dM, missing
 
-    def pinned(self, X: np.ndarray, dM: np.ndarray) -> np.ndarray:
-        """(#V,) bool: the vertices held during the relaxation of driven positions X."""
+    def near_stretched(self, X: np.ndarray) -> np.ndarray:
+        """(#V,) bool: vertices within ``free_radius_mm`` of a spring that X stretches by more
+        than ``free_strain``."""
         s = self.springs
-        pinned = self.base_pinned.copy()
-        if s.pin_muscle_driven:
-            pinned |= np.einsum("ij,ij->i", dM, dM) > 1e-6
         strained = (edge_lengths(X, self.E) - self.rest) / self.rest > s.free_strain
         if not strained.any():
-            return np.ones(len(X), bool)
+            return np.zeros(len(X), bool)
         mid = 0.5 * (self.V[self.E[strained, 0]] + self.V[self.E[strained, 1]])
         d, _ = cKDTree(mid).query(self.V, distance_upper_bound=s.free_radius_mm)
-        return pinned | ~(d <= s.free_radius_mm)
+        return d <= s.free_radius_mm
+
+    def pinned(self, X: np.ndarray, dM: np.ndarray, muscle_near: np.ndarray | None = None) -> np.ndarray:
+        """(#V,) bool: the vertices held during the relaxation of driven positions X.
+
+        ``muscle_near``: vertices near a spring the muscles alone stretch (:meth:`near_stretched`
+        of ``V + dM``); the corner reach does not hold them.
+        """
+        s = self.springs
+        pinned = self.base_pinned.copy()
+        if self.reach_pinned is not None:
+            pinned |= self.reach_pinned if muscle_near is None else self.reach_pinned & ~muscle_near
+        if s.pin_muscle_driven:
+            pinned |= np.einsum("ij,ij->i", dM, dM) > 1e-6
+        near = self.near_stretched(X)
+        if not near.any():
+            return np.ones(len(X), bool)
+        return pinned | ~near
 
     def pose(self, expression: Expression, springs: bool | None = None) -> Posed:
         """Pose the model: muscles + jaw, then (if enabled) the mass-spring relaxation."""
@@ -212,14 +275,20 @@ class ExpressionRig:
         if not use:
             return Posed(X, X, None, missing)
         s = self.springs
-        pinned = self.pinned(X, dM)
+        muscle_near = self.near_stretched(self.V + dM) if self.spring_weight is not None and dM.any() else None
+        pinned = self.pinned(X, dM, muscle_near)
         if pinned.all():
             return Posed(X, X, None, missing)
+        folds = (self.F, self.N0) if self.fold_guard and s.fold_free_steps else (None, None)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
-                    s.ke_tol, s.max_steps, s.on_unstable, s.tension_only)
-        Xr = res.X
+                    s.ke_tol, s.max_steps, s.on_unstable, s.tension_only, *folds)
+        dR = res.X - X
+        if self.spring_weight is not None:  # the jaw's stretch is relaxed around the lip corners only
+            w = self.spring_weight if muscle_near is None else np.maximum(self.spring_weight, muscle_near)
+            dR = w[:, None] * dR
+        Xr = X + dR
         if self.fold_guard:  # the springs must not fold what the drive left unfolded
-            Xr, _, _ = fold_guard(self.V, self.F, X, res.X - X, adjacency=self.adjacency)
+            Xr, _, _ = fold_guard(self.V, self.F, X, dR, adjacency=self.adjacency)
         return Posed(Xr, X, res, missing)
 
     def lip_corner_strain(self, X: np.ndarray) -> np.ndarray:
