@@ -28,17 +28,23 @@ calibration:
   board:
     type: charuco
     dictionary: DICT_5X5_1000
-    squares: [7, 5]
-    square_mm: 30.0
-    marker_mm: 22.0
+    squares: [10, 7]
+    square_mm: 22.0
+    marker_mm: 16.0
     images:
       right: [calib/board_right_00.png, calib/board_right_01.png, calib/board_right_02.png, calib/board_right_03.png, calib/board_right_04.png,
         calib/board_right_05.png, calib/board_right_06.png, calib/board_right_07.png, calib/board_right_08.png, calib/board_right_09.png,
-        calib/board_right_10.png, calib/board_right_11.png]
+        calib/board_right_10.png, calib/board_right_11.png, calib/board_right_12.png, calib/board_right_13.png, calib/board_right_14.png,
+        calib/board_right_15.png, calib/board_right_16.png, calib/board_right_17.png, calib/board_right_18.png, calib/board_right_19.png,
+        calib/board_right_20.png, calib/board_right_21.png, calib/board_right_22.png, calib/board_right_23.png]
       center: [calib/board_center_00.png, calib/board_center_01.png, calib/board_center_02.png, calib/board_center_03.png,
         calib/board_center_04.png, calib/board_center_05.png, calib/board_center_06.png, calib/board_center_07.png, calib/board_center_08.png,
-        calib/board_center_09.png, calib/board_center_10.png, calib/board_center_11.png]
+        calib/board_center_09.png, calib/board_center_10.png, calib/board_center_11.png, calib/board_center_12.png, calib/board_center_13.png,
+        calib/board_center_14.png, calib/board_center_15.png, calib/board_center_16.png, calib/board_center_17.png, calib/board_center_18.png,
+        calib/board_center_19.png, calib/board_center_20.png, calib/board_center_21.png, calib/board_center_22.png, calib/board_center_23.png]
       left: [calib/board_left_00.png, calib/board_left_01.png, calib/board_left_02.png, calib/board_left_03.png, calib/board_left_04.png,
         calib/board_left_05.png, calib/board_left_06.png, calib/board_left_07.png, calib/board_left_08.png, calib/board_left_09.png,
-        calib/board_left_10.png, calib/board_left_11.png]
+        calib/board_left_10.png, calib/board_left_11.png, calib/board_left_12.png, calib/board_left_13.png, calib/board_left_14.png,
+        calib/board_left_15.png, calib/board_left_16.png, calib/board_left_17.png, calib/board_left_18.png, calib/board_left_19.png,
+        calib/board_left_20.png, calib/board_left_21.png, calib/board_left_22.png, calib/board_left_23.png]
 ground_truth: ground_truth
