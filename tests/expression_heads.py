@@ -9,13 +9,13 @@ rotates" case) and a few Waters muscles placed by hand from its landmarks.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 
 from conftest import asset
 from workbench.io.mesh import read_obj
+from workbench.generic.model import LinearMuscle, Sphincter
 
 ICT_LANDMARKS = [1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
                  3443, 268, 493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942, 4857, 1140,
@@ -26,22 +26,8 @@ N_KEEP = 11248  # face 0-9408 + head&neck 9409-11247
 JAW_AXIS = np.array([[-65.0, 20.0, 15.0], [65.0, 20.0, 15.0]])
 
 
-@dataclass
-class Linear:
-    name: str
-    attachment: np.ndarray
-    insertion: np.ndarray
-    zone_deg: float
-    rs_mm: float
-    rf_mm: float
-
-
-@dataclass
-class Ring:
-    name: str
-    center: np.ndarray
-    axes: np.ndarray
-    semi_axes_mm: tuple[float, float]
+# the card's own muscle types, under the short names these tests use
+Linear, Ring = LinearMuscle, Sphincter
 
 
 def linear(name, v1, v2, zone=40.0):

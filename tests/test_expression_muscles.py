@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -14,24 +13,11 @@ from workbench.expression.muscles import (
     radial_falloff,
     sphincter_displacement,
 )
+from workbench.generic.model import LinearMuscle, Sphincter
 
 
-@dataclass
-class Linear:
-    name: str
-    attachment: np.ndarray
-    insertion: np.ndarray
-    zone_deg: float
-    rs_mm: float
-    rf_mm: float
-
-
-@dataclass
-class Ring:
-    name: str
-    center: np.ndarray
-    axes: np.ndarray
-    semi_axes_mm: tuple[float, float]
+# the card's own muscle types, under the short names these tests use
+Linear, Ring = LinearMuscle, Sphincter
 
 
 # V1 at the origin, axis +x, Omega = 60 deg (half-angle 30), Rs = 10, Rf = 20.

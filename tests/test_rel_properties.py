@@ -7,7 +7,8 @@ stays at rest wherever it is pinned.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -24,6 +25,7 @@ from workbench.expression.springs import edge_lengths, relax, spring_edges
 from workbench.fit.rbf import KERNELS, rbf_fit
 from workbench.reconstruct.triangulate import triangulate
 from workbench.rig.camera import Camera
+from workbench.generic.model import LinearMuscle, Sphincter
 
 FAST = settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 seeds = st.integers(0, 2**31 - 1)
@@ -95,22 +97,8 @@ def test_triangulation_is_equivariant_under_similarity(seed, scale, noise, n):
 
 
 # ---------------------------------------------------------------------------- muscles (Eq. 7-11)
-@dataclass
-class Linear:
-    name: str
-    attachment: np.ndarray
-    insertion: np.ndarray
-    zone_deg: float
-    rs_mm: float
-    rf_mm: float
-
-
-@dataclass
-class Ring:
-    name: str
-    center: np.ndarray
-    axes: np.ndarray
-    semi_axes_mm: tuple[float, float]
+# the card's own muscle types, under the short names these tests use
+Linear, Ring = LinearMuscle, Sphincter
 
 
 def _linear(rng) -> Linear:
@@ -160,9 +148,7 @@ def test_sphincter_moves_nothing_outside_its_ellipse_and_slab(seed, K, depth):
 @given(seed=seeds)
 def test_expression_at_zero_activation_and_fixed_vertices_do_not_move(seed):
     rng = np.random.default_rng(seed)
-    muscles = [_linear(rng) for _ in range(3)]
-    for i, m in enumerate(muscles):
-        m.name = f"m{i}"
+    muscles = [dataclasses.replace(_linear(rng), name=f"m{i}") for i in range(3)]
     V = muscles[0].attachment + rng.normal(scale=30.0, size=(300, 3))
     zero = expression_displacement(V, muscles, {m.name: 0.0 for m in muscles})
     np.testing.assert_array_equal(zero, 0.0)
