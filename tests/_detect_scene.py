@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
 from _tri_synth import look_at
 
@@ -20,13 +21,7 @@ from conftest import ASSETS
 
 ICT = ASSETS / "ict_facekit"
 
-ICT_IBUG68 = (
-    1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
-    3443, 268, 493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942, 4857, 1140,
-    2075, 1147, 4269, 3360, 1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732,
-    5708, 5695, 2081, 0, 4275, 6200, 6213, 6346, 6461, 5518, 5957, 5841, 5702, 5711, 5533, 6216,
-    6207, 6470, 5517, 5966,
-)
+ICT_IBUG68 = tuple(ICT_FACEKIT_IBUG68)
 """ICT-FaceKit vertex index of each iBUG-68 landmark (from the ICT-FaceKit README)."""
 
 SKIN = 14062  # vertices 0..14061: face, scalp, ears, neck, sockets (one shell)
