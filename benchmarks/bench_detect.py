@@ -1,29 +1,31 @@
 """Automatic landmarks and head masks: speed and accuracy on rendered heads with ground truth.
 
-Subjects: the four ICT-FaceKit identities in ``../shared/assets`` (scaled to mm, painted brows,
-lips and irises: tests/_detect_scene.py), each rendered by 3 cameras (yaw -30, 0, +30 deg, 600 mm,
-f = 2000 px) at 1024 x 1024. Ground truth: ICT-FaceKit's iBUG-68 vertex list projected through
-the same cameras, and the rendered silhouettes (cut at the same neck line as our masks).
+Heads, each rendered as ``workbench synth`` renders them (procedural skin, the synthetic rig's
+three capture cameras at 1024 x 1024, supersample 2; :func:`workbench.landmarks.convention.render_subject`):
 
-Figures (ours = dlib 68-point predictor via :mod:`workbench.landmarks.detect`):
-- detection time per 1024 x 1024 view (median over views, model already loaded), and model load;
-- landmark error in px per view (median, p95 over visible points) and, after the multi-view
-  check and triangulation, in mm (median, p95, also without the jaw contour 0-16);
-- head mask IoU (GrabCut, :mod:`workbench.landmarks.headmask`) and its time per view.
+- the four ICT-FaceKit identities in ``../shared/assets`` (third party), loaded by the same code
+  as ``workbench synth --subject-mesh ict_identity_seedN.obj --subject-landmarks <ICT's iBUG-68
+  vertex list> --subject-scale 10 --subject-keep-vertices 0-14061,21451-24590``;
+- built subject 1 with the sample rig's cameras (``workbench synth --subject-seed 1``, the sample rig).
 
-Peer: MediaPipe 0.10.14 face mesh, only when ``WORKBENCH_MEDIAPIPE_PYTHON`` names an interpreter
-with it installed (it cannot share our environment; see benchmarks/_mediapipe_peer.py). Its 478
-points are mapped to iBUG-68 by the nearest point to each true landmark on the reference view
-(identity 1, frontal camera), and scored on the other identities. Without it, no peer.
+None of them was used to derive the convention offsets (generic head + built subjects 2-5:
+:mod:`workbench.landmarks.convention`): all are held out.
 
-    python benchmarks/bench_detect.py [--seeds 1 2 3 4] [--size 1024]
+Figures (dlib 68-point predictor): detection time per view; landmark error in px per view
+(detected vs true projection, visible points) and in mm after the multi-view check and
+triangulation, before ("raw") and after the convention offsets ("mapped"), median and p95, per
+head and per group (jaw, brows, nose, eyes, lips); the effect of the confidences (item 3): the
+generic model fitted (similarity + RBF, :func:`workbench.fit.model_fit.fit_model`) to the mapped
+points, unweighted vs weighted by ``1 / sigma^2`` with ``sigma`` from the convention spread and
+the multi-view confidence (:func:`workbench.landmarks.convention.landmark_sigma`), inner-face
+surface error against the true head; head-mask IoU (GrabCut).
+
+    python benchmarks/bench_detect.py [--ict 1 2 3 4] [--no-sample]
 """
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -33,188 +35,169 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))
 
-SEEDS = (1, 2, 3, 4)
-SIZE = 1024
+ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets"))
+ICT = ASSETS / "ict_facekit"
+ICT_KEEP = "0-14061,21451-24590"  # skin shell + eyeballs
+TARGET_MM = 3.0
 
 
-def _render(seeds, size):
-    import _detect_scene as scene
+def ict_subject(seed: int):
+    """ICT identity ``seed`` through :func:`workbench.synth.subject.mesh_subject` (what ``--subject-mesh`` runs)."""
+    from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
+    from workbench.synth.subject import mesh_subject
 
-    out = []
-    for s in seeds:
-        head, cams, views = scene.rendered(seed=s, size=size)
-        out.append((s, head, cams, views))
+    with tempfile.TemporaryDirectory() as d:
+        lm = Path(d) / "ict_ibug68.json"
+        lm.write_text("[" + ", ".join(str(int(i)) for i in ICT_FACEKIT_IBUG68) + "]\n")
+        return mesh_subject(ICT / "identities" / f"ict_identity_seed{seed}.obj", lm, scale=10.0, keep_vertices=ICT_KEEP, seed=seed)
+
+
+def measure(label: str, subject, conv, generic, camera_seed: int = 0) -> dict:
+    """Every figure of one head (see the module docstring)."""
+    from workbench.landmarks.autodetect import detect_views, grouped_stats
+    from workbench.landmarks.convention import alignment_weights, detector_reference, landmark_sigma, render_subject, to_scheme
+    from workbench.landmarks.detect import detect
+    from workbench.landmarks.headmask import MaskParams, below_neck, head_mask, iou
+    from workbench.landmarks.scheme import IBUG68
+    from workbench.render.raycast import Scene
+
+    names = list(IBUG68)
+    cams, renders = render_subject(subject, camera_seed)
+    L = np.array([subject.landmarks[n] for n in names])
+    rays = Scene([subject.surface()]).rays
+    t_det, px, px_names, ious = [], [], [], []
+    for cam, r in zip(cams, renders):
+        t = time.perf_counter()
+        d = detect(r.rgb)
+        t_det.append(time.perf_counter() - t)
+        uv, _ = cam.project(L)
+        dirs = L - cam.center
+        dist = np.linalg.norm(dirs, axis=1)
+        hidden = rays.occluded(np.broadcast_to(cam.center, dirs.shape), dirs / dist[:, None], tfar=dist - 1.0)
+        e = np.linalg.norm(d.points - uv, axis=1)
+        px.append(e[~hidden])
+        px_names += [n for n, h in zip(names, hidden) if not h]
+        m = head_mask(r.rgb, d.points)
+        ious.append(iou(m, r.mask & ~below_neck(m.shape, d.points, MaskParams().neck)))
+    dv0 = detect_views([r.rgb for r in renders], cams)  # no shape prior: the check as it was
+    dv = detect_views([r.rgb for r in renders], cams, reference=detector_reference(conv, conv.reference))
+    X, conf = dv.check.X, dv.check.confidence
+    Xm = to_scheme(X, conv, alignment_weights(conf))
+    raw, mapped = np.linalg.norm(dv0.check.X - L, axis=1), np.linalg.norm(Xm - L, axis=1)
+    prior_only = np.linalg.norm(X - L, axis=1)
+    out = {"label": label, "det_s": t_det, "iou": ious, "px": grouped_stats(np.concatenate(px), px_names),
+           "raw": grouped_stats(raw, names), "mapped": grouped_stats(mapped, names),
+           "prior": grouped_stats(prior_only, names), "errors_prior": prior_only,
+           "rejected": int(dv.check.rejected.sum()), "errors_mapped": mapped, "errors_raw": raw}
+    out["fit"] = _fit_effect(generic, subject, names, Xm, landmark_sigma(conv.spread, conf))
     return out
 
 
-def _convention(size):
-    """Detector-convention landmark vertices on the ICT neutral mesh (the identities' mean), 5 views."""
-    import _detect_scene as scene
+def _fit_effect(generic, subject, names, X, sigma) -> dict:
+    """Inner-face surface error (median, p95 mm) of the generic model fitted unweighted vs weighted to X."""
+    from workbench.fit.model_fit import fit_model
+    from workbench.io.mesh import write_ply
+    from workbench.stages.fit import evaluate
 
-    from workbench.landmarks.convention import convention_vertices
-
-    head = scene.load_head(seed=None)
-    cams = scene.cameras(size, yaws=(-30.0, -15.0, 0.0, 15.0, 30.0))
-    views = scene.render_views(head, cams, supersample=1)
-    return convention_vertices(head.V, head.F, cams, [v[0] for v in views])[0]
-
-
-def _mediapipe(images: list[Path]) -> dict | None:
-    py = os.environ.get("WORKBENCH_MEDIAPIPE_PYTHON")
-    if not py or not Path(py).exists():
-        return None
-    res = subprocess.run([py, str(ROOT / "benchmarks" / "_mediapipe_peer.py"), *map(str, images)],
-                         capture_output=True, text=True, timeout=600)
-    if res.returncode != 0:
-        print(res.stderr[-2000:], file=sys.stderr)
-        return None
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    ok = np.all(np.isfinite(X), axis=1)
+    pts = {n: x for n, x, k in zip(names, X, ok) if k}
+    sig = {n: float(s) for n, s, k in zip(names, sigma, ok) if k}
+    res = {}
+    with tempfile.TemporaryDirectory() as d:
+        mesh = Path(d) / "truth.ply"
+        write_ply(mesh, subject.V, subject.F)
+        for key, s in (("unweighted", None), ("weighted", sig)):
+            fitted, fit = fit_model(generic, pts, None, s)
+            e = evaluate(generic, fitted, fit, mesh, 25.0)[1]["surface_err_mm"]
+            res[key] = {"median": float(e["median"]), "p95": float(e["p95"])}
+    return res
 
 
-def run(seeds=SEEDS, size=SIZE) -> list[dict]:
-    import _detect_scene as scene
+def run(ict_seeds=(1, 2, 3, 4), sample: bool = True) -> list[dict]:
+    """The benchmark rows (benchmarks/run.py)."""
+    return measure_all(ict_seeds, sample)[0]
 
-    if not scene.available():
-        print(f"bench_detect: {scene.ICT} is absent: nothing to measure", file=sys.stderr)
-        return []
-    from workbench.io.images import write_png
-    from workbench.landmarks import detect_dlib
-    from workbench.landmarks.consistency import check_views, view_thresholds
-    from workbench.landmarks.detect import detect
-    from workbench.landmarks.headmask import MaskParams, below_neck, head_mask, iou
-    from workbench.reconstruct.triangulate import triangulate
 
-    t = time.perf_counter()
-    detect_dlib._models()
-    load_s = time.perf_counter() - t
-    conv = _convention(size)
-    subjects = _render(seeds, size)
-    det_s, px_err, mm_err, mm_err_inner, ious, mask_s, rejected, vec, mm_conv = [], [], [], [], [], [], 0, [], []
-    images = []
-    tmp = Path(tempfile.mkdtemp(prefix="bench_detect_"))
-    for s, head, cams, views in subjects:
-        obs, boxes = [], []
-        for cam, (rgb, truth_mask, truth) in zip(cams, views):
-            best = np.inf
-            for _ in range(3):
-                t = time.perf_counter()
-                d = detect(rgb)
-                best = min(best, time.perf_counter() - t)
-            det_s.append(best)
-            obs.append(d.points)
-            boxes.append(np.sqrt((d.box[2] - d.box[0]) * (d.box[3] - d.box[1])))
-            e = np.linalg.norm(d.points - truth, axis=1)
-            px_err.append(e[np.isfinite(e)])
-            t = time.perf_counter()
-            m = head_mask(rgb, d.points)
-            mask_s.append(time.perf_counter() - t)
-            ious.append(iou(m, truth_mask & ~below_neck(m.shape, d.points, MaskParams().neck)))
-            p = tmp / f"s{s}_{cam.name}.png"
-            write_png(p, rgb)
-            images.append((s, cam, p, truth))
-        obs = np.stack(obs)
-        chk = check_views(cams, obs, view_thresholds(np.array(boxes)))
-        rejected += int(chk.rejected.sum())
-        tri = triangulate(cams, np.where(chk.inlier[:, :, None], obs, np.nan))
-        e3 = np.linalg.norm(tri.X - head.landmarks, axis=1)
-        mm_err.append(e3[np.isfinite(e3)])
-        vec.append(tri.X - head.landmarks)
-        mm_err_inner.append(e3[17:][np.isfinite(e3[17:])])
-        names = [n for n in conv if int(n) >= 0]
-        ec = np.linalg.norm(tri.X[[int(n) for n in names]] - head.V[[conv[n] for n in names]], axis=1)
-        mm_conv.append(ec[np.isfinite(ec)])
-    px, mm, mmi = np.concatenate(px_err), np.concatenate(mm_err), np.concatenate(mm_err_inner)
-    # How much of the 3D error is a per-landmark offset common to all heads (the detector's
-    # annotation convention vs ICT's vertex choice)? Remove the mean offset of the OTHER heads.
-    vec = np.array(vec)  # (heads, 68, 3)
-    loo = []
-    for k in range(len(vec)):
-        if len(vec) > 1:
-            off = np.nanmean(np.delete(vec, k, axis=0), axis=0)
-            e = np.linalg.norm(vec[k] - off, axis=1)
-            loo.append(e[np.isfinite(e)])
-    n_views = len(det_s)
-    rows = [
-        {"figure": f"detection time per {size}x{size} view (dlib HOG + 68-point predictor)", "unit": "s",
-         "ours": float(np.median(det_s)), "target": "<= 1 s on 2 cores"},
-        {"figure": "detector model load (once per process)", "unit": "s", "ours": load_s},
-        {"figure": f"landmark error per view, median ({n_views} views, {len(seeds)} ICT heads)", "unit": "px",
-         "ours": float(np.median(px))},
-        {"figure": "landmark error per view, p95", "unit": "px", "ours": float(np.percentile(px, 95))},
-        {"figure": "landmark error after multi-view check + triangulation, median", "unit": "mm",
-         "ours": float(np.median(mm)), "target": "<= 3 mm"},
-        {"figure": "landmark error after triangulation, p95", "unit": "mm", "ours": float(np.percentile(mm, 95))},
-        {"figure": "landmark error after triangulation without the jaw contour (17-67), median", "unit": "mm",
-         "ours": float(np.median(mmi))},
-        {"figure": "  ... after removing the per-landmark convention offset (leave-one-head-out), median", "unit": "mm",
-         "ours": float(np.median(np.concatenate(loo))) if loo else None},
-        {"figure": "  ... vs the detector-convention vertices derived on the ICT neutral head, median", "unit": "mm",
-         "ours": float(np.median(np.concatenate(mm_conv))), "target": "<= 3 mm"},
-        {"figure": "  ... vs the detector-convention vertices, p95", "unit": "mm", "ours": float(np.percentile(np.concatenate(mm_conv), 95))},
-        {"figure": "observations rejected by the multi-view check", "unit": "count", "ours": float(rejected)},
-        {"figure": "head mask IoU (GrabCut seeded by the landmarks), median", "unit": "IoU", "ours": float(np.median(ious)),
-         "target": ">= 0.95"},
-        {"figure": "head mask IoU, min", "unit": "IoU", "ours": float(np.min(ious))},
-        {"figure": f"head mask time per {size}x{size} view", "unit": "s", "ours": float(np.median(mask_s))},
-    ]
+def measure_all(ict_seeds=(1, 2, 3, 4), sample: bool = True) -> tuple[list[dict], list[dict]]:
+    """(benchmark rows, per-head results)."""
+    try:
+        from workbench.landmarks import detect_dlib
+
+        t = time.perf_counter()
+        detect_dlib._models()
+        load_s = time.perf_counter() - t
+    except ImportError:
+        print("bench_detect: the detect extra is not installed", file=sys.stderr)
+        return [], []
+    from workbench.generic.model import default_card_path, load_model
+    from workbench.landmarks.convention import load
+
+    conv = load("dlib")
+    generic = load_model(default_card_path())
+    heads = []
+    if (ICT / "identities").is_dir():
+        heads += [measure(f"ICT {s}", ict_subject(s), conv, generic) for s in ict_seeds]
+    else:
+        print(f"bench_detect: {ICT} is absent: ICT heads skipped", file=sys.stderr)
+    if sample:
+        from workbench.synth.subject import built_subject
+
+        heads.append(measure("sample (built subject 1)", built_subject(1), conv, generic))
+    rows = [{"figure": "detection time per 1024x1024 view (dlib HOG + 68-point predictor)", "unit": "s",
+             "ours": float(np.median([t for h in heads for t in h["det_s"]])), "target": "<= 1 s on 2 cores"},
+            {"figure": "detector model load (once per process)", "unit": "s", "ours": load_s}]
+    ict = [h for h in heads if h["label"].startswith("ICT")]
+    for group, hs in (("ICT heads", ict), ("sample", [h for h in heads if not h["label"].startswith("ICT")])):
+        if not hs:
+            continue
+        for kind in ("raw", "mapped"):
+            e = np.concatenate([h[f"errors_{kind}"] for h in hs])
+            e = e[np.isfinite(e)]
+            what = "detected" if kind == "raw" else "mapped to the card's convention"
+            rows.append({"figure": f"{group}: landmark error after triangulation, {what}, median", "unit": "mm",
+                         "ours": float(np.median(e)), "target": f"<= {TARGET_MM:g} mm"})
+            rows.append({"figure": f"{group}: landmark error after triangulation, {what}, p95", "unit": "mm",
+                         "ours": float(np.percentile(e, 95))})
+    rows.append({"figure": "landmark error per view, median (all heads)", "unit": "px",
+                 "ours": float(np.median([h["px"]["median"] for h in heads]))})
+    for h in heads:
+        rows.append({"figure": f"{h['label']}: inner-face error of the fit to mapped points, confidence-weighted (median)",
+                     "unit": "mm", "ours": h["fit"]["weighted"]["median"], "peer": h["fit"]["unweighted"]["median"],
+                     "peer_name": "unweighted"})
+    all_iou = [i for h in heads for i in h["iou"]]
+    rows += [{"figure": "head mask IoU (GrabCut seeded by the landmarks), median", "unit": "IoU",
+              "ours": float(np.median(all_iou)), "target": ">= 0.95"},
+             {"figure": "head mask IoU, min", "unit": "IoU", "ours": float(np.min(all_iou))},
+             {"figure": "observations rejected by the multi-view check", "unit": "count", "ours": float(sum(h["rejected"] for h in heads))}]
     for r in rows:
         r.setdefault("target", None)
-        r.update(peer=None, peer_name=None)
-    mp = _mediapipe([p for _, _, p, _ in images])
-    if mp is not None:
-        _peer_rows(rows, mp, images, {s: head for s, head, _, _ in subjects})
-    return rows
+        r.setdefault("peer", None)
+        r.setdefault("peer_name", None)
+    return rows, heads
 
 
-def _peer_rows(rows, mp, images, heads):
-    from workbench.landmarks.consistency import check_views, view_thresholds
-    from workbench.reconstruct.triangulate import triangulate
-
-    name = "mediapipe 0.10.14 face mesh"
-    pts = [None if v["points"] is None else np.array(v["points"]) for v in mp["views"]]
-    ref = next(k for k, (s, cam, _, _) in enumerate(images) if cam.name == "front")
-    truth_ref = images[ref][3]
-    mapping = [int(np.argmin(np.linalg.norm(pts[ref] - t, axis=1))) if np.all(np.isfinite(t)) else 0 for t in truth_ref]
-    errs = []
-    ref_seed = images[ref][0]
-    for (s, _, _, truth), p in zip(images, pts):
-        if s == ref_seed or p is None:
-            continue
-        e = np.linalg.norm(p[mapping] - truth, axis=1)
-        errs.append(e[np.isfinite(e)])
-    rows[0]["peer"], rows[0]["peer_name"] = float(np.median([v["seconds"] for v in mp["views"]])), name
-    rows[1]["peer"], rows[1]["peer_name"] = float(mp["load_s"]), name
-    mm = []
-    for seed in sorted({s for s, _, _, _ in images} - {ref_seed}):
-        idx = [k for k, im in enumerate(images) if im[0] == seed and pts[k] is not None]
-        if len(idx) < 2:
-            continue
-        cams = [images[k][1] for k in idx]
-        obs = np.stack([pts[k][mapping] for k in idx])
-        boxes = np.array([np.sqrt(np.prod(np.ptp(pts[k], axis=0))) for k in idx])
-        chk = check_views(cams, obs, view_thresholds(boxes))
-        tri = triangulate(cams, np.where(chk.inlier[:, :, None], obs, np.nan))
-        e3 = np.linalg.norm(tri.X - heads[seed].landmarks, axis=1)
-        mm.append(e3[np.isfinite(e3)])
-    if mm:
-        e = np.concatenate(mm)
-        rows[4]["peer"], rows[4]["peer_name"] = float(np.median(e)), name
-        rows[5]["peer"], rows[5]["peer_name"] = float(np.percentile(e, 95)), name
-    if errs:
-        e = np.concatenate(errs)
-        rows[2]["peer"], rows[2]["peer_name"] = float(np.median(e)), name + " (nearest-point iBUG map, held-out heads)"
-        rows[3]["peer"], rows[3]["peer_name"] = float(np.percentile(e, 95)), name
+def print_heads(heads: list[dict]) -> None:
+    """Per head and per group: median / p95 mm before and after the convention offsets."""
+    groups = ("jaw", "brows", "nose", "eyes", "lips")
+    print(f"{'head':<26} {'raw med/p95':>12} {'+prior':>12} {'mapped med/p95':>15}  " + "  ".join(f"{g:>11}" for g in groups) + "   (group: raw -> mapped median mm)")
+    for h in heads:
+        r, m, q = h["raw"], h["mapped"], h["prior"]
+        g = "  ".join(f"{r['groups'][k]['median']:>5.1f}>{m['groups'][k]['median']:<5.1f}" for k in groups)
+        print(f"{h['label']:<26} {r['median']:>5.2f}/{r['p95']:<6.2f} {q['median']:>5.2f}/{q['p95']:<6.2f} {m['median']:>6.2f}/{m['p95']:<7.2f}  {g}")
+        print(f"{'':<26} px per view median {h['px']['median']:.2f} p95 {h['px']['p95']:.2f}; "
+              f"fit inner-face median unweighted {h['fit']['unweighted']['median']:.2f} -> weighted {h['fit']['weighted']['median']:.2f} mm")
 
 
 if __name__ == "__main__":
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
-    ap.add_argument("--size", type=int, default=SIZE)
+    ap.add_argument("--ict", type=int, nargs="*", default=[1, 2, 3, 4])
+    ap.add_argument("--no-sample", action="store_true")
     a = ap.parse_args()
-    for r in run(tuple(a.seeds), a.size):
+    rows, heads = measure_all(tuple(a.ict), not a.no_sample)
+    print_heads(heads)
+    for r in rows:
         peer = "-" if r["peer"] is None else f"{r['peer']:.4g} ({r['peer_name']})"
-        print(f"{r['figure']:<85} {r['ours']:>9.4g} {r['unit']:<6} peer {peer}  target {r['target'] or '-'}")
+        print(f"{r['figure']:<100} {r['ours']:>9.4g} {r['unit']:<6} peer {peer}  target {r['target'] or '-'}")

@@ -45,3 +45,22 @@ def test_threshold_scales_with_the_face_box_and_deterministic():
     obs = observe(cams, head_points(20), noise_px=1.0)
     a, b = check_views(cams, obs, thr), check_views(cams, obs, thr)
     assert np.array_equal(a.inlier, b.inlier) and np.array_equal(a.X, b.X, equal_nan=True)
+
+
+def test_shape_prior_breaks_a_two_view_tie_and_gates_far_points():
+    cams = three_cameras()
+    X = head_points(10, seed=7)
+    obs = observe(cams, X, noise_px=0.2, seed=8)
+    # view 0 sees a wrong point W on view 1's ray (a silhouette slide): pair (0, 1) agrees on W,
+    # pair (1, 2) on X; both hypotheses have two inliers
+    W = X + 40.0 * (X - cams[1].center) / np.linalg.norm(X - cams[1].center, axis=1, keepdims=True)
+    obs[0] = cams[0].project(W)[0]
+    prior = X + np.random.default_rng(9).normal(0, 3.0, X.shape)  # the aligned generic head: a few mm off
+    chk = check_views(cams, obs, np.full(3, 4.0), prior=prior)
+    assert chk.valid.all() and chk.rejected[0].all() and not chk.rejected[1:].any()
+    assert np.max(np.linalg.norm(chk.X - X, axis=1)) < 1.0
+    far = check_views(cams, obs, np.full(3, 4.0), prior=prior + [0.0, 0.0, 60.0], prior_mm=20.0)
+    assert not far.valid.any()  # no hypothesis lies near a prior 60 mm away
+    nan_prior = check_views(cams, obs, np.full(3, 4.0), prior=np.full_like(X, np.nan))
+    plain = check_views(cams, obs, np.full(3, 4.0))
+    assert np.array_equal(nan_prior.inlier, plain.inlier)  # NaN rows: no prior, the plain check

@@ -95,15 +95,3 @@ def test_grabcut_head_mask_on_a_cluttered_background():
     d = detect(rgb)
     truth = truth_mask & ~below_neck(truth_mask.shape, d.points, MaskParams().neck)
     assert iou(head_mask(rgb, d.points), truth) >= 0.95
-
-
-def test_convention_vertices_sit_near_the_modellers_landmarks(views):
-    from workbench.landmarks.convention import convention_vertices
-
-    head, cams, rendered, _ = views
-    verts, off = convention_vertices(head.V, head.F, cams, [v[0] for v in rendered])
-    inner = [str(i) for i in range(27, 68) if str(i) in verts]
-    assert len(inner) >= 38
-    d = np.linalg.norm(head.V[[verts[n] for n in inner]] - head.landmarks[[int(n) for n in inner]], axis=1)
-    assert np.median(d) < 6.0 and np.median([off[n] for n in inner]) < 4.0
-    assert all(0 <= v < len(head.V) for v in verts.values())

@@ -56,6 +56,11 @@ def test_detect_chain_without_landmark_or_mask_files(tmp_path):
     assert set(lm["per_view"]) == {"right", "front", "left"}
     assert lm["per_view"]["front"]["residual_px"]["median"] < lm["per_view"]["front"]["threshold_px"]
     assert lm["gt_err_mm"]["median"] < 8.0 and lm["gt_err_px"]["all"]["median"] < 8.0
+    assert set(lm["gt_err_mm"]["groups"]) == {"jaw", "brows", "nose", "eyes", "lips"} and "p95" in lm["gt_err_mm_raw"]
+    assert lm["convention"] and lm["low_confidence"] == 0
+    # the observations moved to the card's convention triangulate to the mapped points the landmarks stage scored
+    med = _triangulated_median_err(run)
+    assert abs(med - lm["gt_err_mm"]["median"]) < 0.1 < abs(med - lm["gt_err_mm_raw"]["median"])
     # the triangulate stage consumed the kept observations
     assert m["triangulate"]["n_points"] == lm["n_names"] >= 60
     assert m["masks"]["iou"]["min"] >= 0.95
@@ -67,6 +72,13 @@ def test_detect_chain_without_landmark_or_mask_files(tmp_path):
     before = (run / "landmarks" / "landmarks.json").read_bytes(), (run / "masks" / "masks" / "front.png").read_bytes()
     run_pipeline(pipe, STAGES, run, force=True)
     assert before == ((run / "landmarks" / "landmarks.json").read_bytes(), (run / "masks" / "masks" / "front.png").read_bytes())
+
+
+def _triangulated_median_err(run):
+    """Median error (mm) of the triangulate stage's points against the true landmarks."""
+    pts = json.loads((run / "triangulate" / "points3d.json").read_text())["points"]
+    truth = json.loads((run.parent.parent / "rig" / "ground_truth" / "landmarks.json").read_text())
+    return float(np.median([np.linalg.norm(np.array(p["xyz"]) - truth[n]) for n, p in pts.items()]))
 
 
 def test_detect_needs_images(tmp_path):

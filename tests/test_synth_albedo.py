@@ -16,7 +16,7 @@ def test_features_follow_landmarks():
     alb = skin_albedo(L, SkinParams(tone=0.3, hair=None, seed=1))
     lips = alb(np.array([0.5 * (L["51"] + L["62"])]))[0]  # upper lip, between outer and inner contour
     cheek = alb(np.array([0.5 * (L["3"] + L["31"])]))[0]
-    brow = alb(np.array([L["19"] + [0, 1.0, 0]]))[0]
+    brow = alb(np.array([L["19"] - [0, 2.0, 0]]))[0]  # just below the upper edge
     forehead = alb(np.array([L["19"] + [0, 15.0, 0]]))[0]
     sclera = alb(np.array([0.5 * (L["37"] + L["41"])]))[0]  # in the eye opening, beside the iris
     pupil = alb(np.array([np.mean([L[str(i)] for i in range(36, 42)], axis=0)]))[0]

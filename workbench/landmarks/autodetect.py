@@ -54,6 +54,8 @@ def detect_views(
     detect_px: int = 640,
     outlier_frac: float = 0.03,
     outlier_min_px: float = 3.0,
+    reference: np.ndarray | None = None,
+    prior_mm: float = 20.0,
 ) -> DetectedViews:
     """Detect the face in every view and keep the observations the views agree on.
 
@@ -64,6 +66,12 @@ def detect_views(
     backend, detect_px : see :func:`workbench.landmarks.detect.detect`.
     outlier_frac, outlier_min_px : the inlier gate ``max(outlier_min_px, outlier_frac * box)``
         per view, ``box`` the face-box side (px) (:func:`~workbench.landmarks.consistency.view_thresholds`).
+    reference : optional (N, 3) where the detector's points lie on a reference head (mm, its own
+        frame; e.g. the card's landmarks minus the convention offsets:
+        :func:`workbench.landmarks.convention.detector_reference`). Given, the check runs twice:
+        the reference is aligned (Umeyama similarity) to the points every view agrees on (all
+        views inliers; all kept points when fewer than 6), and the second check uses it as the
+        shape prior (:func:`~workbench.landmarks.consistency.check_views`, ``prior_mm``).
     """
     names = list(IBUG68)
     V = len(cameras)
@@ -80,14 +88,53 @@ def detect_views(
         inside = cam.in_image(d.points)
         obs[v, inside] = d.points[inside]
         boxes[v] = np.sqrt((d.box[2] - d.box[0]) * (d.box[3] - d.box[1]))
-    chk = check_views(cameras, obs, view_thresholds(boxes, outlier_frac, outlier_min_px))
+    thr = view_thresholds(boxes, outlier_frac, outlier_min_px)
+    chk = check_views(cameras, obs, thr)
+    if reference is not None:
+        prior = shape_prior(chk, reference)
+        if prior is not None:
+            chk = check_views(cameras, obs, thr, prior=prior, prior_mm=prior_mm)
     return DetectedViews(names, dets, obs, chk)
 
 
-def kept_points(dv: DetectedViews, v: int) -> dict[str, tuple[float, float]]:
-    """View ``v``'s observations that passed the check, ``{name: (x, y)}`` px."""
-    keep = dv.check.inlier[v]
-    return {n: (float(x), float(y)) for n, (x, y), k in zip(dv.names, dv.obs[v], keep) if k}
+def shape_prior(chk: ViewCheck, reference: np.ndarray) -> np.ndarray | None:
+    """(N, 3) the reference landmarks moved onto the reliably triangulated points, or None (fewer than 6)."""
+    from workbench.fit.align import umeyama
+
+    ref = np.asarray(reference, dtype=np.float64)
+    ok = np.all(np.isfinite(ref), axis=1) & chk.valid
+    every = ok & (chk.inlier.sum(axis=0) == chk.observed.sum(axis=0)) & (chk.observed.sum(axis=0) >= 3)
+    use = every if every.sum() >= 6 else ok
+    if use.sum() < 6:
+        return None
+    S = umeyama(ref[use], chk.X[use], chk.confidence[use], source="landmarks")
+    return S(ref)
+
+
+def mapped_observations(dv: DetectedViews, cameras: list[Camera], X_mapped: np.ndarray) -> np.ndarray:
+    """(V, N, 2) observations moved with their point: ``obs + P_v(X_mapped) - P_v(X)``, px.
+
+    A view's detection keeps its residual against the consistent point ``X`` while the point
+    moves to ``X_mapped`` (e.g. :func:`workbench.landmarks.convention.to_scheme`), so triangulating
+    the moved observations gives ``X_mapped`` back with the same per-view residuals.
+    """
+    out = dv.obs.copy()
+    X = np.nan_to_num(dv.check.X)
+    Xm = np.where(np.isfinite(X_mapped), X_mapped, X)
+    for v, cam in enumerate(cameras):
+        out[v] += cam.project(Xm)[0] - cam.project(X)[0]
+    return out
+
+
+def kept_points(dv: DetectedViews, v: int, obs: np.ndarray | None = None, keep: np.ndarray | None = None) -> dict[str, tuple[float, float]]:
+    """View ``v``'s observations that passed the check, ``{name: (x, y)}`` px.
+
+    ``obs``: (V, N, 2) observations to report instead of the detections (:func:`mapped_observations`);
+    ``keep``: (N,) bool, further restricts the landmarks (e.g. a confidence floor).
+    """
+    keep_v = dv.check.inlier[v] & (True if keep is None else keep)
+    pts = dv.obs[v] if obs is None else obs[v]
+    return {n: (float(x), float(y)) for n, (x, y), k in zip(dv.names, pts, keep_v) if k}
 
 
 def figures(dv: DetectedViews, camera_names: list[str]) -> dict:
@@ -138,6 +185,22 @@ def detections_doc(dv: DetectedViews, camera_names: list[str]) -> dict:
         views[cam] = {"box": None if d is None else [float(b) for b in d.box], "score": None if d is None else float(d.score),
                       "points": pts}
     return {"names": dv.names, "confidence": {n: _f(x) for n, x in zip(dv.names, c.confidence)}, "views": views}
+
+
+def grouped_stats(e: np.ndarray, names: list[str]) -> dict:
+    """``{"median", "p95", "max", "groups": {group: {"median", "p95", "max"}}}`` of per-landmark errors (N,).
+
+    Groups: :data:`workbench.landmarks.scheme.GROUPS` (jaw, brows, nose, eyes, lips) that have a name in ``names``.
+    """
+    from workbench.landmarks.scheme import GROUPS
+
+    e = np.asarray(e, dtype=np.float64)
+    groups = {}
+    for g, members in GROUPS.items():
+        sel = np.isin(np.asarray(names), members)
+        if sel.any():
+            groups[g] = stats(e[sel])
+    return stats(e) | {"groups": groups}
 
 
 def stats(r: np.ndarray) -> dict:

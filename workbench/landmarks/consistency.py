@@ -21,7 +21,14 @@ Per landmark, vectorised over all landmarks (choices the paper leaves open, ours
    the distorted-pixel residual) and the inlier set re-evaluated once.
 4. **Rejection**: a point left with fewer than 2 inlier views is rejected in every view (two
    disagreeing views cannot tell which one is wrong).
-5. **Confidence** in [0, 1]: ``(n_inliers / n_observed) * exp(-0.5 * mean_v (r_v / s_v)^2)``
+5. **Shape prior** (optional, ``prior``): with 3 views a jaw point seen near the silhouette by two
+   cameras often gets two views that agree with each other and not with the truth (a two-view
+   triangulation always "agrees"), and the MSAC cost cannot tell the pairs apart. Given a prior
+   position per landmark (the generic head's landmarks aligned to the confidently triangulated
+   points: :func:`workbench.landmarks.autodetect.detect_views`), ties in the inlier count go to
+   the hypothesis closest to the prior, and a hypothesis or final point farther than
+   ``prior_mm`` from it is rejected.
+6. **Confidence** in [0, 1]: ``(n_inliers / n_observed) * exp(-0.5 * mean_v (r_v / s_v)^2)``
    over the inlier views, with ``s_v = thr_v / 3`` (the threshold is a 3-sigma gate). A point
    every view agrees on to a fraction of the gate scores near 1; a rejected point scores 0.
 """
@@ -90,7 +97,8 @@ def residuals(cameras: list[Camera], obs: np.ndarray, X: np.ndarray) -> np.ndarr
     return out
 
 
-def check_views(cameras: list[Camera], obs: np.ndarray, threshold: np.ndarray, undistorted: np.ndarray | None = None) -> ViewCheck:
+def check_views(cameras: list[Camera], obs: np.ndarray, threshold: np.ndarray, undistorted: np.ndarray | None = None,
+                prior: np.ndarray | None = None, prior_mm: float = 20.0) -> ViewCheck:
     """Keep the views of each landmark that agree with a common 3D point (see the module docstring).
 
     Parameters
@@ -99,6 +107,8 @@ def check_views(cameras: list[Camera], obs: np.ndarray, threshold: np.ndarray, u
     obs : (V, N, 2) detected (distorted) pixels, NaN where a view has no detection.
     threshold : (V,) inlier gate per view, px (:func:`view_thresholds`).
     undistorted : optional (V, N, 2) the same points undistorted (computed when not given).
+    prior : optional (N, 3) expected position of each point, mm (NaN rows: no prior); see step 5.
+    prior_mm : gate around the prior, mm.
 
     Returns
     -------
@@ -125,6 +135,11 @@ def check_views(cameras: list[Camera], obs: np.ndarray, threshold: np.ndarray, u
         Xh = triangulate_linear(cameras, undistorted[:, cols], pair[:, cols])
         r = residuals(cameras, obs[:, cols], Xh)
         n_in, cost = _score(r, observed[:, cols], thr)
+        if prior is not None:
+            d = np.linalg.norm(Xh - prior[cols], axis=1)
+            has = np.isfinite(d)
+            n_in = np.where(has & (d > prior_mm), 0, n_in)
+            cost = np.where(has, d, cost)
         better = (n_in > best_n[cols]) | ((n_in == best_n[cols]) & (cost < best_cost[cols]))
         upd = cols[better]
         best_n[upd], best_cost[upd], best_X[upd] = n_in[better], cost[better], Xh[better]
@@ -140,6 +155,10 @@ def check_views(cameras: list[Camera], obs: np.ndarray, threshold: np.ndarray, u
             X0 = triangulate_linear(cameras, undistorted[:, cols], inlier[:, cols])
             X[cols] = refine_points(cameras, obs[:, cols], inlier[:, cols], X0)[0]
         X[~ok] = np.nan
+    if prior is not None:
+        far = np.linalg.norm(X - prior, axis=1) > prior_mm  # NaN compares False: no prior, no test
+        ok &= ~far
+        X[far] = np.nan
     r = residuals(cameras, obs, X)
     inlier = observed & ok[None, :] & (np.nan_to_num(r, nan=np.inf) < thr)
     ok = inlier.sum(axis=0) >= 2

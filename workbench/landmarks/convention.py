@@ -1,53 +1,202 @@
-"""The detector's own landmark convention on a mesh: which vertex the detector calls "landmark n".
+"""From the detector's landmark convention to the project's: a per-landmark 3D offset in the head frame.
 
 A detector's point n and a model's landmark vertex n are both "iBUG-68 point n", but drawn by
-different hands: the 300-W annotators put the lip corners, nose bridge and brow points a few mm
-away from where a modeller picks the vertex (measured on the ICT-FaceKit heads: ~2/3 of the
-3D error of detected landmarks is a per-landmark offset common to every head; see
-benchmarks/bench_detect.py). When the fit warps a generic model onto *detected* landmarks, the
-model's landmark vertices should follow the detector's convention, not the modeller's.
+different hands: the 300-W annotators (whose images trained the dlib predictor) put the lip
+corners, the nose bridge and the jaw contour a few mm away from where the generic-head builder
+puts its landmark vertices (:mod:`workbench.generic.features`), and the jaw points (0-16) follow
+the face's silhouette, which a frontal-ish camera sees in front of the true jaw line. Most of
+that is the same on every head, so it is removed as a fixed offset per landmark (issue 10, item
+2: "derive and document the mapping").
 
-:func:`convention_vertices` derives them, as the issue suggests, by nearest points on a reference
-face: render the reference (generic) head from several views, detect, keep what the views agree
-on (:mod:`workbench.landmarks.consistency`), triangulate, and snap every point to the closest
-vertex of the surface (Open3D closest point, then the nearest corner of that triangle). Jaw
-contour points (0-16) follow the silhouette, so their snapped vertex is only right for views like
-the ones used; the distance to the surface is returned so a caller can see it.
+Derivation (:func:`derive_offsets`, ``python -m workbench.landmarks.convention``), on the
+PROJECT'S OWN heads only: the shipped generic head and built subjects 2-5 of the generic-head
+builder (``workbench synth --subject-seed N``; seed 1, the sample rig, is held out), each
+rendered with the procedural skin by the synthetic rig's three cameras (two camera draws per
+head), detected and checked across views (:mod:`workbench.landmarks.consistency`). Per head the
+consistent 3D points ``X`` are aligned to the generic card's landmark positions ``C`` by an
+Umeyama similarity ``S = (s, R, t)`` (:func:`workbench.fit.align.umeyama`, weighted by the
+multi-view confidences; the check uses the card's landmarks as its shape prior) and the offset to the
+true landmarks ``L`` is taken in the card frame: ``o_n = s R (L_n - X_n)``. The shipped offset is
+the per-landmark median over the heads, its ``spread_mm`` the median distance of the heads'
+offsets from it. The ICT-FaceKit heads (third-party, ``../shared/assets``) are never used: they
+are the held-out test (benchmarks/bench_detect.py).
+
+Use (:func:`to_scheme`): align the detected set to ``C`` the same way and add ``R^T o_n / s``.
+The data file (``workbench/data/landmark_conventions/dlib.json``) records what it was derived on
+and the command that regenerates it. Choices (ours): the median (robust to a head on which the
+detector slipped), the offset in the card frame (so it rotates and scales with the head), jaw
+points included (their offset depends on the camera layout: derived for the synthetic rig's
++-30 deg arc).
 """
 
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 
-from workbench.landmarks.autodetect import detect_views
-from workbench.render.scene import RayScene
-from workbench.rig.camera import Camera
+from workbench.fit.align import Similarity, umeyama
+
+DATA_DIR = Path(__file__).resolve().parents[1] / "data" / "landmark_conventions"
+FORMAT = "workbench-landmark-convention/1"
+DERIVATION_SEEDS = (2, 3, 4, 5)
+"""Built subjects the offsets are derived on (with the generic head); seed 1 (the sample rig) is held out."""
 
 
-def convention_vertices(
-    V: np.ndarray, F: np.ndarray, cameras: list[Camera], images: list[np.ndarray], backend: str = "dlib"
-) -> tuple[dict[str, int], dict[str, float]]:
-    """Vertex of the mesh that the detector's landmark n lands on, for every name the views agree on.
+@dataclass(frozen=True)
+class Convention:
+    """Per-landmark offsets from a detector's convention to the card's landmarks.
 
-    Parameters
+    Attributes
     ----------
-    V : (#V, 3) mm, F : (#F, 3): the reference head, in the world frame of ``cameras``.
-    cameras : V calibrated cameras; images : their (H, W, 3) uint8 renders of the head.
-    backend : detector backend.
-
-    Returns
-    -------
-    vertices : name -> vertex index.
-    off_surface_mm : name -> distance of the triangulated point to the surface, mm.
+    names : N landmark names.  offsets : (N, 3) mm, card frame.  spread : (N,) mm, how much the
+    offset varied over the derivation heads.  reference : (N, 3) mm, the card's landmark
+    positions the detected sets are aligned to.  meta : what it was derived on, and how.
     """
-    dv = detect_views(images, cameras, backend)
-    ok = np.flatnonzero(dv.check.valid)
-    if ok.size == 0:
-        return {}, {}
-    X = dv.check.X[ok]
-    q, prim, dist = RayScene(V, F).closest(X)
-    tri = np.asarray(F, dtype=np.int64)[prim]  # (n, 3)
-    corner = np.argmin(np.linalg.norm(np.asarray(V)[tri] - q[:, None, :], axis=2), axis=1)
-    verts = tri[np.arange(len(ok)), corner]
-    names = [dv.names[j] for j in ok]
-    return {n: int(v) for n, v in zip(names, verts)}, {n: float(d) for n, d in zip(names, dist)}
+
+    names: list[str]
+    offsets: np.ndarray
+    spread: np.ndarray
+    reference: np.ndarray
+    meta: dict
+
+
+def align(X: np.ndarray, reference: np.ndarray, weights: np.ndarray | None = None) -> Similarity:
+    """Similarity taking the detected (N, 3) points onto the (N, 3) reference over the rows finite in both."""
+    ok = np.all(np.isfinite(X), axis=1) & np.all(np.isfinite(reference), axis=1)
+    w = None if weights is None else np.asarray(weights, dtype=np.float64)[ok]
+    return umeyama(X[ok], reference[ok], w, source="landmark convention")
+
+
+def head_offsets(X: np.ndarray, truth: np.ndarray, reference: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """(N, 3) offsets ``s R (L - X)`` of one head in the card frame (NaN where X is missing), mm.
+
+    ``weights`` (N,): optional weights of the alignment (use the same as :func:`to_scheme` will).
+    """
+    S = align(X, reference, weights)
+    return S.scale * ((truth - X) @ S.R.T)
+
+
+def combine(per_head: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Median offset (N, 3) and spread (N,) (median distance of the heads' offsets from it) of (H, N, 3) offsets."""
+    o = np.nanmedian(per_head, axis=0)
+    spread = np.nanmedian(np.linalg.norm(per_head - o[None], axis=2), axis=0)
+    return o, spread
+
+
+def detector_reference(conv: Convention | None, reference: np.ndarray) -> np.ndarray:
+    """(N, 3) where the detector's points lie on the card, ``C_n - o_n`` (no convention: ``C_n``), mm.
+
+    ``S(X_n) = C_n - o_n`` for the similarity S of :func:`head_offsets`; the multi-view check's
+    shape prior (:func:`workbench.landmarks.autodetect.detect_views`).
+    """
+    return np.asarray(reference, dtype=np.float64) - (0.0 if conv is None else conv.offsets)
+
+
+def alignment_weights(confidence: np.ndarray) -> np.ndarray:
+    """(N,) weights of the detected-to-card alignment: the multi-view confidence (1 where it is 0: unused rows)."""
+    c = np.nan_to_num(np.asarray(confidence, dtype=np.float64))
+    return np.where(c > 0, c, 1.0)
+
+
+def to_scheme(X: np.ndarray, conv: Convention, weights: np.ndarray | None = None) -> np.ndarray:
+    """The detected (N, 3) points (rows in ``conv.names`` order, NaN = missing) moved to the card's convention, mm.
+
+    ``weights`` (N,): optional weights of the alignment (e.g. the consistency confidences).
+    """
+    S = align(X, conv.reference, weights)
+    return X + np.nan_to_num(conv.offsets @ S.R) / S.scale
+
+
+def landmark_sigma(spread: np.ndarray, confidence: np.ndarray, floor_mm: float = 1.0, min_confidence: float = 0.1) -> np.ndarray:
+    """(N,) positional uncertainty of mapped landmarks, mm: ``sqrt(spread^2 + floor^2) / max(confidence, min)``.
+
+    ``spread`` (N,) mm: how much the convention offset varies between heads (:func:`combine`);
+    ``confidence`` (N,) in [0, 1]: the multi-view agreement
+    (:class:`~workbench.landmarks.consistency.ViewCheck`). For the fit's per-landmark weights
+    ``1 / sigma^2`` (:func:`workbench.fit.model_fit.landmark_weights`).
+    """
+    s = np.hypot(np.asarray(spread, dtype=np.float64), floor_mm)
+    return s / np.maximum(np.nan_to_num(np.asarray(confidence, dtype=np.float64)), min_confidence)
+
+
+def load(detector: str = "dlib", path: str | Path | None = None) -> Convention | None:
+    """The shipped convention of ``detector`` (None when there is no file for it)."""
+    p = Path(path) if path is not None else DATA_DIR / f"{detector}.json"
+    if not p.is_file():
+        return None
+    doc = json.loads(p.read_text())
+    names = list(doc["offsets_mm"])
+    return Convention(names, np.array([doc["offsets_mm"][n] for n in names], dtype=np.float64),
+                      np.array([doc["spread_mm"][n] for n in names], dtype=np.float64),
+                      np.array([doc["reference_mm"][n] for n in names], dtype=np.float64),
+                      {k: v for k, v in doc.items() if k not in ("offsets_mm", "spread_mm", "reference_mm")})
+
+
+def save(conv: Convention, path: str | Path) -> None:
+    """Write a convention as stable, rounded JSON."""
+    r = lambda a: [round(float(x), 4) for x in a]  # noqa: E731
+    doc = {"format": FORMAT, **conv.meta,
+           "offsets_mm": {n: r(o) for n, o in zip(conv.names, conv.offsets)},
+           "spread_mm": {n: round(float(s), 4) for n, s in zip(conv.names, conv.spread)},
+           "reference_mm": {n: r(c) for n, c in zip(conv.names, conv.reference)}}
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(doc, indent=1) + "\n")
+
+
+# ------------------------------------------------------------------------------ derivation
+def render_subject(subject, seed: int, supersample: int = 2):
+    """The synthetic rig's 3 capture cameras (camera draw ``seed``; 0 = the sample rig's) and their
+    :class:`~workbench.render.raycast.Render` of ``subject`` (``.rgb``, ``.mask``), as ``workbench synth`` renders them."""
+    from workbench.render.raycast import Scene
+    from workbench.synth.cameras import rig_cameras
+    from workbench.synth.rig import HEAD_BACKGROUND, head_target
+
+    cams, _ = rig_cameras(3, head_target(subject), np.random.default_rng([seed, 1]))
+    scene = Scene([subject.surface()])
+    return cams, [scene.render(c, supersample=supersample, background=HEAD_BACKGROUND) for c in cams]
+
+
+def derive_offsets(seeds=DERIVATION_SEEDS, camera_seeds=(0, 1), detector: str = "dlib", log=print) -> Convention:
+    """Derive the convention on the generic head and built subjects ``seeds`` (see the module docstring)."""
+    from workbench.generic.model import default_card_path, load_model
+    from workbench.landmarks.autodetect import detect_views
+    from workbench.landmarks.scheme import IBUG68
+    from workbench.synth.subject import built_subject, generic_subject
+
+    names = list(IBUG68)
+    _, C = load_model(default_card_path()).landmark_positions(names)
+    prior = detector_reference(None, C)  # the card alone: the derivation does not depend on its own result
+    subjects = [("generic", lambda: generic_subject(0))] + [(f"subject_{s}", lambda s=s: built_subject(s)) for s in seeds]
+    per_head = []
+    for label, make in subjects:
+        subj = make()
+        L = np.array([subj.landmarks[n] for n in names])
+        for cs in camera_seeds:
+            cams, renders = render_subject(subj, cs)
+            chk = detect_views([r.rgb for r in renders], cams, detector, reference=prior).check
+            X = chk.X
+            per_head.append(head_offsets(X, L, C, alignment_weights(chk.confidence)))
+            e = np.linalg.norm(X - L, axis=1)
+            log(f"{label} cameras {cs}: {int(np.isfinite(e).sum())} points, median error {np.nanmedian(e):.2f} mm")
+    o, spread = combine(np.array(per_head))
+    meta = {"detector": detector, "reference": "generic head card landmarks (workbench/data/generic_head)",
+            "derived_on": ["generic head"] + [f"built subject {s}" for s in seeds],
+            "camera_draws": list(camera_seeds), "views": 3, "image_size": 1024,
+            "command": "python -m workbench.landmarks.convention",
+            "not_derived_on": "ICT-FaceKit heads (held-out test) and built subject 1 (the sample rig)"}
+    return Convention(names, o, spread, C, meta)
+
+
+if __name__ == "__main__":
+    import argparse
+
+    ap = argparse.ArgumentParser(description="Derive the detector-to-card landmark offsets on the project's own heads.")
+    ap.add_argument("--detector", default="dlib")
+    ap.add_argument("--out", type=Path, default=None)
+    a = ap.parse_args()
+    c = derive_offsets(detector=a.detector)
+    save(c, a.out or DATA_DIR / f"{a.detector}.json")
+    print(f"median |offset| {np.median(np.linalg.norm(c.offsets, axis=1)):.2f} mm, median spread {np.median(c.spread):.2f} mm")

@@ -53,6 +53,11 @@ class Config(StageConfig):
     detect_px: int = Field(640, ge=64, description="source: detect: longest side (px) of the copy the face is searched in")
     outlier_frac: float = Field(0.03, gt=0, description="source: detect: multi-view inlier gate, fraction of the face-box size")
     outlier_min_px: float = Field(3.0, gt=0, description="source: detect: smallest multi-view inlier gate, px")
+    convention: bool = Field(True, description="source: detect: move the detections to the card's landmark convention "
+                             "(per-landmark offsets derived on the project's heads, workbench/data/landmark_conventions)")
+    shape_prior_mm: float | None = Field(20.0, gt=0, description="source: detect, with convention: reject 3D points farther than this "
+                                         "from the aligned generic head's landmarks, and break view ties by it; null = off")
+    min_confidence: float = Field(0.0, ge=0, le=1, description="source: detect: drop landmarks whose multi-view confidence is below this")
 
 
 @dataclass

@@ -9,11 +9,19 @@ change. Algorithms: :mod:`workbench.landmarks.autodetect` (detector + consistenc
 
 Extra output ``detections.json`` (:func:`workbench.landmarks.autodetect.detections_doc`): every raw
 detection with its residual against the consistent point, whether it was kept, and a confidence
-in [0, 1] per landmark; ``overlays/<camera>.png``: every detection (green kept, magenta
+in [0, 1] per landmark (raw pixels, before the convention offsets); ``overlays/<camera>.png``: every detection (green kept, magenta
 dropped) and its reprojection from the consistent 3D point (residuals x5). Figures: see :mod:`workbench.landmarks.autodetect`; with ground truth
 (a synthetic rig's ``ground_truth/rig.yaml`` + ``landmarks.json``) also ``gt_err_px``
-(detected vs true projected landmark, kept observations, per view and overall) and
-``gt_err_mm`` (the consistent 3D point vs the true one).
+(detected vs true projected landmark, kept observations, per view and overall, per group) and
+``gt_err_mm`` (the 3D point handed to triangulate vs the true one; ``gt_err_mm_raw``: before the
+convention offsets), each ``{median, p95, max, groups: {jaw, brows, nose, eyes, lips}}``.
+
+Convention (``convention: true``, the default): the consistent 3D points are moved to the card's
+landmark convention by per-landmark offsets (:mod:`workbench.landmarks.convention`), and every
+kept observation moves with its point (:func:`~workbench.landmarks.autodetect.mapped_observations`),
+so ``landmarks.json`` holds points in the project's scheme that triangulate back to the mapped
+points; the multi-view check uses the card's landmarks (aligned to the points every view agrees
+on) as a shape prior (``shape_prior_mm``). ``min_confidence`` drops landmarks the views agree on poorly (``landmarks.low_confidence``).
 """
 
 from __future__ import annotations
@@ -23,7 +31,7 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import write_json
-from workbench.landmarks import autodetect
+from workbench.landmarks import autodetect, convention
 from workbench.landmarks.detect import DetectorUnavailable, available
 from workbench.landmarks.overlay import draw_residuals
 from workbench.pipeline import StageContext
@@ -55,14 +63,19 @@ def run(ctx: StageContext, cfg) -> dict:
         images.append(read_image(rig.resolve(e.image), (e.width, e.height), f"cameras[{i}].image"))
     if len(cameras) < 2:
         raise InputError(rig.path, "cameras", f"need at least 2 capture cameras with images, found {len(cameras)}")
+    conv = convention.load(cfg.detector) if cfg.convention else None
+    ref = None if conv is None or cfg.shape_prior_mm is None else convention.detector_reference(conv, conv.reference)
     try:
-        dv = autodetect.detect_views(images, cameras, cfg.detector, cfg.detect_px, cfg.outlier_frac, cfg.outlier_min_px)
+        dv = autodetect.detect_views(images, cameras, cfg.detector, cfg.detect_px, cfg.outlier_frac, cfg.outlier_min_px,
+                                     ref, cfg.shape_prior_mm or 20.0)
     except DetectorUnavailable as e:
         raise InputError("pipeline", "landmarks.source", str(e)) from None
     names_cam = [c.name for c in cameras]
+    X_out, obs_out, conv = _mapped(dv, cameras, conv)
+    keep = dv.check.confidence >= cfg.min_confidence
     views = []
     for v, (cam, (i, e)) in enumerate(zip(cameras, entries)):
-        pts = autodetect.kept_points(dv, v)
+        pts = autodetect.kept_points(dv, v, obs_out, keep)
         names = list(pts)
         xy = np.array([pts[n] for n in names], dtype=np.float64).reshape(-1, 2)
         und = cam.undistort_pixels(xy) if len(xy) else xy
@@ -79,19 +92,30 @@ def run(ctx: StageContext, cfg) -> dict:
         reproj[~dv.check.valid] = np.nan
         write_png(ctx.out / "overlays" / f"{cam.name}.png",
                   draw_residuals(images[v], dv.obs[v], reproj, dv.check.inlier[v], magnify=5.0))
-    kept = [n for n, ok in zip(dv.names, dv.check.valid) if ok]
+    kept = [n for n, ok in zip(dv.names, dv.check.valid & keep) if ok]
     write_json(ctx.out / FILE, {"names": kept, "views": views})
     write_json(ctx.out / DETECTIONS, autodetect.detections_doc(dv, names_cam))
     figures = autodetect.figures(dv, names_cam)
     figures |= {"n_views": len(views), "n_names": len(kept), "n_triangulable": len(kept),
-                "per_view_count": {v["camera"]["name"]: len(v["observed"]) for v in views}}
-    gt = _ground_truth_errors(ctx, dv, cameras)
+                "per_view_count": {v["camera"]["name"]: len(v["observed"]) for v in views},
+                "convention": None if conv is None else {"derived_on": conv.meta.get("derived_on"), "detector": conv.meta.get("detector")},
+                "low_confidence": int((dv.check.valid & ~keep).sum())}
+    gt = _ground_truth_errors(ctx, dv, cameras, X_out)
     if gt:
         figures |= gt
     return figures
 
 
-def _ground_truth_errors(ctx: StageContext, dv, cameras) -> dict | None:
+def _mapped(dv, cameras, conv):
+    """(N, 3) points in the card's convention, (V, N, 2) observations moved with them (None: unmoved), the convention used."""
+    if conv is None or conv.names != dv.names or dv.check.valid.sum() < 4:
+        return dv.check.X, None, None
+    c = dv.check.confidence
+    X = convention.to_scheme(dv.check.X, conv, convention.alignment_weights(c))
+    return X, autodetect.mapped_observations(dv, cameras, X), conv
+
+
+def _ground_truth_errors(ctx: StageContext, dv, cameras, X_out) -> dict | None:
     """Errors against a synthetic rig's ground truth (true cameras and 3D landmarks), if it has one."""
     if ctx.rig.doc.ground_truth is None:
         return None
@@ -108,14 +132,16 @@ def _ground_truth_errors(ctx: StageContext, dv, cameras) -> dict | None:
         return None
     cols = [dv.names.index(n) for n in names]
     X = np.array([truth[n] for n in names])
-    per_view, allv = {}, []
+    per_view, allv, alln = {}, [], []
     for v, cam in enumerate(cameras):
         true_cam = true_rig.camera(cam.name)
         uv, _ = true_cam.project(X)
         keep = dv.check.inlier[v, cols]
         e = np.linalg.norm(dv.obs[v, cols] - uv, axis=1)[keep]
-        per_view[cam.name] = autodetect.stats(e)
+        per_view[cam.name] = autodetect.grouped_stats(e, [n for n, k in zip(names, keep) if k])
         allv.append(e)
-    e3 = np.linalg.norm(dv.check.X[cols] - X, axis=1)
-    return {"gt_err_px": {"all": autodetect.stats(np.concatenate(allv)), "per_view": per_view},
-            "gt_err_mm": autodetect.stats(e3)}
+        alln += [n for n, k in zip(names, keep) if k]
+    e3 = np.linalg.norm(X_out[cols] - X, axis=1)
+    raw = np.linalg.norm(dv.check.X[cols] - X, axis=1)
+    return {"gt_err_px": {"all": autodetect.grouped_stats(np.concatenate(allv), alln), "per_view": per_view},
+            "gt_err_mm": autodetect.grouped_stats(e3, names), "gt_err_mm_raw": autodetect.grouped_stats(raw, names)}

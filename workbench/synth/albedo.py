@@ -7,7 +7,11 @@ its iBUG-68 landmarks alone:
 - skin tone (light .. dark, one parameter) with a little redness on the cheeks;
 - lips: inside the outer lip contour (48-59) seen from the front, redder and darker, with a
   dark mouth line inside the inner contour (60-67);
-- brows: a tapered band along 17-21 / 22-26, dark, streaked by anisotropic noise;
+- brows: a tapered band hanging below 17-21 / 22-26, dark, streaked by anisotropic noise. The
+  landmarks are the brow's **upper edge**, as in the iBUG-68 / 300-W markup (Sagonas et al.,
+  300 Faces in-the-Wild, 2013: five points per brow along its upper contour, outer end to inner
+  end), the convention the dlib predictor was trained on; the band is ``BROW_HALF`` mm thick
+  (x2) at the inner end, tapering to the tail;
 - eyes: inside the eye contours (36-41 / 42-47) sclera, an iris disc (with a pupil) centred in
   the eye opening, a dark lash line along the upper lid;
 - hair: an optional cap above a hairline one "face third" above the brows, falling to the nape;
@@ -34,6 +38,9 @@ TONES = np.array([[0.93, 0.76, 0.66], [0.84, 0.64, 0.51], [0.70, 0.50, 0.37], [0
 
 HAIR = np.array([[0.09, 0.07, 0.06], [0.25, 0.16, 0.10], [0.55, 0.40, 0.24], [0.75, 0.62, 0.42]])
 """Hair colours: black, dark brown, light brown, blond."""
+
+BROW_HALF = (4.0, 2.0)
+"""Half-thickness of a brow, mm: at the inner end (21 / 22) and the tail (17 / 26)."""
 
 IRIS = np.array([[0.30, 0.18, 0.10], [0.22, 0.36, 0.50], [0.30, 0.38, 0.22], [0.45, 0.30, 0.15]])
 """Iris colours: brown, blue, green, hazel."""
@@ -105,7 +112,7 @@ def skin_albedo(landmarks: dict[str, np.ndarray], params: SkinParams = SkinParam
         if params.hair is not None and "hairline" in features:
             col = _mix(col, _hair(P, np.asarray(params.hair), seed), _hair_weight(P, features["hairline"], seed))
         for poly, zmin in features["brows"]:
-            w = _band(P, poly, zmin) * (0.55 + 0.45 * _streaks(P, seed + 3))
+            w = _band(P, poly, zmin, half=BROW_HALF) * (0.55 + 0.45 * _streaks(P, seed + 3))
             hair = np.asarray(params.hair if params.hair is not None else HAIR[1])
             brow = np.minimum(0.55 * hair + 0.45 * HAIR[1], 0.5 * skin)  # darker than hair and skin: always visible
             col = _mix(col, brow, w)
@@ -131,11 +138,14 @@ def _features(L: dict[str, np.ndarray]) -> dict:
         return np.array([L[str(i)] for i in idx]) if all(str(i) in L for i in idx) else None
 
     f: dict = {"brows": [], "eyes": [], "cheeks": []}
-    for idx in (range(17, 22), range(22, 27)):
+    for idx in ((21, 20, 19, 18, 17), (22, 23, 24, 25, 26)):  # inner end first
         p = pts(idx)
         if p is not None:
-            p = p + np.array([0.0, 1.0, 0.0])
-            f["brows"].append((p, p[:, 2].min() - 15.0))
+            # the centre line hangs one half-thickness below the upper edge (the landmarks)
+            seg = np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1)
+            s = np.concatenate([[0.0], np.cumsum(seg)]) / max(seg.sum(), 1e-12)
+            h = BROW_HALF[0] + (BROW_HALF[1] - BROW_HALF[0]) * s
+            f["brows"].append((p - h[:, None] * np.array([0.0, 1.0, 0.0]), p[:, 2].min() - 15.0))
     for idx in (range(36, 42), range(42, 48)):
         p = pts(idx)
         if p is not None:
