@@ -16,9 +16,10 @@ Figures (dlib 68-point predictor): detection time per view; landmark error in px
 triangulation, before ("raw") and after the convention offsets ("mapped"), median and p95, per
 head and per group (jaw, brows, nose, eyes, lips); the effect of the confidences (item 3): the
 generic model fitted (similarity + RBF, :func:`workbench.fit.model_fit.fit_model`) to the mapped
-points, unweighted vs weighted by ``1 / sigma^2`` with ``sigma`` from the convention spread and
-the multi-view confidence (:func:`workbench.landmarks.convention.landmark_sigma`), inner-face
-surface error against the true head; head-mask IoU (GrabCut).
+points, interpolating every point vs weighted by ``1 / sigma^2`` with ``sigma`` from the convention spread and
+the multi-view confidence (:func:`workbench.landmarks.convention.landmark_sigma`) and smoothing
+``auto``, or with the unreliable points (sigma > 3x median) dropped, inner-face surface error
+against the true head; head-mask IoU (GrabCut).
 
     python benchmarks/bench_detect.py [--ict 1 2 3 4] [--no-sample]
 """
@@ -95,7 +96,12 @@ def measure(label: str, subject, conv, generic, camera_seed: int = 0) -> dict:
 
 
 def _fit_effect(generic, subject, names, X, sigma) -> dict:
-    """Inner-face surface error (median, p95 mm) of the generic model fitted unweighted vs weighted to X."""
+    """Inner-face surface error {median, p95} mm of the generic model fitted to X three ways.
+
+    ``interpolate``: every point, smoothing 0 (the fit stage's default; weights cannot change an
+    interpolant with an affine term); ``weighted``: smoothing ``auto`` with per-landmark weights
+    ``1 / sigma^2``; ``drop``: the points with sigma above 3x the median left out, smoothing 0.
+    """
     from workbench.fit.model_fit import fit_model
     from workbench.io.mesh import write_ply
     from workbench.stages.fit import evaluate
@@ -103,14 +109,17 @@ def _fit_effect(generic, subject, names, X, sigma) -> dict:
     ok = np.all(np.isfinite(X), axis=1)
     pts = {n: x for n, x, k in zip(names, X, ok) if k}
     sig = {n: float(s) for n, s, k in zip(names, sigma, ok) if k}
+    keep = [n for n in pts if sig[n] <= 3.0 * np.median(list(sig.values()))]
     res = {}
     with tempfile.TemporaryDirectory() as d:
         mesh = Path(d) / "truth.ply"
         write_ply(mesh, subject.V, subject.F)
-        for key, s in (("unweighted", None), ("weighted", sig)):
-            fitted, fit = fit_model(generic, pts, None, s)
+        for key, subset, s, smoothing in (("interpolate", None, None, 0.0), ("weighted", None, sig, "auto"),
+                                           ("drop", keep, None, 0.0)):
+            fitted, fit = fit_model(generic, pts, subset, s, smoothing=smoothing)
             e = evaluate(generic, fitted, fit, mesh, 25.0)[1]["surface_err_mm"]
             res[key] = {"median": float(e["median"]), "p95": float(e["p95"])}
+    res["dropped"] = len(pts) - len(keep)
     return res
 
 
@@ -162,9 +171,11 @@ def measure_all(ict_seeds=(1, 2, 3, 4), sample: bool = True) -> tuple[list[dict]
     rows.append({"figure": "landmark error per view, median (all heads)", "unit": "px",
                  "ours": float(np.median([h["px"]["median"] for h in heads]))})
     for h in heads:
-        rows.append({"figure": f"{h['label']}: inner-face error of the fit to mapped points, confidence-weighted (median)",
-                     "unit": "mm", "ours": h["fit"]["weighted"]["median"], "peer": h["fit"]["unweighted"]["median"],
-                     "peer_name": "unweighted"})
+        for key, what in (("weighted", "weighted 1/sigma^2, smoothing auto"), ("drop", "unreliable points dropped")):
+            for stat in ("median", "p95"):
+                rows.append({"figure": f"{h['label']}: inner-face error of the fit to mapped points, {what}, {stat}",
+                             "unit": "mm", "ours": h["fit"][key][stat], "peer": h["fit"]["interpolate"][stat],
+                             "peer_name": "all points, interpolated"})
     all_iou = [i for h in heads for i in h["iou"]]
     rows += [{"figure": "head mask IoU (GrabCut seeded by the landmarks), median", "unit": "IoU",
               "ours": float(np.median(all_iou)), "target": ">= 0.95"},
@@ -186,7 +197,9 @@ def print_heads(heads: list[dict]) -> None:
         g = "  ".join(f"{r['groups'][k]['median']:>5.1f}>{m['groups'][k]['median']:<5.1f}" for k in groups)
         print(f"{h['label']:<26} {r['median']:>5.2f}/{r['p95']:<6.2f} {q['median']:>5.2f}/{q['p95']:<6.2f} {m['median']:>6.2f}/{m['p95']:<7.2f}  {g}")
         print(f"{'':<26} px per view median {h['px']['median']:.2f} p95 {h['px']['p95']:.2f}; "
-              f"fit inner-face median unweighted {h['fit']['unweighted']['median']:.2f} -> weighted {h['fit']['weighted']['median']:.2f} mm")
+              "fit inner-face median/p95 mm: all points " + "/".join(f"{h['fit']['interpolate'][k]:.2f}" for k in ("median", "p95"))
+              + ", weighted " + "/".join(f"{h['fit']['weighted'][k]:.2f}" for k in ("median", "p95"))
+              + f", {h['fit']['dropped']} dropped " + "/".join(f"{h['fit']['drop'][k]:.2f}" for k in ("median", "p95")))
 
 
 if __name__ == "__main__":

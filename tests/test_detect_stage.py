@@ -68,6 +68,9 @@ def test_detect_chain_without_landmark_or_mask_files(tmp_path):
     kept = sum(p["kept"] for v in det["views"].values() for p in v["points"].values())
     assert kept == lm["kept"] == lm["detected"] - lm["rejected"]
     assert all(0.0 <= c <= 1.0 for c in det["confidence"].values())
+    assert set(det["sigma_mm"]) == set(lm_names := json.loads((run / "landmarks" / "landmarks.json").read_text())["names"])
+    jaw = [det["sigma_mm"][n] for n in lm_names if int(n) < 17]
+    assert np.median(jaw) > np.median([det["sigma_mm"][n] for n in lm_names if int(n) >= 27])  # the jaw is trusted least
     # byte-identical on a forced re-run
     before = (run / "landmarks" / "landmarks.json").read_bytes(), (run / "masks" / "masks" / "front.png").read_bytes()
     run_pipeline(pipe, STAGES, run, force=True)

@@ -9,7 +9,9 @@ change. Algorithms: :mod:`workbench.landmarks.autodetect` (detector + consistenc
 
 Extra output ``detections.json`` (:func:`workbench.landmarks.autodetect.detections_doc`): every raw
 detection with its residual against the consistent point, whether it was kept, and a confidence
-in [0, 1] per landmark (raw pixels, before the convention offsets); ``overlays/<camera>.png``: every detection (green kept, magenta
+in [0, 1] per landmark (raw pixels, before the convention offsets), and with the convention a
+``sigma_mm`` per kept landmark (:func:`workbench.landmarks.convention.landmark_sigma`: weights
+``1 / sigma^2`` for the fit); ``overlays/<camera>.png``: every detection (green kept, magenta
 dropped) and its reprojection from the consistent 3D point (residuals x5). Figures: see :mod:`workbench.landmarks.autodetect`; with ground truth
 (a synthetic rig's ``ground_truth/rig.yaml`` + ``landmarks.json``) also ``gt_err_px``
 (detected vs true projected landmark, kept observations, per view and overall, per group) and
@@ -94,7 +96,11 @@ def run(ctx: StageContext, cfg) -> dict:
                   draw_residuals(images[v], dv.obs[v], reproj, dv.check.inlier[v], magnify=5.0))
     kept = [n for n, ok in zip(dv.names, dv.check.valid & keep) if ok]
     write_json(ctx.out / FILE, {"names": kept, "views": views})
-    write_json(ctx.out / DETECTIONS, autodetect.detections_doc(dv, names_cam))
+    doc = autodetect.detections_doc(dv, names_cam)
+    if conv is not None:  # per-landmark uncertainty for the fit's weights (convention spread, confidence)
+        sig = convention.landmark_sigma(conv.spread, dv.check.confidence)
+        doc["sigma_mm"] = {n: round(float(x), 6) for n, x, ok in zip(dv.names, sig, dv.check.valid & keep) if ok}
+    write_json(ctx.out / DETECTIONS, doc)
     figures = autodetect.figures(dv, names_cam)
     figures |= {"n_views": len(views), "n_names": len(kept), "n_triangulable": len(kept),
                 "per_view_count": {v["camera"]["name"]: len(v["observed"]) for v in views},
