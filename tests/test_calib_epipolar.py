@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pycolmap
 import pytest
-from calib_synthdata import board_poses, board_points, object_points, rig
+from calib_synthdata import board_poses, board_points, object_points, observe, rig
 
 from workbench.calib.epipolar import (
     decompose_essential,
@@ -14,8 +14,10 @@ from workbench.calib.epipolar import (
     metric_scale,
     pose_from_essential,
     sampson_distance,
-    triangulate_linear,
+    triangulate_pair,
 )
+from workbench.calib.poses import epipolar_tree
+from workbench.calib.solve import calibrate
 from workbench.errors import InputError
 
 
@@ -78,7 +80,7 @@ def test_metric_scale_recovers_the_baseline():
     c1, c2, X, x1, x2 = _pairs()
     E = essential_from_fundamental(fundamental_8point(x1, x2), c1.K, c2.K)
     R, t, _ = pose_from_essential(E, c1.pixels_to_normalized(x1), c2.pixels_to_normalized(x2))
-    Xr = triangulate_linear(np.eye(3, 4), np.hstack([R, t[:, None]]), c1.pixels_to_normalized(x1), c2.pixels_to_normalized(x2))
+    Xr = triangulate_pair(R, t, c1.pixels_to_normalized(x1), c2.pixels_to_normalized(x2))
     s = metric_scale(Xr, X)
     assert np.isclose(s, np.linalg.norm(c2.center - c1.center), rtol=1e-8)
 
@@ -87,3 +89,29 @@ def test_too_few_correspondences_raise_input_error():
     _, _, _, x1, x2 = _pairs()
     with pytest.raises(InputError, match="at least 8"):
         fundamental_8point(x1[:7], x2[:7])
+
+
+def _chained_observations(link: bool = True):
+    """Boards 0-5 seen by cameras 0 and 1 only, boards 6-11 by cameras 1 and 2 (if ``link``) or 2 alone."""
+    truth, B = rig(), board_poses(12)
+    obs = observe(truth, B, noise=0.05, with_object=False)
+    drop = ((obs.cam == 2) & (obs.frame < 6)) | ((obs.cam == 0) & (obs.frame >= 6)) | ((obs.cam == 1) & (obs.frame >= 6) & (not link))
+    return truth, B, obs.select(~drop)
+
+
+def test_epipolar_route_chains_a_camera_that_never_sees_a_view_with_the_reference():
+    truth, B, obs = _chained_observations()
+    assert len(obs.common(0, 2)[0]) == 0
+    assert epipolar_tree(obs, [c.name for c in truth]) == [(0, 1), (1, 2)]
+    sol = calibrate(truth, obs, len(B), "zhang", "epipolar", refine=False)  # the chained initial poses
+    rel = lambda a, b: b.cam_from_world @ np.linalg.inv(a.cam_from_world)
+    for j in (1, 2):
+        T, Tg = rel(sol.cameras[0], sol.cameras[j]), rel(truth[0], truth[j])
+        assert np.linalg.norm(T[:3, 3] - Tg[:3, 3]) < 5.0  # mm, from 8-point F of 0.05 px corners
+        assert np.degrees(np.arccos(np.clip((np.trace(T[:3, :3] @ Tg[:3, :3].T) - 1) / 2, -1, 1))) < 0.2
+
+
+def test_epipolar_route_names_a_camera_it_cannot_chain():
+    truth, _, obs = _chained_observations(link=False)
+    with pytest.raises(InputError, match="'cam2' shares fewer than 8"):
+        epipolar_tree(obs, [c.name for c in truth])

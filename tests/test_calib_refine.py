@@ -70,9 +70,9 @@ def test_bundle_adjustment_reduces_error_with_noise():
 def test_every_route_converges_to_the_same_optimum(method, extrinsics):
     truth, B = rig(), board_poses(8)
     obs = observe(truth, B, noise=0.1)
-    sol = calibrate(truth, obs, len(B), method, extrinsics, refine=True)
+    sol = calibrate(truth, obs, len(B), method, extrinsics, refine=True, distortion="full")
     assert sol.rms_px["overall"] < 0.15
-    ref = rf.bundle_adjust(truth, B, obs)  # the optimum reached from the truth
+    ref = rf.bundle_adjust(truth, B, obs)  # the optimum of the same (full) model reached from the truth
     for a, b in zip(sol.cameras, ref.cameras):
         assert np.linalg.norm(a.center - b.center) < 1e-3
         assert np.abs(a.K - b.K).max() < 1e-3
@@ -103,14 +103,36 @@ def _with_dist(cams, dist):
     return [Camera(c.name, c.width, c.height, c.K, c.R, c.t, np.asarray(dist, float), c.model) for c in cams]
 
 
-@pytest.mark.parametrize("true_dist,expected", [((-0.1, 0, 0, 0), "k1"), ((-0.1, 0.05, 0.003, -0.002), "full")])
-def test_bic_picks_the_distortion_terms_the_data_supports(true_dist, expected):
-    truth, B = rig(), board_poses(10)
-    if true_dist is not None:
-        truth = _with_dist(truth, true_dist)
+@pytest.mark.parametrize("tangential", [False, True])
+def test_auto_estimates_tangential_terms_only_where_the_data_show_them(tangential):
+    truth, B = _with_dist(rig(), (-0.1, 0.05, 0.003 * tangential, -0.002 * tangential)), board_poses(12)
     obs = observe(truth, B, noise=0.2)
     start = _with_dist(truth, np.zeros(4))
     res, name = rf.adjust_distortion_model(start, B, obs)
-    assert name == expected
-    full = rf.bundle_adjust(start, B, obs)
-    assert res.rms_after >= full.rms_after - 1e-9  # the full model always fits at least as well
+    assert name.startswith("auto: ")
+    per_cam = dict(kv.split("=") for kv in name[6:].split())
+    assert [("p1+p2" in per_cam[g.name]) for g in truth] == [tangential] * 3
+    assert all(per_cam[g.name].startswith("k1") for g in truth)
+    for a in res.cameras:
+        assert np.any(a.dist[2:]) == tangential
+    # the principal point stays put: without tangential terms in the data, estimating them anyway
+    # (the full model) scatters it more than auto's choice; with them, dropping them biases it
+    pp = lambda cams: max(errors_vs_truth(a, g)["pp_err_px"] for a, g in zip(cams, truth))
+    forced = rf.adjust_distortion_model(start, B, obs, "k1k2" if tangential else "full")[0]
+    assert pp(res.cameras) < pp(forced.cameras)
+
+
+def test_wald_statistics_are_chi2_sized_for_absent_terms():
+    truth, B = rig(), board_poses(12)
+    truth = [Camera(c.name, c.width, c.height, c.K, c.R, c.t, np.array([-0.1, 0.0, 0.0, 0.0]), c.model) for c in truth]
+    obs = observe(truth, B, noise=0.2)
+    full = rf.bundle_adjust(truth, B, obs)
+    stats = rf.wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * 3)
+    for st in stats:
+        assert st["radial"] > 1e3  # k1 = -0.1 is hundreds of standard errors from zero
+        assert st["tangential"] < 13.8  # chi2(2) 0.999 quantile: absent terms are not kept
+    assert rf.select_distortion_terms(stats) == [(0,)] * 3
+
+
+def _with_dist(cams, dist):
+    return [Camera(c.name, c.width, c.height, c.K, c.R, c.t, np.asarray(dist, float), c.model) for c in cams]

@@ -6,7 +6,7 @@
 - :mod:`~workbench.calib.epipolar` — normalized 8-point F, E = K2^T F K1, cheirality, Sampson error.
 - :mod:`~workbench.calib.zhang` — OpenCV calibrateCamera / stereoCalibrate (Zhang; the peer route).
 - :mod:`~workbench.calib.poses` — initial camera and board poses in one world frame.
-- :mod:`~workbench.calib.refine` — joint bundle adjustment (analytic Jacobian, BIC distortion choice).
+- :mod:`~workbench.calib.refine` — joint bundle adjustment (analytic Jacobian, per-camera distortion terms by Wald tests).
 - :mod:`~workbench.calib.solve` — a whole rig calibration from observations (method x extrinsics).
 - :mod:`~workbench.calib.verify` — pycolmap Reconstruction, reprojection / Sampson errors, truth errors.
 - :mod:`~workbench.calib.stereo_photos` — OpenCV's stereo sample photos as input (tests, benchmark).

@@ -20,6 +20,8 @@ import numpy as np
 
 from workbench.calib.dlt import normalize_points
 from workbench.errors import InputError
+from workbench.reconstruct.triangulate import triangulate_linear
+from workbench.rig.camera import Camera
 
 
 def fundamental_8point(x1: np.ndarray, x2: np.ndarray, source: str = "<points>", field: str = "") -> np.ndarray:
@@ -90,24 +92,22 @@ def decompose_essential(E: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     return [(Ra, t), (Ra, -t), (Rb, t), (Rb, -t)]
 
 
-def triangulate_linear(P1: np.ndarray, P2: np.ndarray, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
-    """Linear (DLT) triangulation of N correspondences.
+def triangulate_pair(R: np.ndarray, t: np.ndarray, xn1: np.ndarray, xn2: np.ndarray) -> np.ndarray:
+    """Linear triangulation of N correspondences between camera 1 = [I | 0] and camera 2 = [R | t].
 
     Parameters
     ----------
-    P1, P2 : (3, 4) projection matrices.
-    x1, x2 : (N, 2) image points in the coordinates P1, P2 map to.
+    R : (3, 3), t : (3,) camera 2 from camera 1.
+    xn1, xn2 : (N, 2) normalized (K^-1, undistorted) coordinates in cameras 1 and 2.
 
     Returns
     -------
-    (N, 3) points.
+    (N, 3) points in camera 1's frame (units of t), by the project's one linear triangulation
+    (:func:`workbench.reconstruct.triangulate.triangulate_linear`) on two unit-K pinholes.
     """
-    A = np.stack(
-        [x1[:, :1] * P1[2] - P1[0], x1[:, 1:] * P1[2] - P1[1], x2[:, :1] * P2[2] - P2[0], x2[:, 1:] * P2[2] - P2[1]], axis=1
-    )  # (N, 4, 4)
-    _, _, Vt = np.linalg.svd(A)
-    Xh = Vt[:, -1]
-    return Xh[:, :3] / Xh[:, 3:]
+    cams = [Camera(f"c{k}", 2, 2, np.eye(3), Rk, tk, np.zeros(0), "PINHOLE") for k, (Rk, tk) in enumerate(((np.eye(3), np.zeros(3)), (R, t)))]
+    x = np.stack([np.asarray(xn1, dtype=np.float64), np.asarray(xn2, dtype=np.float64)])
+    return triangulate_linear(cams, x, np.ones(x.shape[:2], dtype=bool))
 
 
 def pose_from_essential(E: np.ndarray, xn1: np.ndarray, xn2: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
@@ -123,11 +123,9 @@ def pose_from_essential(E: np.ndarray, xn1: np.ndarray, xn2: np.ndarray) -> tupl
     R : (3, 3), t : (3,) unit — camera 2 from camera 1 (``X2 = R X1 + t``).
     n_front : number of points in front of both cameras for the chosen pose.
     """
-    P1 = np.hstack([np.eye(3), np.zeros((3, 1))])
     best = None
     for R, t in decompose_essential(E):
-        P2 = np.hstack([R, t[:, None]])
-        X = triangulate_linear(P1, P2, xn1, xn2)
+        X = triangulate_pair(R, t, xn1, xn2)
         z1 = X[:, 2]
         z2 = X @ R[2] + t[2]
         n = int(np.sum((z1 > 0) & (z2 > 0)))

@@ -10,9 +10,12 @@ Two extrinsic routes:
 - ``from_target``: each camera's pose from the target by PnP (``cv2.solvePnP``) with its
   intrinsics, chained through the board poses (camera -> board -> camera ...) from the anchor.
 - ``epipolar`` (the paper's): the reference camera (the first) is placed from the target; every
-  other camera j gets (R, t) relative to it from the normalized 8-point F of their common
-  corners (Eq.: E = K_j^T F K_ref, cheirality), with the metric scale from the known distances
-  between the target's corners (:func:`workbench.calib.epipolar.metric_scale`).
+  other camera j gets (R, t) relative to an already placed camera i from the normalized 8-point
+  F of their common corners (Eq.: E = K_j^T F K_i, cheirality), with the metric scale from the
+  known distances between the target's corners (:func:`workbench.calib.epipolar.metric_scale`).
+  The pairs form a maximum spanning tree over the shared-corner counts rooted at the reference
+  (:func:`epipolar_tree`), so a camera that shares no view with the reference is chained
+  through one that does.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from collections import deque
 import cv2
 import numpy as np
 
-from workbench.calib.epipolar import essential_from_fundamental, fundamental_8point, metric_scale, pose_from_essential, triangulate_linear
+from workbench.calib.epipolar import essential_from_fundamental, fundamental_8point, metric_scale, pose_from_essential, triangulate_pair
 from workbench.calib.observations import OBJECT, Observations
 from workbench.errors import InputError
 from workbench.rig.camera import Camera
@@ -117,20 +120,59 @@ def relative_pose_epipolar(c1: Camera, c2: Camera, obs: Observations, i1: int, i
     E = essential_from_fundamental(F, c1.K, c2.K)
     xn1, xn2 = c1.pixels_to_normalized(p1), c2.pixels_to_normalized(p2)
     R, t, _ = pose_from_essential(E, xn1, xn2)
-    Xr = triangulate_linear(np.hstack([np.eye(3), np.zeros((3, 1))]), np.hstack([R, t[:, None]]), xn1, xn2)
+    Xr = triangulate_pair(R, t, xn1, xn2)
     s = metric_scale(Xr, X, frame)
     return R, s * t, {"n": int(len(uv1)), "scale": float(s)}
 
 
+def epipolar_tree(obs: Observations, names: list[str], min_shared: int = 8) -> list[tuple[int, int]]:
+    """Camera pairs to chain the epipolar poses along: a maximum spanning tree rooted at camera 0.
+
+    Parameters
+    ----------
+    obs : observations; a pair's weight is its number of common corners (:meth:`Observations.common`).
+    names : the cameras' names (their number is the number of cameras; named in the error).
+    min_shared : fewest common corners of a usable pair (the 8-point algorithm's minimum).
+
+    Returns
+    -------
+    (parent, child) pairs in the order they are placed (Prim's algorithm from camera 0: every
+    step adds the unplaced camera sharing the most corners with a placed one; ties -> lowest indices).
+
+    Raises
+    ------
+    InputError : a camera that shares >= ``min_shared`` corners with no placed camera.
+    """
+    n_cams = len(names)
+    shared = np.zeros((n_cams, n_cams), dtype=int)
+    for i in range(n_cams):
+        for j in range(i + 1, n_cams):
+            shared[i, j] = shared[j, i] = len(obs.common(i, j)[0])
+    placed, edges = [0], []
+    while len(placed) < n_cams:
+        rest = [j for j in range(n_cams) if j not in placed]
+        w, i, j = max((shared[i, j], -i, -j) for i in placed for j in rest)
+        i, j = -i, -j
+        if w < min_shared:
+            raise InputError("<rig>", "calibration", f"camera {names[rest[0]]!r} shares fewer than {min_shared} target corners with every placed camera; the epipolar route cannot place it")
+        edges.append((i, j))
+        placed.append(j)
+    return edges
+
+
 def epipolar_rig(cams: list[Camera], obs: Observations, reference: Camera) -> list[Camera]:
-    """All cameras from the reference camera 0 (already posed) by :func:`relative_pose_epipolar`."""
-    out = [reference]
-    for j in range(1, len(cams)):
-        R, t, _ = relative_pose_epipolar(reference, cams[j], obs, 0, j)
-        Rw = R @ reference.R
-        tw = R @ reference.t + t
+    """All cameras from the reference camera 0 (already posed) by :func:`relative_pose_epipolar`.
+
+    Every other camera is placed from the camera it shares the most corners with along
+    :func:`epipolar_tree` (a camera that never sees a board pose with camera 0 is chained
+    through one that does), composing the relative poses.
+    """
+    out: list[Camera | None] = [reference] + [None] * (len(cams) - 1)
+    for i, j in epipolar_tree(obs, [c.name for c in cams]):
+        p = out[i]
+        R, t, _ = relative_pose_epipolar(p, cams[j], obs, i, j)
         c = cams[j]
-        out.append(Camera(c.name, c.width, c.height, c.K, Rw, tw, c.dist, c.model))
+        out[j] = Camera(c.name, c.width, c.height, c.K, R @ p.R, R @ p.t + t, c.dist, c.model)
     return out
 
 

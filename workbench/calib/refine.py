@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import chi2
 from scipy.sparse import csr_matrix
 from scipy.spatial.transform import Rotation
 
@@ -66,7 +67,7 @@ def bundle_adjust(
     refine_intrinsics: bool = True,
     refine_distortion: bool = True,
     refine_poses: bool = True,
-    distortion_terms: tuple[int, ...] = (0, 1, 2, 3),
+    distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3),
     max_nfev: int = 200,
 ) -> AdjustResult:
     """Minimise the reprojection error of all observations over cameras and board poses.
@@ -78,7 +79,8 @@ def bundle_adjust(
     obs : the observations (camera indices into ``cameras``).
     refine_intrinsics : free fx, fy, cx, cy (and distortion when ``refine_distortion``).
     refine_poses : free the camera poses (False + refine_intrinsics False: only the board poses move).
-    distortion_terms : which of (k1, k2, p1, p2) are free (indices); the others keep their value.
+    distortion_terms : which of (k1, k2, p1, p2) are free (indices), for every camera, or a list
+        with one such tuple per camera; the others keep their value.
 
     Returns
     -------
@@ -86,25 +88,7 @@ def bundle_adjust(
     """
     nb = len(world_from_board)
     x0 = _pack(cameras, world_from_board)
-    free = np.zeros(x0.size, dtype=bool)
-    used_cams = set(np.unique(obs.cam).tolist())
-    for i, cam in enumerate(cameras):
-        if i not in used_cams:
-            continue
-        b = i * CAM_BLOCK
-        free[b + 8 : b + 14] = refine_poses
-        if refine_intrinsics:
-            free[b : b + 4] = True
-            if cam.model == "OPENCV" and refine_distortion:
-                free[[b + 4 + j for j in distortion_terms]] = True
-    used_frames = set(np.unique(obs.frame).tolist())
-    gauge_free = OBJECT in used_frames or not refine_poses  # else board 0 must fix the world
-    fixed_board = None if gauge_free else (min(used_frames) if used_frames else None)
-    for k in range(nb):
-        if k in used_frames and k != fixed_board:
-            b = len(cameras) * CAM_BLOCK + k * FRAME_BLOCK
-            free[b : b + FRAME_BLOCK] = True
-    idx = np.flatnonzero(free)
+    idx = np.flatnonzero(_free_mask(cameras, nb, obs, refine_intrinsics, refine_distortion, refine_poses, distortion_terms))
 
     dense = idx.size <= DENSE_MAX
     col_of = -np.ones(x0.size, dtype=int)
@@ -136,48 +120,141 @@ def bundle_adjust(
     return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r)
 
 
+def _free_mask(cameras, nb, obs, refine_intrinsics=True, refine_distortion=True, refine_poses=True, distortion_terms=(0, 1, 2, 3)) -> np.ndarray:
+    """(n_params,) bool: the unknowns :func:`bundle_adjust` frees (see its parameters)."""
+    per_cam = distortion_terms if isinstance(distortion_terms, list) else [distortion_terms] * len(cameras)
+    free = np.zeros(len(cameras) * CAM_BLOCK + nb * FRAME_BLOCK, dtype=bool)
+    used_cams = set(np.unique(obs.cam).tolist())
+    for i, cam in enumerate(cameras):
+        if i not in used_cams:
+            continue
+        b = i * CAM_BLOCK
+        free[b + 8 : b + 14] = refine_poses
+        if refine_intrinsics:
+            free[b : b + 4] = True
+            if cam.model == "OPENCV" and refine_distortion:
+                free[[b + 4 + j for j in per_cam[i]]] = True
+    used_frames = set(np.unique(obs.frame).tolist())
+    gauge_free = OBJECT in used_frames or not refine_poses  # else board 0 must fix the world
+    fixed_board = None if gauge_free else (min(used_frames) if used_frames else None)
+    for k in range(nb):
+        if k in used_frames and k != fixed_board:
+            b = len(cameras) * CAM_BLOCK + k * FRAME_BLOCK
+            free[b : b + FRAME_BLOCK] = True
+    return free
+
+
 DISTORTION_MODELS = {"none": (), "k1": (0,), "k1k2": (0, 1), "full": (0, 1, 2, 3)}
-"""Nested distortion models (free terms of k1, k2, p1, p2) that :func:`adjust_distortion_model` compares."""
+"""Distortion models (free terms of k1, k2, p1, p2) a refinement can be told to use for every camera."""
+
+TERM_NAMES = ("k1", "k2", "p1", "p2")
+WALD_TESTS = (("radial", (0, 1)), ("k2", (1,)), ("tangential", (2, 3)))
+"""The groups of distortion terms :func:`select_distortion_terms` tests in every camera."""
 
 
-def bic(rms_px: float, n_residuals: int, n_params: int) -> float:
-    """Bayesian information criterion of a least-squares fit with Gaussian residuals (lower is better)."""
-    return n_residuals * np.log(max(rms_px, 1e-300) ** 2 / 2) + n_params * np.log(n_residuals)
+def terms_name(terms: tuple[int, ...]) -> str:
+    """``(0, 2, 3)`` -> ``"k1+p1+p2"``; ``()`` -> ``"none"``."""
+    return "+".join(TERM_NAMES[j] for j in sorted(terms)) or "none"
 
 
-def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, model: str = "auto", **kw) -> tuple[AdjustResult, str]:
-    """:func:`bundle_adjust` with the distortion terms of the OPENCV cameras chosen by BIC.
+def wald_statistics(res: AdjustResult, world_from_board: np.ndarray, obs: Observations, terms: list[tuple[int, ...]]) -> list[dict[str, float]]:
+    """Per camera, the Wald statistic of every group of :data:`WALD_TESTS` at the adjustment ``res``.
 
-    Parameters
-    ----------
-    model : ``"auto"`` (try every entry of :data:`DISTORTION_MODELS`, keep the lowest BIC) or one of them.
+    ``W_g = d_g^T C_gg^-1 d_g`` with ``d_g`` the group's estimated coefficients and ``C`` their
+    covariance ``s^2 (J^T J)^-1`` (``J`` the Jacobian of all free unknowns at the optimum,
+    ``s^2 = sum r^2 / (2M - n_free)``). Under "the group is zero" W_g ~ chi^2(dof = group size).
 
     Returns
     -------
-    the chosen adjustment, its model name.
+    one dict per camera {group name: W} (empty for cameras without distortion).
+    """
+    cams, nb = res.cameras, len(world_from_board)
+    free = _free_mask(cams, nb, obs, distortion_terms=terms)
+    idx = np.flatnonzero(free)
+    col = -np.ones(free.size, dtype=int)
+    col[idx] = np.arange(idx.size)
+    x = _pack(cams, world_from_board)
+    J = _jacobian(x, cams, nb, obs, col, idx.size)
+    s2 = float(np.sum(res.residuals**2)) / max(2 * len(obs) - idx.size, 1)
+    C = np.linalg.pinv((J.T @ J).toarray()) * s2
+    used = set(np.unique(obs.cam).tolist())
+    out = []
+    for i, c in enumerate(cams):
+        stats = {}
+        for name, group in WALD_TESTS:
+            if c.model != "OPENCV" or i not in used or not set(group) <= set(terms[i]):
+                continue
+            k = col[[i * CAM_BLOCK + 4 + j for j in group]]
+            d = x[[i * CAM_BLOCK + 4 + j for j in group]]
+            stats[name] = float(d @ np.linalg.solve(C[np.ix_(k, k)], d))
+        out.append(stats)
+    return out
+
+
+def select_distortion_terms(stats: list[dict[str, float]], alpha: float = 1e-3) -> list[tuple[int, ...]]:
+    """Per camera, the distortion terms whose Wald test rejects "zero" at level ``alpha``.
+
+    k1 is kept when the radial pair (k1, k2) is significant, k2 when k2 alone is, (p1, p2)
+    when the tangential pair is; a camera with no statistics keeps none.
+    """
+    out = []
+    for st in stats:
+        keep: list[int] = []
+        if st.get("radial", 0.0) > chi2.isf(alpha, 2):
+            keep.append(0)
+            if st.get("k2", 0.0) > chi2.isf(alpha, 1):
+                keep.append(1)
+        if st.get("tangential", 0.0) > chi2.isf(alpha, 2):
+            keep += [2, 3]
+        out.append(tuple(keep))
+    return out
+
+
+def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, model: str = "auto", alpha: float = 1e-3, **kw) -> tuple[AdjustResult, str]:
+    """:func:`bundle_adjust` with the distortion terms of every OPENCV camera chosen by Wald tests.
+
+    Parameters
+    ----------
+    model : ``"auto"`` (terms chosen per camera, see Notes) or a key of :data:`DISTORTION_MODELS` (all cameras).
+    alpha : level of the Wald tests of ``"auto"``.
+
+    Returns
+    -------
+    the chosen adjustment; its model: the name for a fixed model, else
+    ``"auto: <camera>=<terms> ..."`` (e.g. ``"auto: right=k1+p1+p2 left=k1"``).
 
     Notes
     -----
-    Targets that cover only the middle of a narrow-angle image cannot tell tangential distortion
-    (p1, p2) from a principal-point shift and a rotation, nor k2 from k1: the full model then
-    fits the noise and moves the principal point by several pixels. BIC keeps a term only when
-    it lowers the residual more than ``ln(#residuals)`` per parameter.
+    ``auto`` adjusts with k1 only (a robust start), then with all four terms jointly over all
+    cameras and observations; in that joint fit every camera's radial pair, k2 and tangential
+    pair are tested (:func:`wald_statistics`, chi^2 at level ``alpha`` = 1e-3, i.e. a group is
+    kept when its coefficients are > ~3.3 standard errors from zero) and the final adjustment
+    frees only the kept groups, per camera. The test is on the joint problem because the
+    principal point, the rotation and (p1, p2) are nearly interchangeable in a narrow-angle
+    camera (a principal-point shift plus a rotation about the centre differs from a tangential
+    term only in the image corners): dropping tangential terms the data show moves the principal
+    point by several pixels, while estimating absent ones costs ~3x its variance; a
+    per-camera BIC (penalty ln(#residuals) ~ 9 per term) dropped them when they were 3-4 sigma
+    strong. Fewer than 3 cameras' worth of parameters change nothing: the rule is per camera.
     """
     n_dist_cams = sum(c.model == "OPENCV" for c in cameras)
-    names = list(DISTORTION_MODELS) if model == "auto" else [model]
-    if n_dist_cams == 0:
-        names = names[-1:]
-    best = None
-    cams, boards = cameras, world_from_board
-    for name in names:  # nested models, each warm-started from the previous one's optimum
-        terms = DISTORTION_MODELS[name]
-        start = [_with_dist(c, terms) for c in cams]
-        res = bundle_adjust(start, boards, obs, distortion_terms=terms, **kw)
-        cams, boards = res.cameras, res.world_from_board
-        score = bic(res.rms_after, 2 * len(obs), n_dist_cams * len(terms))
-        if best is None or score < best[0]:
-            best = (score, res, name)
-    return best[1], best[2]
+    if model != "auto" or n_dist_cams == 0:
+        terms = DISTORTION_MODELS["full" if model == "auto" else model]
+        start = [_with_dist(c, terms) for c in cameras]
+        return bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **kw), model
+    if not kw.get("refine_intrinsics", True) or not kw.get("refine_distortion", True):
+        return bundle_adjust(cameras, world_from_board, obs, **kw), model
+    k1 = bundle_adjust([_with_dist(c, (0,)) for c in cameras], world_from_board, obs, distortion_terms=(0,), **kw)
+    full = bundle_adjust(k1.cameras, k1.world_from_board, obs, distortion_terms=(0, 1, 2, 3), **kw)
+    chosen = select_distortion_terms(wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * len(cameras)), alpha)
+    chosen = [t if c.model == "OPENCV" else () for t, c in zip(chosen, cameras)]
+    if all(t == (0, 1, 2, 3) for t, c in zip(chosen, cameras) if c.model == "OPENCV"):
+        res = full
+    else:
+        start = [_with_dist(c, t) for c, t in zip(full.cameras, chosen)]
+        res = bundle_adjust(start, full.world_from_board, obs, distortion_terms=chosen, **kw)
+    used = set(np.unique(obs.cam).tolist())
+    return res, "auto: " + " ".join(f"{c.name}={terms_name(t)}" for i, (c, t) in enumerate(zip(cameras, chosen)) if c.model == "OPENCV" and i in used)
 
 
 def _with_dist(c: Camera, terms: tuple[int, ...]) -> Camera:

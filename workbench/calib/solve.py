@@ -7,8 +7,9 @@ alone (the DLT starts from zero distortion); ``zhang``
 ``extrinsics`` chooses the poses (:mod:`workbench.calib.poses`): ``from_target`` or
 ``epipolar``. ``refine`` runs the joint bundle adjustment over *all* observations (object and
 board views together; :mod:`workbench.calib.refine`). Every refinement of OPENCV cameras picks
-its distortion terms (none / k1 / k1 k2 / k1 k2 p1 p2) by BIC unless told otherwise
-(:func:`workbench.calib.refine.adjust_distortion_model`). :func:`opencv_route` is the reference a
+its distortion terms per camera (k1, k2, p1 p2) by Wald tests on the joint problem unless told
+otherwise (:func:`workbench.calib.refine.adjust_distortion_model`); the DLT's single-view
+refinement of ``auto`` estimates k1 only (the joint refinement chooses the rest). :func:`opencv_route` is the reference a
 user gets from OpenCV alone (per-camera calibrateCamera + pairwise stereoCalibrate).
 """
 
@@ -52,7 +53,9 @@ def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, source: str = "<
     dist = np.zeros(4) if template.model == "OPENCV" else np.zeros(0)
     c = Camera(template.name, template.width, template.height, zero_skew(K), R, t, dist, template.model)
     one = Observations.of(0, OBJECT, np.arange(len(X)), X, uv)
-    return adjust_distortion_model([c], np.zeros((0, 4, 4)), one, distortion)[0].cameras[0]
+    # one view of the object cannot separate tangential terms from the principal point (its
+    # pp is uncertain by ~20 px): under "auto" this start estimates k1 only, the joint refinement decides
+    return adjust_distortion_model([c], np.zeros((0, 4, 4)), one, "k1" if distortion == "auto" else distortion)[0].cameras[0]
 
 
 def calibrate(
@@ -68,8 +71,8 @@ def calibrate(
     method : ``"dlt"`` (needs object observations in every camera) or ``"zhang"`` (board views).
     extrinsics : ``"from_target"`` or ``"epipolar"``.
     refine : joint bundle adjustment of everything at the end.
-    distortion : distortion terms the refinements estimate: ``"auto"`` (chosen by BIC) or a
-        name of :data:`workbench.calib.refine.DISTORTION_MODELS`.
+    distortion : distortion terms the refinements estimate: ``"auto"`` (chosen per camera by
+        Wald tests) or a name of :data:`workbench.calib.refine.DISTORTION_MODELS`.
 
     Returns
     -------

@@ -4,8 +4,16 @@ Choices the paper leaves open:
 
 - ChArUco corners come from ``cv2.aruco.CharucoDetector.detectBoard`` (marker detection, then
   corners interpolated by the local homography of the adjacent markers and refined by
-  ``cornerSubPix`` inside the detector). A second ``cornerSubPix`` pass was measured to make
-  them worse (RMS 0.055 -> 0.094 px on a supersampled synthetic view), so there is none.
+  ``cornerSubPix`` inside the detector, which stops at 0.1 px steps), followed by a second
+  ``cornerSubPix`` pass to 1e-3 px (:func:`refine_charuco_corners`) whose window is sized per
+  corner: half size = 0.7 x the white margin between the corner and the nearest marker,
+  ``(square - marker) / 2`` scaled by the corner's shortest image distance to an adjacent
+  corner (so the window never reaches a marker edge, also in tilted views); corners whose
+  half window would be below 3 px keep the detector's position. Measured against the true
+  projections of the sample rig's 3583 board corners: RMS 0.112 px (detector alone) ->
+  0.084 px; a fixed window is worse (7 x 7: 0.094 px; 9 x 9: 0.12 px and 11 x 11: 0.21 px,
+  which reach the markers), as is the detector's own refinement run to convergence (0.128 px).
+  The detections are unbiased (mean < 0.005 px).
   A corner id is OpenCV's: corner i of
   a board with ``(sx, sy)`` squares sits at ``((i mod (sx-1)) + 1, (i div (sx-1)) + 1)`` squares
   from the board's outer corner (0, 0), in the board's x/y axes.
@@ -26,6 +34,13 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.rig.rigfile import CalibrationBoard, TargetPlane
+
+
+SUBPIX_MARGIN_FRACTION = 0.7
+"""Half window of the second ``cornerSubPix`` pass, as a fraction of the corner-to-marker margin in px."""
+SUBPIX_MIN_HALF = 3
+"""Smallest half window (px) of that pass; corners with less room keep the detector's position."""
+_SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-3)
 
 
 @dataclass(frozen=True)
@@ -96,9 +111,40 @@ def detect_charuco(gray: np.ndarray, board) -> Detection:
     if ids is None or len(ids) == 0:
         return Detection(np.zeros(0, int), np.zeros((0, 2)))
     ids = ids.reshape(-1).astype(int)
-    uv = corners.reshape(-1, 2)
+    uv = refine_charuco_corners(gray, ids, corners.reshape(-1, 2).astype(np.float64), board)
     order = np.argsort(ids)
     return Detection(ids[order], uv.reshape(-1, 2).astype(np.float64)[order])
+
+
+def refine_charuco_corners(gray: np.ndarray, ids: np.ndarray, uv: np.ndarray, board) -> np.ndarray:
+    """Second ``cornerSubPix`` pass over ChArUco corners with a per-corner window (module notes).
+
+    Parameters
+    ----------
+    gray : (H, W) uint8 image. ids : (N,) corner ids. uv : (N, 2) detector positions, px.
+    board : the ``cv2.aruco.CharucoBoard`` they belong to.
+
+    Returns
+    -------
+    (N, 2) float64 refined positions (unchanged where the half window would be < :data:`SUBPIX_MIN_HALF`).
+    """
+    n = board.getChessboardSize()[0] - 1  # corners per row
+    margin = (board.getSquareLength() - board.getMarkerLength()) / (2 * board.getSquareLength())
+    where = {int(i): k for k, i in enumerate(ids)}
+    square = np.full(len(ids), np.inf)  # shortest image distance to an adjacent corner, px
+    for k, i in enumerate(ids):
+        r, c = divmod(int(i), n)
+        for rr, cc in ((r, c - 1), (r, c + 1), (r - 1, c), (r + 1, c)):
+            j = where.get(rr * n + cc) if 0 <= cc < n else None
+            if j is not None:
+                square[k] = min(square[k], float(np.linalg.norm(uv[j] - uv[k])))
+    half = np.floor(SUBPIX_MARGIN_FRACTION * margin * square)
+    out = np.array(uv, dtype=np.float64)
+    for h in np.unique(half[np.isfinite(half) & (half >= SUBPIX_MIN_HALF)]):
+        sel = half == h
+        w = int(h)
+        out[sel] = cv2.cornerSubPix(gray, out[sel].reshape(-1, 1, 2).astype(np.float32), (w, w), (-1, -1), _SUBPIX_CRITERIA).reshape(-1, 2)
+    return out
 
 
 def detect_chessboard(gray: np.ndarray, squares) -> Detection:

@@ -45,7 +45,7 @@ class Config(StageConfig):
     method: Literal["dlt", "zhang"] = Field("dlt", description="intrinsics: DLT + RQ on the 3D object (paper), or Zhang on the board views")
     extrinsics: Literal["from_target", "epipolar"] = Field("from_target", description="camera poses: PnP on the targets, or the paper's 8-point F -> E route")
     refine: bool = Field(True, description="joint bundle adjustment of all cameras over all target observations")
-    distortion: Literal["auto", "none", "k1", "k1k2", "full"] = Field("auto", description="distortion terms refined for OPENCV cameras; auto = chosen by BIC")
+    distortion: Literal["auto", "none", "k1", "k1k2", "full"] = Field("auto", description="distortion terms refined for OPENCV cameras; auto = chosen per camera by Wald tests on the joint refinement")
     use_board: bool = Field(True, description="use the board views (when the rig has them) besides the 3D object")
     min_corners: int = Field(12, ge=6, description="fewest corners accepted in an object image / per camera over the board views")
     min_board_views: int = Field(3, ge=1, description="fewest usable board views per camera for method zhang")
