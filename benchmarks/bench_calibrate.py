@@ -4,11 +4,12 @@ Rig: ``sample_rigs/synthetic_3cam`` when present, else a synthetic rig rendered 
 folder (tests/calib_synthdata.py). Also: the OpenCV stereo sample photos (real photographs),
 our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python benchmarks/bench_calibrate.py [RIG_YAML]``.
 
-Note on the sample rig (f ~ 2970 px, 1024 px images, 12 poses of a 7x5 board near the image
-centre): the principal point and with it the rotation are weakly determined by these captures.
-Re-running the solver on the same corner sets with ideal i.i.d. noise (0.07 px, the detections'
-level) gives principal-point errors of 1-7 px across noise seeds: the 1 px target needs richer
-captures (more, larger, more tilted board poses reaching the image corners), not another solver.
+Note on the sample rig (f ~ 2900 px on 1024 px images, ~20 degrees of field): the principal
+point, the rotation and tangential distortion are nearly interchangeable there (see
+workbench.calib.refine); with the true corners every route recovers the true cameras to 1e-12,
+so the errors are the corner noise propagated (Cramer-Rao bound of the principal point, full
+model, 0.08 px corners: 2 px with 24 poses of a 10 x 7 board, 0.8 px with the 18 x 13 board).
+The row "corner detection RMS" measures the detected corners against the true projections.
 """
 
 from __future__ import annotations
@@ -49,6 +50,30 @@ def _truth_errors(rig, cams) -> dict:
     return truth_metrics(rig, cams, world_is_object=rig.doc.calibration.object is not None)
 
 
+def _detection_rms(rig, templates, obs) -> float | None:
+    """RMS (px) of the detected corners against their true projections (rigs with board_poses.yaml)."""
+    import numpy as np
+
+    from workbench.io.yamlfile import read_yaml
+    from workbench.rig.rigfile import load_rig
+
+    gt = rig.resolve(rig.doc.ground_truth) if rig.doc.ground_truth else None
+    if gt is None or not (gt / "board_poses.yaml").is_file():
+        return None
+    cams = {c.name: c for c in load_rig(gt / "rig.yaml").cameras("capture")}
+    poses = read_yaml(gt / "board_poses.yaml")["poses"]
+    Xw = obs.X.copy()
+    b = obs.frame >= 0
+    R = np.array([p["R"] for p in poses], dtype=np.float64)
+    t = np.array([p["t"] for p in poses], dtype=np.float64)
+    Xw[b] = np.einsum("nij,nj->ni", R[obs.frame[b]], obs.X[b]) + t[obs.frame[b]]
+    e2 = np.zeros(len(obs))
+    for i, tpl in enumerate(templates):
+        s = obs.cam == i
+        e2[s] = np.sum((cams[tpl.name].project(Xw[s])[0] - obs.uv[s]) ** 2, axis=1)
+    return float(np.sqrt(e2.mean()))
+
+
 def rig_rows() -> list[dict]:
     from workbench.calib.solve import calibrate, opencv_route
     from workbench.rig.rigfile import load_rig
@@ -63,6 +88,9 @@ def rig_rows() -> list[dict]:
         obs, _, n_boards = stage.detect_all(rig, templates, cfg, logging.getLogger("bench"))
         peer = opencv_route(templates, obs, n_boards)
         peer_err = _truth_errors(rig, peer.cameras)
+        det = _detection_rms(rig, templates, obs)
+        if det is not None:
+            rows.append({"figure": f"{label}: corner detection RMS vs true projections", "unit": "px", "ours": det, "peer": None, "peer_name": None, "target": None})
         for method, extr in ROUTES:
             for refine in (True, False):
                 sol = calibrate(templates, obs, n_boards, method, extr, refine)

@@ -1,4 +1,4 @@
-"""Joint bundle adjustment of all cameras over all target observations (scipy least_squares).
+"""Joint bundle adjustment of all cameras over all target observations (Levenberg-Marquardt).
 
 Unknowns: per camera fx, fy, cx, cy, distortion (k1, k2, p1, p2; OPENCV cameras only) and the
 pose cam_from_world (rotation vector, translation mm); per board pose world_from_board
@@ -10,10 +10,11 @@ Choices: residuals are plain pixel reprojection errors (least squares, no robust
 targets' corners are detected by their markers, not matched, so there are no outliers to
 down-weight); the Jacobian is analytic (rotation vectors through the SO(3) left Jacobian) and
 sparse (each residual depends on one camera block and one board block); for rigs of a few
-cameras (<= 1500 unknowns) it is densified and solved by MINPACK's Levenberg-Marquardt
-(``method='lm'``), which on 2 shared cores is ~10x faster than the threaded-BLAS trust-region
-solvers; larger problems use ``trf`` with LSMR on the sparse Jacobian. Zero skew; intrinsics,
-distortion and camera poses can each be frozen.
+cameras (<= 1500 unknowns) Levenberg-Marquardt runs on the normal equations ``J^T J`` formed
+from the sparse Jacobian (:func:`levenberg_marquardt`; MINPACK's dense QR costs O(m n^2) per
+iteration, ~10x more on a rig with 24 board poses and 13 000 corners); larger problems use
+scipy's ``trf`` with LSMR on the sparse Jacobian. Zero skew; intrinsics, distortion and camera
+poses can each be frozen.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from workbench.rig.camera import Camera
 CAM_BLOCK = 14  # fx fy cx cy k1 k2 p1 p2 rx ry rz tx ty tz
 FRAME_BLOCK = 6  # rx ry rz tx ty tz
 DENSE_MAX = 1500
-"""Most unknowns solved with a dense Jacobian by MINPACK LM; more go to sparse trf + LSMR."""
+"""Most unknowns solved by :func:`levenberg_marquardt` (dense normal equations); more go to sparse trf + LSMR."""
 
 
 @dataclass(frozen=True)
@@ -102,22 +103,82 @@ def bundle_adjust(
     def jac(xf: np.ndarray):
         x = x0.copy()
         x[idx] = xf
-        J = _jacobian(x, cameras, nb, obs, col_of, idx.size)
-        return J.toarray() if dense else J
+        return _jacobian(x, cameras, nb, obs, col_of, idx.size)
 
     r0 = fun(x0[idx])
     rms0 = float(np.sqrt(np.mean(r0.reshape(-1, 2) ** 2 @ np.ones(2)))) if len(obs) else 0.0
     if idx.size == 0 or len(obs) == 0:
         return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2))
-    sol = least_squares(
-        fun, x0[idx], jac=jac, method="lm" if dense else "trf", x_scale="jac", **({} if dense else {"tr_solver": "lsmr"}),
-        max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10,
-    )
+    if dense:
+        sol = levenberg_marquardt(fun, jac, x0[idx], max_iter=max_nfev)
+    else:
+        sol = least_squares(fun, x0[idx], jac=jac, method="trf", x_scale="jac", tr_solver="lsmr", max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
     x = x0.copy()
     x[idx] = sol.x
     cams, boards = _unpack(x, cameras, nb)
     r = sol.fun.reshape(-1, 2)
     return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r)
+
+
+@dataclass(frozen=True)
+class LMResult:
+    """Result of :func:`levenberg_marquardt`: ``x`` (n,), ``fun`` (m,) residuals at x, ``nit`` iterations."""
+
+    x: np.ndarray
+    fun: np.ndarray
+    nit: int
+
+
+def levenberg_marquardt(fun, jac, x0: np.ndarray, max_iter: int = 200, tol: float = 1e-10) -> LMResult:
+    """Minimise ``|fun(x)|^2`` by Levenberg-Marquardt on the normal equations of a sparse Jacobian.
+
+    Parameters
+    ----------
+    fun : x (n,) -> residuals (m,). jac : x -> (m, n) scipy sparse Jacobian.
+    x0 : (n,) start. max_iter : most Jacobian evaluations. tol : stop when the relative decrease
+        of the cost or the step (relative to |x|) falls below it.
+
+    Returns
+    -------
+    :class:`LMResult`.
+
+    Notes
+    -----
+    Marquardt's scaling (damping ``lambda diag(J^T J)``, solved in Jacobi-scaled unknowns so that
+    focal lengths in px and distortion terms ~0.1 meet one conditioning), lambda divided by 10
+    after an accepted step and multiplied by 4 after a rejected one. ``J^T J`` is formed from the sparse J (each
+    residual touches one camera and one board block), so an iteration costs O(nnz(J) x 20 + n^3)
+    instead of the O(m n^2) QR of MINPACK: ~10x faster on a 3-camera, 24-pose rig.
+    """
+    x = np.array(x0, dtype=np.float64)
+    r = fun(x)
+    cost = float(r @ r)
+    lam, nit = 1e-3, 0
+    for nit in range(1, max_iter + 1):
+        J = jac(x)
+        A = (J.T @ J).toarray()
+        g = J.T @ r
+        D = 1.0 / np.sqrt(np.maximum(np.diag(A), 1e-300))  # Jacobi scaling: unit diagonal
+        As, gs = A * D[:, None] * D[None, :], g * D
+        while True:
+            try:
+                step = -D * np.linalg.solve(As + lam * np.eye(len(x)), gs)
+            except np.linalg.LinAlgError:
+                step = None
+            if step is not None:
+                r_new = fun(x + step)
+                cost_new = float(r_new @ r_new)
+                if np.isfinite(cost_new) and cost_new <= cost:
+                    break
+            lam *= 4.0
+            if lam > 1e16:
+                return LMResult(x, r, nit)
+        x, r = x + step, r_new
+        done = cost - cost_new <= tol * cost or np.linalg.norm(step) <= tol * (np.linalg.norm(x) + tol)
+        cost, lam = cost_new, max(lam / 10.0, 1e-12)
+        if done:
+            break
+    return LMResult(x, r, nit)
 
 
 def _free_mask(cameras, nb, obs, refine_intrinsics=True, refine_distortion=True, refine_poses=True, distortion_terms=(0, 1, 2, 3)) -> np.ndarray:
@@ -231,11 +292,15 @@ def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray,
     kept when its coefficients are > ~3.3 standard errors from zero) and the final adjustment
     frees only the kept groups, per camera. The test is on the joint problem because the
     principal point, the rotation and (p1, p2) are nearly interchangeable in a narrow-angle
-    camera (a principal-point shift plus a rotation about the centre differs from a tangential
-    term only in the image corners): dropping tangential terms the data show moves the principal
-    point by several pixels, while estimating absent ones costs ~3x its variance; a
-    per-camera BIC (penalty ln(#residuals) ~ 9 per term) dropped them when they were 3-4 sigma
-    strong. Fewer than 3 cameras' worth of parameters change nothing: the rule is per camera.
+    camera: a rotation about the centre (a pure image homography, whatever the scene depth or
+    the board's tilt) moves a normalized point by ``d (1 + x^2, x y)``, a principal-point shift by
+    ``d (1, 0)``, p2 by ``p2 (3 x^2 + y^2, 2 x y)``; only the image periphery tells them apart. So
+    dropping tangential terms the data show moves the principal point by several pixels (4.9 px
+    on the sample rig), while estimating absent ones triples its variance; the former rule, one
+    BIC over nested models shared by all cameras (penalty ln(#residuals) ~ 9 per term and
+    camera), dropped them in every camera although two of three showed them at > 3 sigma. A
+    level of 1e-3 rather than an information criterion: the test must also say "no" on data
+    without tangential distortion (the principal point then stays put).
     """
     n_dist_cams = sum(c.model == "OPENCV" for c in cameras)
     if model != "auto" or n_dist_cams == 0:
