@@ -5,6 +5,7 @@ import pytest
 from calib_synthdata import board_poses, observe, rig
 from scipy.spatial.transform import Rotation
 
+from workbench.calib import distortion as dm
 from workbench.calib import refine as rf
 from workbench.calib.solve import calibrate, opencv_route
 from workbench.calib.verify import errors_vs_truth
@@ -108,7 +109,7 @@ def test_auto_estimates_tangential_terms_only_where_the_data_show_them(tangentia
     truth, B = _with_dist(rig(), (-0.1, 0.05, 0.003 * tangential, -0.002 * tangential)), board_poses(12)
     obs = observe(truth, B, noise=0.2)
     start = _with_dist(truth, np.zeros(4))
-    res, name = rf.adjust_distortion_model(start, B, obs)
+    res, name = dm.adjust_distortion_model(start, B, obs)
     assert name.startswith("auto: ")
     per_cam = dict(kv.split("=") for kv in name[6:].split())
     assert [("p1+p2" in per_cam[g.name]) for g in truth] == [tangential] * 3
@@ -118,7 +119,7 @@ def test_auto_estimates_tangential_terms_only_where_the_data_show_them(tangentia
     # the principal point stays put: without tangential terms in the data, estimating them anyway
     # (the full model) scatters it more than auto's choice; with them, dropping them biases it
     pp = lambda cams: max(errors_vs_truth(a, g)["pp_err_px"] for a, g in zip(cams, truth))
-    forced = rf.adjust_distortion_model(start, B, obs, "k1k2" if tangential else "full")[0]
+    forced = dm.adjust_distortion_model(start, B, obs, "k1k2" if tangential else "full")[0]
     assert pp(res.cameras) < pp(forced.cameras)
 
 
@@ -127,12 +128,8 @@ def test_wald_statistics_are_chi2_sized_for_absent_terms():
     truth = [Camera(c.name, c.width, c.height, c.K, c.R, c.t, np.array([-0.1, 0.0, 0.0, 0.0]), c.model) for c in truth]
     obs = observe(truth, B, noise=0.2)
     full = rf.bundle_adjust(truth, B, obs)
-    stats = rf.wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * 3)
+    stats = dm.wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * 3)
     for st in stats:
         assert st["radial"] > 1e3  # k1 = -0.1 is hundreds of standard errors from zero
         assert st["tangential"] < 13.8  # chi2(2) 0.999 quantile: absent terms are not kept
-    assert rf.select_distortion_terms(stats) == [(0,)] * 3
-
-
-def _with_dist(cams, dist):
-    return [Camera(c.name, c.width, c.height, c.K, c.R, c.t, np.asarray(dist, float), c.model) for c in cams]
+    assert dm.select_distortion_terms(stats) == [(0,)] * 3

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.stats import chi2
 from scipy.sparse import csr_matrix
 from scipy.spatial.transform import Rotation
 
@@ -205,130 +204,25 @@ def _free_mask(cameras, nb, obs, refine_intrinsics=True, refine_distortion=True,
     return free
 
 
-DISTORTION_MODELS = {"none": (), "k1": (0,), "k1k2": (0, 1), "full": (0, 1, 2, 3)}
-"""Distortion models (free terms of k1, k2, p1, p2) a refinement can be told to use for every camera."""
-
-TERM_NAMES = ("k1", "k2", "p1", "p2")
-WALD_TESTS = (("radial", (0, 1)), ("k2", (1,)), ("tangential", (2, 3)))
-"""The groups of distortion terms :func:`select_distortion_terms` tests in every camera."""
-
-
-def terms_name(terms: tuple[int, ...]) -> str:
-    """``(0, 2, 3)`` -> ``"k1+p1+p2"``; ``()`` -> ``"none"``."""
-    return "+".join(TERM_NAMES[j] for j in sorted(terms)) or "none"
-
-
-def wald_statistics(res: AdjustResult, world_from_board: np.ndarray, obs: Observations, terms: list[tuple[int, ...]]) -> list[dict[str, float]]:
-    """Per camera, the Wald statistic of every group of :data:`WALD_TESTS` at the adjustment ``res``.
-
-    ``W_g = d_g^T C_gg^-1 d_g`` with ``d_g`` the group's estimated coefficients and ``C`` their
-    covariance ``s^2 (J^T J)^-1`` (``J`` the Jacobian of all free unknowns at the optimum,
-    ``s^2 = sum r^2 / (2M - n_free)``). Under "the group is zero" W_g ~ chi^2(dof = group size).
+def parameter_covariance(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, residuals: np.ndarray,
+                         distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """First-order covariance of the free unknowns of :func:`bundle_adjust` at its optimum.
 
     Returns
     -------
-    one dict per camera {group name: W} (empty for cameras without distortion).
+    x : (P,) all unknowns packed (camera blocks of :data:`CAM_BLOCK`, then board blocks);
+    col : (P,) each unknown's index among the free ones (-1 = frozen);
+    C : (F, F) ``s^2 (J^T J)^-1`` with ``s^2 = sum r^2 / (2M - F)`` (pseudo-inverse).
     """
-    cams, nb = res.cameras, len(world_from_board)
-    free = _free_mask(cams, nb, obs, distortion_terms=terms)
+    nb = len(world_from_board)
+    free = _free_mask(cameras, nb, obs, distortion_terms=distortion_terms)
     idx = np.flatnonzero(free)
     col = -np.ones(free.size, dtype=int)
     col[idx] = np.arange(idx.size)
-    x = _pack(cams, world_from_board)
-    J = _jacobian(x, cams, nb, obs, col, idx.size)
-    s2 = float(np.sum(res.residuals**2)) / max(2 * len(obs) - idx.size, 1)
-    C = np.linalg.pinv((J.T @ J).toarray()) * s2
-    used = set(np.unique(obs.cam).tolist())
-    out = []
-    for i, c in enumerate(cams):
-        stats = {}
-        for name, group in WALD_TESTS:
-            if c.model != "OPENCV" or i not in used or not set(group) <= set(terms[i]):
-                continue
-            k = col[[i * CAM_BLOCK + 4 + j for j in group]]
-            d = x[[i * CAM_BLOCK + 4 + j for j in group]]
-            stats[name] = float(d @ np.linalg.solve(C[np.ix_(k, k)], d))
-        out.append(stats)
-    return out
-
-
-def select_distortion_terms(stats: list[dict[str, float]], alpha: float = 1e-3) -> list[tuple[int, ...]]:
-    """Per camera, the distortion terms whose Wald test rejects "zero" at level ``alpha``.
-
-    k1 is kept when the radial pair (k1, k2) is significant, k2 when k2 alone is, (p1, p2)
-    when the tangential pair is; a camera with no statistics keeps none.
-    """
-    out = []
-    for st in stats:
-        keep: list[int] = []
-        if st.get("radial", 0.0) > chi2.isf(alpha, 2):
-            keep.append(0)
-            if st.get("k2", 0.0) > chi2.isf(alpha, 1):
-                keep.append(1)
-        if st.get("tangential", 0.0) > chi2.isf(alpha, 2):
-            keep += [2, 3]
-        out.append(tuple(keep))
-    return out
-
-
-def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, model: str = "auto", alpha: float = 1e-3, **kw) -> tuple[AdjustResult, str]:
-    """:func:`bundle_adjust` with the distortion terms of every OPENCV camera chosen by Wald tests.
-
-    Parameters
-    ----------
-    model : ``"auto"`` (terms chosen per camera, see Notes) or a key of :data:`DISTORTION_MODELS` (all cameras).
-    alpha : level of the Wald tests of ``"auto"``.
-
-    Returns
-    -------
-    the chosen adjustment; its model: the name for a fixed model, else
-    ``"auto: <camera>=<terms> ..."`` (e.g. ``"auto: right=k1+p1+p2 left=k1"``).
-
-    Notes
-    -----
-    ``auto`` adjusts with k1 only (a robust start), then with all four terms jointly over all
-    cameras and observations; in that joint fit every camera's radial pair, k2 and tangential
-    pair are tested (:func:`wald_statistics`, chi^2 at level ``alpha`` = 1e-3, i.e. a group is
-    kept when its coefficients are > ~3.3 standard errors from zero) and the final adjustment
-    frees only the kept groups, per camera. The test is on the joint problem because the
-    principal point, the rotation and (p1, p2) are nearly interchangeable in a narrow-angle
-    camera: a rotation about the centre (a pure image homography, whatever the scene depth or
-    the board's tilt) moves a normalized point by ``d (1 + x^2, x y)``, a principal-point shift by
-    ``d (1, 0)``, p2 by ``p2 (3 x^2 + y^2, 2 x y)``; only the image periphery tells them apart. So
-    dropping tangential terms the data show moves the principal point by several pixels (4.9 px
-    on the sample rig), while estimating absent ones triples its variance; the former rule, one
-    BIC over nested models shared by all cameras (penalty ln(#residuals) ~ 9 per term and
-    camera), dropped them in every camera although two of three showed them at > 3 sigma. A
-    level of 1e-3 rather than an information criterion: the test must also say "no" on data
-    without tangential distortion (the principal point then stays put).
-    """
-    n_dist_cams = sum(c.model == "OPENCV" for c in cameras)
-    if model != "auto" or n_dist_cams == 0:
-        terms = DISTORTION_MODELS["full" if model == "auto" else model]
-        start = [_with_dist(c, terms) for c in cameras]
-        return bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **kw), model
-    if not kw.get("refine_intrinsics", True) or not kw.get("refine_distortion", True):
-        return bundle_adjust(cameras, world_from_board, obs, **kw), model
-    k1 = bundle_adjust([_with_dist(c, (0,)) for c in cameras], world_from_board, obs, distortion_terms=(0,), **kw)
-    full = bundle_adjust(k1.cameras, k1.world_from_board, obs, distortion_terms=(0, 1, 2, 3), **kw)
-    chosen = select_distortion_terms(wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * len(cameras)), alpha)
-    chosen = [t if c.model == "OPENCV" else () for t, c in zip(chosen, cameras)]
-    if all(t == (0, 1, 2, 3) for t, c in zip(chosen, cameras) if c.model == "OPENCV"):
-        res = full
-    else:
-        start = [_with_dist(c, t) for c, t in zip(full.cameras, chosen)]
-        res = bundle_adjust(start, full.world_from_board, obs, distortion_terms=chosen, **kw)
-    used = set(np.unique(obs.cam).tolist())
-    return res, "auto: " + " ".join(f"{c.name}={terms_name(t)}" for i, (c, t) in enumerate(zip(cameras, chosen)) if c.model == "OPENCV" and i in used)
-
-
-def _with_dist(c: Camera, terms: tuple[int, ...]) -> Camera:
-    """The camera with the distortion terms not in ``terms`` set to zero."""
-    if c.model != "OPENCV":
-        return c
-    d = np.zeros(4)
-    d[list(terms)] = c.dist[list(terms)]
-    return Camera(c.name, c.width, c.height, c.K, c.R, c.t, d, c.model)
+    x = _pack(cameras, world_from_board)
+    J = _jacobian(x, cameras, nb, obs, col, idx.size)
+    s2 = float(np.sum(np.asarray(residuals) ** 2)) / max(2 * len(obs) - idx.size, 1)
+    return x, col, np.linalg.pinv((J.T @ J).toarray()) * s2
 
 
 def rms(residuals: np.ndarray) -> float:

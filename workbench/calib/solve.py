@@ -8,7 +8,7 @@ alone (the DLT starts from zero distortion); ``zhang``
 ``epipolar``. ``refine`` runs the joint bundle adjustment over *all* observations (object and
 board views together; :mod:`workbench.calib.refine`). Every refinement of OPENCV cameras picks
 its distortion terms per camera (k1, k2, p1 p2) by Wald tests on the joint problem unless told
-otherwise (:func:`workbench.calib.refine.adjust_distortion_model`); the DLT's single-view
+otherwise (:mod:`workbench.calib.distortion`); the DLT's single-view
 refinement of ``auto`` estimates k1 only (the joint refinement chooses the rest). :func:`opencv_route` is the reference a
 user gets from OpenCV alone (per-camera calibrateCamera + pairwise stereoCalibrate).
 """
@@ -22,7 +22,8 @@ import numpy as np
 from workbench.calib import poses
 from workbench.calib.dlt import decompose_projection, dlt_projection, zero_skew
 from workbench.calib.observations import OBJECT, Observations
-from workbench.calib.refine import adjust_distortion_model, bundle_adjust, project_observations
+from workbench.calib.distortion import adjust_distortion_model
+from workbench.calib.refine import bundle_adjust, project_observations
 from workbench.calib.zhang import calibrate_camera, stereo_calibrate
 from workbench.errors import InputError
 from workbench.rig.camera import Camera
@@ -72,7 +73,7 @@ def calibrate(
     extrinsics : ``"from_target"`` or ``"epipolar"``.
     refine : joint bundle adjustment of everything at the end.
     distortion : distortion terms the refinements estimate: ``"auto"`` (chosen per camera by
-        Wald tests) or a name of :data:`workbench.calib.refine.DISTORTION_MODELS`.
+        Wald tests) or a name of :data:`workbench.calib.distortion.DISTORTION_MODELS`.
 
     Returns
     -------

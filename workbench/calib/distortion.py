@@ -1,0 +1,142 @@
+"""Which distortion terms each camera's refinement estimates: Wald tests on the joint problem.
+
+The paper leaves the lens model open. Every OPENCV camera has (k1, k2, p1, p2)
+(:func:`workbench.rig.camera.distort_normalized`, the same terms, order and normalized
+coordinates as :mod:`workbench.calib.refine` estimates and the synthetic rig renders); a
+refinement may free all of them (``"full"``), a fixed subset for every camera
+(:data:`DISTORTION_MODELS`), or, by default (``"auto"``), per camera the groups the data show:
+
+- Rule: adjust with k1 only (a robust start), then with all four terms over all cameras and
+  observations jointly; in that joint fit test, per camera, the radial pair (k1, k2), k2 alone
+  and the tangential pair (p1, p2) by their Wald statistic ``d^T C^-1 d`` (``C`` the pair's
+  covariance at the optimum, ``s^2 (J^T J)^-1`` with the residual variance ``s^2``) against
+  chi^2 at level :data:`ALPHA` = 1e-3 (a group is kept when it is > ~3.3-3.7 standard errors from
+  zero); the final adjustment frees only the kept groups, per camera.
+- Why on the joint problem, and why per camera: in a narrow-angle camera the principal point,
+  the rotation and (p1, p2) are nearly interchangeable. A rotation about the centre (a pure
+  image homography, whatever the scene depth or the board's tilt) moves a normalized point by
+  ``d (1 + x^2, x y)``, a principal-point shift by ``d (1, 0)``, p2 by ``p2 (3 x^2 + y^2, 2 x y)``:
+  only corners in the image periphery tell them apart. Dropping tangential terms the data show
+  moves the principal point by several pixels (4.9 px on the sample rig, rotation 0.09 deg);
+  estimating absent ones triples its variance. The former rule, one BIC over nested models
+  shared by all cameras (penalty ln(#residuals) ~ 9 per term and camera), dropped them in every
+  camera although two of the sample rig's three showed them at > 3 sigma.
+- Why a test rather than an information criterion: it must also say "no" on data without
+  tangential distortion, so that the principal point stays put there (tests/test_calib_refine.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import chi2
+
+from workbench.calib.observations import Observations
+from workbench.calib.refine import CAM_BLOCK, AdjustResult, bundle_adjust, parameter_covariance
+from workbench.rig.camera import Camera
+
+ALPHA = 1e-3
+"""Level of the Wald tests of ``"auto"``."""
+
+DISTORTION_MODELS = {"none": (), "k1": (0,), "k1k2": (0, 1), "full": (0, 1, 2, 3)}
+"""Distortion models (free terms of k1, k2, p1, p2) a refinement can be told to use for every camera."""
+
+TERM_NAMES = ("k1", "k2", "p1", "p2")
+WALD_TESTS = (("radial", (0, 1)), ("k2", (1,)), ("tangential", (2, 3)))
+"""The groups of distortion terms :func:`select_distortion_terms` tests in every camera."""
+
+
+def terms_name(terms: tuple[int, ...]) -> str:
+    """``(0, 2, 3)`` -> ``"k1+p1+p2"``; ``()`` -> ``"none"``."""
+    return "+".join(TERM_NAMES[j] for j in sorted(terms)) or "none"
+
+
+def wald_statistics(res: AdjustResult, world_from_board: np.ndarray, obs: Observations, terms: list[tuple[int, ...]]) -> list[dict[str, float]]:
+    """Per camera, the Wald statistic of every group of :data:`WALD_TESTS` at the adjustment ``res``.
+
+    ``W_g = d_g^T C_gg^-1 d_g`` with ``d_g`` the group's estimated coefficients and ``C`` their
+    covariance ``s^2 (J^T J)^-1`` (``J`` the Jacobian of all free unknowns at the optimum,
+    ``s^2 = sum r^2 / (2M - n_free)``). Under "the group is zero" W_g ~ chi^2(dof = group size).
+
+    Returns
+    -------
+    one dict per camera {group name: W} (empty for cameras without distortion).
+    """
+    cams = res.cameras
+    x, col, C = parameter_covariance(cams, world_from_board, obs, res.residuals, terms)
+    used = set(np.unique(obs.cam).tolist())
+    out = []
+    for i, c in enumerate(cams):
+        stats = {}
+        for name, group in WALD_TESTS:
+            if c.model != "OPENCV" or i not in used or not set(group) <= set(terms[i]):
+                continue
+            k = col[[i * CAM_BLOCK + 4 + j for j in group]]
+            d = x[[i * CAM_BLOCK + 4 + j for j in group]]
+            stats[name] = float(d @ np.linalg.solve(C[np.ix_(k, k)], d))
+        out.append(stats)
+    return out
+
+
+def select_distortion_terms(stats: list[dict[str, float]], alpha: float = ALPHA) -> list[tuple[int, ...]]:
+    """Per camera, the distortion terms whose Wald test rejects "zero" at level ``alpha``.
+
+    k1 is kept when the radial pair (k1, k2) is significant, k2 when k2 alone is, (p1, p2)
+    when the tangential pair is; a camera with no statistics keeps none.
+    """
+    out = []
+    for st in stats:
+        keep: list[int] = []
+        if st.get("radial", 0.0) > chi2.isf(alpha, 2):
+            keep.append(0)
+            if st.get("k2", 0.0) > chi2.isf(alpha, 1):
+                keep.append(1)
+        if st.get("tangential", 0.0) > chi2.isf(alpha, 2):
+            keep += [2, 3]
+        out.append(tuple(keep))
+    return out
+
+
+def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, model: str = "auto", alpha: float = ALPHA, **kw) -> tuple[AdjustResult, str]:
+    """:func:`bundle_adjust` with the distortion terms of every OPENCV camera chosen by Wald tests.
+
+    Parameters
+    ----------
+    model : ``"auto"`` (terms chosen per camera, see Notes) or a key of :data:`DISTORTION_MODELS` (all cameras).
+    alpha : level of the Wald tests of ``"auto"``.
+
+    Returns
+    -------
+    the chosen adjustment; its model: the name for a fixed model, else
+    ``"auto: <camera>=<terms> ..."`` (e.g. ``"auto: right=k1+p1+p2 left=k1"``).
+
+    Notes
+    -----
+    The rule of ``"auto"`` and why: the module docstring.
+    """
+    n_dist_cams = sum(c.model == "OPENCV" for c in cameras)
+    if model != "auto" or n_dist_cams == 0:
+        terms = DISTORTION_MODELS["full" if model == "auto" else model]
+        start = [_with_dist(c, terms) for c in cameras]
+        return bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **kw), model
+    if not kw.get("refine_intrinsics", True) or not kw.get("refine_distortion", True):
+        return bundle_adjust(cameras, world_from_board, obs, **kw), model
+    k1 = bundle_adjust([_with_dist(c, (0,)) for c in cameras], world_from_board, obs, distortion_terms=(0,), **kw)
+    full = bundle_adjust(k1.cameras, k1.world_from_board, obs, distortion_terms=(0, 1, 2, 3), **kw)
+    chosen = select_distortion_terms(wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * len(cameras)), alpha)
+    chosen = [t if c.model == "OPENCV" else () for t, c in zip(chosen, cameras)]
+    if all(t == (0, 1, 2, 3) for t, c in zip(chosen, cameras) if c.model == "OPENCV"):
+        res = full
+    else:
+        start = [_with_dist(c, t) for c, t in zip(full.cameras, chosen)]
+        res = bundle_adjust(start, full.world_from_board, obs, distortion_terms=chosen, **kw)
+    used = set(np.unique(obs.cam).tolist())
+    return res, "auto: " + " ".join(f"{c.name}={terms_name(t)}" for i, (c, t) in enumerate(zip(cameras, chosen)) if c.model == "OPENCV" and i in used)
+
+
+def _with_dist(c: Camera, terms: tuple[int, ...]) -> Camera:
+    """The camera with the distortion terms not in ``terms`` set to zero."""
+    if c.model != "OPENCV":
+        return c
+    d = np.zeros(4)
+    d[list(terms)] = c.dist[list(terms)]
+    return Camera(c.name, c.width, c.height, c.K, c.R, c.t, d, c.model)
