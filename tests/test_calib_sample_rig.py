@@ -10,14 +10,15 @@ SAMPLE = Path(__file__).resolve().parents[1] / "sample_rigs" / "synthetic_3cam" 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not SAMPLE.is_file(), reason="sample_rigs/synthetic_3cam not present (synth branch not merged)")
-def test_sample_rig_calibrates_within_the_data_limited_bounds(tmp_path):
-    m, cams = run_stage(SAMPLE, tmp_path / "run" / "calibrate", method="dlt")
+@pytest.mark.parametrize("method,extrinsics", [("dlt", "from_target"), ("zhang", "epipolar")])
+def test_sample_rig_calibrates_within_the_targets(tmp_path, method, extrinsics):
+    m, cams = run_stage(SAMPLE, tmp_path / "run" / "calibrate", method=method, extrinsics=extrinsics)
     assert len(cams) == 3
+    # issue 4's targets (the sample's 18 x 13 board; the Cramer-Rao bound of its principal point is ~0.8 px)
     assert m["rms_px"]["overall"] < 0.3
     assert m["focal_err_pct"]["max"] < 0.2
-    assert m["center_err_mm"]["max"] < 1.0
-    assert m["rot_err_deg"]["max"] < 0.2
-    # the principal point is only weakly determined by this rig's target views (f ~ 2.9 x image
-    # width, boards near the image centre): with ideal i.i.d. 0.07 px noise on the very same corner
-    # sets the solver still lands 1-7 px off (4 noise seeds), so this bound is the data's, not ours
-    assert m["pp_err_px"]["max"] < 8.0
+    assert m["pp_err_px"]["max"] < 1.0
+    assert m["rot_err_deg"]["max"] < 0.05
+    assert m["center_err_mm"]["max"] < 0.5
+    # the lenses' tangential terms are estimated where they are strong enough to matter
+    assert m["distortion_model"].startswith("auto: ")

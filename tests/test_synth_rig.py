@@ -126,7 +126,7 @@ def test_calibration_targets_detectable_and_where_truth_says(rig_dir):
             uv, _ = cams[cam_name].project(X)
             assert np.median(np.linalg.norm(corners.reshape(-1, 2) - uv, axis=1)) < 0.3
     bd = rig.doc.calibration.board
-    board = Board(tuple(bd.squares), bd.square_mm, bd.marker_mm)
+    board = Board(tuple(bd.squares), bd.square_mm, bd.marker_mm, 0, bd.dictionary)
     poses = read_yaml(rig_dir / "ground_truth" / "board_poses.yaml")["poses"]
     seen_by = [0] * len(poses)
     for cam_name, rels in bd.images.items():

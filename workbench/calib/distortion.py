@@ -10,19 +10,26 @@ refinement may free all of them (``"full"``), a fixed subset for every camera
   observations jointly; in that joint fit test, per camera, the radial pair (k1, k2), k2 alone
   and the tangential pair (p1, p2) by their Wald statistic ``d^T C^-1 d`` (``C`` the pair's
   covariance at the optimum, ``s^2 (J^T J)^-1`` with the residual variance ``s^2``) against
-  chi^2 at level :data:`ALPHA` = 1e-3 (a group is kept when it is > ~3.3-3.7 standard errors from
-  zero); the final adjustment frees only the kept groups, per camera.
+  chi^2 at level :data:`ALPHA` = 0.05 (a pair is kept when W > 6.0, k2 when W > 3.8: about 2
+  standard errors from zero); the final adjustment frees only the kept groups, per camera.
 - Why on the joint problem, and why per camera: in a narrow-angle camera the principal point,
   the rotation and (p1, p2) are nearly interchangeable. A rotation about the centre (a pure
   image homography, whatever the scene depth or the board's tilt) moves a normalized point by
   ``d (1 + x^2, x y)``, a principal-point shift by ``d (1, 0)``, p2 by ``p2 (3 x^2 + y^2, 2 x y)``:
   only corners in the image periphery tell them apart. Dropping tangential terms the data show
-  moves the principal point by several pixels (4.9 px on the sample rig, rotation 0.09 deg);
+  moves the principal point by several pixels (4.9 px on the former sample rig, rotation 0.09 deg);
   estimating absent ones triples its variance. The former rule, one BIC over nested models
   shared by all cameras (penalty ln(#residuals) ~ 9 per term and camera), dropped them in every
-  camera although two of the sample rig's three showed them at > 3 sigma.
-- Why a test rather than an information criterion: it must also say "no" on data without
-  tangential distortion, so that the principal point stays put there (tests/test_calib_refine.py).
+  camera although two of the former sample rig's three showed them (W = 18.8 and 6.7 below).
+- Why this level: dropping a group whose Wald noncentrality is lambda biases the principal
+  point by ~sqrt(lambda) x the standard-deviation increase that estimating it would cost, so
+  keeping it pays once lambda exceeds its degrees of freedom (the AIC / Mallows argument, a
+  ~14 % test for a pair); a 5 % test is close to that and still keeps absent terms out of 19
+  cameras in 20, so that the principal point stays put on data without them
+  (tests/test_calib_refine.py). Measured Wald statistics of (p1, p2): former sample rig
+  18.8 / 6.7 / 0.5 (right / center / left; at 1e-3 the center camera lost its terms and its
+  principal point moved 3.2 px), regenerated sample rig 103 / 26 / 5.1 (true p of the left
+  camera ~7e-5, negligible).
 """
 
 from __future__ import annotations
@@ -34,8 +41,8 @@ from workbench.calib.observations import Observations
 from workbench.calib.refine import CAM_BLOCK, AdjustResult, bundle_adjust, parameter_covariance
 from workbench.rig.camera import Camera
 
-ALPHA = 1e-3
-"""Level of the Wald tests of ``"auto"``."""
+ALPHA = 0.05
+"""Level of the Wald tests of ``"auto"`` (module notes)."""
 
 DISTORTION_MODELS = {"none": (), "k1": (0,), "k1k2": (0, 1), "full": (0, 1, 2, 3)}
 """Distortion models (free terms of k1, k2, p1, p2) a refinement can be told to use for every camera."""

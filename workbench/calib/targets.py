@@ -9,10 +9,12 @@ Choices the paper leaves open:
   corner: half size = 0.7 x the white margin between the corner and the nearest marker,
   ``(square - marker) / 2`` scaled by the corner's shortest image distance to an adjacent
   corner (so the window never reaches a marker edge, also in tilted views); corners whose
-  half window would be below 3 px keep the detector's position. Measured against the true
-  projections of the sample rig's 3583 board corners: RMS 0.112 px (detector alone) ->
-  0.084 px; a fixed window is worse (7 x 7: 0.094 px; 9 x 9: 0.12 px and 11 x 11: 0.21 px,
-  which reach the markers), as is the detector's own refinement run to convergence (0.128 px).
+  half window would be below 4 px keep the detector's position. Measured against the true
+  projections of 10 x 7-square boards of 22 mm (16 mm markers, the former sample rig, 3583
+  corners): RMS 0.112 px (detector alone) -> 0.086 px; a fixed window is worse (7 x 7: 0.094 px;
+  9 x 9: 0.12 px and 11 x 11: 0.21 px, which reach the markers), as is the detector's own
+  refinement run to convergence (0.128 px). On the sample rig's 18 x 13 board of 15 mm squares
+  (11 mm markers, 2 mm margins, 12 891 corners) the pass changes little: 0.093 -> 0.092 px.
   The detections are unbiased (mean < 0.005 px).
   A corner id is OpenCV's: corner i of
   a board with ``(sx, sy)`` squares sits at ``((i mod (sx-1)) + 1, (i div (sx-1)) + 1)`` squares
@@ -38,7 +40,7 @@ from workbench.rig.rigfile import CalibrationBoard, TargetPlane
 
 SUBPIX_MARGIN_FRACTION = 0.7
 """Half window of the second ``cornerSubPix`` pass, as a fraction of the corner-to-marker margin in px."""
-SUBPIX_MIN_HALF = 3
+SUBPIX_MIN_HALF = 4
 """Smallest half window (px) of that pass; corners with less room keep the detector's position."""
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-3)
 
@@ -128,19 +130,19 @@ def refine_charuco_corners(gray: np.ndarray, ids: np.ndarray, uv: np.ndarray, bo
     -------
     (N, 2) float64 refined positions (unchanged where the half window would be < :data:`SUBPIX_MIN_HALF`).
     """
-    n = board.getChessboardSize()[0] - 1  # corners per row
+    sx, sy = board.getChessboardSize()
     margin = (board.getSquareLength() - board.getMarkerLength()) / (2 * board.getSquareLength())
-    where = {int(i): k for k, i in enumerate(ids)}
-    square = np.full(len(ids), np.inf)  # shortest image distance to an adjacent corner, px
-    for k, i in enumerate(ids):
-        r, c = divmod(int(i), n)
-        for rr, cc in ((r, c - 1), (r, c + 1), (r - 1, c), (r + 1, c)):
-            j = where.get(rr * n + cc) if 0 <= cc < n else None
-            if j is not None:
-                square[k] = min(square[k], float(np.linalg.norm(uv[j] - uv[k])))
+    grid = np.full(((sy - 1) + 2, (sx - 1) + 2, 2), np.nan)  # corner positions, one NaN ring around
+    r, c = np.divmod(np.asarray(ids, dtype=int), sx - 1)
+    grid[r + 1, c + 1] = uv
+    with np.errstate(invalid="ignore"):
+        near = [np.linalg.norm(grid[r + 1 + dr, c + 1 + dc] - uv, axis=1) for dr, dc in ((0, -1), (0, 1), (-1, 0), (1, 0))]
+        square = np.fmin.reduce(near)  # shortest image distance to an adjacent corner, px (NaN: none)
     half = np.floor(SUBPIX_MARGIN_FRACTION * margin * square)
     out = np.array(uv, dtype=np.float64)
-    for h in np.unique(half[np.isfinite(half) & (half >= SUBPIX_MIN_HALF)]):
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(half) & (half >= SUBPIX_MIN_HALF)
+    for h in np.unique(half[ok]):
         sel = half == h
         w = int(h)
         out[sel] = cv2.cornerSubPix(gray, out[sel].reshape(-1, 1, 2).astype(np.float32), (w, w), (-1, -1), _SUBPIX_CRITERIA).reshape(-1, 2)
