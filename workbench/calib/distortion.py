@@ -6,8 +6,9 @@ coordinates as :mod:`workbench.calib.refine` estimates and the synthetic rig ren
 refinement may free all of them (``"full"``), a fixed subset for every camera
 (:data:`DISTORTION_MODELS`), or, by default (``"auto"``), per camera the groups the data show:
 
-- Rule: adjust with k1 only (a robust start), then with all four terms over all cameras and
-  observations jointly; in that joint fit test, per camera, the radial pair (k1, k2), k2 alone
+- Rule: adjust with all four terms over all cameras and observations jointly (a k1-only
+  adjustment first, as a safer start, reached the same optimum on both sample rigs and cost
+  30 % more time, so there is none); in that joint fit test, per camera, the radial pair (k1, k2), k2 alone
   and the tangential pair (p1, p2) by their Wald statistic ``d^T C^-1 d`` (``C`` the pair's
   covariance at the optimum, ``s^2 (J^T J)^-1`` with the residual variance ``s^2``) against
   chi^2 at level :data:`ALPHA` = 0.05 (a pair is kept when W > 6.0, k2 when W > 3.8: about 2
@@ -127,8 +128,7 @@ def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray,
         return bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **kw), model
     if not kw.get("refine_intrinsics", True) or not kw.get("refine_distortion", True):
         return bundle_adjust(cameras, world_from_board, obs, **kw), model
-    k1 = bundle_adjust([_with_dist(c, (0,)) for c in cameras], world_from_board, obs, distortion_terms=(0,), **kw)
-    full = bundle_adjust(k1.cameras, k1.world_from_board, obs, distortion_terms=(0, 1, 2, 3), **kw)
+    full = bundle_adjust(cameras, world_from_board, obs, distortion_terms=(0, 1, 2, 3), **kw)
     chosen = select_distortion_terms(wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * len(cameras)), alpha)
     chosen = [t if c.model == "OPENCV" else () for t, c in zip(chosen, cameras)]
     if all(t == (0, 1, 2, 3) for t, c in zip(chosen, cameras) if c.model == "OPENCV"):
