@@ -105,9 +105,12 @@ def rig_rows() -> list[dict]:
             out = Path(tmp) / f"run_{method}" / "calibrate"
             out.mkdir(parents=True)
             ctx = types.SimpleNamespace(out=out, rig=rig, log=logging.getLogger("bench"), progress=lambda it, total=None, description="": it)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             stage.run(ctx, stage.Config(method=method))
             rows.append({"figure": f"{label}: calibrate stage wall time ({method})", "unit": "s", "ours": time.perf_counter() - t0,
+                         "peer": None, "peer_name": None, "target": "<= 5"})
+            # CPU time of all threads: an upper bound of the wall time on 2 idle cores (wall time on a shared machine is not)
+            rows.append({"figure": f"{label}: calibrate stage CPU time, all threads ({method})", "unit": "s", "ours": time.process_time() - c0,
                          "peer": None, "peer_name": None, "target": "<= 5"})
     return rows
 
