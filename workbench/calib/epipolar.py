@@ -10,6 +10,9 @@ four-fold ambiguity resolved by cheirality. Choices the paper leaves open:
 - Before decomposition E is projected onto the essential manifold (singular values (1, 1, 0)).
 - Cheirality picks, of the four (R, t), the one that puts the most triangulated
   correspondences in front of both cameras (a count, so a few noisy points cannot flip it).
+- The points the cheirality test and the metric scale need are triangulated by the project's
+  one linear triangulation (:func:`workbench.reconstruct.triangulate.triangulate_linear`, via
+  :func:`triangulate_pair`), not a copy of it.
 - ``t`` from E has unit length; :func:`metric_scale` fixes it from known 3D distances
   between the observed target points (the board's square size / the object's geometry).
 """
