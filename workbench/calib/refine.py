@@ -1,4 +1,4 @@
-"""Joint bundle adjustment of all cameras over all target observations (scipy least_squares).
+"""Joint bundle adjustment of all cameras over all target observations (Levenberg-Marquardt).
 
 Unknowns: per camera fx, fy, cx, cy, distortion (k1, k2, p1, p2; OPENCV cameras only) and the
 pose cam_from_world (rotation vector, translation mm); per board pose world_from_board
@@ -10,10 +10,11 @@ Choices: residuals are plain pixel reprojection errors (least squares, no robust
 targets' corners are detected by their markers, not matched, so there are no outliers to
 down-weight); the Jacobian is analytic (rotation vectors through the SO(3) left Jacobian) and
 sparse (each residual depends on one camera block and one board block); for rigs of a few
-cameras (<= 1500 unknowns) it is densified and solved by MINPACK's Levenberg-Marquardt
-(``method='lm'``), which on 2 shared cores is ~10x faster than the threaded-BLAS trust-region
-solvers; larger problems use ``trf`` with LSMR on the sparse Jacobian. Zero skew; intrinsics,
-distortion and camera poses can each be frozen.
+cameras (<= 1500 unknowns) Levenberg-Marquardt runs on the normal equations ``J^T J`` formed
+from the sparse Jacobian (:func:`levenberg_marquardt`; MINPACK's dense QR costs O(m n^2) per
+iteration, ~10x more on a rig with 24 board poses and 13 000 corners); larger problems use
+scipy's ``trf`` with LSMR on the sparse Jacobian. Zero skew; intrinsics, distortion and camera
+poses can each be frozen.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from workbench.rig.camera import Camera
 CAM_BLOCK = 14  # fx fy cx cy k1 k2 p1 p2 rx ry rz tx ty tz
 FRAME_BLOCK = 6  # rx ry rz tx ty tz
 DENSE_MAX = 1500
-"""Most unknowns solved with a dense Jacobian by MINPACK LM; more go to sparse trf + LSMR."""
+"""Most unknowns solved by :func:`levenberg_marquardt` (dense normal equations); more go to sparse trf + LSMR."""
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,7 @@ def bundle_adjust(
     refine_intrinsics: bool = True,
     refine_distortion: bool = True,
     refine_poses: bool = True,
-    distortion_terms: tuple[int, ...] = (0, 1, 2, 3),
+    distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3),
     max_nfev: int = 200,
 ) -> AdjustResult:
     """Minimise the reprojection error of all observations over cameras and board poses.
@@ -78,7 +79,8 @@ def bundle_adjust(
     obs : the observations (camera indices into ``cameras``).
     refine_intrinsics : free fx, fy, cx, cy (and distortion when ``refine_distortion``).
     refine_poses : free the camera poses (False + refine_intrinsics False: only the board poses move).
-    distortion_terms : which of (k1, k2, p1, p2) are free (indices); the others keep their value.
+    distortion_terms : which of (k1, k2, p1, p2) are free (indices), for every camera, or a list
+        with one such tuple per camera; the others keep their value.
 
     Returns
     -------
@@ -86,25 +88,7 @@ def bundle_adjust(
     """
     nb = len(world_from_board)
     x0 = _pack(cameras, world_from_board)
-    free = np.zeros(x0.size, dtype=bool)
-    used_cams = set(np.unique(obs.cam).tolist())
-    for i, cam in enumerate(cameras):
-        if i not in used_cams:
-            continue
-        b = i * CAM_BLOCK
-        free[b + 8 : b + 14] = refine_poses
-        if refine_intrinsics:
-            free[b : b + 4] = True
-            if cam.model == "OPENCV" and refine_distortion:
-                free[[b + 4 + j for j in distortion_terms]] = True
-    used_frames = set(np.unique(obs.frame).tolist())
-    gauge_free = OBJECT in used_frames or not refine_poses  # else board 0 must fix the world
-    fixed_board = None if gauge_free else (min(used_frames) if used_frames else None)
-    for k in range(nb):
-        if k in used_frames and k != fixed_board:
-            b = len(cameras) * CAM_BLOCK + k * FRAME_BLOCK
-            free[b : b + FRAME_BLOCK] = True
-    idx = np.flatnonzero(free)
+    idx = np.flatnonzero(_free_mask(cameras, nb, obs, refine_intrinsics, refine_distortion, refine_poses, distortion_terms))
 
     dense = idx.size <= DENSE_MAX
     col_of = -np.ones(x0.size, dtype=int)
@@ -118,17 +102,16 @@ def bundle_adjust(
     def jac(xf: np.ndarray):
         x = x0.copy()
         x[idx] = xf
-        J = _jacobian(x, cameras, nb, obs, col_of, idx.size)
-        return J.toarray() if dense else J
+        return _jacobian(x, cameras, nb, obs, col_of, idx.size)
 
     r0 = fun(x0[idx])
     rms0 = float(np.sqrt(np.mean(r0.reshape(-1, 2) ** 2 @ np.ones(2)))) if len(obs) else 0.0
     if idx.size == 0 or len(obs) == 0:
         return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2))
-    sol = least_squares(
-        fun, x0[idx], jac=jac, method="lm" if dense else "trf", x_scale="jac", **({} if dense else {"tr_solver": "lsmr"}),
-        max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10,
-    )
+    if dense:
+        sol = levenberg_marquardt(fun, jac, x0[idx], max_iter=max_nfev)
+    else:
+        sol = least_squares(fun, x0[idx], jac=jac, method="trf", x_scale="jac", tr_solver="lsmr", max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
     x = x0.copy()
     x[idx] = sol.x
     cams, boards = _unpack(x, cameras, nb)
@@ -136,57 +119,110 @@ def bundle_adjust(
     return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r)
 
 
-DISTORTION_MODELS = {"none": (), "k1": (0,), "k1k2": (0, 1), "full": (0, 1, 2, 3)}
-"""Nested distortion models (free terms of k1, k2, p1, p2) that :func:`adjust_distortion_model` compares."""
+@dataclass(frozen=True)
+class LMResult:
+    """Result of :func:`levenberg_marquardt`: ``x`` (n,), ``fun`` (m,) residuals at x, ``nit`` iterations."""
+
+    x: np.ndarray
+    fun: np.ndarray
+    nit: int
 
 
-def bic(rms_px: float, n_residuals: int, n_params: int) -> float:
-    """Bayesian information criterion of a least-squares fit with Gaussian residuals (lower is better)."""
-    return n_residuals * np.log(max(rms_px, 1e-300) ** 2 / 2) + n_params * np.log(n_residuals)
-
-
-def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, model: str = "auto", **kw) -> tuple[AdjustResult, str]:
-    """:func:`bundle_adjust` with the distortion terms of the OPENCV cameras chosen by BIC.
+def levenberg_marquardt(fun, jac, x0: np.ndarray, max_iter: int = 200, tol: float = 1e-10) -> LMResult:
+    """Minimise ``|fun(x)|^2`` by Levenberg-Marquardt on the normal equations of a sparse Jacobian.
 
     Parameters
     ----------
-    model : ``"auto"`` (try every entry of :data:`DISTORTION_MODELS`, keep the lowest BIC) or one of them.
+    fun : x (n,) -> residuals (m,). jac : x -> (m, n) scipy sparse Jacobian.
+    x0 : (n,) start. max_iter : most Jacobian evaluations. tol : stop when the relative decrease
+        of the cost or the step (relative to |x|) falls below it.
 
     Returns
     -------
-    the chosen adjustment, its model name.
+    :class:`LMResult`.
 
     Notes
     -----
-    Targets that cover only the middle of a narrow-angle image cannot tell tangential distortion
-    (p1, p2) from a principal-point shift and a rotation, nor k2 from k1: the full model then
-    fits the noise and moves the principal point by several pixels. BIC keeps a term only when
-    it lowers the residual more than ``ln(#residuals)`` per parameter.
+    Marquardt's scaling (damping ``lambda diag(J^T J)``, solved in Jacobi-scaled unknowns so that
+    focal lengths in px and distortion terms ~0.1 meet one conditioning), lambda divided by 10
+    after an accepted step and multiplied by 4 after a rejected one. ``J^T J`` is formed from the sparse J (each
+    residual touches one camera and one board block), so an iteration costs O(nnz(J) x 20 + n^3)
+    instead of the O(m n^2) QR of MINPACK: ~10x faster on a 3-camera, 24-pose rig.
     """
-    n_dist_cams = sum(c.model == "OPENCV" for c in cameras)
-    names = list(DISTORTION_MODELS) if model == "auto" else [model]
-    if n_dist_cams == 0:
-        names = names[-1:]
-    best = None
-    cams, boards = cameras, world_from_board
-    for name in names:  # nested models, each warm-started from the previous one's optimum
-        terms = DISTORTION_MODELS[name]
-        start = [_with_dist(c, terms) for c in cams]
-        res = bundle_adjust(start, boards, obs, distortion_terms=terms, **kw)
-        cams, boards = res.cameras, res.world_from_board
-        score = bic(res.rms_after, 2 * len(obs), n_dist_cams * len(terms))
-        if best is None or score < best[0]:
-            best = (score, res, name)
-    return best[1], best[2]
+    x = np.array(x0, dtype=np.float64)
+    r = fun(x)
+    cost = float(r @ r)
+    lam, nit = 1e-3, 0
+    for nit in range(1, max_iter + 1):
+        J = jac(x)
+        A = (J.T @ J).toarray()
+        g = J.T @ r
+        D = 1.0 / np.sqrt(np.maximum(np.diag(A), 1e-300))  # Jacobi scaling: unit diagonal
+        As, gs = A * D[:, None] * D[None, :], g * D
+        while True:
+            try:
+                step = -D * np.linalg.solve(As + lam * np.eye(len(x)), gs)
+            except np.linalg.LinAlgError:
+                step = None
+            if step is not None:
+                r_new = fun(x + step)
+                cost_new = float(r_new @ r_new)
+                if np.isfinite(cost_new) and cost_new <= cost:
+                    break
+            lam *= 4.0
+            if lam > 1e16:
+                return LMResult(x, r, nit)
+        x, r = x + step, r_new
+        done = cost - cost_new <= tol * cost or np.linalg.norm(step) <= tol * (np.linalg.norm(x) + tol)
+        cost, lam = cost_new, max(lam / 10.0, 1e-12)
+        if done:
+            break
+    return LMResult(x, r, nit)
 
 
-def _with_dist(c: Camera, terms: tuple[int, ...]) -> Camera:
-    """The camera with the distortion terms not in ``terms`` set to zero."""
-    if c.model != "OPENCV":
-        return c
-    d = np.zeros(4)
-    d[list(terms)] = c.dist[list(terms)]
-    return Camera(c.name, c.width, c.height, c.K, c.R, c.t, d, c.model)
+def _free_mask(cameras, nb, obs, refine_intrinsics=True, refine_distortion=True, refine_poses=True, distortion_terms=(0, 1, 2, 3)) -> np.ndarray:
+    """(n_params,) bool: the unknowns :func:`bundle_adjust` frees (see its parameters)."""
+    per_cam = distortion_terms if isinstance(distortion_terms, list) else [distortion_terms] * len(cameras)
+    free = np.zeros(len(cameras) * CAM_BLOCK + nb * FRAME_BLOCK, dtype=bool)
+    used_cams = set(np.unique(obs.cam).tolist())
+    for i, cam in enumerate(cameras):
+        if i not in used_cams:
+            continue
+        b = i * CAM_BLOCK
+        free[b + 8 : b + 14] = refine_poses
+        if refine_intrinsics:
+            free[b : b + 4] = True
+            if cam.model == "OPENCV" and refine_distortion:
+                free[[b + 4 + j for j in per_cam[i]]] = True
+    used_frames = set(np.unique(obs.frame).tolist())
+    gauge_free = OBJECT in used_frames or not refine_poses  # else board 0 must fix the world
+    fixed_board = None if gauge_free else (min(used_frames) if used_frames else None)
+    for k in range(nb):
+        if k in used_frames and k != fixed_board:
+            b = len(cameras) * CAM_BLOCK + k * FRAME_BLOCK
+            free[b : b + FRAME_BLOCK] = True
+    return free
+
+
+def parameter_covariance(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, residuals: np.ndarray,
+                         distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """First-order covariance of the free unknowns of :func:`bundle_adjust` at its optimum.
+
+    Returns
+    -------
+    x : (P,) all unknowns packed (camera blocks of :data:`CAM_BLOCK`, then board blocks);
+    col : (P,) each unknown's index among the free ones (-1 = frozen);
+    C : (F, F) ``s^2 (J^T J)^-1`` with ``s^2 = sum r^2 / (2M - F)`` (pseudo-inverse).
+    """
+    nb = len(world_from_board)
+    free = _free_mask(cameras, nb, obs, distortion_terms=distortion_terms)
+    idx = np.flatnonzero(free)
+    col = -np.ones(free.size, dtype=int)
+    col[idx] = np.arange(idx.size)
+    x = _pack(cameras, world_from_board)
+    J = _jacobian(x, cameras, nb, obs, col, idx.size)
+    s2 = float(np.sum(np.asarray(residuals) ** 2)) / max(2 * len(obs) - idx.size, 1)
+    return x, col, np.linalg.pinv((J.T @ J).toarray()) * s2
 
 
 def rms(residuals: np.ndarray) -> float:
