@@ -27,10 +27,10 @@ calibration:
     images: {right: calib/object_right.png, center: calib/object_center.png, left: calib/object_left.png}
   board:
     type: charuco
-    dictionary: DICT_5X5_1000
-    squares: [10, 7]
-    square_mm: 22.0
-    marker_mm: 16.0
+    dictionary: DICT_4X4_250
+    squares: [18, 13]
+    square_mm: 15.0
+    marker_mm: 11.0
     images:
       right: [calib/board_right_00.png, calib/board_right_01.png, calib/board_right_02.png, calib/board_right_03.png, calib/board_right_04.png,
         calib/board_right_05.png, calib/board_right_06.png, calib/board_right_07.png, calib/board_right_08.png, calib/board_right_09.png,
