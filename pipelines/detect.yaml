@@ -11,3 +11,7 @@ landmarks:
   detector: dlib
 masks:
   source: detect
+fit:
+  use_weights: true   # 1/sigma^2, sigma = triangulation + detection (convention spread / confidence)
+  smoothing: auto     # leave-one-out lambda: low-confidence points are not interpolated
+  robust: true        # drop landmarks the others contradict by > 5 mm (leave-one-out test)

@@ -16,7 +16,11 @@ Choices the paper leaves open
   "similarity only" baseline reported by the fit stage, and puts the length-scale of the shape
   kernels (``epsilon``) and of ``smoothing`` (mm) into the subject's units.
 * Per-landmark weights (``1 / sigma_i^2``, normalised to median 1) weight both the similarity
-  and the smoothing (``lambda / w_i``): trusted landmarks are followed more closely.
+  and the smoothing (``lambda / w_i``): trusted landmarks are followed more closely.  For
+  detected landmarks the sigma is the total ``sqrt(sigma_tri^2 + sigma_det^2)``
+  (:func:`combined_sigma`).
+* ``robust``: landmarks the others contradict are dropped by a leave-one-out test
+  (:mod:`workbench.fit.robust`, rule and constants there).
 * The same map ``f`` moves every geometric part of the model card through
   ``GenericModel.warp(f)`` (vertices, eyeballs, mouth, muscles, jaw axis), so the fitted model
   is a valid card with the generic topology.
@@ -47,6 +51,9 @@ class LandmarkFit:
     source : (n, 3) generic landmark vertex positions, mm.
     target : (n, 3) landmark positions to fit, mm.
     similarity : Similarity; rbf : RBF (fitted in the similarity-aligned frame).
+    weights : (n,) the per-landmark weights used, or None.
+    robust : :class:`workbench.fit.robust.RobustReport` of a robust fit (the dropped landmarks
+        are not among ``names``), or None.
     """
 
     names: tuple[str, ...]
@@ -54,6 +61,8 @@ class LandmarkFit:
     target: np.ndarray
     similarity: Similarity
     rbf: RBF
+    weights: np.ndarray | None = None
+    robust: object | None = None
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """(m, 3) generic-model points -> (m, 3) fitted points, mm."""
@@ -103,7 +112,23 @@ def fit_landmarks(
     if smoothing == "auto":
         smoothing, _ = choose_smoothing(S(source), target, kernel, epsilon, weights)
     rbf = rbf_fit(S(source), target, kernel, epsilon, smoothing, weights, source=origin)
-    return LandmarkFit(names, source, target, S, rbf)
+    return LandmarkFit(names, source, target, S, rbf, None if weights is None else np.asarray(weights, dtype=np.float64))
+
+
+def combined_sigma(sigma_triangulation_mm: np.ndarray, sigma_detection_mm: np.ndarray | None) -> np.ndarray:
+    """(n,) total per-landmark uncertainty ``sqrt(sigma_tri^2 + sigma_det^2)``, mm.
+
+    The triangulation sigma (pixel noise through the cameras) and the detection sigma (the
+    detector-convention spread over the multi-view confidence,
+    :func:`workbench.landmarks.convention.landmark_sigma`) are independent errors of the same
+    point, so their variances add.  ``sigma_detection_mm`` None (hand-marked or ground-truth
+    landmarks) or NaN entries leave the triangulation sigma unchanged.
+    """
+    s = np.asarray(sigma_triangulation_mm, dtype=np.float64)
+    if sigma_detection_mm is None:
+        return s.copy()
+    d = np.nan_to_num(np.asarray(sigma_detection_mm, dtype=np.float64), nan=0.0)
+    return np.hypot(s, d)
 
 
 def landmark_weights(sigma_mm: np.ndarray, floor_mm: float = 1e-3) -> np.ndarray:
@@ -156,7 +181,7 @@ def correspondences(
 
 def fit_model(model, points: Mapping[str, np.ndarray], subset: list[str] | None = None,
               sigma_mm: Mapping[str, float] | None = None, kernel: str = "linear",
-              epsilon: float | None = None, smoothing: float | str = 0.0, origin: str = "fit"):
+              epsilon: float | None = None, smoothing: float | str = 0.0, origin: str = "fit", robust: bool = False):
     """Fit a generic model (``.V``, ``.landmarks``, ``.warp(f)``) to named 3D landmarks.
 
     Parameters
@@ -166,6 +191,7 @@ def fit_model(model, points: Mapping[str, np.ndarray], subset: list[str] | None 
     subset : landmark names to use (None: every shared name).
     sigma_mm : name -> uncertainty, mm; given -> per-landmark weights :func:`landmark_weights`.
     kernel, epsilon, smoothing : see :func:`workbench.fit.rbf.rbf_fit`.
+    robust : drop the landmarks that fail the leave-one-out test (:mod:`workbench.fit.robust`).
 
     Returns
     -------
@@ -175,5 +201,13 @@ def fit_model(model, points: Mapping[str, np.ndarray], subset: list[str] | None 
     w = None
     if sigma_mm is not None:
         w = landmark_weights(np.array([sigma_mm[k] for k in names]))
-    fit = fit_landmarks(src, dst, names, kernel, epsilon, smoothing, w, origin)
+    if robust:
+        from dataclasses import replace
+
+        from workbench.fit.robust import robust_fit
+
+        fit, report = robust_fit(src, dst, names, kernel, epsilon, smoothing, w, origin=origin)
+        fit = replace(fit, robust=report)
+    else:
+        fit = fit_landmarks(src, dst, names, kernel, epsilon, smoothing, w, origin)
     return model.warp(fit), fit

@@ -11,11 +11,17 @@ metrics.json keys (``fit.``): ``n_landmarks``, ``kernel``, ``epsilon``, ``cond``
 ``similarity_scale``; with ground truth: ``surface_err_mm.{median,p95,max}`` (inner face, RBF),
 ``surface_err_mm_head`` (whole head, RBF), ``similarity_surface_err_mm`` and
 ``similarity_surface_err_mm_head`` (similarity alone), ``inner_face_vertices``; with
-``silhouette_rounds > 0`` ``silhouette_targets`` (targets per round).
+``silhouette_rounds > 0`` ``silhouette_targets`` (targets per round); with ``use_weights`` or
+``robust`` (also in ``fit.json``) ``sigma_detection`` (the landmarks stage's detection sigmas
+were added to the triangulation sigmas), ``weights`` {name: final weight, 0 = dropped} and,
+with ``robust``, ``robust.{dropped, z, loo_mm, residual_mm}`` (:mod:`workbench.fit.robust`).
 
 Choices: the similarity (Umeyama) is fitted first and reported as the baseline; the RBF kernel
 defaults to ``phi(r) = -r``; ``smoothing: auto`` picks lambda by leave-one-out; ``use_weights``
-turns the triangulation sigmas into weights ``(median sigma / sigma_i)^2``; the inner face is
+turns the landmark sigmas into weights ``(median sigma / sigma_i)^2``, the sigma being the
+triangulation's, combined with the landmarks stage's detection sigma when the landmarks were
+detected (``sqrt(sigma_tri^2 + sigma_det^2)``, read in :func:`_load_points` only); ``robust``
+drops landmarks that fail a leave-one-out test (:mod:`workbench.fit.robust`); the inner face is
 the skin vertices of the generic model within ``inner_radius_mm`` of an iBUG-68 landmark;
 interior card regions (:data:`INTERIOR_REGIONS`) are never measured.  ``silhouette_rounds``
 (off by default: the paper fits landmarks only) adds targets from the head masks
@@ -32,7 +38,7 @@ import numpy as np
 from pydantic import Field
 
 from workbench.errors import InputError
-from workbench.fit.model_fit import LandmarkFit, fit_model
+from workbench.fit.model_fit import LandmarkFit, combined_sigma, fit_model
 from workbench.fit.rbf import KERNELS
 from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
 from workbench.io.jsonfile import write_json
@@ -68,7 +74,8 @@ class Config(StageConfig):
     epsilon: float | None = Field(None, gt=0, description="kernel shape parameter, 1/mm (default: 1 for linear/cubic/thin_plate, 1/mean landmark spacing otherwise)")
     smoothing: Annotated[float, Field(ge=0)] | Literal["auto"] = Field(
         0.0, description="smoothing lambda added to the kernel diagonal (0 = exact interpolation; auto = leave-one-out choice)")
-    use_weights: bool = Field(False, description="weight landmarks by 1/sigma^2 from triangulation (similarity and smoothing)")
+    use_weights: bool = Field(False, description="weight landmarks by 1/sigma^2, sigma = triangulation (+ detection, when detected) uncertainty (similarity and smoothing)")
+    robust: bool = Field(False, description="drop landmarks the others contradict (leave-one-out test, workbench.fit.robust); dropped names and final weights go to metrics")
     landmarks: list[str] | Literal[tuple(PRESETS)] | None = Field(  # type: ignore[valid-type]
         None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
     inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm")
@@ -79,15 +86,27 @@ class Config(StageConfig):
     silhouette_max_px: float = Field(40.0, gt=0, description="largest distance from a rim vertex's projection to the mask outline that is used, px")
 
 
-def _load_points(stage_dir: Path) -> tuple[dict[str, np.ndarray], dict[str, float]]:
-    """The triangulate stage's landmarks (through its reader): name -> (3,) mm, name -> sigma mm."""
-    from workbench.stages import triangulate
+def _load_points(inputs: dict[str, Path]) -> tuple[dict[str, np.ndarray], dict[str, float], bool]:
+    """The landmarks to fit, through the upstream stages' readers.
 
-    pts = triangulate.load(stage_dir)
+    Returns name -> (3,) mm (triangulate), name -> total sigma mm
+    (:func:`~workbench.fit.model_fit.combined_sigma` of the triangulation sigma and, when the
+    landmarks stage detected them, its detection sigma), and whether detection sigmas were used.
+    """
+    from workbench.stages import landmarks, triangulate
+
+    pts = triangulate.load(inputs["triangulate"])
+    s_det = None
+    if "landmarks" in inputs and (inputs["landmarks"] / landmarks.FILE).is_file():
+        lv = landmarks.load(inputs["landmarks"])
+        if lv.sigma_mm is not None:
+            by_name = dict(zip(lv.names, lv.sigma_mm))
+            s_det = np.array([by_name.get(n, np.nan) for n in pts.names])
+    s_tot = combined_sigma(pts.sigma_mm, s_det)
     ok = np.all(np.isfinite(pts.X), axis=1)
     points = {n: x for n, x, k in zip(pts.names, pts.X, ok) if k}
-    sigma = {n: float(s) for n, s, k in zip(pts.names, pts.sigma_mm, ok) if k and np.isfinite(s)}
-    return points, sigma
+    sigma = {n: float(s) for n, s, k in zip(pts.names, s_tot, ok) if k and np.isfinite(s)}
+    return points, sigma, s_det is not None
 
 
 def _skin_mask(model) -> np.ndarray:
@@ -163,6 +182,23 @@ def _fit_json(fit: LandmarkFit, lm_fit: LandmarkFit, weights_used: bool, silhoue
     }
 
 
+def _robust_figures(lm_fit: LandmarkFit, detected: bool, generic, points: dict[str, np.ndarray]) -> dict:
+    """``weights`` {name: final weight, 0 = dropped}, ``sigma_detection`` (detection sigmas used),
+    ``robust`` {dropped, z, loo_mm, residual_mm (of each dropped landmark to the final fit)}."""
+    w = lm_fit.weights if lm_fit.weights is not None else np.ones(len(lm_fit.names))
+    weights = dict(zip(lm_fit.names, (float(x) for x in w)))
+    out = {"sigma_detection": detected}
+    rep = lm_fit.robust
+    if rep is not None:
+        weights |= {n: 0.0 for n in rep.dropped}
+        p = generic.V[[generic.landmarks[n] for n in rep.dropped]].reshape(-1, 3)
+        q = np.array([points[n] for n in rep.dropped]).reshape(-1, 3)
+        out["robust"] = {"dropped": list(rep.dropped), "z": list(rep.z), "loo_mm": list(rep.loo_mm),
+                         "residual_mm": np.linalg.norm(lm_fit(p) - q, axis=1).tolist()}
+    out["weights"] = weights
+    return out
+
+
 def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: float) -> tuple[np.ndarray, dict]:
     """Surface errors of the similarity-only and the RBF fit against the true mesh.
 
@@ -223,7 +259,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     from workbench.generic.model import load_model, save_model
     from workbench.io.mesh import write_ply
 
-    points, sigma = _load_points(ctx.inputs["triangulate"])
+    points, sigma, detected = _load_points(ctx.inputs)
     generic = load_model(ctx.generic_card)
     subset = _subset(cfg)
     if cfg.use_weights:
@@ -233,7 +269,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
             raise InputError(ctx.inputs["triangulate"] / "points3d.json", missing[0], "use_weights needs sigma_mm for every landmark")
     try:
         fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
-                                cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit")
+                                cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit", robust=cfg.robust)
     except InputError as e:  # degenerate correspondences: name the file the user can change
         if e.source != "fit":
             raise
@@ -252,7 +288,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         ctx.log.warning("fit: ill-conditioned RBF system (cond %.3g, saddle %.3g); consider smoothing > 0",
                         fit.rbf.cond, fit.rbf.cond_saddle)
     save_model(fitted, ctx.out / MODEL_CARD)
-    write_json(ctx.out / FIT_JSON, _rounded(_fit_json(fit, lm_fit, cfg.use_weights, silhouette)))
+    doc = _fit_json(fit, lm_fit, cfg.use_weights, silhouette)
+    if cfg.use_weights or cfg.robust:
+        doc |= _robust_figures(lm_fit, detected, generic, points)
+    write_json(ctx.out / FIT_JSON, _rounded(doc))
     figures = {
         "n_landmarks": len(lm_fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
         "smoothing": lm_fit.rbf.smoothing, "solver": fit.rbf.solver, "cond": fit.rbf.cond,
@@ -261,6 +300,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         "landmark_residual_mm": {"rbf": summarize(_landmark_residuals(fit, lm_fit)),
                                  "similarity": summarize(lm_fit.similarity_residuals())},
     }
+    if cfg.use_weights or cfg.robust:
+        figures |= _robust_figures(lm_fit, detected, generic, points)
     if silhouette is not None:
         figures["silhouette_targets"] = [r["targets"] for r in silhouette["rounds"]]
     true_mesh = _ground_truth_mesh(ctx)

@@ -71,6 +71,9 @@ class LandmarkViews:
     observed : (V, N, 2) px as marked, NaN where a view lacks the point.
     undistorted : (V, N, 2) px of the ideal pinhole camera, NaN where absent.
     sources : V landmark file paths as the rig file names them (relative to its folder).
+    sigma_mm : (N,) detection uncertainty per name, mm (``detections.json`` ``sigma_mm`` of a
+        ``source: detect`` run; NaN for names without one), or None when the landmarks were
+        not detected (files: hand-marked or ground truth).
     """
 
     cameras: list[Camera]
@@ -78,6 +81,7 @@ class LandmarkViews:
     observed: np.ndarray
     undistorted: np.ndarray
     sources: list[str]
+    sigma_mm: np.ndarray | None = None
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
@@ -154,7 +158,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
 
 def load(stage_dir: Path) -> LandmarkViews:
-    """Read ``landmarks.json`` of a finished landmarks stage."""
+    """Read ``landmarks.json`` of a finished landmarks stage (and the detection sigmas of
+    ``detections.json`` when the landmarks were detected)."""
     path = Path(stage_dir) / FILE
     doc = read_json(path)
     names = doc["names"]
@@ -170,5 +175,18 @@ def load(stage_dir: Path) -> LandmarkViews:
             observed[v, col[n]] = xy
         for n, xy in view["undistorted"].items():
             undistorted[v, col[n]] = xy
-    return LandmarkViews(cameras, names, observed, undistorted, sources)
+    return LandmarkViews(cameras, names, observed, undistorted, sources, _detection_sigma(Path(stage_dir), names))
+
+
+def _detection_sigma(stage_dir: Path, names: list[str]) -> np.ndarray | None:
+    """(N,) ``sigma_mm`` of ``detections.json`` in the order of ``names`` (NaN where absent), or None."""
+    from workbench.stages.landmarks_detect import DETECTIONS
+
+    path = stage_dir / DETECTIONS
+    if not path.is_file():
+        return None
+    sig = read_json(path).get("sigma_mm")
+    if not isinstance(sig, dict):
+        return None
+    return np.array([float(sig[n]) if isinstance(sig.get(n), (int, float)) else np.nan for n in names])
 

@@ -1,0 +1,129 @@
+"""Robust landmark fit: landmarks that the others contradict are dropped (leave-one-out test).
+
+Detected landmarks (``landmarks: {source: detect}``) carry a few badly wrong points (jaw
+points 10+ mm off the true contour); an interpolating or lightly smoothed RBF (Eq. 2-5)
+follows them and dents the surface.  The paper marks landmarks by hand and leaves outliers
+(and regularisation) open; our rule is a leave-one-out residual test:
+
+1. fit ``f = rbf o S`` to the kept landmarks (:func:`workbench.fit.model_fit.fit_landmarks`,
+   with the configured weights and smoothing; ``auto`` is re-chosen on the kept set);
+2. for every kept landmark k take the leave-one-out residual ``e_k = q_k - f^(-k)(S(p_k))``
+   (closed form, :func:`workbench.fit.smoothing.loo_residuals`: how well all the *other*
+   landmarks predict it) in units of its sigma, ``z_k = |e_k| / sigma_k``, with
+   ``sigma_k = 1 / sqrt(w_k)`` (the weights are inverse variances normalised to median 1,
+   :func:`workbench.fit.model_fit.landmark_weights`; all 1 without weights);
+3. the scale is robust and relative: ``z_k / median_j z_j``.  The LOO error is mostly the
+   generic shape's failure to predict an individual landmark, which triangulation sigmas do
+   not describe, so an absolute ``k sigma`` gate would drop every landmark of a ground-truth
+   run; the median adapts to it;
+4. a landmark fails when ``z_k > K_LOO * median z`` (:data:`K_LOO` = 4: for 3D Gaussian errors
+   the median of ``|e|`` is 1.54 sigma, so the gate is ~6 sigma) **and** ``|e_k| >``
+   :data:`FLOOR_MM` (5 mm): on true landmarks (the sample rig's ground truth) the generic
+   shape predicts every landmark to <= 3.1 mm but the LOO errors are heavy-tailed (ears, jaw
+   corners reach 7x their median), and the relative gate alone dropped six true landmarks and
+   doubled the p95 surface error; the floor keeps them, the gross errors are 10+ mm;
+5. the worst failing landmark is dropped and we go to 1; stop when none fails, when
+   :data:`MAX_DROP_FRACTION` (10 %) of the landmarks are dropped, or at :data:`MIN_KEPT`.
+
+One landmark at a time (the worst first) so that one gross error does not inflate its
+neighbours' LOO residuals and take them with it.  Dropped landmarks take no part in the
+similarity or the RBF; their residual to the final fit is reported.  The similarity is refitted
+on the kept set each round (a gross error biases it too).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.fit.smoothing import loo_residuals
+
+K_LOO = 4.0
+"""Gate on the leave-one-out residual in sigma units, relative to its median over the landmarks."""
+
+FLOOR_MM = 5.0
+"""A landmark is only dropped when all the others mispredict it by more than this, mm."""
+
+MAX_DROP_FRACTION = 0.10
+"""At most this fraction of the landmarks is dropped (rounded down)."""
+
+MIN_KEPT = 8
+"""Never keep fewer landmarks than this (the affine term needs 4; the LOO test needs slack)."""
+
+
+@dataclass(frozen=True)
+class RobustReport:
+    """What the robust fit dropped.
+
+    Attributes
+    ----------
+    dropped : names of the dropped landmarks, in the order they were dropped.
+    z : (len(dropped),) their relative LOO residual ``z_k / median z`` when dropped.
+    loo_mm : (len(dropped),) their LOO residual ``|e_k|`` when dropped, mm.
+    """
+
+    dropped: tuple[str, ...]
+    z: tuple[float, ...]
+    loo_mm: tuple[float, ...]
+
+
+def loo_scores(fit, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Relative leave-one-out scores of a :class:`~workbench.fit.model_fit.LandmarkFit`.
+
+    Parameters
+    ----------
+    fit : LandmarkFit (its similarity, kernel, epsilon and smoothing are used).
+    weights : (n,) the weights it was fitted with, or None.
+
+    Returns
+    -------
+    z : (n,) ``(|e_k| sqrt(w_k)) / median``, dimensionless; e : (n,) ``|e_k|``, mm.
+    """
+    P = fit.similarity(fit.source)
+    e = np.linalg.norm(loo_residuals(P, fit.target, fit.rbf.kernel, fit.rbf.epsilon, fit.rbf.smoothing, weights), axis=1)
+    z = e * (np.sqrt(weights) if weights is not None else 1.0)
+    med = float(np.median(z))
+    return (z / med if med > 0 else np.zeros_like(z)), e
+
+
+def robust_fit(source: np.ndarray, target: np.ndarray, names: tuple[str, ...], kernel: str = "linear",
+               epsilon: float | None = None, smoothing: float | str = 0.0, weights: np.ndarray | None = None,
+               k: float = K_LOO, floor_mm: float = FLOOR_MM, max_drop_fraction: float = MAX_DROP_FRACTION, origin: str = "fit"):
+    """Fit ``f = rbf o S`` dropping landmarks that fail the leave-one-out test (module docstring).
+
+    Parameters
+    ----------
+    source, target : (n, 3) generic landmark vertices and measured landmarks, mm.
+    names : n landmark names; kernel, epsilon, smoothing, weights, origin : as
+        :func:`workbench.fit.model_fit.fit_landmarks`.
+    k : gate :data:`K_LOO`; floor_mm : :data:`FLOOR_MM`; max_drop_fraction : :data:`MAX_DROP_FRACTION`.
+
+    Returns
+    -------
+    (LandmarkFit on the kept landmarks, RobustReport).
+    """
+    from workbench.fit.model_fit import fit_landmarks
+
+    source = np.asarray(source, dtype=np.float64)
+    target = np.asarray(target, dtype=np.float64)
+    w_all = None if weights is None else np.asarray(weights, dtype=np.float64)
+    keep = np.ones(len(source), dtype=bool)
+    max_drop = min(int(max_drop_fraction * len(source)), max(len(source) - MIN_KEPT, 0))
+    dropped, zs, es = [], [], []
+    while True:
+        idx = np.flatnonzero(keep)
+        w = None if w_all is None else w_all[idx]
+        fit = fit_landmarks(source[idx], target[idx], tuple(names[i] for i in idx), kernel, epsilon, smoothing, w, origin)
+        if len(dropped) >= max_drop:
+            break
+        z, e = loo_scores(fit, w)
+        fails = (z > k) & (e > floor_mm)
+        if not fails.any():
+            break
+        j = int(np.argmax(np.where(fails, z, -np.inf)))
+        keep[idx[j]] = False
+        dropped.append(names[idx[j]])
+        zs.append(float(z[j]))
+        es.append(float(e[j]))
+    return fit, RobustReport(tuple(dropped), tuple(zs), tuple(es))
