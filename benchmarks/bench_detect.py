@@ -100,7 +100,9 @@ def _fit_effect(generic, subject, names, X, sigma) -> dict:
 
     ``interpolate``: every point, smoothing 0 (the fit stage's default; weights cannot change an
     interpolant with an affine term); ``weighted``: smoothing ``auto`` with per-landmark weights
-    ``1 / sigma^2``; ``drop``: the points with sigma above 3x the median left out, smoothing 0.
+    ``1 / sigma^2``; ``drop``: the points with sigma above 3x the median left out, smoothing 0;
+    ``robust``: weighted + ``auto`` + the leave-one-out test of :mod:`workbench.fit.robust`
+    (pipelines/detect.yaml); ``robust_plain``: the test on the interpolant, no weights.
     """
     from workbench.fit.model_fit import fit_model
     from workbench.io.mesh import write_ply
@@ -114,11 +116,14 @@ def _fit_effect(generic, subject, names, X, sigma) -> dict:
     with tempfile.TemporaryDirectory() as d:
         mesh = Path(d) / "truth.ply"
         write_ply(mesh, subject.V, subject.F)
-        for key, subset, s, smoothing in (("interpolate", None, None, 0.0), ("weighted", None, sig, "auto"),
-                                           ("drop", keep, None, 0.0)):
-            fitted, fit = fit_model(generic, pts, subset, s, smoothing=smoothing)
+        for key, subset, s, smoothing, robust in (("interpolate", None, None, 0.0, False), ("weighted", None, sig, "auto", False),
+                                                   ("drop", keep, None, 0.0, False), ("robust", None, sig, "auto", True),
+                                                   ("robust_plain", None, None, 0.0, True)):
+            fitted, fit = fit_model(generic, pts, subset, s, smoothing=smoothing, robust=robust)
             e = evaluate(generic, fitted, fit, mesh, 25.0)[1]["surface_err_mm"]
             res[key] = {"median": float(e["median"]), "p95": float(e["p95"])}
+            if robust:
+                res[key]["dropped"] = list(fit.robust.dropped)
     res["dropped"] = len(pts) - len(keep)
     return res
 
@@ -171,7 +176,8 @@ def measure_all(ict_seeds=(1, 2, 3, 4), sample: bool = True) -> tuple[list[dict]
     rows.append({"figure": "landmark error per view, median (all heads)", "unit": "px",
                  "ours": float(np.median([h["px"]["median"] for h in heads]))})
     for h in heads:
-        for key, what in (("weighted", "weighted 1/sigma^2, smoothing auto"), ("drop", "unreliable points dropped")):
+        for key, what in (("weighted", "weighted 1/sigma^2, smoothing auto"), ("drop", "unreliable points dropped"),
+                          ("robust", "weighted, auto, leave-one-out test"), ("robust_plain", "interpolated, leave-one-out test")):
             for stat in ("median", "p95"):
                 rows.append({"figure": f"{h['label']}: inner-face error of the fit to mapped points, {what}, {stat}",
                              "unit": "mm", "ours": h["fit"][key][stat], "peer": h["fit"]["interpolate"][stat],
@@ -199,7 +205,9 @@ def print_heads(heads: list[dict]) -> None:
         print(f"{'':<26} px per view median {h['px']['median']:.2f} p95 {h['px']['p95']:.2f}; "
               "fit inner-face median/p95 mm: all points " + "/".join(f"{h['fit']['interpolate'][k]:.2f}" for k in ("median", "p95"))
               + ", weighted " + "/".join(f"{h['fit']['weighted'][k]:.2f}" for k in ("median", "p95"))
-              + f", {h['fit']['dropped']} dropped " + "/".join(f"{h['fit']['drop'][k]:.2f}" for k in ("median", "p95")))
+              + f", {h['fit']['dropped']} dropped " + "/".join(f"{h['fit']['drop'][k]:.2f}" for k in ("median", "p95"))
+              + "".join(f", {key} " + "/".join(f"{h['fit'][key][k]:.2f}" for k in ("median", "p95")) + f" (drops {h['fit'][key]['dropped']})"
+                        for key in ("robust", "robust_plain")))
 
 
 if __name__ == "__main__":
