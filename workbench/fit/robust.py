@@ -9,19 +9,23 @@ follows them and dents the surface.  The paper marks landmarks by hand and leave
    with the configured weights and smoothing; ``auto`` is re-chosen on the kept set);
 2. for every kept landmark k take the leave-one-out residual ``e_k = q_k - f^(-k)(S(p_k))``
    (closed form, :func:`workbench.fit.smoothing.loo_residuals`: how well all the *other*
-   landmarks predict it) in units of its sigma, ``z_k = |e_k| / sigma_k``, with
-   ``sigma_k = 1 / sqrt(w_k)`` (the weights are inverse variances normalised to median 1,
-   :func:`workbench.fit.model_fit.landmark_weights`; all 1 without weights);
-3. the scale is robust and relative: ``z_k / median_j z_j``.  The LOO error is mostly the
-   generic shape's failure to predict an individual landmark, which triangulation sigmas do
-   not describe, so an absolute ``k sigma`` gate would drop every landmark of a ground-truth
-   run; the median adapts to it;
-4. a landmark fails when ``z_k > K_LOO * median z`` (:data:`K_LOO` = 4: for 3D Gaussian errors
-   the median of ``|e|`` is 1.54 sigma, so the gate is ~6 sigma) **and** ``|e_k| >``
-   :data:`FLOOR_MM` (5 mm): on true landmarks (the sample rig's ground truth) the generic
-   shape predicts every landmark to <= 3.1 mm but the LOO errors are heavy-tailed (ears, jaw
-   corners reach 7x their median), and the relative gate alone dropped six true landmarks and
-   doubled the p95 surface error; the floor keeps them, the gross errors are 10+ mm;
+   landmarks predict it), ``|e_k|`` in mm;
+3. the scale is robust and relative: ``z_k = |e_k| / median_j |e_j|``.  The LOO error is mostly
+   the generic shape's failure to predict an individual landmark, which the landmark sigmas do
+   not describe (triangulation sigmas are ~0.3 mm, clean LOO errors up to 3 mm), so an absolute
+   ``k sigma`` gate would drop every landmark of a ground-truth run; the median adapts to it.
+   The test is *not* in units of each landmark's sigma: the detected points that are badly
+   wrong are the low-confidence ones (sigma 20-140 mm for jaw points 10-19 mm off on the
+   sample rig), so in sigma units they pass, while the weights alone do not neutralise them
+   (``smoothing: auto`` picks a small lambda); in sigma units the test dropped two brow points
+   instead and the fit got worse (sample rig, detect pipeline: inner face 1.47 / 6.78 mm vs
+   1.50 / 6.17 mm in mm units).  The weights still act on the similarity and the smoothing;
+4. a landmark fails when ``z_k >`` :data:`K_LOO` (4: for 3D Gaussian errors the median of
+   ``|e|`` is 1.54 sigma, so the gate is ~6 sigma) **and** ``|e_k| >`` :data:`FLOOR_MM` (5 mm):
+   on true landmarks (the sample rig's ground truth) the generic shape predicts every landmark
+   to <= 3.1 mm but the LOO errors are heavy-tailed (ears, jaw corners reach 7x their median),
+   and the relative gate alone dropped six true landmarks and doubled the p95 surface error;
+   the floor keeps them, the gross errors are 10+ mm;
 5. the worst failing landmark is dropped and we go to 1; stop when none fails, when
    :data:`MAX_DROP_FRACTION` (10 %) of the landmarks are dropped, or at :data:`MIN_KEPT`.
 
@@ -40,7 +44,7 @@ import numpy as np
 from workbench.fit.smoothing import loo_residuals
 
 K_LOO = 4.0
-"""Gate on the leave-one-out residual in sigma units, relative to its median over the landmarks."""
+"""Gate on the leave-one-out residual relative to its median over the landmarks (dimensionless)."""
 
 FLOOR_MM = 5.0
 """A landmark is only dropped when all the others mispredict it by more than this, mm."""
@@ -59,7 +63,7 @@ class RobustReport:
     Attributes
     ----------
     dropped : names of the dropped landmarks, in the order they were dropped.
-    z : (len(dropped),) their relative LOO residual ``z_k / median z`` when dropped.
+    z : (len(dropped),) their relative LOO residual ``|e_k| / median |e|`` when dropped.
     loo_mm : (len(dropped),) their LOO residual ``|e_k|`` when dropped, mm.
     """
 
@@ -68,23 +72,21 @@ class RobustReport:
     loo_mm: tuple[float, ...]
 
 
-def loo_scores(fit, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def loo_scores(fit) -> tuple[np.ndarray, np.ndarray]:
     """Relative leave-one-out scores of a :class:`~workbench.fit.model_fit.LandmarkFit`.
 
     Parameters
     ----------
-    fit : LandmarkFit (its similarity, kernel, epsilon and smoothing are used).
-    weights : (n,) the weights it was fitted with, or None.
+    fit : LandmarkFit (its similarity, kernel, epsilon, smoothing and weights are used).
 
     Returns
     -------
-    z : (n,) ``(|e_k| sqrt(w_k)) / median``, dimensionless; e : (n,) ``|e_k|``, mm.
+    z : (n,) ``|e_k| / median |e|``, dimensionless; e : (n,) ``|e_k|``, mm.
     """
     P = fit.similarity(fit.source)
-    e = np.linalg.norm(loo_residuals(P, fit.target, fit.rbf.kernel, fit.rbf.epsilon, fit.rbf.smoothing, weights), axis=1)
-    z = e * (np.sqrt(weights) if weights is not None else 1.0)
-    med = float(np.median(z))
-    return (z / med if med > 0 else np.zeros_like(z)), e
+    e = np.linalg.norm(loo_residuals(P, fit.target, fit.rbf.kernel, fit.rbf.epsilon, fit.rbf.smoothing, fit.weights), axis=1)
+    med = float(np.median(e))
+    return (e / med if med > 0 else np.zeros_like(e)), e
 
 
 def robust_fit(source: np.ndarray, target: np.ndarray, names: tuple[str, ...], kernel: str = "linear",
@@ -117,7 +119,7 @@ def robust_fit(source: np.ndarray, target: np.ndarray, names: tuple[str, ...], k
         fit = fit_landmarks(source[idx], target[idx], tuple(names[i] for i in idx), kernel, epsilon, smoothing, w, origin)
         if len(dropped) >= max_drop:
             break
-        z, e = loo_scores(fit, w)
+        z, e = loo_scores(fit)
         fails = (z > k) & (e > floor_mm)
         if not fails.any():
             break
