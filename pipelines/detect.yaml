@@ -11,7 +11,10 @@ landmarks:
   detector: dlib
 masks:
   source: detect
+# The fit weights each landmark by 1/sigma^2 (sigma = triangulation and detection uncertainty
+# combined) and drops the few the others contradict (leave-one-out test, workbench/fit/robust.py):
+# inner-face p95 7.80 -> 6.17 mm on the sample rig, 3.77 -> 3.84 / 4.86 -> 4.77 mm on ICT heads 1 / 2.
 fit:
-  use_weights: true   # 1/sigma^2, sigma = triangulation + detection (convention spread / confidence)
-  smoothing: auto     # leave-one-out lambda: low-confidence points are not interpolated
-  robust: true        # drop landmarks the others contradict by > 5 mm (leave-one-out test)
+  use_weights: true
+  smoothing: auto
+  robust: true

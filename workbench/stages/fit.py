@@ -290,7 +290,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     save_model(fitted, ctx.out / MODEL_CARD)
     doc = _fit_json(fit, lm_fit, cfg.use_weights, silhouette)
     if cfg.use_weights or cfg.robust:
-        doc |= _robust_figures(lm_fit, detected, generic, points)
+        doc |= _robust_figures(lm_fit, detected and cfg.use_weights, generic, points)
     write_json(ctx.out / FIT_JSON, _rounded(doc))
     figures = {
         "n_landmarks": len(lm_fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
@@ -301,7 +301,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                                  "similarity": summarize(lm_fit.similarity_residuals())},
     }
     if cfg.use_weights or cfg.robust:
-        figures |= _robust_figures(lm_fit, detected, generic, points)
+        figures |= _robust_figures(lm_fit, detected and cfg.use_weights, generic, points)
     if silhouette is not None:
         figures["silhouette_targets"] = [r["targets"] for r in silhouette["rounds"]]
     true_mesh = _ground_truth_mesh(ctx)
