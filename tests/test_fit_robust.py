@@ -126,3 +126,26 @@ def test_detect_pipeline_config_parses():
     assert cfg.use_weights and cfg.smoothing == "auto" and cfg.robust
     assert pipe.section("landmarks").source == "detect"
     assert not load_pipeline(ROOT / "pipelines" / "sample.yaml", STAGES).section("fit").robust
+
+
+def test_fit_stage_reports_dropped_landmarks_and_final_weights(tmp_path, generic):
+    from workbench.pipeline import StageContext
+    from workbench.rig.rigfile import load_rig
+    from workbench.stages import fit as stage
+
+    truth = generic.warp(_bend)
+    points = {n: truth.V[i].copy() for n, i in generic.landmarks.items()}
+    points["6"] += [9.0, -12.0, 0.0]  # 15 mm
+    tri = tmp_path / "triangulate"
+    tri.mkdir()
+    doc = {n: {"xyz": p.tolist(), "sigma_mm": 0.3, "cov_mm2": (np.eye(3) * 0.03).tolist()} for n, p in points.items()}
+    (tri / "points3d.json").write_text(json.dumps({"sigma_px": 0.5, "points": doc, "skipped": []}))
+    (tmp_path / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48}\n")
+    (tmp_path / "fit").mkdir()
+    ctx = StageContext(out=tmp_path / "fit", inputs={"triangulate": tri}, rig=load_rig(tmp_path / "rig.yaml"),
+                       generic_card=model_mod.default_card_path(), pipeline=None)
+    figs = stage.run(ctx, stage.Config(robust=True, use_weights=True, smoothing="auto", heatmap_png=False))
+    assert figs["robust"]["dropped"] == ["6"] and figs["robust"]["residual_mm"][0] > 10.0
+    assert figs["weights"]["6"] == 0.0 and figs["weights"]["0"] == pytest.approx(1.0)
+    assert not figs["sigma_detection"] and figs["n_landmarks"] == len(points) - 1
+    assert stage.load_fit(tmp_path / "fit")["robust"]["dropped"] == ["6"]
