@@ -39,8 +39,16 @@ Folds. With ``fold_guard`` (default) the muscle displacement is scaled down loca
     the jaw rotation itself is never scaled (the mouth opens by the full angle; the jaw's own
     folds come from the model's weights and are reported by ``jaw_fold_counts``, not hidden).
     The relaxation's displacement is then guarded from the driven shape the same way.
-    With ``fold_free_steps`` (default) every Euler step is kept fold-free (``springs.py``), so
-    the guard only has to mend the few folds the corner taper makes. Relaxing freely and
+    With ``fold_free_steps`` (default) every Euler step is kept fold-free (``springs.py``) on
+    every triangle but those inside the ``unwatched_regions`` (default the mouth cavity; the
+    ring of its triangles that touch the lips stays watched), so the guard only has to mend
+    the few folds the corner taper and the cavity make. The cavity's triangles are thin and
+    compressed when the jaw opens: watching them all stops the lip-corner vertices they hang
+    from (relaxation p95 cut 0.375 on the sample fit); leaving the cavity's interior free lets
+    the corners relax, and the final guard folds back the cavity triangles that turned (cut
+    0.53 on the sample fit, 0.52 on the generic head at ke_tol 1e-6, 0 inverted triangles).
+    Leaving the lips' ring free as well cuts more on the sample fit (0.54) but stretches one
+    0.3 mm cavity edge at the generic head's corner 16-fold, more than the jaw alone does. Relaxing freely and
     guarding afterwards (``False``) scales the relief away wherever the free net folded (p95
     cut 0.22-0.55 and the odd fold the guard could not mend, against 0.37-0.58 fold-free, on
     the generic and two fitted heads at 15-25 degrees).
@@ -76,7 +84,7 @@ class SpringSettings:
     damping: float = 0.02
     dt: float | None = None
     safety: float = 0.9
-    ke_tol: float = 1e-5
+    ke_tol: float = 1e-6
     max_steps: int = 4000
     on_unstable: str = "error"
     pinned_regions: tuple[str, ...] = ("skull", "eyeballs")
@@ -89,6 +97,7 @@ class SpringSettings:
     corner_reach_mm: tuple[float, float] | None = (10.0, 25.0)
     reach_margin_mm: float = 10.0
     fold_free_steps: bool = True
+    unwatched_regions: tuple[str, ...] = ("mouth_cavity",)
 
 
 @dataclass(frozen=True)
@@ -155,6 +164,13 @@ class ExpressionRig:
         self.fold_guard = springs.fold_guard
         self.adjacency = vertex_adjacency(self.F, n)
         self.N0 = np.cross(self.V[self.F[:, 1]] - self.V[self.F[:, 0]], self.V[self.F[:, 2]] - self.V[self.F[:, 0]])
+        unwatched = np.zeros(n, bool)
+        for r in springs.unwatched_regions:  # a region the model lacks leaves nothing unwatched
+            if r in (getattr(model, "regions", {}) or {}):
+                unwatched[self._region(r)] = True
+        # the regions' interior (not the ring next to the rest of the mesh) is left unwatched
+        unwatched &= ~(self.adjacency @ (~unwatched).astype(np.float64) > 0)
+        self.watched = ~unwatched[self.F].all(axis=1)  # triangles the fold-free steps keep unfolded
         self.E = spring_edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
@@ -279,7 +295,7 @@ class ExpressionRig:
         pinned = self.pinned(X, dM, muscle_near)
         if pinned.all():
             return Posed(X, X, None, missing)
-        folds = (self.F, self.N0) if self.fold_guard and s.fold_free_steps else (None, None)
+        folds = (self.F[self.watched], self.N0[self.watched]) if self.fold_guard and s.fold_free_steps else (None, None)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
                     s.ke_tol, s.max_steps, s.on_unstable, s.tension_only, *folds)
         dR = res.X - X

@@ -61,7 +61,7 @@ class Config(StageConfig):
     dt: float | None = Field(None, gt=0, description="Euler time step, s (default: dt_safety x the stability bound)")
     dt_safety: float = Field(0.9, gt=0, le=1, description="fraction of the stability bound used")
     on_unstable_dt: Literal["error", "clamp"] = Field("error", description="a dt beyond the stability bound is an error, or clamped with a warning")
-    ke_tol: float = Field(1e-5, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
+    ke_tol: float = Field(1e-6, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
     max_steps: int = Field(4000, ge=1, description="step limit of one relaxation")
     tension_only: bool = Field(True, description="compressed springs are slack (no crumpling); false = Eq. (13) as printed")
     fold_guard: bool = Field(True, description="scale the muscle field and the relaxation down locally where they would turn a triangle over")
@@ -73,6 +73,7 @@ class Config(StageConfig):
     corner_reach_mm: tuple[float, float] | None = Field((10.0, 25.0), description="the relaxation acts in full within r0 mm of the mouth corners, tapering to 0 at r1 mm (null: everywhere)")
     reach_margin_mm: float = Field(10.0, ge=0, description="vertices farther than r1 + this from both mouth corners are held in the relaxation, mm")
     fold_free_steps: bool = Field(True, description="keep every relaxation step fold-free (false: relax freely, then guard the result)")
+    unwatched_regions: list[str] = Field(["mouth_cavity"], description="regions whose triangles the fold-free steps leave free to fold (the final fold guard mends them)")
     corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
     strain_jaw_deg: float = Field(20.0, gt=0, le=40, description="jaw opening of the lip-corner strain metric, degrees")
     sheet: bool = Field(True, description="render the contact sheet")
@@ -90,6 +91,7 @@ def _settings(cfg: Config) -> SpringSettings:
         tension_only=cfg.tension_only, fold_guard=cfg.fold_guard,
         corner_reach_mm=None if cfg.corner_reach_mm is None else tuple(cfg.corner_reach_mm),
         reach_margin_mm=cfg.reach_margin_mm, fold_free_steps=cfg.fold_free_steps,
+        unwatched_regions=tuple(cfg.unwatched_regions),
     )
 
 
@@ -139,7 +141,8 @@ def check(ctx: StageContext, cfg: Config) -> None:
     if cfg.timeline and any(t1 <= t0 for (t0, _), (t1, _) in zip(cfg.timeline, cfg.timeline[1:])):
         raise InputError(source, "expressions.timeline", "keyframe times must increase strictly")
     generic = load_model(ctx.generic_card)
-    for field, regions in (("excluded_regions", cfg.excluded_regions), ("pinned_regions", cfg.pinned_regions)):
+    for field, regions in (("excluded_regions", cfg.excluded_regions), ("pinned_regions", cfg.pinned_regions),
+                            ("unwatched_regions", cfg.unwatched_regions)):
         missing = [r for r in regions if r not in generic.regions]
         if missing:
             raise InputError(source, f"expressions.{field}", f"regions {missing} are not in the generic model {ctx.generic_card}")
