@@ -67,11 +67,13 @@ from scipy.spatial import cKDTree
 
 from workbench.expression.guard import fold_guard, vertex_adjacency
 from workbench.expression.jaw import jaw_displacement
+from workbench.expression.lids import lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
 from workbench.expression.springs import Relaxation, edge_lengths, relax, spring_edges
 
 MOUTH_CORNERS = ("48", "54")
+LID_MUSCLE = "orbicularis_oculi"
 
 
 @dataclass(frozen=True)
@@ -139,11 +141,12 @@ class ExpressionRig:
     sphincter_depth_mm : slab half-thickness of the sphincters (None: their minor semi-axis).
     springs : :class:`SpringSettings`.
     corner_radius_mm : radius around the mouth corners of the lip-corner strain metric.
+    lids : the orbicularis oculi's activation also turns the lids closed (``lids.py``).
     """
 
     def __init__(self, model, gains: Gains | None = None, form: str = DEFAULT_FORM,
                  excluded_regions: tuple[str, ...] = ("eyeballs",), sphincter_depth_mm: float | None = None,
-                 springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0):
+                 springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0, lids: bool = True):
         self.model = model
         self.V = np.asarray(model.V, dtype=np.float64)
         self.F = np.asarray(model.F, dtype=np.int64)
@@ -175,6 +178,9 @@ class ExpressionRig:
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
         self.spring_weight, self.reach_pinned = self._spring_weight(springs.corner_reach_mm, springs.reach_margin_mm)
+        regions = getattr(model, "regions", {}) or {}
+        self.lids = (lid_rigs(self.V, self.F, regions["eyeballs"], getattr(model, "landmarks", {}) or {})
+                     if lids and "eyeballs" in regions else [])
 
     def _muscle_basis(self, depth: float | None) -> sp.csr_matrix:
         """(3 #V, #muscles) sparse: column j = muscle j's displacement at K = 1, flattened.
@@ -238,6 +244,14 @@ class ExpressionRig:
             return np.zeros_like(self.V), missing
         return (self.basis @ k).reshape(-1, 3), missing
 
+    def lid_displacement(self, expression: Expression) -> np.ndarray:
+        """(#V, 3) mm: the lids turned closed by the orbicularis oculi's activation per side (``lids.py``)."""
+        acts, _ = activations_for(expression, [m.name for m in self.model.muscles])
+        closure = {side: acts.get(f"{LID_MUSCLE}_{side}", 0.0) for side in ("l", "r")}
+        if not self.lids or not any(closure.values()):
+            return np.zeros_like(self.V)
+        return lid_displacement(self.V, self.lids, closure)
+
     def driven(self, expression: Expression) -> tuple[np.ndarray, np.ndarray, list[str]]:
         """Positions driven by muscles + jaw (#V, 3), the (guarded) muscle displacement, missing names.
 
@@ -246,6 +260,7 @@ class ExpressionRig:
         it is, so the mouth opens by the full angle.
         """
         dM, missing = self.muscle_displacement(expression)
+        dM = dM + self.lid_displacement(expression)  # guarded with the muscles
         dJ = jaw_displacement(self.V, self.model.jaw_weights, self.model.jaw_axis, expression.jaw_deg)
         XJ = self.V + dJ
         if self.fold_guard and dM.any():

@@ -36,6 +36,7 @@ from pydantic import Field
 from workbench.config import StageConfig, path_field
 from workbench.errors import InputError
 from workbench.expression.jaw import jaw_fold_counts
+from workbench.expression.measure import lid_gaps, lip_protrusion
 from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
 from workbench.expression.presets import Expression, animate, load_presets
 from workbench.io.images import write_png
@@ -179,6 +180,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         write_mtl(ctx.out / MESHES / MTL, "expression", Path("..", "..", tex_path.parent.name, tex_path.name).as_posix())
         mtllib = MTL
     info, inverted, relaxation, images, missing = {}, {}, {}, [], set()
+    lid_gap, protrusion = {}, {}
     cam = _front_camera(rig.V, model.landmarks, cfg.sheet_px) if cfg.sheet else None
     cache: dict = {}
     corner = _corner_strain(rig, cfg, cache)
@@ -193,6 +195,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         r = posed.relaxation
         relaxation[expr.name] = {"converged": True if r is None else bool(r.converged), "steps": 0 if r is None else r.steps}
         strain = rig.lip_corner_strain(X)
+        if "eyeballs" in model.regions:
+            gaps = lid_gaps(X, rig.F, model.regions["eyeballs"], model.landmarks, V_ref=rig.V)
+            lid_gap[expr.name] = _round(max(gaps.values())) if gaps else None
+        protrusion[expr.name] = lip_protrusion(rig.V, X, model.landmarks)
         acts, _ = _activations(rig, expr)
         info[expr.name] = {
             "jaw_deg": expr.jaw_deg, "activations": acts,
@@ -216,7 +222,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                "relaxation": {"all_converged": all(v["converged"] for v in relaxation.values()),
                               "steps_max": max(v["steps"] for v in relaxation.values()), "per_preset": relaxation},
                "jaw_folds_by_deg": jaw_fold_counts(rig.V, rig.F, model.jaw_weights, model.jaw_axis),
-               "missing_muscles": sorted(missing)}
+               "missing_muscles": sorted(missing),
+               "lid_gap_mm": lid_gap, "lip_protrusion_mm": protrusion}
     if cfg.springs:
         from workbench.expression.springs import max_stable_dt
 
