@@ -144,7 +144,8 @@ def test_cached_basis_equals_the_pure_muscle_sum(model, rig):
         e = load_presets()[name]
         acts, _ = activations_for(e, [m.name for m in model.muscles])
         K = contractions(acts, model.muscles, rig.gains, rig.form)
-        pure = expression_displacement(model.V, model.muscles, K, rig.form, rig.movable)
+        bulge = {m.name: rig.gains.bulge_of(m.name) for m in model.muscles}
+        pure = expression_displacement(model.V, model.muscles, K, rig.form, rig.movable, bulge=bulge)
         np.testing.assert_allclose(rig.muscle_displacement(e)[0], pure, rtol=0, atol=1e-12)
         assert np.abs(pure).max() > 1.0
         np.testing.assert_array_equal(pure[~rig.movable], 0.0)  # the eyeballs stay rigid

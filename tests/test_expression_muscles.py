@@ -10,10 +10,12 @@ from workbench.expression.muscles import (
     angular_falloff,
     expression_displacement,
     linear_muscle_displacement,
+    muscle_displacement,
     radial_falloff,
+    sheet_muscle_displacement,
     sphincter_displacement,
 )
-from workbench.generic.model import LinearMuscle, Sphincter
+from workbench.generic.model import LinearMuscle, SheetMuscle, Sphincter
 
 
 # the card's own muscle types, under the short names these tests use
@@ -129,3 +131,39 @@ def test_paper_and_waters_forms_agree_at_unit_distance_scale():
     np.testing.assert_allclose(paper, waters * D[:, None], atol=1e-12)
     with pytest.raises(ValueError):
         linear_muscle_displacement(P, MUSCLE, 0.1, "sheet")
+
+
+# bony edge through the origin, skin edge through (0, 10, 0): fibres pull along -y; W = 8, Rf = 20, depth 5
+SHEET = SheetMuscle("s", np.zeros(3), np.array([0.0, 10.0, 0.0]), np.array([1.0, 0.0, 0.0]), 8.0, 20.0, 5.0)
+
+
+def test_sheet_muscle_by_hand():
+    P = np.array([[0.0, 10.0, 0.0], [2.0, 5.0, 0.0], [0.0, 15.0, 2.5], [-2.0, 15.0, 0.0]])
+    d = sheet_muscle_displacement(P, SHEET, 2.0)
+    # on the skin edge: s = Rs = 10 -> R = 1, on the centre line X = 1, in the sheet t = 1: K u
+    np.testing.assert_allclose(d[0], [0.0, -2.0, 0.0], atol=1e-12)
+    # s = 5: R = cos((1 - 5/10) pi/2) = cos(pi/4); c = 2: X = cos(pi/2 * 2/4) = cos(pi/4) -> K/2
+    np.testing.assert_allclose(d[1], [0.0, -1.0, 0.0], atol=1e-12)
+    # s = 15: R = cos((15 - 10)/(20 - 10) pi/2) = cos(pi/4); h = 2.5: t = cos(pi/4) -> K/2
+    np.testing.assert_allclose(d[2], [0.0, -1.0, 0.0], atol=1e-12)
+    # every fibre pulls the same way (a linear muscle would pull towards one point)
+    assert np.allclose(d[3, [0, 2]], 0.0) and d[3, 1] < 0
+    # the paper's form: K s u, here K = 0.1 at s = 10
+    np.testing.assert_allclose(sheet_muscle_displacement(P[:1], SHEET, 0.1, form="paper")[0], [0.0, -1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(muscle_displacement(P, SHEET, 2.0), d)
+
+
+def test_sheet_muscle_zone_edges_are_zero():
+    P = np.array([[4.0, 5.0, 0.0], [0.0, -1.0, 0.0], [0.0, 20.0, 0.0], [0.0, 5.0, 5.0], [0.0, 0.0, 0.0]])
+    np.testing.assert_array_equal(sheet_muscle_displacement(P, SHEET, 3.0), 0.0)
+    # continuous across the side: just inside is nearly 0
+    assert np.abs(sheet_muscle_displacement(np.array([[3.999, 10.0, 0.0]]), SHEET, 3.0)).max() < 2e-3
+
+
+def test_sphincter_bulge_by_hand():
+    P = np.array([[0.0, 0, 0], [20.0, 0, 0], [10.0, 0, 0]])
+    d = sphincter_displacement(P, RING, 0.2, bulge=2.0)
+    np.testing.assert_array_equal(d[:2], 0.0)  # nothing at the centre nor on the ellipse
+    # (10, 0): in the plane -K f p = -0.2 * 0.5 * 10 = -1 along x; out along the normal 2 * 1 = 2
+    np.testing.assert_allclose(d[2], [-1.0, 0.0, 2.0], atol=1e-12)
+    np.testing.assert_allclose(sphincter_displacement(P, RING, 0.2)[2], [-1.0, 0.0, 0.0], atol=1e-12)

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from workbench.errors import InputError
-from workbench.generic.model import LinearMuscle, Sphincter, default_card_path, load_model, save_model
+from workbench.generic.model import LinearMuscle, SheetMuscle, Sphincter, default_card_path, load_model, save_model
 
 MUSCLE_BASES = ("zygomatic_major", "levator_labii_superioris", "depressor_anguli_oris", "frontalis_inner",
                 "frontalis_outer", "corrugator", "risorius", "mentalis")
@@ -49,10 +49,13 @@ def test_round_trip_is_exact_and_byte_stable(model, tmp_path):
         np.testing.assert_array_equal(back.regions[k], model.regions[k])
     for a, b in zip(model.muscles, back.muscles):
         assert type(a) is type(b) and a.name == b.name
-        if isinstance(a, LinearMuscle):
+        if isinstance(a, (LinearMuscle, SheetMuscle)):
             np.testing.assert_allclose(a.attachment, b.attachment, atol=1e-5)
             assert abs(a.rf_mm - b.rf_mm) < 1e-5
-        else:
+        if isinstance(a, SheetMuscle):
+            np.testing.assert_allclose(a.width_axis, b.width_axis, atol=1e-5)
+            assert abs(a.width_mm - b.width_mm) < 1e-5 and abs(a.depth_mm - b.depth_mm) < 1e-5
+        elif isinstance(a, Sphincter):
             np.testing.assert_allclose(a.axes, b.axes, atol=1e-5)
     card2 = tmp_path / "again" / "head.yaml"
     save_model(back, card2)
@@ -65,7 +68,10 @@ def test_muscles_come_in_mirrored_pairs(model):
     flip = np.array([-1.0, 1.0, 1.0])
     for name, m in by_name.items():
         r = by_name.get(name[:-2] + "_r")
-        if name.endswith("_l") and isinstance(m, Sphincter):
+        if name.endswith("_l") and isinstance(m, SheetMuscle):
+            np.testing.assert_allclose(m.attachment, r.attachment * flip, atol=1e-5)
+            np.testing.assert_allclose(m.width_axis, r.width_axis * flip, atol=1e-5)
+        elif name.endswith("_l") and isinstance(m, Sphincter):
             assert m.center[0] > 0
             np.testing.assert_allclose(m.center, r.center * flip, atol=1.0)
             np.testing.assert_allclose(m.semi_axes_mm, r.semi_axes_mm, atol=0.5)
@@ -145,6 +151,13 @@ def test_warp_moves_every_geometric_part(model):
             np.testing.assert_allclose(b.attachment, A @ a.attachment + t)
             s = np.linalg.norm(b.insertion - b.attachment) / np.linalg.norm(a.insertion - a.attachment)
             assert b.rf_mm == pytest.approx(a.rf_mm * s)
+        elif isinstance(a, SheetMuscle):
+            np.testing.assert_allclose(b.attachment, A @ a.attachment + t)
+            np.testing.assert_allclose(b.insertion, A @ a.insertion + t)
+            assert abs(b.width_axis @ (b.attachment - b.insertion)) < 1e-9 and np.linalg.norm(b.width_axis) == pytest.approx(1.0)
+            u = (b.attachment - b.insertion) / np.linalg.norm(b.attachment - b.insertion)
+            e = A @ (0.5 * a.width_mm * a.width_axis)
+            assert b.width_mm == pytest.approx(2 * np.linalg.norm(e - (e @ u) * u))
         else:
             assert isinstance(b, Sphincter)
             np.testing.assert_allclose(b.center, A @ a.center + t)

@@ -8,7 +8,7 @@ from viz_run import PRESETS, sample_run
 
 from workbench.cli import main as cli_main
 from workbench.errors import InputError
-from workbench.generic.model import LinearMuscle
+from workbench.generic.model import LinearMuscle, SheetMuscle
 from workbench.io.images import read_image, read_mask
 from workbench.render.layers import COLORS
 from workbench.render.runfolder import RunFolder, available, build_layers
@@ -50,8 +50,9 @@ def test_every_layer_is_available_and_well_formed(run):
     model = run.fitted
     lin = [m for m in model.muscles if isinstance(m, LinearMuscle)]
     seg, ell = L["muscles"].items
-    assert len(seg.E) == len(lin) and np.allclose(seg.P[0], lin[0].attachment) and np.allclose(seg.P[1], lin[0].insertion)
-    sph = [m for m in model.muscles if not isinstance(m, LinearMuscle)][0]
+    sheets = [m for m in model.muscles if isinstance(m, SheetMuscle)]
+    assert len(seg.E) == len(lin) + 4 * len(sheets) and np.allclose(seg.P[0], lin[0].attachment) and np.allclose(seg.P[1], lin[0].insertion)
+    sph = [m for m in model.muscles if not isinstance(m, (LinearMuscle, SheetMuscle))][0]
     d = ell.P[:48] - sph.center
     assert np.allclose((d @ sph.axes[0] / sph.semi_axes_mm[0]) ** 2 + (d @ sph.axes[1] / sph.semi_axes_mm[1]) ** 2, 1.0)
     springs = L["springs"].items[0]

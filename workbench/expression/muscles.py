@@ -1,4 +1,4 @@
-"""Waters vector muscles: per-vertex displacements of linear and sphincter muscles, Eq. (7)-(11).
+"""Waters vector muscles: per-vertex displacements of linear, sphincter and sheet muscles, Eq. (7)-(11).
 
 A muscle is read from the generic model card (``workbench.generic.model``); these functions need
 only its geometric attributes, so any object carrying them works:
@@ -6,7 +6,9 @@ only its geometric attributes, so any object carrying them works:
 - linear muscle: ``attachment`` V1 (3,) mm on the bone, ``insertion`` V2 (3,) mm in the skin,
   ``zone_deg`` Omega (full cone angle, degrees), ``rs_mm`` Rs and ``rf_mm`` Rf (mm, from V1);
 - sphincter: ``center`` C (3,) mm, ``axes`` (3, 3) rows = major, minor, normal unit vectors,
-  ``semi_axes_mm`` (l_M, l_m).
+  ``semi_axes_mm`` (l_M, l_m);
+- sheet: ``attachment`` V1 and ``insertion`` V2 (3,) mm, the midpoints of the fibres' bony and
+  skin edges, ``width_axis`` w (3,), ``width_mm`` W, ``rf_mm`` Rf, ``depth_mm``.
 
 Choices the paper leaves open (PAPER.md §4)
 -------------------------------------------
@@ -35,6 +37,25 @@ Sphincter reach off its plane.
     (p_M e_M + p_m e_m): it equals Eq. (11) exactly in the plane, and keeps the lips, which bulge
     in front of C, from being dragged back into the mouth as they contract. Outside the ellipse
     ((p_M/l_M)^2 + (p_m/l_m)^2 > 1) the weight is zero.
+Sphincter bulge.
+    Eq. (11) moves skin in the ellipse's plane only, so a contracting orbicularis oris narrows
+    the mouth but cannot push the lips forward as a pucker does. Lips are nearly incompressible:
+    gathered in, they bulge out. We add, per sphincter, an optional out-of-plane term: the skin
+    moves along the normal e_n (out of the face) by ``bulge`` times the length of its in-plane
+    travel, ``bulge K f t r`` with r = |p_M e_M + p_m e_m|. It is 0 at the centre and at the
+    ellipse, largest on the lips between, linear in K like the rest; ``presets.yaml`` gives the
+    orbicularis oris a bulge, the orbicularis oculi none.
+Sheet muscles.
+    PAPER.md names the sheet muscle as the third type without equations; we follow Waters
+    (1987): parallel fibres over a rectangle of width W from the bony edge (through V1) to the
+    skin edge (through V2), all pulling along the one direction u = V2 -> V1 (not towards a
+    point: that is what sets them apart from a linear muscle). The weight along the fibres is
+    Eq. (9)-(10) with D the distance s from the bony edge and Rs = |V1 - V2| (the most pull at
+    the skin edge, fading to 0 at Rf); across them a cosine from 1 on the centre line to 0 at
+    the sides (|c| = W/2), the side fall-off of Waters' rectangular zone; off the sheet the
+    sphincter's slab taper cos(pi/2 |h| / depth), so a curved face beneath a flat sheet moves
+    only near the sheet. K is a length in mm as for the linear muscles (``"waters"``), or the
+    fraction of s (``"paper"``). The card's sheet is the platysma (lip stretcher of fear, AU20).
 Combining muscles.
     The displacements of all muscles of an expression are each computed from the *neutral*
     positions and summed. The result does not depend on the muscle order, is linear in the
@@ -138,7 +159,8 @@ def linear_muscle_displacement(V: np.ndarray, muscle, K: float, form: Form = DEF
     return dV
 
 
-def sphincter_displacement(V: np.ndarray, sphincter, K: float, depth_mm: float | None = None) -> np.ndarray:
+def sphincter_displacement(V: np.ndarray, sphincter, K: float, depth_mm: float | None = None,
+                           bulge: float = 0.0) -> np.ndarray:
     """Displacement of every vertex by one contracting sphincter muscle, Eq. (11).
 
     Parameters
@@ -149,6 +171,8 @@ def sphincter_displacement(V: np.ndarray, sphincter, K: float, depth_mm: float |
     K : contraction, dimensionless; > 0 pulls towards C (a fraction of the in-plane offset).
     depth_mm : half-thickness of the slab around the ellipse plane the sphincter reaches;
         ``None`` -> min(l_M, l_m).
+    bulge : the gathered skin moves out along the normal e_n by ``bulge`` times its in-plane
+        travel (0: Eq. (11) alone; see "Sphincter bulge" in the module docstring).
 
     Returns
     -------
@@ -159,7 +183,8 @@ def sphincter_displacement(V: np.ndarray, sphincter, K: float, depth_mm: float |
     With (p_M, p_m, p_n) = P's coordinates in the ellipse frame,
     ``f = 1 - sqrt(l_M^2 p_m^2 + l_m^2 p_M^2) / (l_M l_m)`` (Eq. (11)), clipped at 0 outside the
     ellipse, ``t = cos(pi/2 |p_n| / depth)`` (0 for |p_n| >= depth) and
-    ``dV = -K f t (p_M e_M + p_m e_m)``: in the plane this is Eq. (11) with the sign of K flipped.
+    ``dV = -K f t (p_M e_M + p_m e_m) + bulge K f t |p_M e_M + p_m e_m| e_n``: in the plane and
+    without bulge this is Eq. (11) with the sign of K flipped.
     """
     V = np.asarray(V, dtype=np.float64)
     dV = np.zeros_like(V)
@@ -178,7 +203,64 @@ def sphincter_displacement(V: np.ndarray, sphincter, K: float, depth_mm: float |
     t = np.cos(np.pi / 2 * np.abs(qi[:, 2]) / depth)
     w = -K * f[inside] * t
     dV[inside] = w[:, None] * (qi[:, :1] * axes[0] + qi[:, 1:2] * axes[1])
+    if bulge:
+        dV[inside] += (-bulge * w * np.hypot(qi[:, 0], qi[:, 1]))[:, None] * axes[2]
     return dV
+
+
+def sheet_muscle_displacement(V: np.ndarray, sheet, K: float, form: Form = DEFAULT_FORM) -> np.ndarray:
+    """Displacement of every vertex by one contracting sheet muscle (Waters 1987's third type).
+
+    Parameters
+    ----------
+    V : (#V, 3) neutral vertex positions P, mm.
+    sheet : object with ``attachment`` V1, ``insertion`` V2 (3,) (the midpoints of the fibres'
+        bony and skin edges), ``width_axis`` w (3,) unit across the fibres, ``width_mm`` W,
+        ``rf_mm`` Rf and ``depth_mm`` (see :class:`workbench.generic.model.SheetMuscle`).
+    K : contraction, > 0 pulls along the fibres towards the bony edge; mm for ``"waters"``,
+        dimensionless (a fraction of the distance s to the bony edge) for ``"paper"``.
+
+    Returns
+    -------
+    dV : (#V, 3) float64, mm.
+
+    Notes
+    -----
+    With u = (V1 - V2) / |V1 - V2| (the pull), n = u x w and, for P - V1, the coordinates
+    s = -(P - V1) . u along the fibres from the bony edge, c = (P - V1) . w across and
+    h = (P - V1) . n off the sheet: ``X = cos(pi/2 |c| / (W/2))`` (0 for |c| >= W/2), R(s) of
+    Eq. (9)-(10) with Rs = |V1 - V2| (0 for s <= 0), ``t = cos(pi/2 |h| / depth)`` (0 beyond), and
+    ``dV = K X R t u`` (waters) or ``K X R t s u`` (paper).
+    """
+    if form not in FORMS:
+        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+    V = np.asarray(V, dtype=np.float64)
+    dV = np.zeros_like(V)
+    if K == 0:
+        return dV
+    V1 = np.asarray(sheet.attachment, dtype=np.float64)
+    d = V1 - np.asarray(sheet.insertion, dtype=np.float64)
+    rs = float(np.linalg.norm(d))
+    u = d / rs
+    w = np.asarray(sheet.width_axis, dtype=np.float64)
+    n = np.cross(u, w)
+    q = V - V1
+    s_, c, h = -(q @ u), q @ w, q @ n
+    half, depth, rf = 0.5 * float(sheet.width_mm), float(sheet.depth_mm), float(sheet.rf_mm)
+    inside = (s_ > 0) & (s_ < rf) & (np.abs(c) < half) & (np.abs(h) < depth)
+    if not inside.any():
+        return dV
+    si = s_[inside]
+    wgt = K * np.cos(np.pi / 2 * np.abs(c[inside]) / half) * radial_falloff(si, rs, rf) * np.cos(np.pi / 2 * np.abs(h[inside]) / depth)
+    if form == "paper":
+        wgt = wgt * si
+    dV[inside] = wgt[:, None] * u
+    return dV
+
+
+def is_sheet(muscle) -> bool:
+    """True for a sheet muscle (has a width axis)."""
+    return hasattr(muscle, "width_axis")
 
 
 def is_sphincter(muscle) -> bool:
@@ -187,20 +269,27 @@ def is_sphincter(muscle) -> bool:
 
 
 def muscle_displacement(V: np.ndarray, muscle, K: float, form: Form = DEFAULT_FORM,
-                        sphincter_depth_mm: float | None = None) -> np.ndarray:
-    """Displacement (#V, 3) mm by one muscle of either type (see the two functions above)."""
+                        sphincter_depth_mm: float | None = None, bulge: float = 0.0) -> np.ndarray:
+    """Displacement (#V, 3) mm by one muscle of either type (see the two functions above;
+    ``bulge`` applies to sphincters only)."""
     if is_sphincter(muscle):
-        return sphincter_displacement(V, muscle, K, sphincter_depth_mm)
+        return sphincter_displacement(V, muscle, K, sphincter_depth_mm, bulge)
+    if is_sheet(muscle):
+        return sheet_muscle_displacement(V, muscle, K, form)
     return linear_muscle_displacement(V, muscle, K, form)
 
 
 def muscle_support(V: np.ndarray, muscle, sphincter_depth_mm: float | None = None) -> np.ndarray:
     """Indices of the vertices a muscle can move at all (a superset of its zone), for caching.
 
-    Linear: within Rf of V1. Sphincter: inside the ellipse's bounding box in its plane and within
+    Linear: within Rf of V1. Sheet: within Rf + W/2 + depth of V1. Sphincter: inside the ellipse's bounding box in its plane and within
     its slab. Evaluating a muscle on these alone gives the same displacements as on every vertex.
     """
     V = np.asarray(V, dtype=np.float64)
+    if is_sheet(muscle):
+        r = float(muscle.rf_mm) + 0.5 * float(muscle.width_mm) + float(muscle.depth_mm)
+        d = V - np.asarray(muscle.attachment, dtype=np.float64)
+        return np.flatnonzero(np.einsum("ij,ij->i", d, d) <= r * r)
     if is_sphincter(muscle):
         lM, lm = (float(x) for x in muscle.semi_axes_mm)
         depth = min(lM, lm) if sphincter_depth_mm is None else float(sphincter_depth_mm)
@@ -218,6 +307,7 @@ def expression_displacement(
     movable: np.ndarray | None = None,
     sphincter_depth_mm: float | None = None,
     supports: Mapping[str, np.ndarray] | None = None,
+    bulge: Mapping[str, float] | None = None,
 ) -> np.ndarray:
     """Summed displacement of the muscles of one expression, each computed from the neutral mesh.
 
@@ -231,6 +321,7 @@ def expression_displacement(
     movable : optional (#V,) bool; vertices where it is False (e.g. the eyeballs) never move.
     supports : optional muscle name -> :func:`muscle_support` indices (already restricted to the
         movable vertices), computed once per mesh; then only those vertices are evaluated.
+    bulge : optional muscle name -> a sphincter's bulge (see :func:`sphincter_displacement`).
 
     Returns
     -------
@@ -249,5 +340,5 @@ def expression_displacement(
             if movable is not None:
                 idx = idx[np.asarray(movable, dtype=bool)[idx]]
         if idx.size:
-            dV[idx] += muscle_displacement(V[idx], m, K, form, sphincter_depth_mm)
+            dV[idx] += muscle_displacement(V[idx], m, K, form, sphincter_depth_mm, (bulge or {}).get(m.name, 0.0))
     return dV

@@ -194,7 +194,7 @@ class ExpressionRig:
             idx = idx[self.movable[idx]]
             if idx.size == 0:
                 continue
-            u = muscle_displacement(self.V[idx], m, 1.0, self.form, depth)
+            u = muscle_displacement(self.V[idx], m, 1.0, self.form, depth, self.gains.bulge_of(m.name))
             keep = np.any(u != 0, axis=1)
             idx, u = idx[keep], u[keep]
             rows.append((3 * idx[:, None] + np.arange(3)).ravel())

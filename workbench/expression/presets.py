@@ -46,6 +46,7 @@ class _Gains(BaseModel):
     linear_paper: float = Field(gt=0, lt=1, description="K of a linear muscle at activation 1, the paper's form")
     sphincter: float = Field(gt=0, lt=2, description="K of a sphincter at activation 1 (fraction)")
     muscle: dict[str, float] = Field(default_factory=dict, description="per muscle (base) name: factor on its gain")
+    bulge: dict[str, float] = Field(default_factory=dict, description="per sphincter (base) name: forward bulge per mm gathered in")
 
 
 class _PresetFile(BaseModel):
@@ -71,6 +72,11 @@ class Gains:
     linear_paper: float
     sphincter: float
     muscle: Mapping[str, float] = field(default_factory=dict)
+    bulge: Mapping[str, float] = field(default_factory=dict)
+
+    def bulge_of(self, name: str) -> float:
+        """The out-of-plane bulge of a sphincter (full or base name; 0 when not given)."""
+        return float(self.bulge.get(name, self.bulge.get(base_name(name), 0.0)))
 
 
 @dataclass(frozen=True)
@@ -101,7 +107,7 @@ def load_presets(path: str | Path | None = None) -> PresetLibrary:
     g = doc.gains
     return PresetLibrary(
         {n: Expression(n, dict(p.muscles), float(p.jaw_deg)) for n, p in doc.presets.items()},
-        Gains(g.linear_waters_mm, g.linear_paper, g.sphincter, dict(g.muscle)),
+        Gains(g.linear_waters_mm, g.linear_paper, g.sphincter, dict(g.muscle), dict(g.bulge)),
         str(path),
     )
 

@@ -10,6 +10,8 @@ gains:
     orbicularis_oculi: 0.3  # the lids close by turning (lids.py); the ring only narrows the eye
     corrugator: 1.6         # a short muscle: AU4 must lower and gather the brows visibly
     orbicularis_oris: 1.4   # the lips narrow visibly in a pucker and pressed lips
+  bulge:                    # sphincters: forward push per mm of skin gathered in (muscles.py)
+    orbicularis_oris: 2.0   # the lips, gathered, push forward (a pucker)
 presets:
   neutral:
     doc: rest pose
@@ -34,8 +36,8 @@ presets:
     doc: AU9+10+15, upper lip raised, nose wrinkled, corners down
     muscles: {levator_labii_superioris: 1.0, corrugator: 0.45, orbicularis_oculi: 0.2, depressor_anguli_oris: 0.35, mentalis: 0.3}
   fear:
-    doc: AU1+2+4+20+26, brows up and together, lips stretched, jaw dropped
-    muscles: {frontalis_inner: 0.9, frontalis_outer: 0.45, corrugator: 0.5, risorius: 1.0, depressor_anguli_oris: 0.3}
+    doc: AU1+2+4+20+26, brows up and together, lips stretched (risorius, platysma), jaw dropped
+    muscles: {frontalis_inner: 0.9, frontalis_outer: 0.45, corrugator: 0.5, risorius: 0.8, platysma: 0.5, depressor_anguli_oris: 0.3}
     jaw_deg: 8.0
   pucker:
     doc: AU18, lips pushed together

@@ -18,6 +18,8 @@ the card stays readable::
        zone_deg: 40, rs_mm: 20, rf_mm: 45}
     - {name: orbicularis_oris, type: sphincter, center: [..],
        axes: [[major], [minor], [normal]], semi_axes_mm: [30, 14]}
+    - {name: platysma_l, type: sheet, attachment: [..], insertion: [..], width_axis: [..],
+       width_mm: 30, rf_mm: 80, depth_mm: 10}
 
 Loading validates everything (indices in range, weights in [0, 1], axes orthonormal, Rs < Rf,
 positive semi-axes, muscles named and in mirrored ``_l``/``_r`` pairs) and raises
@@ -25,7 +27,9 @@ positive semi-axes, muscles named and in mirrored ``_l``/``_r`` pairs) and raise
 
 Choices: ``warp`` scales a linear muscle's Rs/Rf by how much the map stretches the muscle
 (|f(V2) - f(V1)| / |V2 - V1|), and moves a sphincter through its moved centre and axis end
-points (axes re-orthonormalised, Gram-Schmidt from the major axis).
+points (axes re-orthonormalised, Gram-Schmidt from the major axis); a sheet muscle through its
+moved edge midpoints and one end of its insertion edge (width and width axis from that end,
+made orthogonal to the fibres; Rf scaled like a linear muscle's).
 """
 
 from __future__ import annotations
@@ -89,7 +93,31 @@ class Sphincter:
     semi_axes_mm: np.ndarray
 
 
-Muscle = Union[LinearMuscle, Sphincter]
+@dataclass(frozen=True)
+class SheetMuscle:
+    """Waters sheet muscle: parallel fibres over a rectangular zone, pulling along one direction.
+
+    Attributes
+    ----------
+    name : str
+    attachment : (3,) midpoint of the fibres' bony (fixed) edge, mm.
+    insertion : (3,) midpoint of their skin edge, mm; the fibres run insertion -> attachment.
+    width_axis : (3,) unit vector across the fibres (orthogonal to attachment - insertion).
+    width_mm : the sheet's full width W, mm.
+    rf_mm : fall-off end along the fibres, measured from the attachment edge (> |V2 - V1|), mm.
+    depth_mm : half-thickness of the slab around the sheet the muscle reaches, mm.
+    """
+
+    name: str
+    attachment: np.ndarray
+    insertion: np.ndarray
+    width_axis: np.ndarray
+    width_mm: float
+    rf_mm: float
+    depth_mm: float
+
+
+Muscle = Union[LinearMuscle, Sphincter, SheetMuscle]
 
 
 @dataclass(frozen=True)
@@ -105,7 +133,7 @@ class GenericModel:
     jaw_weights : (#V,) float64 in [0, 1], how much each vertex turns with the jaw.
     jaw_axis : (2, 3) float64, the two temporomandibular joints (subject's right, left).
     regions : name -> (k,) int64 sorted vertex indices ("skull", "eyeballs", "mouth_cavity", "face", ...).
-    muscles : list of :class:`LinearMuscle` / :class:`Sphincter`.
+    muscles : list of :class:`LinearMuscle` / :class:`Sphincter` / :class:`SheetMuscle`.
     """
 
     V: np.ndarray
@@ -142,7 +170,16 @@ class GenericModel:
         jaw_axis = np.asarray(f(self.jaw_axis), dtype=np.float64)
         muscles: list[Muscle] = []
         for m in self.muscles:
-            if isinstance(m, LinearMuscle):
+            if isinstance(m, SheetMuscle):
+                half = 0.5 * m.width_mm * np.asarray(m.width_axis, dtype=np.float64)
+                a, b, e = np.asarray(f(np.stack([m.attachment, m.insertion, m.insertion + half])), dtype=np.float64)
+                old = np.linalg.norm(m.insertion - m.attachment)
+                s = np.linalg.norm(b - a) / old if old > 0 else 1.0
+                u = (a - b) / np.linalg.norm(a - b)
+                w = (e - b) - ((e - b) @ u) * u
+                nw = np.linalg.norm(w)
+                muscles.append(replace(m, attachment=a, insertion=b, width_axis=w / nw, width_mm=2.0 * nw, rf_mm=m.rf_mm * s))
+            elif isinstance(m, LinearMuscle):
                 a, b = np.asarray(f(np.stack([m.attachment, m.insertion])), dtype=np.float64)
                 old = np.linalg.norm(m.insertion - m.attachment)
                 s = np.linalg.norm(b - a) / old if old > 0 else 1.0
@@ -184,6 +221,17 @@ class _SphincterCard(_Strict):
     center: list[float] = Field(min_length=3, max_length=3)
     axes: list[list[float]]
     semi_axes_mm: list[float] = Field(min_length=2, max_length=2)
+
+
+class _SheetCard(_Strict):
+    name: str
+    type: Literal["sheet"]
+    attachment: list[float] = Field(min_length=3, max_length=3)
+    insertion: list[float] = Field(min_length=3, max_length=3)
+    width_axis: list[float] = Field(min_length=3, max_length=3)
+    width_mm: float
+    rf_mm: float
+    depth_mm: float
 
 
 class _Card(_Strict):
@@ -324,7 +372,21 @@ def _parse_muscle(card: Path, i: int, m: dict) -> Muscle:
         if not np.all(s > 0):
             raise InputError(card, f"{where}.semi_axes_mm", f"semi-axes must be positive, got {s.tolist()}")
         return Sphincter(mc.name, np.array(mc.center, dtype=np.float64), axes, s)
-    raise InputError(card, f"{where}.type", f"expected 'linear' or 'sphincter', got {kind!r}")
+    if kind == "sheet":
+        mc = parse(_SheetCard, m, card, prefix=where)
+        where = f"muscles.{mc.name}"
+        a, b, w = (np.array(x, dtype=np.float64) for x in (mc.attachment, mc.insertion, mc.width_axis))
+        if not all(np.all(np.isfinite(x)) for x in (a, b, w)):
+            raise InputError(card, where, "attachment, insertion and width_axis must be finite")
+        L = np.linalg.norm(a - b)
+        if L < 1e-3:
+            raise InputError(card, f"{where}.insertion", "coincides with the attachment (degenerate fibres)")
+        if abs(np.linalg.norm(w) - 1.0) > 1e-3 or abs(w @ (a - b)) / L > 1e-3:
+            raise InputError(card, f"{where}.width_axis", "must be a unit vector across the fibres")
+        if not (mc.width_mm > 0 and mc.depth_mm > 0 and mc.rf_mm > L):
+            raise InputError(card, where, f"need width_mm > 0, depth_mm > 0, rf_mm > |insertion - attachment| = {L:.3f}")
+        return SheetMuscle(mc.name, a, b, w, float(mc.width_mm), float(mc.rf_mm), float(mc.depth_mm))
+    raise InputError(card, f"{where}.type", f"expected 'linear', 'sphincter' or 'sheet', got {kind!r}")
 
 
 def _check_muscle_names(card: Path, muscles: list[Muscle]) -> None:
@@ -343,6 +405,10 @@ def _check_muscle_names(card: Path, muscles: list[Muscle]) -> None:
 # --------------------------------------------------------------------------- writing
 def _muscle_card(m: Muscle) -> dict:
     r = lambda a: [round(float(x), 6) for x in np.asarray(a).reshape(-1)]  # noqa: E731
+    if isinstance(m, SheetMuscle):
+        return {"name": m.name, "type": "sheet", "attachment": r(m.attachment), "insertion": r(m.insertion),
+                "width_axis": r(m.width_axis), "width_mm": round(float(m.width_mm), 6), "rf_mm": round(float(m.rf_mm), 6),
+                "depth_mm": round(float(m.depth_mm), 6)}
     if isinstance(m, LinearMuscle):
         return {"name": m.name, "type": "linear", "attachment": r(m.attachment), "insertion": r(m.insertion),
                 "zone_deg": round(float(m.zone_deg), 6), "rs_mm": round(float(m.rs_mm), 6), "rf_mm": round(float(m.rf_mm), 6)}

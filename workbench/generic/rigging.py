@@ -17,7 +17,9 @@ Choices the paper leaves open (Sec. 3, 3.2):
   0 at 5-25 degrees (:func:`workbench.expression.jaw.jaw_fold_counts`).
 - Muscles: the standard Waters set (zygomatic major, levator labii superioris, depressor
   anguli oris, frontalis inner/outer, corrugator, risorius, mentalis, left and right;
-  orbicularis oris and oculi sphincters). Insertions sit in the skin at landmark-derived
+  orbicularis oris and oculi sphincters) and the platysma as a sheet muscle (parallel fibres
+  from the skin below the mouth corner down and out over the neck, 34 mm wide, 45 mm long,
+  Rf = 45 + ``falloff_mm``, a 12 mm slab). Insertions sit in the skin at landmark-derived
   points; attachments are moved ``bone_depth_mm`` into the head (towards the head centre) to
   lie on bone. Rs is the attachment-insertion distance (the muscle acts most at its
   insertion, Eq. (9)), Rf = Rs + ``falloff_mm``.
@@ -27,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.generic.model import LinearMuscle, Sphincter
+from workbench.generic.model import LinearMuscle, SheetMuscle, Sphincter
 
 
 def _smoothstep(t: np.ndarray) -> np.ndarray:
@@ -238,46 +240,86 @@ def _frame(major: np.ndarray) -> np.ndarray:
     return np.stack([major, np.cross(n, major), n])
 
 
+def mirror_muscle(m: LinearMuscle | Sphincter, name: str) -> LinearMuscle | Sphincter:
+    """The mirror image of a muscle in the plane x = 0, renamed ``name``.
+
+    Points map x -> -x. A sphincter's axes are mirrored row by row, then the major axis is
+    negated so the frame stays right-handed; Eq. (11) and its slab use the axes only through
+    squares and absolute values of the coordinates and through ``p_M e_M + p_m e_m``, so the
+    mirrored sphincter's field is exactly the mirror image of the original's.
+    """
+    flip = np.array([-1.0, 1.0, 1.0])
+    if isinstance(m, SheetMuscle):
+        return SheetMuscle(name, np.asarray(m.attachment) * flip, np.asarray(m.insertion) * flip,
+                           np.asarray(m.width_axis) * flip, m.width_mm, m.rf_mm, m.depth_mm)
+    if isinstance(m, Sphincter):
+        axes = np.asarray(m.axes, dtype=np.float64) * flip
+        axes[0] = -axes[0]
+        return Sphincter(name, np.asarray(m.center) * flip, axes, np.array(m.semi_axes_mm, dtype=np.float64))
+    return LinearMuscle(name, np.asarray(m.attachment) * flip, np.asarray(m.insertion) * flip, m.zone_deg, m.rs_mm, m.rf_mm)
+
+
+def symmetric_landmarks(L: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Landmarks averaged with their mirror images (x -> -x, iBUG left <-> right): a mirror-symmetric set."""
+    from workbench.landmarks.scheme import MIRROR
+
+    flip = np.array([-1.0, 1.0, 1.0])
+    P = {k: np.asarray(v, dtype=np.float64) for k, v in L.items()}
+    return {k: 0.5 * (v + P[MIRROR[k]] * flip) if MIRROR.get(k) in P else v for k, v in P.items()}
+
+
 def place_muscles(L: dict[str, np.ndarray], head_centre: np.ndarray, bone_depth_mm: float = 6.0,
                   falloff_mm: float = 18.0, surface=None) -> list[LinearMuscle | Sphincter]:
     """The Waters muscle set of a head from its landmark positions (mm, head frame).
 
-    The right side is placed by the same rules on the mirror image of the landmarks, so an
-    asymmetric head gets muscles that follow each side.
+    Mirror-symmetric by construction: the subject's left muscles are placed on the
+    :func:`symmetric_landmarks` (and the skin, when ``surface`` is given), and each right muscle
+    is the :func:`mirror_muscle` of its left one; the orbicularis oris is centred on x = 0.
+    On a card whose skin is symmetric but not symmetrically tessellated the right muscles'
+    skin points are off the skin by the tessellation's asymmetry (< 0.1 mm on the generic
+    head), which matters less than equal muscles do: mirrored activations give mirrored shapes.
 
     Parameters
     ----------
     L : landmark name -> (3,) skin position (iBUG-68 names are used).
-    head_centre : (3,) a point well inside the head; attachments move towards it.
+    head_centre : (3,) a point well inside the head (its x is taken as 0); attachments move towards it.
     surface : optional map (N, 3) -> (N, 3) to the closest skin points; when given, the
         insertions and the skin points above the attachments are first put on the skin.
 
     Returns
     -------
-    list of :class:`LinearMuscle` (``<name>_l`` then ``<name>_r``) and :class:`Sphincter`.
+    list of :class:`LinearMuscle` (``<name>_l`` then ``<name>_r``), the :class:`SheetMuscle`
+    pair ``platysma_l/_r`` and the :class:`Sphincter` s.
     """
-    from workbench.landmarks.scheme import MIRROR
-
-    P = {k: np.asarray(v, dtype=np.float64) for k, v in L.items()}
-    flip = np.array([-1.0, 1.0, 1.0])
-    Pm = {MIRROR[k]: v * flip for k, v in P.items()}
-    left, right = _left_side(P), _left_side(Pm)
+    P = symmetric_landmarks(L)
+    centre = np.asarray(head_centre, dtype=np.float64) * [0.0, 1.0, 1.0]
     muscles: list[LinearMuscle | Sphincter] = []
-    for (name, a, b, zone), (_, am, bm, _) in zip(left, right):
-        for side, aa, bb in (("l", a, b), ("r", am * flip, bm * flip)):
-            if surface is not None:
-                aa, bb = np.asarray(surface(np.stack([aa, bb])), dtype=np.float64)
-            aa = _inward(aa, head_centre, bone_depth_mm)
-            rs = float(np.linalg.norm(bb - aa))
-            muscles.append(LinearMuscle(f"{name}_{side}", aa, bb, zone, rs, rs + falloff_mm))
-    mouth_c = 0.25 * (P["48"] + P["54"] + P["51"] + P["57"])
+    for name, a, b, zone in _left_side(P):
+        if surface is not None:
+            a, b = np.asarray(surface(np.stack([a, b])), dtype=np.float64)
+        a = _inward(a, centre, bone_depth_mm)
+        rs = float(np.linalg.norm(b - a))
+        left = LinearMuscle(f"{name}_l", a, b, zone, rs, rs + falloff_mm)
+        muscles += [left, mirror_muscle(left, f"{name}_r")]
+    # platysma (a sheet): from the skin below the mouth corner and the jaw line down and out over the neck
+    top = P["54"] + 0.15 * (P["11"] - P["54"])
+    if surface is not None:
+        top = np.asarray(surface(top[None]), dtype=np.float64)[0]
+    pull = np.array([0.35, -1.0, -0.3])
+    pull /= np.linalg.norm(pull)
+    fibre = 45.0
+    out = top - centre
+    across = np.cross(pull, out / np.linalg.norm(out))
+    across /= np.linalg.norm(across)
+    left = SheetMuscle("platysma_l", top + fibre * pull, top, across, 34.0, fibre + falloff_mm, 12.0)
+    muscles += [left, mirror_muscle(left, "platysma_r")]
+    mouth_c = 0.25 * (P["48"] + P["54"] + P["51"] + P["57"]) * [0.0, 1.0, 1.0]
     width = np.linalg.norm(P["54"] - P["48"])
     muscles.append(Sphincter("orbicularis_oris", mouth_c + np.array([0.0, 0.0, -4.0]), _frame(P["54"] - P["48"]),
                              np.array([0.5 * width + 6.0, 0.5 * abs(P["51"][1] - P["57"][1]) + 8.0])))
-    for side, (o, i, top) in (("l", ("45", "42", "24")), ("r", ("36", "39", "19"))):
-        c = 0.5 * (P[o] + P[i])
-        major = P[o] - P[i] if side == "l" else P[i] - P[o]
-        half = 0.5 * np.linalg.norm(P[o] - P[i])
-        muscles.append(Sphincter(f"orbicularis_oculi_{side}", c + np.array([0.0, 0.0, -3.0]), _frame(major),
-                                 np.array([half + 9.0, abs(P[top][1] - c[1]) + 4.0])))
+    c = 0.5 * (P["45"] + P["42"])
+    half = 0.5 * np.linalg.norm(P["45"] - P["42"])
+    left = Sphincter("orbicularis_oculi_l", c + np.array([0.0, 0.0, -3.0]), _frame(P["45"] - P["42"]),
+                     np.array([half + 9.0, abs(P["24"][1] - c[1]) + 4.0]))
+    muscles += [left, mirror_muscle(left, "orbicularis_oculi_r")]
     return muscles

@@ -160,14 +160,21 @@ def ellipse(center: np.ndarray, axes: np.ndarray, semi_axes: Sequence[float], n:
 
 
 def muscle_items(muscles: Sequence) -> list[LineItem]:
-    """Linear muscles as V1 -> V2 segments (one item), sphincters as ellipses (another)."""
-    from workbench.generic.model import LinearMuscle
+    """Linear muscles as V1 -> V2 segments and sheet muscles as their rectangles (one item, the
+    linear colour), sphincters as ellipses (another)."""
+    from workbench.generic.model import LinearMuscle, SheetMuscle
 
     lin = [m for m in muscles if isinstance(m, LinearMuscle)]
-    sph = [m for m in muscles if not isinstance(m, LinearMuscle)]
+    sheets = [m for m in muscles if isinstance(m, SheetMuscle)]
+    sph = [m for m in muscles if not isinstance(m, (LinearMuscle, SheetMuscle))]
     items = []
-    if lin:
-        P = np.vstack([np.stack([m.attachment, m.insertion]) for m in lin])
+    if lin or sheets:
+        segs = [np.stack([m.attachment, m.insertion]) for m in lin]
+        for m in sheets:  # the rectangle's four sides: bony edge, skin edge and the two fibre sides
+            h = 0.5 * m.width_mm * np.asarray(m.width_axis)
+            a, b = np.asarray(m.attachment), np.asarray(m.insertion)
+            segs += [np.stack([a - h, a + h]), np.stack([b - h, b + h]), np.stack([a - h, b - h]), np.stack([a + h, b + h])]
+        P = np.vstack(segs)
         items.append(LineItem(P, np.arange(len(P)).reshape(-1, 2), COLORS["linear_muscle"], MUSCLE_XRAY_MM))
     if sph:
         Ps, Es, base = [], [], 0

@@ -229,7 +229,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
         bound = max_stable_dt(rig.E, len(rig.V), cfg.stiffness, cfg.mass, cfg.damping)
         figures["dt_bound_s"] = _round(bound)
-    write_json(ctx.out / INFO, {"form": cfg.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle)},
+    write_json(ctx.out / INFO, {"form": cfg.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle), "bulge": dict(library.gains.bulge)},
                                 "presets": info})
     if cfg.timeline:
         write_json(ctx.out / ANIMATION, _animation(cfg, library, names))

@@ -24,11 +24,11 @@ muscles:
   rf_mm: 86.639084
 - name: zygomatic_major_r
   type: linear
-  attachment: [-60.194557, -21.231958, 59.079875]
-  insertion: [-22.704878, -68.667519, 91.899994]
+  attachment: [-60.086564, -21.145178, 59.402404]
+  insertion: [-22.709925, -68.66568, 91.900291]
   zone_deg: 40.0
-  rs_mm: 68.795121
-  rf_mm: 86.795121
+  rs_mm: 68.639084
+  rf_mm: 86.639084
 - name: levator_labii_superioris_l
   type: linear
   attachment: [35.426787, -16.680099, 83.622714]
@@ -38,11 +38,11 @@ muscles:
   rf_mm: 70.494656
 - name: levator_labii_superioris_r
   type: linear
-  attachment: [-35.417699, -16.675268, 83.624815]
-  insertion: [-12.303969, -58.550831, 105.189354]
+  attachment: [-35.426787, -16.680099, 83.622714]
+  insertion: [-12.306818, -58.580563, 105.198326]
   zone_deg: 35.0
-  rs_mm: 52.467482
-  rf_mm: 70.467482
+  rs_mm: 52.494656
+  rf_mm: 70.494656
 - name: depressor_anguli_oris_l
   type: linear
   attachment: [33.813738, -93.799674, 70.356794]
@@ -52,11 +52,11 @@ muscles:
   rf_mm: 51.746417
 - name: depressor_anguli_oris_r
   type: linear
-  attachment: [-33.827613, -93.712721, 70.437346]
-  insertion: [-23.748556, -71.816643, 93.743546]
+  attachment: [-33.813738, -93.799674, 70.356794]
+  insertion: [-23.750481, -71.644859, 93.738747]
   zone_deg: 35.0
-  rs_mm: 33.52916
-  rf_mm: 51.52916
+  rs_mm: 33.746417
+  rf_mm: 51.746417
 - name: frontalis_inner_l
   type: linear
   attachment: [12.510184, 60.764548, 76.232385]
@@ -66,11 +66,11 @@ muscles:
   rf_mm: 53.693933
 - name: frontalis_inner_r
   type: linear
-  attachment: [-12.569028, 60.852612, 76.15909]
-  insertion: [-15.168945, 30.454908, 94.875275]
+  attachment: [-12.510184, 60.764548, 76.232385]
+  insertion: [-15.128406, 30.444759, 94.884789]
   zone_deg: 40.0
-  rs_mm: 35.792115
-  rf_mm: 53.792115
+  rs_mm: 35.693933
+  rf_mm: 53.693933
 - name: frontalis_outer_l
   type: linear
   attachment: [38.418297, 61.93946, 60.146329]
@@ -80,11 +80,11 @@ muscles:
   rf_mm: 55.938151
 - name: frontalis_outer_r
   type: linear
-  attachment: [-38.457273, 61.92595, 60.112814]
-  insertion: [-46.24744, 29.083632, 77.243172]
+  attachment: [-38.418297, 61.93946, 60.146329]
+  insertion: [-46.200756, 29.025959, 77.334641]
   zone_deg: 40.0
-  rs_mm: 37.851734
-  rf_mm: 55.851734
+  rs_mm: 37.938151
+  rf_mm: 55.938151
 - name: corrugator_l
   type: linear
   attachment: [4.884831, 2.432527, 93.692622]
@@ -94,11 +94,11 @@ muscles:
   rf_mm: 54.279512
 - name: corrugator_r
   type: linear
-  attachment: [-4.912929, 2.414077, 93.686064]
-  insertion: [-30.582888, 27.88448, 90.8535]
+  attachment: [-4.884831, 2.432527, 93.692622]
+  insertion: [-30.580439, 27.885426, 90.848557]
   zone_deg: 40.0
-  rs_mm: 36.272739
-  rf_mm: 54.272739
+  rs_mm: 36.279512
+  rf_mm: 54.279512
 - name: risorius_l
   type: linear
   attachment: [54.121939, -65.231023, 47.574868]
@@ -108,11 +108,11 @@ muscles:
   rf_mm: 71.844273
 - name: risorius_r
   type: linear
-  attachment: [-54.147192, -65.200903, 47.56516]
-  insertion: [-23.807842, -69.200188, 91.899979]
+  attachment: [-54.121939, -65.231023, 47.574868]
+  insertion: [-23.809294, -69.184044, 91.900063]
   zone_deg: 30.0
-  rs_mm: 53.870647
-  rf_mm: 71.870647
+  rs_mm: 53.844273
+  rf_mm: 71.844273
 - name: mentalis_l
   type: linear
   attachment: [6.370778, -77.389771, 96.784404]
@@ -122,11 +122,27 @@ muscles:
   rf_mm: 41.495369
 - name: mentalis_r
   type: linear
-  attachment: [-6.451639, -77.409043, 96.783511]
-  insertion: [-11.803396, -100.275719, 97.062645]
+  attachment: [-6.370778, -77.389771, 96.784404]
+  insertion: [-11.811694, -100.244713, 97.067947]
   zone_deg: 45.0
-  rs_mm: 23.486253
-  rf_mm: 41.486253
+  rs_mm: 23.495369
+  rf_mm: 41.495369
+- name: platysma_l
+  type: sheet
+  attachment: [43.536682, -114.774549, 78.052691]
+  insertion: [29.233269, -73.907654, 90.312759]
+  width_axis: [-0.931182, -0.353107, 0.090644]
+  width_mm: 34.0
+  rf_mm: 63.0
+  depth_mm: 12.0
+- name: platysma_r
+  type: sheet
+  attachment: [-43.536682, -114.774549, 78.052691]
+  insertion: [-29.233269, -73.907654, 90.312759]
+  width_axis: [0.931182, -0.353107, 0.090644]
+  width_mm: 34.0
+  rf_mm: 63.0
+  depth_mm: 12.0
 - name: orbicularis_oris
   type: sphincter
   center: [0.0, -68.599498, 94.86758]
