@@ -4,10 +4,11 @@ Ours: :meth:`workbench.expression.pose.ExpressionRig.driven`: the muscles as one
 with the per-head basis of unit-K displacements (Waters' fields are linear in K), plus the
 vectorised Rodrigues jaw rotation. Peer, in the same run
 on the same head: a straightforward reference that loops over muscles and vertices in Python,
-Eq. (7)-(11) and the jaw's Rodrigues rotation written out per vertex; the two must agree.
+Eq. (7)-(11), the sheet muscles, the sphincter bulge and the jaw's and lids' Rodrigues rotations
+written out per vertex; the two must agree.
 Frame times are the best of ``REPEATS`` runs. The fold guard (``guard.py``) is timed apart: it
 costs one triangle-orientation check when nothing folds, and a few rounds of checks where it must
-scale a field down (all 19 muscles at half strength do fold; so does the smile preset's
+scale a field down (all 21 muscles, the lids included, at half strength do fold; so does the smile preset's
 zygomatic pull at the mouth corners). The mass-spring relaxation of a 20-degree jaw
 opening is timed separately with its step count (first run; the relaxation is deterministic):
 it relaxes around the mouth corners only and checks every step for folds (``springs.py``).
@@ -31,8 +32,12 @@ def _all_muscles(model, jaw_deg: float = 10.0) -> Expression:
     return Expression("all", {m.name: 0.5 for m in model.muscles}, jaw_deg)
 
 
-def reference_frame(model, K: dict[str, float], jaw_deg: float, form: str, movable: np.ndarray) -> np.ndarray:
-    """Per-vertex Python loops: the peer implementation (same conventions as workbench.expression)."""
+def reference_frame(model, K: dict[str, float], jaw_deg: float, form: str, movable: np.ndarray,
+                    bulge: dict[str, float], lids=(), closure: dict[str, float] | None = None) -> np.ndarray:
+    """Per-vertex Python loops: the peer implementation (same conventions as workbench.expression).
+
+    ``lids``: the rig's lid data (per eye the turning vertices and their full-closure angles,
+    like the jaw weights an input), turned per vertex by ``closure[side]`` with Rodrigues."""
     V = model.V.tolist()
     out = [list(p) for p in V]
     for m in model.muscles:
@@ -55,8 +60,29 @@ def reference_frame(model, K: dict[str, float], jaw_deg: float, form: str, movab
                 if f <= 0 or abs(pn) >= depth:
                     continue
                 w = -k * f * math.cos(math.pi / 2 * abs(pn) / depth)
+                r = math.hypot(pM, pm)
                 for c in range(3):
-                    out[i][c] += w * (pM * eM[c] + pm * em[c])
+                    out[i][c] += w * (pM * eM[c] + pm * em[c]) - bulge.get(m.name, 0.0) * w * r * en[c]
+        elif hasattr(m, "width_axis"):
+            V1 = m.attachment.tolist()
+            u = ((m.attachment - m.insertion) / np.linalg.norm(m.attachment - m.insertion)).tolist()
+            wa = np.asarray(m.width_axis, float).tolist()
+            n = np.cross(u, wa).tolist()
+            rs = float(np.linalg.norm(m.attachment - m.insertion))
+            for i, P in enumerate(V):
+                if not movable[i]:
+                    continue
+                q = [P[0] - V1[0], P[1] - V1[1], P[2] - V1[2]]
+                sd = -sum(a * b for a, b in zip(q, u))
+                cw = sum(a * b for a, b in zip(q, wa))
+                h = sum(a * b for a, b in zip(q, n))
+                if sd <= 0 or sd >= m.rf_mm or abs(cw) >= m.width_mm / 2 or abs(h) >= m.depth_mm:
+                    continue
+                R = math.cos((1 - sd / rs) * math.pi / 2) if sd <= rs else math.cos((sd - rs) / (m.rf_mm - rs) * math.pi / 2)
+                w = k * math.cos(math.pi / 2 * abs(cw) / (m.width_mm / 2)) * R * math.cos(math.pi / 2 * abs(h) / m.depth_mm)
+                w *= sd if form == "paper" else 1.0
+                for c in range(3):
+                    out[i][c] += w * u[c]
         else:
             V1 = m.attachment.tolist()
             ax = (m.insertion - m.attachment) / np.linalg.norm(m.insertion - m.attachment)
@@ -76,6 +102,15 @@ def reference_frame(model, K: dict[str, float], jaw_deg: float, form: str, movab
                 w = k * A * R / (D if form == "waters" else 1.0)
                 for c in range(3):
                     out[i][c] += w * t[c]
+    for lid in lids:
+        a = (closure or {}).get(lid.side, 0.0)
+        for i, ang in zip(lid.idx.tolist(), lid.turn.tolist()):
+            th = a * ang
+            p = np.array(V[i]) - lid.centre
+            kx = np.array([1.0, 0.0, 0.0])
+            r = p * math.cos(th) + np.cross(kx, p) * math.sin(th) + kx * (kx @ p) * (1 - math.cos(th)) + lid.centre
+            for c in range(3):
+                out[i][c] += r[c] - V[i][c]
     a0 = np.asarray(model.jaw_axis[0], float)
     kx = np.asarray(model.jaw_axis[1], float) - a0
     kx = kx / np.linalg.norm(kx)
@@ -118,9 +153,11 @@ def run() -> list[dict]:
     t_smile, _ = _best(lambda: rig.driven(smile))
     acts, _ = activations_for(expr, [m.name for m in model.muscles])
     K = contractions(acts, model.muscles, rig.gains, rig.form)
-    t_pure, dM = _best(lambda: expression_displacement(model.V, model.muscles, K, rig.form, rig.movable))
+    bulge = {m.name: rig.gains.bulge_of(m.name) for m in model.muscles}
+    t_pure, dM = _best(lambda: expression_displacement(model.V, model.muscles, K, rig.form, rig.movable, bulge=bulge))
     t = time.perf_counter()
-    Xref = reference_frame(model, K, expr.jaw_deg, rig.form, rig.movable)
+    closure = {side: acts.get(f"orbicularis_oculi_{side}", 0.0) for side in ("l", "r")}
+    Xref = reference_frame(model, K, expr.jaw_deg, rig.form, rig.movable, bulge, rig.lids, closure)
     t_ref = time.perf_counter() - t
     err = float(np.abs(X - Xref).max())
     n = len(model.V)

@@ -76,4 +76,4 @@ def test_blink_closes_both_eyes_alike(rig):
     X = rig.pose(load_presets()["blink"]).X
     g = lid_gaps(X, rig.F, rig.model.regions["eyeballs"], rig.model.landmarks, V_ref=rig.V)
     g0 = lid_gaps(rig.V, rig.F, rig.model.regions["eyeballs"], rig.model.landmarks)
-    assert max(g.values()) < 0.6 * min(g0.values()) and abs(g["l"] - g["r"]) < 1.0, g
+    assert min(g0.values()) > 6.0 and max(g.values()) < 0.5, g  # the lids meet (< 0.5 mm of eye showing)

@@ -13,11 +13,14 @@ Drive. The activation a of ``orbicularis_oculi_<side>`` closes that eye's lids b
 Geometry. Per eye: centre c = the mean of its eyeball's vertices (the ``eyeballs`` region on
     that side of x = 0), the axis through c along +x (the head frame's left), so both eyes
     mirror each other. A vertex's angle about the axis is phi = atan2(y - c_y, z - c_z). The lid
-    margins are the iBUG upper (37, 38 / 43, 44) and lower (41, 40 / 47, 46) landmarks between the
-    eye corners (36, 39 / 42, 45); their angles are interpolated linearly in x. Closed, the
-    margins meet at phi_meet = phi_low + ``meet`` (phi_up - phi_low) (meet = 0.2: the upper lid
-    travels most of the way), up to ``closure`` = 0.98 of the way (a 2 % seam, ~0.2 mm, keeps the
-    socket lining between the margins from collapsing to a line).
+    margins are found on the neutral mesh as the front sees them (:func:`_margins`): per 0.5 mm
+    column across the eye, the skin just above and just below the eyeball showing between the
+    lids (rays along -z); their angles are interpolated linearly in x and meet at the eye
+    corners (iBUG 36, 39 / 42, 45). The iBUG lid landmarks alone (two per lid) miss the margin's
+    curve by enough to leave 2 mm gaps. Closed, the margins meet at
+    phi_low + ``meet`` (phi_up - phi_low) (meet = 0.3: the upper lid travels most of the way),
+    up to ``closure`` = 0.995 of the way (a 0.5 % seam keeps the socket lining between the
+    margins from collapsing to a line).
 Weights. Above the upper margin the turn fades to 0 over ``span_up_deg`` (50 degrees) of phi,
     below the lower one over ``span_low_deg`` (30), with the C1 ramp of the jaw weights; between
     the margins (the socket lining behind the eye) it is interpolated linearly in phi between the
@@ -59,8 +62,8 @@ class LidRig:
     turn: np.ndarray
 
 
-def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmarks: dict[str, int], meet: float = 0.2,
-             closure: float = 0.98, span_up_deg: float = 50.0, span_low_deg: float = 30.0,
+def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmarks: dict[str, int], meet: float = 0.3,
+             closure: float = 0.995, span_up_deg: float = 50.0, span_low_deg: float = 30.0,
              r0: float = 6.0, r1: float = 14.0) -> list[LidRig]:
     """The lid rigs of both eyes of a head (see the module docstring); an eye whose landmarks or
     eyeball are missing is left out.
@@ -113,7 +116,8 @@ def _margins(V, F, eye, c, P, reach, step: float = 0.1, col: float = 0.5, margin
     landmark box P (N, 3)), the skin just above and just below the eyeball showing between the
     lids (rays along -z every ``step`` mm). Returns x (K,) sorted, and the angles about the eye
     centre c of the upper and lower margin points (K,), radians; the columns at either end where
-    no eyeball shows get equal angles (the corners). A column whose skin above or below lies
+    no eyeball shows are replaced by the eye corners (the first and last of the upper margin's
+    landmarks in P), where the margins meet. A column whose skin above or below lies
     farther than ``reach`` mm from c is dropped; a lower margin more than 1.2 times the median
     opening below the upper one is raised to it (the ray slipped past the lid into the socket)."""
     lo, hi = P.min(axis=0) - margin, P.max(axis=0) + margin
@@ -138,9 +142,14 @@ def _margins(V, F, eye, c, P, reach, step: float = 0.1, col: float = 0.5, margin
             X.append(xs[i]); AU.append(phi[i, top]); AL.append(phi[i, bot])
     X, AU, AL = np.array(X), np.array(AU), np.array(AL)
     AL = np.maximum(AL, AU - 1.2 * np.median(AU - AL))  # a ray that slipped past the lower lid
-    ends = 0.5 * (AU[[0, -1]] + AL[[0, -1]])  # close the margins at the corners
-    return (np.concatenate([[X[0] - col], X, [X[-1] + col]]), np.concatenate([[ends[0]], AU, [ends[1]]]),
-            np.concatenate([[ends[0]], AL, [ends[1]]]))
+    # the eye corners (the first and last landmark of P's upper margin) close the margins
+    corners = P[[0, 3]][np.argsort(P[[0, 3], 0])]
+    ca = np.arctan2(corners[:, 1] - c[1], corners[:, 2] - c[2])
+    # inside the corners, and both margins in front of the eye's centre (not the socket behind it)
+    inside = (X > corners[0, 0]) & (X < corners[1, 0]) & (np.abs(AU) < np.pi / 2) & (np.abs(AL) < np.pi / 2) & (AU > AL)
+    X, AU, AL = X[inside], AU[inside], AL[inside]
+    return (np.concatenate([[corners[0, 0]], X, [corners[1, 0]]]), np.concatenate([[ca[0]], AU, [ca[1]]]),
+            np.concatenate([[ca[0]], AL, [ca[1]]]))
 
 
 def lid_displacement(V: np.ndarray, rigs: list[LidRig], closure: dict[str, float]) -> np.ndarray:

@@ -7,7 +7,7 @@ gains:
   linear_paper: 0.24        # the same for the paper's unnormalised form (fraction of |V1 - P|)
   sphincter: 0.8            # K of a sphincter at activation 1 (fraction of the in-plane offset)
   muscle:                   # per-muscle factors on the gain of its kind
-    orbicularis_oculi: 0.3  # the lids close by turning (lids.py); the ring only narrows the eye
+    orbicularis_oculi: 0.5  # the lids close by turning (lids.py); the ring narrows the eye, raises the cheek
     corrugator: 1.6         # a short muscle: AU4 must lower and gather the brows visibly
     orbicularis_oris: 1.4   # the lips narrow visibly in a pucker and pressed lips
   bulge:                    # sphincters: forward push per mm of skin gathered in (muscles.py)
