@@ -38,17 +38,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.expression.jaw import rotate_about_axis
+from workbench.generic.rigging import ramp
 from workbench.render.scene import RayScene
 
 LIDS = {"r": (("36", "37", "38", "39"), ("36", "41", "40", "39")),
         "l": (("42", "43", "44", "45"), ("42", "47", "46", "45"))}
 AXIS = np.array([1.0, 0.0, 0.0])
-
-
-def _ramp(t: np.ndarray, e: float = 0.15) -> np.ndarray:
-    t = np.clip(t, 0.0, 1.0)
-    s = 1.0 / (1.0 - e)
-    return np.where(t < e, 0.5 * s * t * t / e, np.where(t > 1.0 - e, 1.0 - 0.5 * s * (1.0 - t) ** 2 / e, s * (t - 0.5 * e)))
 
 
 @dataclass(frozen=True)
@@ -96,8 +91,8 @@ def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmar
         # the margins' turns: the upper one down (< 0), the lower one up (> 0), 0 beyond the corners
         du = np.interp(x, xu, -closure * (1 - meet) * (au - al), left=0.0, right=0.0)
         dl = np.interp(x, xu, closure * meet * (au - al), left=0.0, right=0.0)
-        t_up = _ramp(1.0 - (phi - phi_u) / np.deg2rad(span_up_deg))
-        t_low = _ramp(1.0 - (phi_l - phi) / np.deg2rad(span_low_deg))
+        t_up = ramp(1.0 - (phi - phi_u) / np.deg2rad(span_up_deg))
+        t_low = ramp(1.0 - (phi_l - phi) / np.deg2rad(span_low_deg))
         with np.errstate(invalid="ignore", divide="ignore"):
             u = np.clip((phi - phi_l) / (phi_u - phi_l), 0.0, 1.0)
         turn = np.where(phi >= phi_u, du * t_up, np.where(phi <= phi_l, dl * t_low, (1 - u) * dl + u * du))

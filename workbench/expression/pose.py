@@ -10,6 +10,16 @@ Choices the paper leaves open
 Order. Muscle displacements (summed from the neutral mesh) and the jaw rotation (of the neutral
     mesh) are added: ``X = V + dV_muscles + dV_jaw``. Muscles act on the skin at rest, the jaw
     carries the skin, so a smile with the mouth open is the sum of both.
+Lids. The orbicularis oculi's activation per side also turns that eye's lids closed
+    (``lids.py``); the turn is added to the muscle field and guarded with it, so a blink closes
+    as far as it can without folding (< 0.5 mm of eye showing on the generic head and the
+    sample fit), and the sphincter's own in-plane pull (gain factor 0.5) narrows the eye.
+Mouth cavity. The muscles' cones reach through the lips into the mouth cavity behind them; a
+    zygomatic pull there drags the cavity's lining 15 mm behind the lips as far as the lip
+    corner, folds it, and the fold guard then cuts the whole smile to ~10 % (corner moved 1.5 of
+    12.5 mm on the sample fit). The lining is not skin the muscles pull: the muscle field
+    fades out with the depth behind the lips' parting line, in full up to 2 mm, 0 from 12 mm
+    (``cavity_fade_mm``); the smile's corner then moves 10.2 of 12.5 mm, fold-free.
 Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (the eyeballs:
     they are rigid and turn, they do not stretch). The jaw moves every vertex with a weight > 0.
 Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
@@ -142,11 +152,14 @@ class ExpressionRig:
     springs : :class:`SpringSettings`.
     corner_radius_mm : radius around the mouth corners of the lip-corner strain metric.
     lids : the orbicularis oculi's activation also turns the lids closed (``lids.py``).
+    cavity_fade_mm : the muscle field fades out in the mouth cavity between these depths behind
+        the lips' parting line (None: the cavity takes the full field).
     """
 
     def __init__(self, model, gains: Gains | None = None, form: str = DEFAULT_FORM,
                  excluded_regions: tuple[str, ...] = ("eyeballs",), sphincter_depth_mm: float | None = None,
-                 springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0, lids: bool = True):
+                 springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0, lids: bool = True,
+                 cavity_fade_mm: tuple[float, float] | None = (2.0, 12.0)):
         self.model = model
         self.V = np.asarray(model.V, dtype=np.float64)
         self.F = np.asarray(model.F, dtype=np.int64)
@@ -179,8 +192,27 @@ class ExpressionRig:
         self.corner_edges = self._corner_edges(corner_radius_mm)
         self.spring_weight, self.reach_pinned = self._spring_weight(springs.corner_reach_mm, springs.reach_margin_mm)
         regions = getattr(model, "regions", {}) or {}
+        self.muscle_share = self._cavity_fade(regions, cavity_fade_mm)
         self.lids = (lid_rigs(self.V, self.F, regions["eyeballs"], getattr(model, "landmarks", {}) or {})
                      if lids and "eyeballs" in regions else [])
+
+    def _cavity_fade(self, regions: dict, fade: tuple[float, float] | None) -> np.ndarray | None:
+        """(#V,) share of the muscle field each vertex takes: 1 outside the mouth cavity, inside it
+        a smoothstep from 1 at ``fade[0]`` mm behind the lips' parting line to 0 at ``fade[1]``
+        (``rigging.mouth_line_depth``); None without a cavity, the lip landmarks or ``fade``."""
+        from workbench.generic.rigging import mouth_line_depth
+
+        lm = getattr(self.model, "landmarks", {}) or {}
+        need = ["48", "54"] + [str(i) for i in range(60, 68)]
+        if fade is None or "mouth_cavity" not in regions or not all(k in lm for k in need):
+            return None
+        d0, d1 = (float(x) for x in fade)
+        cav = np.asarray(regions["mouth_cavity"], dtype=np.int64)
+        depth = mouth_line_depth(self.V[cav], {k: self.V[lm[k]] for k in need})
+        t = np.clip((d1 - depth) / (d1 - d0), 0.0, 1.0)
+        share = np.ones(len(self.V))
+        share[cav] = t * t * (3.0 - 2.0 * t)
+        return share
 
     def _muscle_basis(self, depth: float | None) -> sp.csr_matrix:
         """(3 #V, #muscles) sparse: column j = muscle j's displacement at K = 1, flattened.
@@ -261,6 +293,8 @@ class ExpressionRig:
         """
         dM, missing = self.muscle_displacement(expression)
         dM = dM + self.lid_displacement(expression)  # guarded with the muscles
+        if self.muscle_share is not None:  # the deep mouth cavity is not skin the muscles pull
+            dM = dM * self.muscle_share[:, None]
         dJ = jaw_displacement(self.V, self.model.jaw_weights, self.model.jaw_axis, expression.jaw_deg)
         XJ = self.V + dJ
         if self.fold_guard and dM.any():

@@ -37,7 +37,7 @@ def _smoothstep(t: np.ndarray) -> np.ndarray:
     return t * t * (3.0 - 2.0 * t)
 
 
-def _ramp(t: np.ndarray, e: float = 0.15) -> np.ndarray:
+def ramp(t: np.ndarray, e: float = 0.15) -> np.ndarray:
     """0 -> 1 over t in [0, 1]: linear with quadratic blends of length ``e`` at both ends (C1),
     steepest slope 1 / (1 - e) (a smoothstep's is 1.5)."""
     t = np.clip(t, 0.0, 1.0)
@@ -178,7 +178,7 @@ def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, F
     lead = _smoothstep((top - h) / (top + bottom))
     phi = jaw_opening_angle(V, L, jaw_axis)
     phi_chin = jaw_opening_angle(L["8"][None], L, jaw_axis)[0] + 1.0
-    trail = _ramp((phi_chin + trail_deg - phi) / trail_deg)
+    trail = ramp((phi_chin + trail_deg - phi) / trail_deg)
     y_chin = L["8"][1]
     neck = _smoothstep((V[:, 1] - (y_chin - neck_fade_mm[1])) / (neck_fade_mm[1] - neck_fade_mm[0]))
     w = lead * trail * neck
