@@ -33,7 +33,8 @@ def _all_muscles(model, jaw_deg: float = 10.0) -> Expression:
 
 
 def reference_frame(model, K: dict[str, float], jaw_deg: float, form: str, movable: np.ndarray,
-                    bulge: dict[str, float], lids=(), closure: dict[str, float] | None = None) -> np.ndarray:
+                    bulge: dict[str, float], lids=(), closure: dict[str, float] | None = None,
+                    share: np.ndarray | None = None) -> np.ndarray:
     """Per-vertex Python loops: the peer implementation (same conventions as workbench.expression).
 
     ``lids``: the rig's lid data (per eye the turning vertices and their full-closure angles,
@@ -111,6 +112,11 @@ def reference_frame(model, K: dict[str, float], jaw_deg: float, form: str, movab
             r = p * math.cos(th) + np.cross(kx, p) * math.sin(th) + kx * (kx @ p) * (1 - math.cos(th)) + lid.centre
             for c in range(3):
                 out[i][c] += r[c] - V[i][c]
+    if share is not None:  # the rig's muscle share per vertex (the deep mouth cavity fades out), an input
+        for i, w in enumerate(share.tolist()):
+            if w != 1.0:
+                for c in range(3):
+                    out[i][c] = V[i][c] + w * (out[i][c] - V[i][c])
     a0 = np.asarray(model.jaw_axis[0], float)
     kx = np.asarray(model.jaw_axis[1], float) - a0
     kx = kx / np.linalg.norm(kx)
@@ -157,7 +163,7 @@ def run() -> list[dict]:
     t_pure, dM = _best(lambda: expression_displacement(model.V, model.muscles, K, rig.form, rig.movable, bulge=bulge))
     t = time.perf_counter()
     closure = {side: acts.get(f"orbicularis_oculi_{side}", 0.0) for side in ("l", "r")}
-    Xref = reference_frame(model, K, expr.jaw_deg, rig.form, rig.movable, bulge, rig.lids, closure)
+    Xref = reference_frame(model, K, expr.jaw_deg, rig.form, rig.movable, bulge, rig.lids, closure, rig.muscle_share)
     t_ref = time.perf_counter() - t
     err = float(np.abs(X - Xref).max())
     n = len(model.V)
