@@ -56,9 +56,12 @@ Folds. With ``fold_guard`` (default) the muscle displacement is scaled down loca
     compressed when the jaw opens: watching them all stops the lip-corner vertices they hang
     from (relaxation p95 cut 0.375 on the sample fit); leaving the cavity's interior free lets
     the corners relax, and the final guard folds back the cavity triangles that turned (cut
-    0.53 on the sample fit, 0.52 on the generic head at ke_tol 1e-6, 0 inverted triangles).
+    0.53 on the sample fit, 0.52 on the generic head, 0 inverted triangles).
     Leaving the lips' ring free as well cuts more on the sample fit (0.54) but stretches one
-    0.3 mm cavity edge at the generic head's corner 16-fold, more than the jaw alone does. Relaxing freely and
+    0.3 mm cavity edge at the generic head's corner 16-fold, more than the jaw alone does.
+    The cut depends on how far the relaxation runs: ``ke_tol`` 2e-6 (default) and 1e-6 give
+    0.526 on the sample fit, 4e-6 and 1e-5 stop early, at 0.377 (the generic head: 0.522 at
+    every one of them). Relaxing freely and
     guarding afterwards (``False``) scales the relief away wherever the free net folded (p95
     cut 0.22-0.55 and the odd fold the guard could not mend, against 0.37-0.58 fold-free, on
     the generic and two fitted heads at 15-25 degrees).
@@ -96,7 +99,7 @@ class SpringSettings:
     damping: float = 0.02
     dt: float | None = None
     safety: float = 0.9
-    ke_tol: float = 1e-6
+    ke_tol: float = 2e-6
     max_steps: int = 4000
     on_unstable: str = "error"
     pinned_regions: tuple[str, ...] = ("skull", "eyeballs")

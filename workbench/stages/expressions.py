@@ -62,7 +62,7 @@ class Config(StageConfig):
     dt: float | None = Field(None, gt=0, description="Euler time step, s (default: dt_safety x the stability bound)")
     dt_safety: float = Field(0.9, gt=0, le=1, description="fraction of the stability bound used")
     on_unstable_dt: Literal["error", "clamp"] = Field("error", description="a dt beyond the stability bound is an error, or clamped with a warning")
-    ke_tol: float = Field(1e-6, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
+    ke_tol: float = Field(2e-6, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
     max_steps: int = Field(4000, ge=1, description="step limit of one relaxation")
     tension_only: bool = Field(True, description="compressed springs are slack (no crumpling); false = Eq. (13) as printed")
     fold_guard: bool = Field(True, description="scale the muscle field and the relaxation down locally where they would turn a triangle over")
