@@ -10,6 +10,16 @@ Choices the paper leaves open
 Order. Muscle displacements (summed from the neutral mesh) and the jaw rotation (of the neutral
     mesh) are added: ``X = V + dV_muscles + dV_jaw``. Muscles act on the skin at rest, the jaw
     carries the skin, so a smile with the mouth open is the sum of both.
+Lids. The orbicularis oculi's activation per side also turns that eye's lids closed
+    (``lids.py``); the turn is added to the muscle field and guarded with it, so a blink closes
+    as far as it can without folding (< 0.5 mm of eye showing on the generic head and the
+    sample fit), and the sphincter's own in-plane pull (gain factor 0.5) narrows the eye.
+Mouth cavity. The muscles' cones reach through the lips into the mouth cavity behind them; a
+    zygomatic pull there drags the cavity's lining 15 mm behind the lips as far as the lip
+    corner, folds it, and the fold guard then cuts the whole smile to ~10 % (corner moved 1.5 of
+    12.5 mm on the sample fit). The lining is not skin the muscles pull: the muscle field
+    fades out with the depth behind the lips' parting line, in full up to 2 mm, 0 from 12 mm
+    (``cavity_fade_mm``); the smile's corner then moves 10.2 of 12.5 mm, fold-free.
 Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (the eyeballs:
     they are rigid and turn, they do not stretch). The jaw moves every vertex with a weight > 0.
 Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
@@ -39,8 +49,19 @@ Folds. With ``fold_guard`` (default) the muscle displacement is scaled down loca
     the jaw rotation itself is never scaled (the mouth opens by the full angle; the jaw's own
     folds come from the model's weights and are reported by ``jaw_fold_counts``, not hidden).
     The relaxation's displacement is then guarded from the driven shape the same way.
-    With ``fold_free_steps`` (default) every Euler step is kept fold-free (``springs.py``), so
-    the guard only has to mend the few folds the corner taper makes. Relaxing freely and
+    With ``fold_free_steps`` (default) every Euler step is kept fold-free (``springs.py``) on
+    every triangle but those inside the ``unwatched_regions`` (default the mouth cavity; the
+    ring of its triangles that touch the lips stays watched), so the guard only has to mend
+    the few folds the corner taper and the cavity make. The cavity's triangles are thin and
+    compressed when the jaw opens: watching them all stops the lip-corner vertices they hang
+    from (relaxation p95 cut 0.375 on the sample fit); leaving the cavity's interior free lets
+    the corners relax, and the final guard folds back the cavity triangles that turned (cut
+    0.53 on the sample fit, 0.52 on the generic head, 0 inverted triangles).
+    Leaving the lips' ring free as well cuts more on the sample fit (0.54) but stretches one
+    0.3 mm cavity edge at the generic head's corner 16-fold, more than the jaw alone does.
+    The cut depends on how far the relaxation runs: ``ke_tol`` 2e-6 (default) and 1e-6 give
+    0.526 on the sample fit, 4e-6 and 1e-5 stop early, at 0.377 (the generic head: 0.522 at
+    every one of them). Relaxing freely and
     guarding afterwards (``False``) scales the relief away wherever the free net folded (p95
     cut 0.22-0.55 and the odd fold the guard could not mend, against 0.37-0.58 fold-free, on
     the generic and two fitted heads at 15-25 degrees).
@@ -59,11 +80,13 @@ from scipy.spatial import cKDTree
 
 from workbench.expression.guard import fold_guard, vertex_adjacency
 from workbench.expression.jaw import jaw_displacement
+from workbench.expression.lids import lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
 from workbench.expression.springs import Relaxation, edge_lengths, relax, spring_edges
 
 MOUTH_CORNERS = ("48", "54")
+LID_MUSCLE = "orbicularis_oculi"
 
 
 @dataclass(frozen=True)
@@ -76,7 +99,7 @@ class SpringSettings:
     damping: float = 0.02
     dt: float | None = None
     safety: float = 0.9
-    ke_tol: float = 1e-5
+    ke_tol: float = 2e-6
     max_steps: int = 4000
     on_unstable: str = "error"
     pinned_regions: tuple[str, ...] = ("skull", "eyeballs")
@@ -89,6 +112,7 @@ class SpringSettings:
     corner_reach_mm: tuple[float, float] | None = (10.0, 25.0)
     reach_margin_mm: float = 10.0
     fold_free_steps: bool = True
+    unwatched_regions: tuple[str, ...] = ("mouth_cavity",)
 
 
 @dataclass(frozen=True)
@@ -130,11 +154,15 @@ class ExpressionRig:
     sphincter_depth_mm : slab half-thickness of the sphincters (None: their minor semi-axis).
     springs : :class:`SpringSettings`.
     corner_radius_mm : radius around the mouth corners of the lip-corner strain metric.
+    lids : the orbicularis oculi's activation also turns the lids closed (``lids.py``).
+    cavity_fade_mm : the muscle field fades out in the mouth cavity between these depths behind
+        the lips' parting line (None: the cavity takes the full field).
     """
 
     def __init__(self, model, gains: Gains | None = None, form: str = DEFAULT_FORM,
                  excluded_regions: tuple[str, ...] = ("eyeballs",), sphincter_depth_mm: float | None = None,
-                 springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0):
+                 springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0, lids: bool = True,
+                 cavity_fade_mm: tuple[float, float] | None = (2.0, 12.0)):
         self.model = model
         self.V = np.asarray(model.V, dtype=np.float64)
         self.F = np.asarray(model.F, dtype=np.int64)
@@ -155,10 +183,39 @@ class ExpressionRig:
         self.fold_guard = springs.fold_guard
         self.adjacency = vertex_adjacency(self.F, n)
         self.N0 = np.cross(self.V[self.F[:, 1]] - self.V[self.F[:, 0]], self.V[self.F[:, 2]] - self.V[self.F[:, 0]])
+        unwatched = np.zeros(n, bool)
+        for r in springs.unwatched_regions:  # a region the model lacks leaves nothing unwatched
+            if r in (getattr(model, "regions", {}) or {}):
+                unwatched[self._region(r)] = True
+        # the regions' interior (not the ring next to the rest of the mesh) is left unwatched
+        unwatched &= ~(self.adjacency @ (~unwatched).astype(np.float64) > 0)
+        self.watched = ~unwatched[self.F].all(axis=1)  # triangles the fold-free steps keep unfolded
         self.E = spring_edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
         self.spring_weight, self.reach_pinned = self._spring_weight(springs.corner_reach_mm, springs.reach_margin_mm)
+        regions = getattr(model, "regions", {}) or {}
+        self.muscle_share = self._cavity_fade(regions, cavity_fade_mm)
+        self.lids = (lid_rigs(self.V, self.F, regions["eyeballs"], getattr(model, "landmarks", {}) or {})
+                     if lids and "eyeballs" in regions else [])
+
+    def _cavity_fade(self, regions: dict, fade: tuple[float, float] | None) -> np.ndarray | None:
+        """(#V,) share of the muscle field each vertex takes: 1 outside the mouth cavity, inside it
+        a smoothstep from 1 at ``fade[0]`` mm behind the lips' parting line to 0 at ``fade[1]``
+        (``rigging.mouth_line_depth``); None without a cavity, the lip landmarks or ``fade``."""
+        from workbench.generic.rigging import mouth_line_depth
+
+        lm = getattr(self.model, "landmarks", {}) or {}
+        need = ["48", "54"] + [str(i) for i in range(60, 68)]
+        if fade is None or "mouth_cavity" not in regions or not all(k in lm for k in need):
+            return None
+        d0, d1 = (float(x) for x in fade)
+        cav = np.asarray(regions["mouth_cavity"], dtype=np.int64)
+        depth = mouth_line_depth(self.V[cav], {k: self.V[lm[k]] for k in need})
+        t = np.clip((d1 - depth) / (d1 - d0), 0.0, 1.0)
+        share = np.ones(len(self.V))
+        share[cav] = t * t * (3.0 - 2.0 * t)
+        return share
 
     def _muscle_basis(self, depth: float | None) -> sp.csr_matrix:
         """(3 #V, #muscles) sparse: column j = muscle j's displacement at K = 1, flattened.
@@ -172,7 +229,7 @@ class ExpressionRig:
             idx = idx[self.movable[idx]]
             if idx.size == 0:
                 continue
-            u = muscle_displacement(self.V[idx], m, 1.0, self.form, depth)
+            u = muscle_displacement(self.V[idx], m, 1.0, self.form, depth, self.gains.bulge_of(m.name))
             keep = np.any(u != 0, axis=1)
             idx, u = idx[keep], u[keep]
             rows.append((3 * idx[:, None] + np.arange(3)).ravel())
@@ -222,6 +279,14 @@ class ExpressionRig:
             return np.zeros_like(self.V), missing
         return (self.basis @ k).reshape(-1, 3), missing
 
+    def lid_displacement(self, expression: Expression) -> np.ndarray:
+        """(#V, 3) mm: the lids turned closed by the orbicularis oculi's activation per side (``lids.py``)."""
+        acts, _ = activations_for(expression, [m.name for m in self.model.muscles])
+        closure = {side: acts.get(f"{LID_MUSCLE}_{side}", 0.0) for side in ("l", "r")}
+        if not self.lids or not any(closure.values()):
+            return np.zeros_like(self.V)
+        return lid_displacement(self.V, self.lids, closure)
+
     def driven(self, expression: Expression) -> tuple[np.ndarray, np.ndarray, list[str]]:
         """Positions driven by muscles + jaw (#V, 3), the (guarded) muscle displacement, missing names.
 
@@ -230,6 +295,9 @@ class ExpressionRig:
         it is, so the mouth opens by the full angle.
         """
         dM, missing = self.muscle_displacement(expression)
+        dM = dM + self.lid_displacement(expression)  # guarded with the muscles
+        if self.muscle_share is not None:  # the deep mouth cavity is not skin the muscles pull
+            dM = dM * self.muscle_share[:, None]
         dJ = jaw_displacement(self.V, self.model.jaw_weights, self.model.jaw_axis, expression.jaw_deg)
         XJ = self.V + dJ
         if self.fold_guard and dM.any():
@@ -279,7 +347,7 @@ class ExpressionRig:
         pinned = self.pinned(X, dM, muscle_near)
         if pinned.all():
             return Posed(X, X, None, missing)
-        folds = (self.F, self.N0) if self.fold_guard and s.fold_free_steps else (None, None)
+        folds = (self.F[self.watched], self.N0[self.watched]) if self.fold_guard and s.fold_free_steps else (None, None)
         res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
                     s.ke_tol, s.max_steps, s.on_unstable, s.tension_only, *folds)
         dR = res.X - X

@@ -36,6 +36,7 @@ from pydantic import Field
 from workbench.config import StageConfig, path_field
 from workbench.errors import InputError
 from workbench.expression.jaw import jaw_fold_counts
+from workbench.expression.measure import lid_gaps, lip_protrusion
 from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
 from workbench.expression.presets import Expression, animate, load_presets
 from workbench.io.images import write_png
@@ -61,7 +62,7 @@ class Config(StageConfig):
     dt: float | None = Field(None, gt=0, description="Euler time step, s (default: dt_safety x the stability bound)")
     dt_safety: float = Field(0.9, gt=0, le=1, description="fraction of the stability bound used")
     on_unstable_dt: Literal["error", "clamp"] = Field("error", description="a dt beyond the stability bound is an error, or clamped with a warning")
-    ke_tol: float = Field(1e-5, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
+    ke_tol: float = Field(2e-6, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
     max_steps: int = Field(4000, ge=1, description="step limit of one relaxation")
     tension_only: bool = Field(True, description="compressed springs are slack (no crumpling); false = Eq. (13) as printed")
     fold_guard: bool = Field(True, description="scale the muscle field and the relaxation down locally where they would turn a triangle over")
@@ -73,6 +74,7 @@ class Config(StageConfig):
     corner_reach_mm: tuple[float, float] | None = Field((10.0, 25.0), description="the relaxation acts in full within r0 mm of the mouth corners, tapering to 0 at r1 mm (null: everywhere)")
     reach_margin_mm: float = Field(10.0, ge=0, description="vertices farther than r1 + this from both mouth corners are held in the relaxation, mm")
     fold_free_steps: bool = Field(True, description="keep every relaxation step fold-free (false: relax freely, then guard the result)")
+    unwatched_regions: list[str] = Field(["mouth_cavity"], description="regions whose triangles the fold-free steps leave free to fold (the final fold guard mends them)")
     corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
     strain_jaw_deg: float = Field(20.0, gt=0, le=40, description="jaw opening of the lip-corner strain metric, degrees")
     sheet: bool = Field(True, description="render the contact sheet")
@@ -90,6 +92,7 @@ def _settings(cfg: Config) -> SpringSettings:
         tension_only=cfg.tension_only, fold_guard=cfg.fold_guard,
         corner_reach_mm=None if cfg.corner_reach_mm is None else tuple(cfg.corner_reach_mm),
         reach_margin_mm=cfg.reach_margin_mm, fold_free_steps=cfg.fold_free_steps,
+        unwatched_regions=tuple(cfg.unwatched_regions),
     )
 
 
@@ -139,7 +142,8 @@ def check(ctx: StageContext, cfg: Config) -> None:
     if cfg.timeline and any(t1 <= t0 for (t0, _), (t1, _) in zip(cfg.timeline, cfg.timeline[1:])):
         raise InputError(source, "expressions.timeline", "keyframe times must increase strictly")
     generic = load_model(ctx.generic_card)
-    for field, regions in (("excluded_regions", cfg.excluded_regions), ("pinned_regions", cfg.pinned_regions)):
+    for field, regions in (("excluded_regions", cfg.excluded_regions), ("pinned_regions", cfg.pinned_regions),
+                            ("unwatched_regions", cfg.unwatched_regions)):
         missing = [r for r in regions if r not in generic.regions]
         if missing:
             raise InputError(source, f"expressions.{field}", f"regions {missing} are not in the generic model {ctx.generic_card}")
@@ -176,6 +180,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         write_mtl(ctx.out / MESHES / MTL, "expression", Path("..", "..", tex_path.parent.name, tex_path.name).as_posix())
         mtllib = MTL
     info, inverted, relaxation, images, missing = {}, {}, {}, [], set()
+    lid_gap, protrusion = {}, {}
     cam = _front_camera(rig.V, model.landmarks, cfg.sheet_px) if cfg.sheet else None
     cache: dict = {}
     corner = _corner_strain(rig, cfg, cache)
@@ -190,6 +195,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         r = posed.relaxation
         relaxation[expr.name] = {"converged": True if r is None else bool(r.converged), "steps": 0 if r is None else r.steps}
         strain = rig.lip_corner_strain(X)
+        if "eyeballs" in model.regions:
+            gaps = lid_gaps(X, rig.F, model.regions["eyeballs"], model.landmarks, V_ref=rig.V)
+            lid_gap[expr.name] = _round(max(gaps.values())) if gaps else None
+        protrusion[expr.name] = lip_protrusion(rig.V, X, model.landmarks)
         acts, _ = _activations(rig, expr)
         info[expr.name] = {
             "jaw_deg": expr.jaw_deg, "activations": acts,
@@ -213,13 +222,14 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                "relaxation": {"all_converged": all(v["converged"] for v in relaxation.values()),
                               "steps_max": max(v["steps"] for v in relaxation.values()), "per_preset": relaxation},
                "jaw_folds_by_deg": jaw_fold_counts(rig.V, rig.F, model.jaw_weights, model.jaw_axis),
-               "missing_muscles": sorted(missing)}
+               "missing_muscles": sorted(missing),
+               "lid_gap_mm": lid_gap, "lip_protrusion_mm": protrusion}
     if cfg.springs:
         from workbench.expression.springs import max_stable_dt
 
         bound = max_stable_dt(rig.E, len(rig.V), cfg.stiffness, cfg.mass, cfg.damping)
         figures["dt_bound_s"] = _round(bound)
-    write_json(ctx.out / INFO, {"form": cfg.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle)},
+    write_json(ctx.out / INFO, {"form": cfg.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle), "bulge": dict(library.gains.bulge)},
                                 "presets": info})
     if cfg.timeline:
         write_json(ctx.out / ANIMATION, _animation(cfg, library, names))
