@@ -3,15 +3,22 @@
 Rows: the bake time (atlas rasterisation precomputed: it depends on the generic model's atlas
 only and is reused across individuals and bakes), the rasterisation itself, and the rays per
 second the bake reaches (occlusion + depth-map rays) next to the raw Open3D RaycastingScene
-figure for the same number of coherent rays on the same mesh.
+figure for the same number of coherent rays on the same mesh. Memory rows: the peak RSS of a
+fresh process (``os.wait4``) that bakes the texture stage's two variants (warp on and off) at
+2048^2 and 4096^2, and how much of it the bake adds over the process before the bake.
 
-Run alone: ``PYTHONPATH=. python benchmarks/bench_texture.py``. The load average is printed
+Run alone: ``PYTHONPATH=. python benchmarks/bench_texture.py`` (``--memory R``: one such
+process, printing its figures and the bakes' SHA-256 as JSON). The load average is printed
 beside the figures: on a shared machine wall times scale with it (the CPU time less so).
 """
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
+from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # tiny dense solves; threads only contend
 
@@ -19,6 +26,9 @@ import time
 import numpy as np
 
 RES = 2048
+MEMORY_RES = (2048, 4096)
+MEMORY_LIMIT_MB = 4096
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _head():
@@ -50,17 +60,64 @@ def _photo(scene, cam):
     return np.clip(img, 0, 255).astype(np.uint8).reshape(*shape, 3), h.hit.reshape(shape)
 
 
+def _views(V, F):
+    from workbench.render.scene import RayScene
+    from workbench.texture.bake import View
+
+    scene = RayScene(V, F)
+    cams = [_camera("front", (0, 0, 900)), _camera("left", (640, 0, 640)), _camera("right", (-640, 0, 640))]
+    return scene, cams, [View(c, *_photo(scene, c)) for c in cams]
+
+
+def _rss_mb() -> float:
+    """Resident set size of this process now, MB (Linux /proc)."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def memory_child(res: int) -> dict:
+    """In this process: bake the stage's two variants (warp on, off) at ``res``; figures + digests."""
+    import hashlib
+
+    from workbench.texture.atlas import rasterize
+    from workbench.texture.bake import BakeOptions, bake_variants
+
+    V, F, UV, FUV = _head()
+    _, _, views = _views(V, F)
+    cov = rasterize(UV, FUV, res)
+    before = _rss_mb()
+    t = time.perf_counter()
+    bakes = bake_variants(V, F, UV, FUV, views, [BakeOptions(resolution=res), BakeOptions(resolution=res, silhouette_warp=False)], cov)
+    wall = time.perf_counter() - t
+    h = hashlib.sha256()
+    for b in bakes:
+        for a in (b.texture, b.sampled, b.source, b.confidence):
+            h.update(a.tobytes())
+        h.update(json.dumps(b.stats, sort_keys=True).encode())
+    import resource
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
+    return {"resolution": res, "peak_rss_mb": round(peak, 1), "rss_before_mb": round(before, 1), "bake_s": round(wall, 3),
+            "sha256": h.hexdigest()}
+
+
+def memory(res: int) -> dict:
+    """The figures of :func:`memory_child` run in a fresh process (so its peak RSS is the bake's)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + (os.pathsep + os.environ["PYTHONPATH"] if os.environ.get("PYTHONPATH") else ""))
+    p = subprocess.run([sys.executable, __file__, "--memory", str(res)], env=env, capture_output=True, text=True)
+    if p.returncode:
+        raise RuntimeError(f"bake at {res}^2 failed: {p.stderr.strip()[-500:]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
 def run() -> list[dict]:
     import open3d as o3d
 
-    from workbench.render.scene import RayScene
     from workbench.texture.atlas import rasterize
-    from workbench.texture.bake import BakeOptions, View, bake
+    from workbench.texture.bake import BakeOptions, bake
 
     V, F, UV, FUV = _head()
-    scene = RayScene(V, F)
-    cams = [_camera("front", (0, 0, 900)), _camera("left", (640, 0, 640)), _camera("right", (-640, 0, 640))]
-    views = [View(c, *_photo(scene, c)) for c in cams]
+    scene, cams, views = _views(V, F)
 
     t = time.perf_counter()
     cov = rasterize(UV, FUV, RES)
@@ -118,10 +175,24 @@ def run() -> list[dict]:
         {"figure": "occlusion rays per second (texel points -> camera centre)", "unit": "Mrays/s", "ours": round(ours_occ / 1e6, 2), "peer": round(raw_occ / 1e6, 2), "peer_name": "raw RaycastingScene.test_occlusions, same rays", "target": None},
         {"figure": "whole-bake throughput (occlusion + depth-map rays / bake time)", "unit": "Mrays/s", "ours": round(rays / t_bake / 1e6, 2), "peer": round(raw_rate / 1e6, 2), "peer_name": "raw RaycastingScene.cast_rays, coherent", "target": None},
         {"figure": "rays cast per bake", "unit": "Mrays", "ours": round(rays / 1e6, 3), "peer": None, "peer_name": None, "target": None},
+    ] + [row for res in MEMORY_RES for row in _memory_rows(memory(res))]
+
+
+def _memory_rows(m: dict) -> list[dict]:
+    res = m["resolution"]
+    what = f"bake {res}x{res}, warp on + off, 3 views"
+    return [
+        {"figure": f"peak RSS of a process that does a {what}", "unit": "MB", "ours": m["peak_rss_mb"], "peer": None, "peer_name": None,
+         "target": f"<= {MEMORY_LIMIT_MB} MB" if res >= 4096 else None},
+        {"figure": f"  of which the bake (peak - RSS before it), {res}x{res}", "unit": "MB", "ours": round(m["peak_rss_mb"] - m["rss_before_mb"], 1),
+         "peer": None, "peer_name": None, "target": None},
     ]
 
 
 if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--memory":
+        print(json.dumps(memory_child(int(sys.argv[2]))))
+        sys.exit(0)
     rows = run()
     w = max(len(r["figure"]) for r in rows)
     print(f"{'figure':<{w}}  {'ours':>10}  {'peer':>10}  unit      target / peer")
