@@ -6,8 +6,6 @@ workbench goes through :class:`RayScene`, so rays are cast one way everywhere.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import open3d as o3d
 
@@ -15,7 +13,26 @@ MISS = np.uint32(4294967295)
 """Open3D's primitive id for a ray that hits nothing."""
 
 
-@dataclass(frozen=True)
+class _Widened:
+    """A field of :class:`Hits`: Open3D's array converted to ``dtype`` on first access, then cached
+    in the instance (the raw array is dropped); primitive ids get -1 for a miss."""
+
+    def __init__(self, key: str, dtype):
+        self.key, self.dtype = key, dtype
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        a = obj._raw.pop(self.key).astype(self.dtype)
+        if self.key == "primitive_ids":
+            a[a == int(MISS)] = -1
+        obj.__dict__[self.name] = a  # a non-data descriptor: the instance attribute wins from now on
+        return a
+
+
 class Hits:
     """Result of casting N rays.
 
@@ -25,12 +42,18 @@ class Hits:
     prim : (N,) int64 triangle index, -1 for a miss.
     bary : (N, 2) float64 barycentrics (u, v): ``p = (1-u-v) V0 + u V1 + v V2``.
     normal : (N, 3) float64 unit geometric normal of the hit triangle (from its winding).
+
+    Embree answers in float32 / uint32; each field is widened (exactly) on first access only,
+    so a caller that reads ``t`` alone never pays for the other three.
     """
 
-    t: np.ndarray
-    prim: np.ndarray
-    bary: np.ndarray
-    normal: np.ndarray
+    t = _Widened("t_hit", np.float64)
+    prim = _Widened("primitive_ids", np.int64)
+    bary = _Widened("primitive_uvs", np.float64)
+    normal = _Widened("primitive_normals", np.float64)
+
+    def __init__(self, answer: dict):
+        self._raw = {k: answer[k].numpy() for k in ("t_hit", "primitive_ids", "primitive_uvs", "primitive_normals")}
 
     @property
     def hit(self) -> np.ndarray:
@@ -57,20 +80,16 @@ class RayScene:
 
     @staticmethod
     def _rays(origins: np.ndarray, dirs: np.ndarray) -> o3d.core.Tensor:
-        o = np.broadcast_to(np.asarray(origins, dtype=np.float32), np.shape(dirs))
-        return o3d.core.Tensor(np.ascontiguousarray(np.hstack([o, np.asarray(dirs, dtype=np.float32)])))
+        """(N, 6) float32 rays ``[origin, dir]``, built once and handed to Open3D without a copy."""
+        origins, dirs = np.asarray(origins, dtype=np.float32), np.asarray(dirs, dtype=np.float32)
+        rays = np.empty((*np.broadcast_shapes(origins.shape, dirs.shape)[:-1], 6), dtype=np.float32)
+        rays[..., :3] = origins
+        rays[..., 3:] = dirs
+        return o3d.core.Tensor.from_numpy(rays)
 
     def cast(self, origins: np.ndarray, dirs: np.ndarray) -> Hits:
-        """First hits of rays ``origins + s * dirs`` (``dirs`` unit, (N, 3); origins (N, 3) or (3,))."""
-        ans = self._scene.cast_rays(self._rays(origins, dirs))
-        prim = ans["primitive_ids"].numpy().astype(np.int64)
-        prim[prim == int(MISS)] = -1
-        return Hits(
-            t=ans["t_hit"].numpy().astype(np.float64),
-            prim=prim,
-            bary=ans["primitive_uvs"].numpy().astype(np.float64),
-            normal=ans["primitive_normals"].numpy().astype(np.float64),
-        )
+        """First hits of rays ``origins + s * dirs`` (``dirs`` unit; each (N, 3) or (3,), broadcast)."""
+        return Hits(self._scene.cast_rays(self._rays(origins, dirs)))
 
     def occluded(self, origins: np.ndarray, dirs: np.ndarray, tnear: float = 0.0, tfar: np.ndarray | float = np.inf) -> np.ndarray:
         """(N,) bool: something lies on the ray between ``tnear`` and ``tfar`` (mm along unit dirs).

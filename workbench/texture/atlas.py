@@ -57,13 +57,19 @@ class TexelCoverage:
         return idx, self.tri.reshape(-1)[idx], self.bary.reshape(-1, 3)[idx]
 
 
-def texel_centers(resolution: int) -> np.ndarray:
-    """(R*R, 2) float64 ``(u, v)`` of every texel centre, row-major (row 0 = top, v near 1)."""
+_RASTER_CHUNK = 1 << 20
+"""Texels cast per block by :func:`rasterize`."""
+
+
+def texel_centers(resolution: int, rows: tuple[int, int] | None = None) -> np.ndarray:
+    """(R*R, 2) float64 ``(u, v)`` of every texel centre, row-major (row 0 = top, v near 1);
+    ``rows = (r0, r1)``: only the texel rows r0..r1-1, ((r1-r0)*R, 2)."""
     R = int(resolution)
+    r0, r1 = rows or (0, R)
     c = (np.arange(R) + 0.5) / R
-    out = np.empty((R, R, 2))
+    out = np.empty((r1 - r0, R, 2))
     out[..., 0] = c[None, :]
-    out[..., 1] = (1.0 - c)[:, None]
+    out[..., 1] = (1.0 - c[r0:r1])[:, None]
     return out.reshape(-1, 2)
 
 
@@ -91,15 +97,20 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, resolution: int) -> TexelCoverage
     R = int(resolution)
     UV = np.asarray(UV, dtype=np.float64)
     scene = RayScene(np.column_stack([UV, np.zeros(len(UV))]), np.asarray(FUV))
-    origins = np.ones((R * R, 3), dtype=np.float32)
-    origins[:, :2] = texel_centers(R)
-    hits = scene.cast(origins, np.broadcast_to(np.array([0.0, 0.0, -1.0], dtype=np.float32), origins.shape))
-    tri = hits.prim.reshape(R, R)
+    tri = np.empty(R * R, dtype=np.int64)
     bary = np.zeros((R * R, 3), dtype=np.float32)
-    h = hits.hit
-    bary[h, 1:] = hits.bary[h]
-    bary[h, 0] = 1.0 - bary[h, 1] - bary[h, 2]
-    return TexelCoverage(R, tri, bary.reshape(R, R, 3))
+    rows = max(1, _RASTER_CHUNK // R)  # blocks of rows: the ray buffers stay small at any R
+    for r0 in range(0, R, rows):
+        r1 = min(R, r0 + rows)
+        origins = np.ones(((r1 - r0) * R, 3), dtype=np.float32)
+        origins[:, :2] = texel_centers(R, (r0, r1))
+        hits = scene.cast(origins, np.array([0.0, 0.0, -1.0], dtype=np.float32))
+        tri[r0 * R : r1 * R] = hits.prim
+        h = hits.hit
+        b = bary[r0 * R : r1 * R]
+        b[h, 1:] = hits.bary[h]
+        b[h, 0] = 1.0 - b[h, 1] - b[h, 2]
+    return TexelCoverage(R, tri.reshape(R, R), bary.reshape(R, R, 3))
 
 
 def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -149,8 +160,8 @@ def interpolate(A: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray)
     float32 (the precision of the texel buffers)."""
     A = np.asarray(A, dtype=np.float32)
     b = np.asarray(bary, dtype=np.float32)
-    C = np.take(np.asarray(F), tri, axis=0)
-    out = np.take(A, C[:, 0], axis=0) * b[:, 0:1]
-    out += np.take(A, C[:, 1], axis=0) * b[:, 1:2]
-    out += np.take(A, C[:, 2], axis=0) * b[:, 2:3]
+    F = np.asarray(F)
+    out = np.take(A, np.take(F[:, 0], tri), axis=0) * b[:, 0:1]  # one corner at a time: (M,) index temporaries
+    out += np.take(A, np.take(F[:, 1], tri), axis=0) * b[:, 1:2]
+    out += np.take(A, np.take(F[:, 2], tri), axis=0) * b[:, 2:3]
     return out

@@ -39,6 +39,7 @@ See also: :mod:`workbench.texture.atlas`, :mod:`workbench.texture.visibility`,
 
 from __future__ import annotations
 
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Literal
@@ -292,64 +293,104 @@ def bake_variants(
     NF, V0 = face_normals(V, F), V[F[:, 0]]
     scene = RayScene(V, F)
 
-    def one(view: View):
-        front = ~backfacing(NF, V0, view.camera.center)[tri]
-        g = view_geometry(scene, view, P, N, front, tri, bary, o0)
-        return g, [view_samples(scene, view, g, tri, bary, o, not_silhouette) for o in variants]
-
-    # Views are sampled two at a time (NumPy and Embree release the GIL) and blended in order.
+    # Views are sampled two at a time (NumPy and Embree release the GIL) and blended one at a
+    # time, in view order, into each variant's running sums (:class:`_Blend`): a view's samples
+    # are dropped as soon as they are blended, so memory scales with one view, not all of them.
     # One query first: Open3D builds (commits) the BVH lazily, which must not race.
     scene.cast(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))
+    blends = [_Blend(o, len(idx)) for o in variants]
+    turn = [0] * len(variants)  # per variant, the view whose turn it is to be blended
+    cond = threading.Condition()
+    failed = []
+
+    def one(k: int, view: View) -> int:
+        try:
+            front = ~backfacing(NF, V0, view.camera.center)[tri]
+            g = view_geometry(scene, view, P, N, front, tri, bary, o0)
+            del front
+            for i, o in enumerate(variants):
+                colour, w, info = view_samples(scene, view, g, tri, bary, o, not_silhouette)
+                with cond:
+                    cond.wait_for(lambda: failed or turn[i] == k)
+                    if failed:
+                        return 0
+                blends[i].add(k, g.sel, colour, w, info)  # views after k wait for turn[i] to move on
+                del colour, w
+                with cond:
+                    turn[i] += 1
+                    cond.notify_all()
+            return g.n_front + view.camera.width * view.camera.height  # occlusion (upper bound) + depth-map rays
+        except BaseException:
+            with cond:
+                failed.append(k)
+                cond.notify_all()
+            raise
+
     with ThreadPoolExecutor(max_workers=min(2, max(1, len(views)))) as pool:
-        results = list(pool.map(one, views))
-    rays = sum(g.n_front + v.camera.width * v.camera.height for v, (g, _) in zip(views, results))  # occlusion (upper bound) + depth maps
-    return [_blend(o, idx, cov, [(g.sel, *r[i]) for g, r in results], rays) for i, o in enumerate(variants)]
+        rays = sum(pool.map(one, range(len(views)), views))
+    del P, N, tri, bary, scene  # the texel buffers are done with; only the running sums remain
+    out = []
+    while blends:  # each variant's sums are freed as soon as its maps are made
+        out.append(blends.pop(0).finish(idx, cov, rays))
+    return out
 
 
-def _blend(o: BakeOptions, idx: np.ndarray, cov: TexelCoverage, per_view: list, rays: int) -> Bake:
-    """Blend the views' samples ``(sel, colour, weight, info)`` into the texture and its maps."""
-    R = cov.resolution
-    M = len(idx)
-    acc = np.zeros((M, 3), dtype=np.float32)
-    wsum = np.zeros(M, dtype=np.float32)
-    best_w = np.zeros(M, dtype=np.float32)
-    best_c = np.zeros((M, 3), dtype=np.float32) if o.mode == "best_view" else None
-    source = np.full(M, -1, dtype=np.int16)
-    leak_total = near_total = 0
-    for k, (sel, col, w, info) in enumerate(per_view):
-        if o.mode == "weighted":
-            acc[sel] += w[:, None] * col
-            wsum[sel] += w
-        better = w > best_w[sel]
+class _Blend:
+    """Running blend of one variant's views: add the views' samples one at a time, in view order
+    (``add``), then ``finish`` into the texture and its maps. Holds (M,) and (M, 3) float32 sums."""
+
+    def __init__(self, o: BakeOptions, M: int):
+        self.o = o
+        self.acc = np.zeros((M, 3), dtype=np.float32) if o.mode == "weighted" else None
+        self.wsum = np.zeros(M, dtype=np.float32) if o.mode == "weighted" else None
+        self.best_w = np.zeros(M, dtype=np.float32)
+        self.best_c = np.zeros((M, 3), dtype=np.float32) if o.mode == "best_view" else None
+        self.source = np.full(M, -1, dtype=np.int16)
+        self.leak_total = self.near_total = 0
+        self.infos: list[dict] = []
+
+    def add(self, k: int, sel: np.ndarray, col: np.ndarray, w: np.ndarray, info: dict) -> None:
+        """Blend view ``k``'s samples: colour (K, 3) and weight (K,) at the texels ``sel`` (K,)."""
+        if self.acc is not None:
+            self.acc[sel] += w[:, None] * col
+            self.wsum[sel] += w
+        better = w > self.best_w[sel]
         bi = sel[better]
-        best_w[bi] = w[better]
-        if best_c is not None:
-            best_c[bi] = col[better]
-        source[bi] = k
-        leak_total += info.get("leaked", 0)
-        near_total += info.get("near_silhouette", 0)
+        self.best_w[bi] = w[better]
+        if self.best_c is not None:
+            self.best_c[bi] = col[better]
+        self.source[bi] = k
+        self.leak_total += info.get("leaked", 0)
+        self.near_total += info.get("near_silhouette", 0)
+        self.infos.append(info)
 
-    seen = best_w > 0
-    if best_c is None:
-        acc /= np.maximum(wsum, 1e-30)[:, None]
-        best_c = acc
-    tex = np.zeros((R * R, 3), dtype=np.uint8)
-    tex[idx] = np.clip(np.rint(best_c), 0, 255).astype(np.uint8)  # unseen texels: 0 (padded below)
-    sampled = np.zeros(R * R, dtype=bool)
-    sampled[idx[seen]] = True
-    tex = tex.reshape(R, R, 3)
-    sampled = sampled.reshape(R, R)
-    if o.pad:
-        tex = pad(tex, sampled)
-    src = np.full(R * R, -1, dtype=np.int16)
-    src[idx] = source
-    conf = np.zeros(R * R, dtype=np.float32)
-    conf[idx] = best_w
-    stats = {
-        "chart_texels": int(M),
-        "sampled_fraction": float(seen.mean()) if M else 0.0,
-        "bg_leak_fraction": float(leak_total / near_total) if near_total else 0.0,
-        "rays": int(rays),
-        "views": [info for *_, info in per_view],
-    }
-    return Bake(tex, sampled, cov.covered, src.reshape(R, R), conf.reshape(R, R), stats)
+    def finish(self, idx: np.ndarray, cov: TexelCoverage, rays: int) -> Bake:
+        """The :class:`Bake` of the views added (``idx`` (M,) the chart texels' flat indices)."""
+        o, R, M = self.o, cov.resolution, len(idx)
+        best_w = self.best_w
+        seen = best_w > 0
+        if self.best_c is None:
+            self.acc /= np.maximum(self.wsum, 1e-30)[:, None]
+            best_c = self.acc
+        else:
+            best_c = self.best_c
+        tex = np.zeros((R * R, 3), dtype=np.uint8)
+        tex[idx] = np.clip(np.rint(best_c), 0, 255).astype(np.uint8)  # unseen texels: 0 (padded below)
+        sampled = np.zeros(R * R, dtype=bool)
+        sampled[idx[seen]] = True
+        tex = tex.reshape(R, R, 3)
+        sampled = sampled.reshape(R, R)
+        if o.pad:
+            tex = pad(tex, sampled)
+        src = np.full(R * R, -1, dtype=np.int16)
+        src[idx] = self.source
+        conf = np.zeros(R * R, dtype=np.float32)
+        conf[idx] = best_w
+        stats = {
+            "chart_texels": int(M),
+            "sampled_fraction": float(seen.mean()) if M else 0.0,
+            "bg_leak_fraction": float(self.leak_total / self.near_total) if self.near_total else 0.0,
+            "rays": int(rays),
+            "views": self.infos,
+        }
+        return Bake(tex, sampled, cov.covered, src.reshape(R, R), conf.reshape(R, R), stats)
