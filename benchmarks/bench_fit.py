@@ -14,12 +14,12 @@ and RBF: the floor of what the fit can do on that family before landmark noise.
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import RBFInterpolator
 
+from timing import best_of
 from workbench.fit.rbf import SCIPY_NAMES, rbf_fit
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
@@ -36,23 +36,14 @@ def _data(seed: int = 0):
     return P, Q, X
 
 
-def _best(fn) -> tuple[float, np.ndarray]:
-    best, out = np.inf, None
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
-
-
 def run(kernels=("linear", "thin_plate")) -> list[dict]:
     """Rows ``{figure, unit, ours, peer, peer_name, target}`` (see CONTRACT.md)."""
     P, Q, X = _data()
     rows = []
     for kernel in kernels:
-        ours_s, a = _best(lambda: rbf_fit(P, Q, kernel)(X))
+        ours_s, a = best_of(lambda: rbf_fit(P, Q, kernel)(X), REPEATS)
         eps = rbf_fit(P, Q, kernel).epsilon
-        peer_s, b = _best(lambda: RBFInterpolator(P, Q, kernel=SCIPY_NAMES[kernel], epsilon=eps, degree=1)(X))
+        peer_s, b = best_of(lambda: RBFInterpolator(P, Q, kernel=SCIPY_NAMES[kernel], epsilon=eps, degree=1)(X), REPEATS)
         rows.append({
             "figure": f"rbf fit+eval 100 -> 100k ({kernel})", "unit": "ms",
             "ours": 1e3 * ours_s, "peer": 1e3 * peer_s, "peer_name": "scipy RBFInterpolator",
@@ -63,7 +54,7 @@ def run(kernels=("linear", "thin_plate")) -> list[dict]:
             "ours": float(np.abs(a - b).max() / np.abs(b).max()), "peer": None, "peer_name": None,
             "target": "<= 1e-8",
         })
-    t_fit, _ = _best(lambda: rbf_fit(P, Q))
+    t_fit, _ = best_of(lambda: rbf_fit(P, Q), REPEATS)
     rows.append({"figure": "rbf fit only, 100 centres (linear)", "unit": "ms", "ours": 1e3 * t_fit,
                  "peer": None, "peer_name": None, "target": None})
     return rows + ict_rows()

@@ -10,13 +10,14 @@ with distortion undone, cold cache).
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import open3d as o3d
 
-from workbench.render import raycast
-from workbench.render.raycast import Scene, Surface, camera_directions
+from timing import best_of
+from workbench.render import rays as ray_dirs
+from workbench.render.raycast import Scene, Surface
+from workbench.render.rays import camera_directions
 from workbench.render.views import look_at
 from workbench.rig.camera import Camera
 
@@ -35,35 +36,26 @@ def _setup():
     return subject, cam
 
 
-def _best(fn, repeat=3):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def run() -> list[dict]:
     subject, cam = _setup()
     s = 2
-    raycast._DIR_CACHE.clear()
-    t_rays = _best(lambda: (raycast._DIR_CACHE.clear(), camera_directions(cam, s), camera_directions(cam, 1)), repeat=1)
+    ray_dirs._DIR_CACHE.clear()
+    t_rays, _ = best_of(lambda: (ray_dirs._DIR_CACHE.clear(), camera_directions(cam, s), camera_directions(cam, 1)), repeat=1)
     n_rays = cam.width * cam.height * (s * s + 1)
 
     textured = Scene([subject.surface()])
     plain = Scene([Surface(subject.V, subject.F)])
     textured.render(cam, supersample=s)  # warm: BVH + ray cache
     plain.render(cam, supersample=s)
-    t_ours = _best(lambda: textured.render(cam, supersample=s))
-    t_plain = _best(lambda: plain.render(cam, supersample=s))
+    t_ours, _ = best_of(lambda: textured.render(cam, supersample=s))
+    t_plain, _ = best_of(lambda: plain.render(cam, supersample=s))
 
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(o3d.core.Tensor(subject.V.astype(np.float32)), o3d.core.Tensor(subject.F.astype(np.uint32)))
     d = np.vstack([camera_directions(cam, s), camera_directions(cam, 1)])
     rays = o3d.core.Tensor(np.hstack([np.broadcast_to(cam.center.astype(np.float32), d.shape), d]).astype(np.float32))
     scene.cast_rays(rays)
-    t_raw = _best(lambda: scene.cast_rays(rays))
+    t_raw, _ = best_of(lambda: scene.cast_rays(rays))
 
     rate = lambda t: n_rays / t / 1e6
     return [

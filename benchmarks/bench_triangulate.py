@@ -22,17 +22,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
+from timing import best_of  # noqa: E402  (this folder is first on sys.path)
+
 N_POINTS = 10_000
 NOISE_PX = 0.5
-
-
-def _best_of(fn, repeat=3):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
 
 
 def run() -> list[dict]:
@@ -44,9 +37,9 @@ def run() -> list[dict]:
     cams = three_cameras()
     X = head_points(N_POINTS, seed=0)
     obs = observe(cams, X, NOISE_PX, seed=1)
-    t_ours, tri = _best_of(lambda: triangulate(cams, obs))
+    t_ours, tri = best_of(lambda: triangulate(cams, obs))
     used = tri.used
-    t_colmap, Xc = _best_of(lambda: colmap_triangulate(cams, obs, used), repeat=1)
+    t_colmap, Xc = best_of(lambda: colmap_triangulate(cams, obs, used), repeat=1)
 
     def ba():
         rec, ids = build_reconstruction(cams, obs, used, Xc)
@@ -55,7 +48,7 @@ def run() -> list[dict]:
         return time.perf_counter() - t, points_of(rec, ids)
 
     t_ba, Xb = ba()
-    t_ref, _ = _best_of(lambda: refine_points(cams, obs, used, Xc))
+    t_ref, _ = best_of(lambda: refine_points(cams, obs, used, Xc))
     rmse = lambda Y: float(np.sqrt(np.mean(np.sum((Y - X) ** 2, axis=1))))  # noqa: E731
     clean = observe(cams, X[:1000], 0.0)
     exact = float(np.linalg.norm(triangulate(cams, clean).X - X[:1000], axis=1).max())

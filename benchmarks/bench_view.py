@@ -9,20 +9,12 @@ texture and 12 morph targets.
 from __future__ import annotations
 
 import tempfile
-import time
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-
-def _best(fn, repeat=3):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from timing import best_of
 
 
 def run() -> list[dict]:
@@ -37,10 +29,10 @@ def run() -> list[dict]:
               Layer("jaw_axis", (jaw_axis_item(m.jaw_axis),)), Layer("springs", (springs,))]
     cam = framing_camera(layers, (800, 800))
     snapshot(layers, cam)  # warm: BVH and ray cache
-    t_snap = _best(lambda: snapshot(layers, cam))
+    t_snap, _ = best_of(lambda: snapshot(layers, cam))
     img = np.zeros((800, 800, 3), np.uint8)
     depth = np.full((800, 800), np.inf)
-    t_lines = _best(lambda: draw_lines(img, depth, cam, springs.P, springs.E, (1, 1, 1), 2.0))
+    t_lines, _ = best_of(lambda: draw_lines(img, depth, cam, springs.P, springs.E, (1, 1, 1), 2.0))
 
     rng = np.random.default_rng(0)
     png = cv2.imencode(".png", rng.integers(0, 255, (1024, 1024, 3), dtype=np.uint8))[1].tobytes()
@@ -48,7 +40,7 @@ def run() -> list[dict]:
     anim = (np.linspace(0, 2, 51), rng.uniform(0, 1, (51, 12)))
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "head.glb"
-        t_glb = _best(lambda: write_glb(out, m.V, m.F, m.UV, m.FUV, png, targets, anim), repeat=2)
+        t_glb, _ = best_of(lambda: write_glb(out, m.V, m.F, m.UV, m.FUV, png, targets, anim), repeat=2)
         mb = out.stat().st_size / 1e6
     return [
         {"figure": "snapshot 800^2 s=2: head + muscles + jaw axis + springs", "unit": "s", "ours": t_snap,

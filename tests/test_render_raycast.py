@@ -128,3 +128,19 @@ def test_contact_sheet_layout():
     assert s[32, 32, 0] == 200
     with pytest.raises(ValueError):
         contact_sheet(ims, ["a"])
+
+
+def test_camera_directions_of_a_box_are_that_part_of_the_image_and_unit():
+    from workbench.render.rays import camera_directions
+
+    cam = Camera("c", 64, 48, np.array([[80.0, 0, 31.5], [0, 80.0, 23.5], [0, 0, 1]]), np.eye(3), np.zeros(3),
+                 np.array([-0.2, 0.05, 0.001, -0.002]), "OPENCV")
+    full = camera_directions(cam, 2).reshape(48 * 2, 64 * 2, 3)
+    part = camera_directions(cam, 2, box=(10, 5, 30, 20)).reshape(15 * 2, 20 * 2, 3)
+    assert np.array_equal(part, full[10:40, 20:60])
+    assert not full.flags.writeable  # the cached grid cannot be changed by a caller
+    fast = camera_directions(cam, box=(10, 5, 30, 20), step=4)
+    assert np.abs(np.linalg.norm(fast, axis=1) - 1).max() < 1e-6
+    assert np.abs(fast - camera_directions(cam, box=(10, 5, 30, 20))).max() < 1e-3
+    with pytest.raises(ValueError):
+        camera_directions(cam, 2, step=4)

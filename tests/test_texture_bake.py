@@ -6,7 +6,8 @@ import pytest
 from texture_scenes import albedo, ict_with_atlas, look_at, photograph, psnr, sphere_with_atlas
 from workbench.texture.atlas import rasterize, surface_samples
 from workbench.texture.bake import BakeOptions, View, bake, bake_variants, pad
-from workbench.texture.viewmaps import pixel_rays
+from workbench.render.rays import camera_directions
+from workbench.texture.viewmaps import RAY_STEP
 
 R = 256
 EYES = {"front": (0, 0, 600), "left": (480, 60, 360), "right": (-480, -40, 360)}
@@ -103,10 +104,10 @@ def test_pad_takes_the_nearest_sampled_texel():
     assert np.array_equal(out[sampled], tex[sampled])
 
 
-def test_pixel_rays_match_the_exact_camera_rays():
+def test_interpolated_pixel_rays_match_the_exact_camera_rays():
     cam = look_at("d", (0, 0, 600), size=(320, 240), f=300, dist=(-0.2, 0.05, 0.002, -0.001))
     exact = cam.rays(cam.pixel_grid())
-    fast = pixel_rays(cam).astype(np.float64)
+    fast = camera_directions(cam, step=RAY_STEP).astype(np.float64)
     ang = np.linalg.norm(exact - fast, axis=1)  # radians, for small angles
     assert ang.max() * 300 < 0.05  # under a twentieth of a pixel (f = 300 px, strong barrel distortion)
 

@@ -1,7 +1,8 @@
 """Ray-cast rendering of triangle meshes through the project's camera model.
 
 Every pixel is a ray from the camera centre through the (distorted) pixel, undistorted by
-:meth:`Camera.rays` and cast with :class:`~workbench.render.scene.RayScene` (Open3D / Embree),
+:func:`~workbench.render.rays.camera_directions` (exactly, :meth:`Camera.rays`) and cast with
+:class:`~workbench.render.scene.RayScene` (Open3D / Embree),
 so a rendered image obeys exactly the projection every other stage uses: a 3D point projected
 with :meth:`Camera.project` lands on the pixel that shows it.
 
@@ -22,12 +23,12 @@ Choices (the paper renders nothing; these are ours):
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
 
+from workbench.render.rays import camera_directions
 from workbench.render.scene import RayScene
 from workbench.rig.camera import Camera
 
@@ -291,31 +292,6 @@ def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     top = img[y0, x0] * (1 - fx) + img[y0, x1] * fx
     bot = img[y1, x0] * (1 - fx) + img[y1, x1] * fx
     return top * (1 - fy) + bot * fy
-
-
-_DIR_CACHE: OrderedDict[tuple, np.ndarray] = OrderedDict()
-
-
-def camera_directions(camera: Camera, supersample: int = 1) -> np.ndarray:
-    """(H*s*W*s, 3) float32 unit world ray directions of the camera's sub-pixel grid, row-major.
-
-    The distortion is undone by :meth:`Camera.rays` (float32 is what Embree casts; 1e-7
-    relative is 1e-4 mm at 1 m). The last few grids are cached: a synthetic rig renders many
-    scenes from the same cameras.
-    """
-    key = (camera.width, camera.height, int(supersample), camera.K.tobytes(), camera.dist.tobytes(), camera.R.tobytes())
-    d = _DIR_CACHE.get(key)
-    if d is None:
-        grid = camera.pixel_grid(supersample)
-        # Chunks keep the Gauss-Newton undistortion in cache (5x faster than one big batch).
-        d = np.vstack([camera.rays(grid[a : a + 65536]) for a in range(0, len(grid), 65536)]).astype(np.float32)
-        d.setflags(write=False)
-        _DIR_CACHE[key] = d
-        while len(_DIR_CACHE) > 8:
-            _DIR_CACHE.popitem(last=False)
-    else:
-        _DIR_CACHE.move_to_end(key)
-    return d
 
 
 def _background(background, H: int, W: int) -> np.ndarray:

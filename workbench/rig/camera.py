@@ -149,16 +149,18 @@ class Camera:
         d = np.column_stack([xn, np.ones(len(xn))]) @ self.R  # R^T applied to row vectors
         return d / np.linalg.norm(d, axis=1, keepdims=True)
 
-    def pixel_grid(self, supersample: int = 1) -> np.ndarray:
+    def pixel_grid(self, supersample: int = 1, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
         """(H*s*W*s, 2) pixel coordinates of a regular sub-pixel grid, row-major.
 
         With ``supersample = s`` each pixel gets s x s samples at offsets
-        ``(k + 0.5) / s - 0.5`` around its centre.
+        ``(k + 0.5) / s - 0.5`` around its centre. ``box = (x0, y0, x1, y1)``: only pixel
+        columns x0..x1-1 and rows y0..y1-1 (default: the whole image).
         """
         s = int(supersample)
+        x0, y0, x1, y1 = box or (0, 0, self.width, self.height)
         off = (np.arange(s) + 0.5) / s - 0.5
-        u = (np.arange(self.width)[:, None] + off[None, :]).reshape(-1)
-        v = (np.arange(self.height)[:, None] + off[None, :]).reshape(-1)
+        u = (np.arange(x0, x1)[:, None] + off[None, :]).reshape(-1)
+        v = (np.arange(y0, y1)[:, None] + off[None, :]).reshape(-1)
         uu, vv = np.meshgrid(u, v)
         return np.column_stack([uu.ravel(), vv.ravel()])
 

@@ -3,8 +3,9 @@ depth discontinuities, signed distance to the head mask's outline, and bilinear 
 
 All maps are (H, W) arrays in the camera's pixel grid ((0, 0) = centre of the top-left pixel).
 The depth map is ray cast through :class:`~workbench.render.scene.RayScene` with
-:func:`pixel_rays` (undistortion on a node grid, interpolated: the bake needs one map per view
-per bake, and the exact per-pixel Gauss-Newton undistortion would dominate its time).
+:func:`~workbench.render.rays.camera_directions` at ``step = RAY_STEP`` (undistortion on a node
+grid, interpolated: the bake needs one map per view per bake, and the exact per-pixel
+Gauss-Newton undistortion would dominate its time).
 
 See also: :mod:`workbench.texture.bake`.
 """
@@ -14,50 +15,23 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from workbench.render.rays import camera_directions
 from workbench.render.scene import RayScene
 from workbench.rig.camera import Camera
 
-
-def pixel_rays(camera: Camera, step: int = 4, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
-    """(h*w, 3) float32 unit world directions through the pixel centres of ``box``, row-major.
-
-    Parameters
-    ----------
-    camera : the camera. step : node spacing of the undistortion grid, px.
-    box : ``(x0, y0, x1, y1)`` pixel columns x0..x1-1 and rows y0..y1-1 (default: the image).
-
-    Notes
-    -----
-    The undistortion (:meth:`Camera.undistort`, iterative) runs on a grid of nodes every
-    ``step`` pixels and is interpolated bilinearly in between (the way undistortion maps are
-    built); the distortion field is smooth, so the error is far below a pixel (tested).
-    """
-    x0, y0, x1, y1 = box or (0, 0, camera.width, camera.height)
-    gx = np.append(np.arange(x0, x1 - 1, step, dtype=np.float64), x1 - 1)
-    gy = np.append(np.arange(y0, y1 - 1, step, dtype=np.float64), y1 - 1)
-    nodes = np.column_stack([np.tile(gx, len(gy)), np.repeat(gy, len(gx))])
-    xn = camera.undistort(camera.pixels_to_normalized(nodes)).reshape(len(gy), len(gx), 2)
-    # Fractional node coordinates of every pixel, then one bilinear remap of the node grid.
-    fx = np.interp(np.arange(x0, x1), gx, np.arange(len(gx))).astype(np.float32)
-    fy = np.interp(np.arange(y0, y1), gy, np.arange(len(gy))).astype(np.float32)
-    mx, my = np.meshgrid(fx, fy)
-    xy = cv2.remap(xn.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    d = np.empty((mx.size, 3), dtype=np.float32)
-    d[:, :2] = xy.reshape(-1, 2)
-    d[:, 2] = 1.0
-    d = d @ camera.R.astype(np.float32)  # R^T applied to row vectors
-    d /= np.sqrt(np.einsum("nd,nd->n", d, d))[:, None]
-    return d
+RAY_STEP = 4
+"""Node spacing (px) of the depth maps' interpolated undistortion."""
 
 
 def depth_map(scene: RayScene, camera: Camera, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
     """(H, W) float32 distance from the camera centre to the first hit through every pixel
-    centre (mm, ``inf`` where the ray misses); rays (:func:`pixel_rays`) are cast only inside
-    ``box`` ``(x0, y0, x1, y1)`` (e.g. the bounding box of the projected mesh), ``inf`` outside."""
+    centre (mm, ``inf`` where the ray misses); rays (:func:`camera_directions`, ``step =
+    RAY_STEP``) are cast only inside ``box`` ``(x0, y0, x1, y1)`` (e.g. the bounding box of the
+    projected mesh), ``inf`` outside."""
     x0, y0, x1, y1 = box or (0, 0, camera.width, camera.height)
     out = np.full((camera.height, camera.width), np.inf, dtype=np.float32)
     if x1 > x0 and y1 > y0:
-        hits = scene.cast(camera.center.astype(np.float32), pixel_rays(camera, box=(x0, y0, x1, y1)))
+        hits = scene.cast(camera.center.astype(np.float32), camera_directions(camera, box=(x0, y0, x1, y1), step=RAY_STEP))
         out[y0:y1, x0:x1] = hits.t.reshape(y1 - y0, x1 - x0)
     return out
 
