@@ -29,6 +29,7 @@ RES = 2048
 MEMORY_RES = (2048, 4096)
 MEMORY_LIMIT_MB = 4096
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # the --memory child runs this file as a script
 
 
 def _head():
@@ -39,15 +40,12 @@ def _head():
 
 
 def _camera(name, eye, size=1024, f=2200.0):
+    from workbench.render.views import look_at
     from workbench.rig.camera import Camera
 
-    eye = np.asarray(eye, dtype=np.float64)
-    z = -eye / np.linalg.norm(eye)
-    x = np.cross(z, [0.0, 1.0, 0.0])
-    x /= np.linalg.norm(x)
-    R = np.vstack([x, np.cross(z, x), z])
+    R, t = look_at(eye, np.zeros(3))
     K = np.array([[f, 0, (size - 1) / 2], [0, f, (size - 1) / 2], [0, 0, 1]])
-    return Camera(name, size, size, K, R, -R @ eye, dist=np.array([-0.05, 0.01, 0.0, 0.0]), model="OPENCV")
+    return Camera(name, size, size, K, R, t, dist=np.array([-0.05, 0.01, 0.0, 0.0]), model="OPENCV")
 
 
 def _photo(scene, cam):
@@ -103,8 +101,7 @@ def memory_child(res: int) -> dict:
 
 def memory(res: int) -> dict:
     """The figures of :func:`memory_child` run in a fresh process (so its peak RSS is the bake's)."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + (os.pathsep + os.environ["PYTHONPATH"] if os.environ.get("PYTHONPATH") else ""))
-    p = subprocess.run([sys.executable, __file__, "--memory", str(res)], env=env, capture_output=True, text=True)
+    p = subprocess.run([sys.executable, __file__, "--memory", str(res)], capture_output=True, text=True)
     if p.returncode:
         raise RuntimeError(f"bake at {res}^2 failed: {p.stderr.strip()[-500:]}")
     return json.loads(p.stdout.strip().splitlines()[-1])

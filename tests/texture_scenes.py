@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.rig.camera import Camera
 from workbench.generic.builder import uv_atlas
+from workbench.render.views import look_at as look_at_rt
+from workbench.rig.camera import Camera
 
 from conftest import ASSETS
 
@@ -19,18 +20,12 @@ ICT_SHELL = 14062  # vertices 0..14061: face, scalp, ears, neck, sockets (one co
 
 def look_at(name: str, eye, target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), f: float = 800.0, size=(400, 400), dist=None) -> Camera:
     """A pinhole (or OPENCV with ``dist``) camera at ``eye`` looking at ``target`` (+y up)."""
-    eye, target, up = (np.asarray(a, dtype=np.float64) for a in (eye, target, up))
-    z = target - eye
-    z /= np.linalg.norm(z)
-    x = np.cross(z, up)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.vstack([x, y, z])
+    R, t = look_at_rt(eye, target, up)
     W, H = size
     K = np.array([[f, 0, (W - 1) / 2], [0, f, (H - 1) / 2], [0, 0, 1]])
     if dist is None:
-        return Camera(name, W, H, K, R, -R @ eye)
-    return Camera(name, W, H, K, R, -R @ eye, dist=np.asarray(dist, dtype=np.float64), model="OPENCV")
+        return Camera(name, W, H, K, R, t)
+    return Camera(name, W, H, K, R, t, dist=np.asarray(dist, dtype=np.float64), model="OPENCV")
 
 
 def uv_sphere(radius: float = 100.0, n_lat: int = 32, n_lon: int = 64) -> tuple[np.ndarray, np.ndarray]:

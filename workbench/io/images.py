@@ -39,13 +39,19 @@ def read_mask(path: str | Path, size: tuple[int, int] | None = None, field: str 
     return read_gray(path, size, field) >= 128
 
 
-def write_png(path: str | Path, img: np.ndarray) -> None:
-    """Write uint8 RGB (H, W, 3), grey (H, W) or bool (H, W) as PNG (fixed compression: byte-stable)."""
+def as_uint8(img: np.ndarray, who: str = "as_uint8") -> np.ndarray:
+    """A uint8 image as is, a bool mask as 0 / 255 uint8; any other dtype is a ValueError naming ``who``."""
     a = np.asarray(img)
     if a.dtype == bool:
         a = a.astype(np.uint8) * 255
     if a.dtype != np.uint8:
-        raise ValueError(f"write_png expects uint8 or bool, got {a.dtype}")
+        raise ValueError(f"{who} expects uint8 or bool images, got {a.dtype}")
+    return a
+
+
+def write_png(path: str | Path, img: np.ndarray) -> None:
+    """Write uint8 RGB (H, W, 3), grey (H, W) or bool (H, W) as PNG (fixed compression: byte-stable)."""
+    a = as_uint8(img, "write_png")
     if a.ndim == 3:
         a = cv2.cvtColor(a, cv2.COLOR_RGB2BGR if a.shape[2] == 3 else cv2.COLOR_RGBA2BGRA)
     if not cv2.imwrite(str(path), a, [cv2.IMWRITE_PNG_COMPRESSION, 6]):

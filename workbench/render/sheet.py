@@ -7,6 +7,8 @@ from typing import Sequence
 import cv2
 import numpy as np
 
+from workbench.io.images import as_uint8
+
 
 def contact_sheet(
     images: Sequence[np.ndarray],
@@ -52,11 +54,7 @@ def contact_sheet(
 
 
 def _as_rgb(img: np.ndarray) -> np.ndarray:
-    a = np.asarray(img)
-    if a.dtype == bool:
-        a = a.astype(np.uint8) * 255
-    if a.dtype != np.uint8:
-        raise ValueError(f"contact_sheet expects uint8 or bool images, got {a.dtype}")
+    a = as_uint8(img, "contact_sheet")
     if a.ndim == 2:
         a = np.repeat(a[:, :, None], 3, axis=2)
     return a[:, :, :3]

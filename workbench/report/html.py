@@ -67,14 +67,21 @@ def histogram_png(values: list[float], title: str) -> np.ndarray:
     return cv2.cvtColor(cv2.imdecode(data, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
 
 
-def flatten(figures: dict[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
-    """Nested figures -> dotted (key, value) rows; long numeric lists are summarised."""
-    rows = []
+def _leaves(figures: dict[str, Any], prefix: str = ""):
+    """Depth-first (dotted key, value) of every non-dict value of nested figures, in order."""
     for k, v in figures.items():
         key = f"{prefix}.{k}" if prefix else str(k)
         if isinstance(v, dict):
-            rows += flatten(v, key)
-        elif isinstance(v, list) and len(v) > 8 and all(isinstance(x, (int, float)) for x in v):
+            yield from _leaves(v, key)
+        else:
+            yield key, v
+
+
+def flatten(figures: dict[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
+    """Nested figures -> dotted (key, value) rows; long numeric lists are summarised."""
+    rows = []
+    for key, v in _leaves(figures, prefix):
+        if isinstance(v, list) and len(v) > 8 and all(isinstance(x, (int, float)) for x in v):
             a = np.asarray(v, dtype=np.float64)
             rows.append((key, f"{len(a)} values, median {np.median(a):.4g}, max {a.max():.4g}"))
         else:
@@ -84,14 +91,8 @@ def flatten(figures: dict[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
 
 def numeric_lists(figures: dict[str, Any], prefix: str = "") -> list[tuple[str, list[float]]]:
     """Every list of >= 5 numbers in the figures (these get histograms), with its dotted key."""
-    out = []
-    for k, v in figures.items():
-        key = f"{prefix}.{k}" if prefix else str(k)
-        if isinstance(v, dict):
-            out += numeric_lists(v, key)
-        elif isinstance(v, list) and len(v) >= 5 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            out.append((key, [float(x) for x in v]))
-    return out
+    return [(key, [float(x) for x in v]) for key, v in _leaves(figures, prefix)
+            if isinstance(v, list) and len(v) >= 5 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)]
 
 
 def _fmt(v: Any) -> str:
