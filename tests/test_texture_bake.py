@@ -155,3 +155,11 @@ def test_variants_baked_together_equal_separate_bakes():
         assert alone.stats == t.stats
     with pytest.raises(ValueError, match="depth_jump_mm"):
         bake_variants(V, F, UV, FUV, views, [opts[0], BakeOptions(resolution=128, depth_jump_mm=3.0)], coverage=cov)
+
+
+def test_a_failing_view_stops_the_bake_with_its_error_not_a_hang():
+    V, F, UV, FUV = sphere_with_atlas()
+    views = _views(V, F, _sphere_cams())
+    bad = View(views[1].camera, views[1].image[:-1], None)  # one row short: that view raises
+    with pytest.raises(ValueError, match="left: image is"):
+        bake_variants(V, F, UV, FUV, [views[0], bad, views[2]], [BakeOptions(resolution=64), BakeOptions(resolution=64, silhouette_warp=False)])

@@ -33,6 +33,12 @@ Choices the paper leaves open (how views are blended per texel)
   ``LEAK_TOL_PX`` outside the head mask. It is measured *before* the mask test, which would
   otherwise hide leakage by dropping those samples (and the texture they would have given).
 
+Memory: every view is blended into running per-texel sums (weighted colour, weight sum, best
+weight and its view and colour) as soon as it is sampled, in view order (so the floating-point
+sums, and the output, do not depend on thread timing), and its samples are then dropped: the
+peak holds the atlas-sized buffers plus the views in flight (two), whatever the number of views
+or of variants baked together.
+
 See also: :mod:`workbench.texture.atlas`, :mod:`workbench.texture.visibility`,
 :mod:`workbench.texture.silhouette`, :mod:`workbench.texture.viewmaps` (per-view image maps).
 """
