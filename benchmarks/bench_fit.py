@@ -93,6 +93,6 @@ def ict_rows() -> list[dict]:
 
 
 if __name__ == "__main__":
-    for r in run():
-        peer = "" if r["peer"] is None else f"  {r['peer_name']}: {r['peer']:.4g}"
-        print(f"{r['figure']:<48} {r['ours']:.4g} {r['unit']}{peer}  target {r['target']}")
+    from run import table
+
+    print(table([{"bench": "fit", **r} for r in run()]))

@@ -42,5 +42,6 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    for r in run():
-        print(f"{r['figure']:<55} {r['ours']:6.2f} {r['unit']}  (target {r['target']})")
+    from run import table
+
+    print(table([{"bench": "generic_anthropometry", **r} for r in run()]))

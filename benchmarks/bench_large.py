@@ -179,9 +179,9 @@ def main() -> None:
     ap.add_argument("--stages", help="comma-separated subset of texture,expressions (landmarks..fit always run)")
     args = ap.parse_args()
     rows = run(args.vertices, args.stages.split(",") if args.stages else None)
-    print(f"{'figure':70s} {'ours':>10s} unit  target")
-    for r in rows:
-        print(f"{r['figure']:70s} {r['ours']:10.2f} {r['unit']:4s}  {r['target'] or ''}")
+    from run import table
+
+    print(table([{"bench": "large", **r} for r in rows]))
 
 
 if __name__ == "__main__":

@@ -71,9 +71,6 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    rows = run()
-    w = max(len(r["figure"]) for r in rows)
-    print(f"{'figure':<{w}}  {'ours':>9}  {'peer':>9}  unit      peer")
-    for r in rows:
-        peer = f"{r['peer']:9.3f}" if r["peer"] is not None else " " * 9
-        print(f"{r['figure']:<{w}}  {r['ours']:9.3f}  {peer}  {r['unit']:<8}  {r['peer_name'] or ''}")
+    from run import table
+
+    print(table([{"bench": "render", **r} for r in run()]))

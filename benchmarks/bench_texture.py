@@ -190,9 +190,6 @@ if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] == "--memory":
         print(json.dumps(memory_child(int(sys.argv[2]))))
         sys.exit(0)
-    rows = run()
-    w = max(len(r["figure"]) for r in rows)
-    print(f"{'figure':<{w}}  {'ours':>10}  {'peer':>10}  unit      target / peer")
-    for r in rows:
-        peer = "" if r["peer"] is None else f"{r['peer']:>10}"
-        print(f"{r['figure']:<{w}}  {r['ours']:>10}  {peer:>10}  {r['unit']:<8}  {r['target'] or ''} {r['peer_name'] or ''}")
+    from run import table
+
+    print(table([{"bench": "texture", **r} for r in run()]))

@@ -54,5 +54,6 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    for row in run():
-        print(f"{row['figure']:<62} {row['ours']:10.3f} {row['unit']:<14} target {row['target']}")
+    from run import table
+
+    print(table([{"bench": "view", **r} for r in run()]))
