@@ -4,8 +4,9 @@ Rows: the bake time (atlas rasterisation precomputed: it depends on the generic 
 only and is reused across individuals and bakes), the rasterisation itself, and the rays per
 second the bake reaches (occlusion + depth-map rays) next to the raw Open3D RaycastingScene
 figure for the same number of coherent rays on the same mesh. Memory rows: the peak RSS of a
-fresh process (``os.wait4``) that bakes the texture stage's two variants (warp on and off) at
-2048^2 and 4096^2, and how much of it the bake adds over the process before the bake.
+fresh process that bakes the texture stage's two variants (warp on and off) at 2048^2 and
+4096^2 as the stage does (atlas rasterisation included), and how much of it the bake adds over
+the process before it.
 
 Run alone: ``PYTHONPATH=. python benchmarks/bench_texture.py`` (``--memory R``: one such
 process, printing its figures and the bakes' SHA-256 as JSON). The load average is printed
@@ -74,18 +75,17 @@ def _rss_mb() -> float:
 
 
 def memory_child(res: int) -> dict:
-    """In this process: bake the stage's two variants (warp on, off) at ``res``; figures + digests."""
+    """In this process: bake the stage's two variants (warp on, off) at ``res`` as the texture
+    stage does (the bake rasterises the atlas itself); figures + digests."""
     import hashlib
 
-    from workbench.texture.atlas import rasterize
     from workbench.texture.bake import BakeOptions, bake_variants
 
     V, F, UV, FUV = _head()
     _, _, views = _views(V, F)
-    cov = rasterize(UV, FUV, res)
     before = _rss_mb()
     t = time.perf_counter()
-    bakes = bake_variants(V, F, UV, FUV, views, [BakeOptions(resolution=res), BakeOptions(resolution=res, silhouette_warp=False)], cov)
+    bakes = bake_variants(V, F, UV, FUV, views, [BakeOptions(resolution=res), BakeOptions(resolution=res, silhouette_warp=False)])
     wall = time.perf_counter() - t
     h = hashlib.sha256()
     for b in bakes:
@@ -181,7 +181,7 @@ def _memory_rows(m: dict) -> list[dict]:
     return [
         {"figure": f"peak RSS of a process that does a {what}", "unit": "MB", "ours": m["peak_rss_mb"], "peer": None, "peer_name": None,
          "target": f"<= {MEMORY_LIMIT_MB} MB" if res >= 4096 else None},
-        {"figure": f"  of which the bake (peak - RSS before it), {res}x{res}", "unit": "MB", "ours": round(m["peak_rss_mb"] - m["rss_before_mb"], 1),
+        {"figure": f"  of which the bake (peak - RSS before it; rasterisation included), {res}x{res}", "unit": "MB", "ours": round(m["peak_rss_mb"] - m["rss_before_mb"], 1),
          "peer": None, "peer_name": None, "target": None},
     ]
 

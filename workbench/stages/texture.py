@@ -42,7 +42,6 @@ from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.mesh import write_mtl, write_obj
 from workbench.io.jsonfile import write_json
 from workbench.pipeline import StageContext
-from workbench.texture.atlas import rasterize
 from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 
 NAME = "texture"
@@ -203,12 +202,11 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         if name not in model.regions:
             raise InputError(ctx.generic_card, "regions", f"texture.warp_exclude_regions names {name!r}, not a region of the model card")
         not_sil[np.asarray(model.regions[name], dtype=np.int64)] = True
-    cov = rasterize(UV, FUV, cfg.resolution)
-    ctx.log.info("texture: %d chart texels at %d^2, %d views", int(cov.covered.sum()), cfg.resolution, len(views))
-
     variants = [_options(cfg)] + ([_options(cfg, warp=not cfg.silhouette_warp)] if cfg.compare_warp else [])
-    bakes = bake_variants(V, F, UV, FUV, views, variants, coverage=cov, not_silhouette=not_sil)
+    # No coverage kept here: the bake rasterises the atlas and frees its (R, R) buffers early.
+    bakes = bake_variants(V, F, UV, FUV, views, variants, not_silhouette=not_sil)
     main = bakes[0]
+    ctx.log.info("texture: %d chart texels at %d^2, %d views", main.stats["chart_texels"], cfg.resolution, len(views))
     scores = heldout_scores(V, F, UV, FUV, main.texture, heldout, cfg.heldout_supersample) if heldout else None
     figures: dict = {"resolution": cfg.resolution, "silhouette_warp": cfg.silhouette_warp, "mode": cfg.mode}
     figures |= _figures(main, scores)
@@ -221,8 +219,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if cfg.misfit_scale > 0 and cfg.misfit_scale != 1:
         c = V.mean(axis=0)
         Vm = c + cfg.misfit_scale * (V - c)
-        mcov = rasterize(UV, FUV, cfg.misfit_resolution)
-        off, on = bake_variants(Vm, F, UV, FUV, views, [_options(cfg, cfg.misfit_resolution, w) for w in (False, True)], mcov, not_sil)
+        off, on = bake_variants(Vm, F, UV, FUV, views, [_options(cfg, cfg.misfit_resolution, w) for w in (False, True)],
+                                not_silhouette=not_sil)
         leak = {False: off.stats["bg_leak_fraction"], True: on.stats["bg_leak_fraction"]}
         figures["misfit"] = {
             "scale": cfg.misfit_scale,

@@ -225,7 +225,7 @@ def view_samples(
         in_m = s[:, 3] >= 0.0  # the nearest pixel is inside the mask
         near = ok & (g.geo[:, 0] <= o.leak_band_px)
         if not_silhouette is not None:
-            near &= ~np.any(not_silhouette[scene.F[tri[sel]]], axis=1)
+            near &= ~np.any(not_silhouette[scene.F], axis=1)[tri[sel]]  # per face, then per texel: no (K, 3) temporary
         info |= {"near_silhouette": int(near.sum()), "leaked": int(np.sum(near & (s[:, 3] < -LEAK_TOL_PX - 0.5)))}
         f *= np.clip(s[:, 3] / o.feather_px, 0, 1)
         if o.mask_test:
@@ -293,6 +293,8 @@ def bake_variants(
     if cov.resolution != R:
         raise ValueError(f"coverage is {cov.resolution}^2, options ask for {R}^2")
     idx, tri, bary = cov.flat()
+    covered = cov.covered
+    del cov, coverage  # unless the caller keeps the coverage, its (R, R) buffers are freed here
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     P, N = surface_samples(V, F, tri, bary)
@@ -337,7 +339,7 @@ def bake_variants(
     del P, N, tri, bary, scene  # the texel buffers are done with; only the running sums remain
     out = []
     while blends:  # each variant's sums are freed as soon as its maps are made
-        out.append(blends.pop(0).finish(idx, cov, rays))
+        out.append(blends.pop(0).finish(idx, covered, rays))
     return out
 
 
@@ -370,9 +372,10 @@ class _Blend:
         self.near_total += info.get("near_silhouette", 0)
         self.infos.append(info)
 
-    def finish(self, idx: np.ndarray, cov: TexelCoverage, rays: int) -> Bake:
-        """The :class:`Bake` of the views added (``idx`` (M,) the chart texels' flat indices)."""
-        o, R, M = self.o, cov.resolution, len(idx)
+    def finish(self, idx: np.ndarray, covered: np.ndarray, rays: int) -> Bake:
+        """The :class:`Bake` of the views added (``idx`` (M,) flat indices of the chart texels,
+        ``covered`` (R, R) bool the chart texels)."""
+        o, R, M = self.o, covered.shape[0], len(idx)
         best_w = self.best_w
         seen = best_w > 0
         if self.best_c is None:
@@ -399,4 +402,4 @@ class _Blend:
             "rays": int(rays),
             "views": self.infos,
         }
-        return Bake(tex, sampled, cov.covered, src.reshape(R, R), conf.reshape(R, R), stats)
+        return Bake(tex, sampled, covered.copy(), src.reshape(R, R), conf.reshape(R, R), stats)
