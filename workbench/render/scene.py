@@ -101,10 +101,9 @@ class RayScene:
         if np.all(np.isinf(tfar)) or np.ptp(tfar) == 0:
             return self._scene.test_occlusions(rays, tnear=tnear, tfar=float(tfar[0])).numpy().astype(bool)
         # Per-ray far limits: cast once and compare with the first hit beyond tnear.
-        o = rays.numpy()
-        start = o[:, :3] + tnear * o[:, 3:]
-        ans = self._scene.cast_rays(o3d.core.Tensor(np.hstack([start, o[:, 3:]]).astype(np.float32)))
-        return ans["t_hit"].numpy() + tnear < tfar
+        o = rays.numpy()  # the same buffer: the origins move to tnear in place, no copy
+        o[:, :3] += tnear * o[:, 3:]
+        return self._scene.cast_rays(rays)["t_hit"].numpy() + tnear < tfar
 
     def closest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Closest surface points.
