@@ -5,7 +5,7 @@
 
 Layers: cameras, landmarks, rays, generic, fitted, textured, heatmap, muscles, jaw_axis, springs,
 presets (or preset:NAME). Without ``--layers`` the viewer loads every layer the run has and shows
-:data:`~workbench.render.layers.DEFAULT_SHOWN` at first (the rest is ticked on in the scene
+:data:`~workbench.render.runfolder.DEFAULT_SHOWN` at first (the rest is ticked on in the scene
 panel; presets form a group), and the snapshot draws the same minus the cameras. ``--preset NAME``
 shows that posed preset (in a snapshot instead of the neutral head). Without a display the viewer
 says so in one line and exits with code 2. A snapshot draws every layer it is given.
