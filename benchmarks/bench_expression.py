@@ -20,6 +20,7 @@ import math
 import time
 
 import numpy as np
+from timing import best_of
 
 from workbench.expression.muscles import expression_displacement
 from workbench.expression.pose import ExpressionRig
@@ -135,12 +136,7 @@ def reference_frame(model, K: dict[str, float], jaw_deg: float, form: str, movab
 
 
 def _best(fn) -> tuple[float, object]:
-    best, res = math.inf, None
-    for _ in range(REPEATS):
-        t = time.perf_counter()
-        res = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, res
+    return best_of(fn, REPEATS)
 
 
 def run() -> list[dict]:
