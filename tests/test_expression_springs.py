@@ -131,6 +131,27 @@ def test_fold_guard_unfolds_and_leaves_good_fields_alone():
     assert np.all(s[far] == 1)
 
 
+def test_sliver_hinge_keeps_a_collinear_triangle_and_the_pull():
+    """A sliver 0.01 mm high riding a 10 mm pull turns over at a 0.05 mm bump: the plain guard
+    cuts the pull around it, the hinged guard moves its middle with its long edge instead."""
+    from workbench.expression.guard import flipped, fold_guard, sliver_hinges
+
+    V = np.array([[0.0, 0, 0], [2.0, 0, 0], [1.0, -0.01, 0], [1.0, 1.0, 0], [1.0, -1.0, 0]])
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 4, 2], [2, 4, 1]])  # a, m, b the sliver; c above, d below
+    n0 = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    assert np.all(n0[:, 2] > 0)
+    m, a, b, u = sliver_hinges(V, F, 0.1)
+    assert m.tolist() == [2] and {a[0], b[0]} == {0, 1} and u[0] == pytest.approx(0.5)
+    dX = np.tile([10.0, 0.0, 0.0], (5, 1))
+    dX[2, 1] = 0.05  # the field's curvature lifts the middle past its long edge
+    assert flipped(n0, V + dX, F)[0]
+    X, s, rem = fold_guard(V, F, V, dX)
+    assert rem == 0 and not flipped(n0, X, F).any() and s[0] < 1  # folds mended by cutting the pull
+    X, s, rem = fold_guard(V, F, V, dX, hinges=(m, a, b, u))
+    assert rem == 0 and not flipped(n0, X, F).any() and np.all(s == 1)
+    np.testing.assert_allclose(X - V, np.tile([10.0, 0.0, 0.0], (5, 1)))  # the whole pull, the middle on its edge
+
+
 def test_jaw_fold_counts_see_a_steep_weight_step():
     from workbench.expression.jaw import jaw_fold_counts
 

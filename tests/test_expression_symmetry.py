@@ -77,3 +77,34 @@ def test_blink_closes_both_eyes_alike(rig):
     g = lid_gaps(X, rig.F, rig.model.regions["eyeballs"], rig.model.landmarks, V_ref=rig.V)
     g0 = lid_gaps(rig.V, rig.F, rig.model.regions["eyeballs"], rig.model.landmarks)
     assert min(g0.values()) > 6.0 and max(g.values()) < 0.5, g  # the lids meet (< 0.5 mm of eye showing)
+
+
+def _corners(rig, X):
+    lm = rig.model.landmarks
+    return np.array([X[lm[k]] - rig.V[lm[k]] for k in ("48", "54")])
+
+
+def _assert_symmetric_smile(rig):
+    from workbench.expression.pose import inverted_triangles
+    from workbench.expression.presets import load_presets
+
+    X = rig.pose(load_presets()["smile"]).X
+    d = _corners(rig, X)
+    size = np.linalg.norm(d, axis=1)
+    assert inverted_triangles(rig.V, X, rig.F) == 0
+    assert size.min() > 8.0 and size.min() > 0.8 * size.max(), size  # both corners, alike (K = 10.8 mm)
+    assert np.all(d[:, 1] > 4.0), d  # up
+    assert d[0, 0] < -2.0 and d[1, 0] > 2.0, d  # and out, each to its own side
+
+
+def test_smile_moves_both_mouth_corners_alike(rig):
+    """The smile's corners (iBUG 48, 54) move up and out by the same amount: the cavity lining
+    behind the slit and the sliver 3 mm from the right corner no longer make the fold guard cut
+    one side (it was 3.7 / 0.3 mm right / left on this head, 3.7 / 10.2 on the sample fit)."""
+    _assert_symmetric_smile(rig)
+
+
+def test_smile_stays_symmetric_on_an_asymmetric_fit(rig):
+    """The same on a head warped unevenly (wider, sheared, its left side forward), as a fit is."""
+    warped = rig.model.warp(lambda X: X * np.array([1.08, 0.97, 1.0]) + np.c_[0.02 * X[:, 1], 0 * X[:, 0], 0.03 * X[:, 0]])
+    _assert_symmetric_smile(ExpressionRig(warped))

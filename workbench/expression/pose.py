@@ -18,8 +18,18 @@ Mouth cavity. The muscles' cones reach through the lips into the mouth cavity be
     zygomatic pull there drags the cavity's lining 15 mm behind the lips as far as the lip
     corner, folds it, and the fold guard then cuts the whole smile to ~10 % (corner moved 1.5 of
     12.5 mm on the sample fit). The lining is not skin the muscles pull: the muscle field
-    fades out with the depth behind the lips' parting line, in full up to 2 mm, 0 from 12 mm
-    (``cavity_fade_mm``); the smile's corner then moves 10.2 of 12.5 mm, fold-free.
+    fades out with the depth behind the lips' parting line, in full up to 1 mm, 0 from 4 mm
+    (``cavity_fade_mm``). A long fade folds the lining itself: the zygomatic's pull (up, out and
+    ~6 mm back) taken in part over 10 mm of depth compresses the slit's flat upper and lower faces
+    along it (the smoothstep's slope 1.5 x 6 / 10 ~ 0.9), they turn over near the corners and the
+    guard cuts the smile to 0.3-10 mm, a different amount on each side of the (asymmetric) mesh
+    (fade 2-12 mm: 3.7 / 10.2 mm right / left on the sample fit, 3.7 / 0.3 on the generic head).
+    With 1-4 mm the lining behind the slit stays still and, with the slivers hinged (``guard.py``),
+    the smile's corners move 12.4 / 12.5 mm of 12.5 (generic head 12.6 / 12.6), fold-free; 1-3,
+    0.5-4 and 1-6 mm give the same.
+Slivers (``sliver_quality``). The mesh's nearly collinear triangles (quality below 0.1) are
+    hinged in the fold guard (``guard.sliver_hinges``): without it the one 3 mm from the right
+    mouth corner alone cuts that corner to 2.4 mm in the smile.
 Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (the eyeballs:
     they are rigid and turn, they do not stretch). The jaw moves every vertex with a weight > 0.
 Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
@@ -78,7 +88,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from workbench.expression.guard import fold_guard, vertex_adjacency
+from workbench.expression.guard import fold_guard, sliver_hinges, vertex_adjacency
 from workbench.expression.jaw import jaw_displacement
 from workbench.expression.lids import lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
@@ -157,12 +167,13 @@ class ExpressionRig:
     lids : the orbicularis oculi's activation also turns the lids closed (``lids.py``).
     cavity_fade_mm : the muscle field fades out in the mouth cavity between these depths behind
         the lips' parting line (None: the cavity takes the full field).
+    sliver_quality : triangles below this quality are hinged in the fold guard (None: none).
     """
 
     def __init__(self, model, gains: Gains | None = None, form: str = DEFAULT_FORM,
                  excluded_regions: tuple[str, ...] = ("eyeballs",), sphincter_depth_mm: float | None = None,
                  springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0, lids: bool = True,
-                 cavity_fade_mm: tuple[float, float] | None = (2.0, 12.0)):
+                 cavity_fade_mm: tuple[float, float] | None = (1.0, 4.0), sliver_quality: float | None = 0.1):
         self.model = model
         self.V = np.asarray(model.V, dtype=np.float64)
         self.F = np.asarray(model.F, dtype=np.int64)
@@ -182,6 +193,7 @@ class ExpressionRig:
         self.base_pinned |= w >= springs.pin_jaw_weight
         self.fold_guard = springs.fold_guard
         self.adjacency = vertex_adjacency(self.F, n)
+        self.hinges = sliver_hinges(self.V, self.F, sliver_quality) if sliver_quality else None
         self.N0 = np.cross(self.V[self.F[:, 1]] - self.V[self.F[:, 0]], self.V[self.F[:, 2]] - self.V[self.F[:, 0]])
         unwatched = np.zeros(n, bool)
         for r in springs.unwatched_regions:  # a region the model lacks leaves nothing unwatched
@@ -304,7 +316,7 @@ class ExpressionRig:
             # Guard the combined shape: the muscle field is scaled down on top of the jaw-turned
             # skin, so a fold that only muscle push + jaw turn make together is caught too, and
             # the jaw rotation itself is applied untouched.
-            Xm, _, _ = fold_guard(self.V, self.F, XJ, dM, adjacency=self.adjacency)
+            Xm, _, _ = fold_guard(self.V, self.F, XJ, dM, adjacency=self.adjacency, hinges=self.hinges)
             dM = Xm - XJ
         return XJ + dM, dM, missing
 
