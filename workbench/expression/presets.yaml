@@ -28,7 +28,9 @@ presets:
     jaw_deg: 14.0
   anger:
     doc: AU4+7+23, brows lowered and drawn together, lips pressed
-    muscles: {corrugator: 1.0, orbicularis_oculi: 0.25, orbicularis_oris: 0.3, levator_labii_superioris: 0.25}
+    # corrugator 0.45: the brows' middle (iBUG 19/24) moves 6.5 mm down and in on both sides; at 1.0 the
+    # 19 mm pull folds the skin between the brows and the fold guard keeps 4.7 / 2.2 mm (sample fit)
+    muscles: {corrugator: 0.45, orbicularis_oculi: 0.4, orbicularis_oris: 0.3, levator_labii_superioris: 0.25}
   sadness:
     doc: AU1+4+15+17, inner brows up, mouth corners down
     muscles: {frontalis_inner: 0.8, corrugator: 0.45, depressor_anguli_oris: 1.0, mentalis: 0.45}
