@@ -10,6 +10,14 @@ workbench.calib.refine); with the true corners every route recovers the true cam
 so the errors are the corner noise propagated (Cramer-Rao bound of the principal point, full
 model, 0.08 px corners: 2 px with 24 poses of a 10 x 7 board, 0.8 px with the 18 x 13 board).
 The row "corner detection RMS" measures the detected corners against the true projections.
+
+Noise draws (benchmarks/_calib_draws.py): the issue's comparable rig (3 cameras at 1 m,
+f = 3600 px, 12 board poses; built with workbench.synth, nothing written) and the sample rig's
+true cameras, N seeded draws of per-view Gaussian noise on the true corners, joint refinement
+(ours) vs OpenCV alone (peer): mean and max over the draws of the max over cameras, in the
+object's world and, "rig", after the rigid alignment onto the true cameras; and the
+Cramer-Rao standard deviation of the principal point (joint problem, full distortion model),
+the information limit of any route on those observations.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 SAMPLE = ROOT / "sample_rigs" / "synthetic_3cam" / "rig.yaml"
 ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets"))
@@ -136,8 +145,34 @@ def stereo_rows() -> list[dict]:
     return rows
 
 
+N_DRAWS = {"comparable": 8, "sample": 4}
+DRAW_KEYS = (("pp_err_px", "px", "<= 0.5"), ("center_err_mm", "mm", "<= 0.2"), ("rot_err_deg", "deg", None), ("focal_err_pct", "%", None),
+             ("rig_center_err_mm", "mm", None), ("rig_rot_err_deg", "deg", None))
+
+
+def draw_rows() -> list[dict]:
+    """Joint vs OpenCV alone over seeded noise draws (module notes)."""
+    import _calib_draws as cd
+
+    from workbench.rig.rigfile import load_rig
+
+    rigs = [(f"comparable rig (3 cams, 1 m, f {cd.FOCAL_PX:.0f} px, {cd.N_POSES} poses), {N_DRAWS['comparable']} noise draws", cd.comparable_rig(), N_DRAWS["comparable"])]
+    if SAMPLE.is_file():
+        rigs.append((f"sample rig true corners, {N_DRAWS['sample']} noise draws", cd.sample_rig(load_rig(SAMPLE)), N_DRAWS["sample"]))
+    rows = []
+    for label, rig, n in rigs:
+        res = cd.compare(rig, n)
+        for key, unit, target in DRAW_KEYS:
+            for j, stat in enumerate(("mean", "max")):
+                for route in ("joint", "joint, unweighted"):
+                    rows.append({"figure": f"{label}: {stat} {key}, {route}", "unit": unit, "ours": res[route][key][j], "peer": res["OpenCV alone"][key][j],
+                                 "peer_name": "OpenCV calibrateCamera + stereoCalibrate", "target": target if route == "joint" else None})
+        rows.append({"figure": f"{label}: Cramer-Rao sd of the principal point (max camera)", "unit": "px", "ours": res["pp_bound_px"], "peer": None, "peer_name": None, "target": None})
+    return rows
+
+
 def run() -> list[dict]:
-    return rig_rows() + stereo_rows()
+    return rig_rows() + draw_rows() + stereo_rows()
 
 
 def _fmt(v) -> str:

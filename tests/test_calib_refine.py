@@ -9,6 +9,7 @@ from workbench.calib import distortion as dm
 from workbench.calib import refine as rf
 from workbench.calib.solve import calibrate, opencv_route
 from workbench.calib.verify import errors_vs_truth
+from workbench.calib.weights import view_weights
 from workbench.rig.camera import Camera
 
 
@@ -73,7 +74,9 @@ def test_every_route_converges_to_the_same_optimum(method, extrinsics):
     obs = observe(truth, B, noise=0.1)
     sol = calibrate(truth, obs, len(B), method, extrinsics, refine=True, distortion="full")
     assert sol.rms_px["overall"] < 0.15
-    ref = rf.bundle_adjust(truth, B, obs)  # the optimum of the same (full) model reached from the truth
+    # the optimum of the same (full) model reached from the truth, then re-weighted per view like calibrate does
+    ref = rf.bundle_adjust(truth, B, obs)
+    ref = rf.bundle_adjust(ref.cameras, ref.world_from_board, obs, weights=view_weights(ref.residuals, obs))
     for a, b in zip(sol.cameras, ref.cameras):
         assert np.linalg.norm(a.center - b.center) < 1e-3
         assert np.abs(a.K - b.K).max() < 1e-3

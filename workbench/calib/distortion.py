@@ -58,7 +58,8 @@ def terms_name(terms: tuple[int, ...]) -> str:
     return "+".join(TERM_NAMES[j] for j in sorted(terms)) or "none"
 
 
-def wald_statistics(res: AdjustResult, world_from_board: np.ndarray, obs: Observations, terms: list[tuple[int, ...]]) -> list[dict[str, float]]:
+def wald_statistics(res: AdjustResult, world_from_board: np.ndarray, obs: Observations, terms: list[tuple[int, ...]],
+                    weights: np.ndarray | None = None) -> list[dict[str, float]]:
     """Per camera, the Wald statistic of every group of :data:`WALD_TESTS` at the adjustment ``res``.
 
     ``W_g = d_g^T C_gg^-1 d_g`` with ``d_g`` the group's estimated coefficients and ``C`` their
@@ -70,7 +71,7 @@ def wald_statistics(res: AdjustResult, world_from_board: np.ndarray, obs: Observ
     one dict per camera {group name: W} (empty for cameras without distortion).
     """
     cams = res.cameras
-    x, col, C = parameter_covariance(cams, world_from_board, obs, res.residuals, terms)
+    x, col, C = parameter_covariance(cams, world_from_board, obs, res.residuals, terms, weights)
     used = set(np.unique(obs.cam).tolist())
     out = []
     for i, c in enumerate(cams):
@@ -129,7 +130,7 @@ def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray,
     if not kw.get("refine_intrinsics", True) or not kw.get("refine_distortion", True):
         return bundle_adjust(cameras, world_from_board, obs, **kw), model
     full = bundle_adjust(cameras, world_from_board, obs, distortion_terms=(0, 1, 2, 3), **kw)
-    chosen = select_distortion_terms(wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * len(cameras)), alpha)
+    chosen = select_distortion_terms(wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * len(cameras), kw.get("weights")), alpha)
     chosen = [t if c.model == "OPENCV" else () for t, c in zip(chosen, cameras)]
     if all(t == (0, 1, 2, 3) for t, c in zip(chosen, cameras) if c.model == "OPENCV"):
         res = full

@@ -69,6 +69,7 @@ def bundle_adjust(
     refine_poses: bool = True,
     distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3),
     max_nfev: int = 200,
+    weights: np.ndarray | None = None,
 ) -> AdjustResult:
     """Minimise the reprojection error of all observations over cameras and board poses.
 
@@ -81,12 +82,17 @@ def bundle_adjust(
     refine_poses : free the camera poses (False + refine_intrinsics False: only the board poses move).
     distortion_terms : which of (k1, k2, p1, p2) are free (indices), for every camera, or a list
         with one such tuple per camera; the others keep their value.
+    weights : (M,) optional weight of every observation (1 / its noise standard deviation, any
+        common scale): the weighted least squares of ``weights * (projected - observed)``; the
+        returned residuals and RMS are unweighted (px).
 
     Returns
     -------
     :class:`AdjustResult`.
     """
     nb = len(world_from_board)
+    w = np.ones(len(obs)) if weights is None else np.asarray(weights, dtype=np.float64)
+    w2 = np.repeat(w, 2)
     x0 = _pack(cameras, world_from_board)
     idx = np.flatnonzero(_free_mask(cameras, nb, obs, refine_intrinsics, refine_distortion, refine_poses, distortion_terms))
 
@@ -97,14 +103,14 @@ def bundle_adjust(
     def fun(xf: np.ndarray) -> np.ndarray:
         x = x0.copy()
         x[idx] = xf
-        return (_project(x, cameras, nb, obs) - obs.uv).ravel()
+        return w2 * (_project(x, cameras, nb, obs) - obs.uv).ravel()
 
     def jac(xf: np.ndarray):
         x = x0.copy()
         x[idx] = xf
-        return _jacobian(x, cameras, nb, obs, col_of, idx.size)
+        return _row_scaled(_jacobian(x, cameras, nb, obs, col_of, idx.size), w2)
 
-    r0 = fun(x0[idx])
+    r0 = fun(x0[idx]) / w2
     rms0 = float(np.sqrt(np.mean(r0.reshape(-1, 2) ** 2 @ np.ones(2)))) if len(obs) else 0.0
     if idx.size == 0 or len(obs) == 0:
         return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2))
@@ -115,7 +121,7 @@ def bundle_adjust(
     x = x0.copy()
     x[idx] = sol.x
     cams, boards = _unpack(x, cameras, nb)
-    r = sol.fun.reshape(-1, 2)
+    r = (sol.fun / w2).reshape(-1, 2)
     return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r)
 
 
@@ -205,8 +211,12 @@ def _free_mask(cameras, nb, obs, refine_intrinsics=True, refine_distortion=True,
 
 
 def parameter_covariance(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, residuals: np.ndarray,
-                         distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                         distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3),
+                         weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """First-order covariance of the free unknowns of :func:`bundle_adjust` at its optimum.
+
+    ``residuals`` (M, 2) unweighted px; ``weights`` (M,) those of the adjustment (None = 1):
+    ``J`` and ``r`` are the weighted ones.
 
     Returns
     -------
@@ -220,8 +230,9 @@ def parameter_covariance(cameras: list[Camera], world_from_board: np.ndarray, ob
     col = -np.ones(free.size, dtype=int)
     col[idx] = np.arange(idx.size)
     x = _pack(cameras, world_from_board)
-    J = _jacobian(x, cameras, nb, obs, col, idx.size)
-    s2 = float(np.sum(np.asarray(residuals) ** 2)) / max(2 * len(obs) - idx.size, 1)
+    w2 = np.ones(2 * len(obs)) if weights is None else np.repeat(np.asarray(weights, dtype=np.float64), 2)
+    J = _row_scaled(_jacobian(x, cameras, nb, obs, col, idx.size), w2)
+    s2 = float(np.sum((w2 * np.asarray(residuals).ravel()) ** 2)) / max(2 * len(obs) - idx.size, 1)
     return x, col, np.linalg.pinv((J.T @ J).toarray()) * s2
 
 
@@ -279,6 +290,13 @@ def _project(x: np.ndarray, cameras: list[Camera], nb: int, obs: Observations) -
     if np.any(has_dist):
         xd[has_dist] = _distort_rows(xn[has_dist], P[has_dist, 4:8])
     return np.column_stack([P[:, 0] * xd[:, 0] + P[:, 2], P[:, 1] * xd[:, 1] + P[:, 3]])
+
+
+def _row_scaled(J: csr_matrix, w: np.ndarray) -> csr_matrix:
+    """``diag(w) @ J`` for a CSR matrix (rows scaled in place of a copy)."""
+    J = J.copy()
+    J.data *= np.repeat(w, np.diff(J.indptr))
+    return J
 
 
 def _distort_rows(xn: np.ndarray, d: np.ndarray) -> np.ndarray:

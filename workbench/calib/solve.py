@@ -6,7 +6,8 @@ alone (the DLT starts from zero distortion); ``zhang``
 — ``cv2.calibrateCamera`` on the board views (:mod:`workbench.calib.zhang`).
 ``extrinsics`` chooses the poses (:mod:`workbench.calib.poses`): ``from_target`` or
 ``epipolar``. ``refine`` runs the joint bundle adjustment over *all* observations (object and
-board views together; :mod:`workbench.calib.refine`). Every refinement of OPENCV cameras picks
+board views together; :mod:`workbench.calib.refine`), then once more with every view weighted
+by its corner noise estimated from the residuals (:mod:`workbench.calib.weights`). Every refinement of OPENCV cameras picks
 its distortion terms per camera (k1, k2, p1 p2) by Wald tests on the joint problem unless told
 otherwise (:mod:`workbench.calib.distortion`); the DLT's single-view
 refinement of ``auto`` estimates k1 only (the joint refinement chooses the rest). :func:`opencv_route` is the reference a
@@ -24,6 +25,7 @@ from workbench.calib.dlt import decompose_projection, dlt_projection, zero_skew
 from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.distortion import adjust_distortion_model
 from workbench.calib.refine import bundle_adjust, project_observations
+from workbench.calib.weights import view_weights
 from workbench.calib.zhang import calibrate_camera, stereo_calibrate
 from workbench.errors import InputError
 from workbench.rig.camera import Camera
@@ -60,7 +62,8 @@ def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, source: str = "<
 
 
 def calibrate(
-    templates: list[Camera], obs: Observations, n_boards: int, method: str = "dlt", extrinsics: str = "from_target", refine: bool = True, distortion: str = "auto"
+    templates: list[Camera], obs: Observations, n_boards: int, method: str = "dlt", extrinsics: str = "from_target", refine: bool = True, distortion: str = "auto",
+    reweight: bool = True,
 ) -> Solution:
     """Calibrate every camera of a rig from its target observations.
 
@@ -74,6 +77,8 @@ def calibrate(
     refine : joint bundle adjustment of everything at the end.
     distortion : distortion terms the refinements estimate: ``"auto"`` (chosen per camera by
         Wald tests) or a name of :data:`workbench.calib.distortion.DISTORTION_MODELS`.
+    reweight : after the refinement, repeat it once weighting every view by its estimated
+        corner noise (:mod:`workbench.calib.weights`); False = unweighted least squares.
 
     Returns
     -------
@@ -107,6 +112,10 @@ def calibrate(
     info["rms_initial_px"] = per_camera_rms(cams, boards, obs)
     if refine:
         res, info["distortion_model"] = adjust_distortion_model(cams, boards, obs, distortion)
+        if reweight:  # per-view corner noise (workbench.calib.weights), one re-estimation
+            w = view_weights(res.residuals, obs)
+            res, info["distortion_model"] = adjust_distortion_model(res.cameras, res.world_from_board, obs, distortion, weights=w)
+            info["view_sigma_px"] = {"min": float(np.min(1 / w)), "max": float(np.max(1 / w))}
         cams, boards = res.cameras, res.world_from_board
     return Solution(cams, boards, per_camera_rms(cams, boards, obs), info)
 
