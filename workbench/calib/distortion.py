@@ -31,6 +31,9 @@ refinement may free all of them (``"full"``), a fixed subset for every camera
   18.8 / 6.7 / 0.5 (right / center / left; at 1e-3 the center camera lost its terms and its
   principal point moved 3.2 px), regenerated sample rig 103 / 26 / 5.1 (true p of the left
   camera ~7e-5, negligible).
+- With ``reweight`` (the whole-rig solver's default) the tests run on the adjustment weighted by
+  the per-view corner noise (:mod:`workbench.calib.weights`): the first, unweighted adjustment
+  only estimates that noise.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from scipy.stats import chi2
 
 from workbench.calib.observations import Observations
 from workbench.calib.refine import CAM_BLOCK, AdjustResult, bundle_adjust, parameter_covariance
+from workbench.calib.weights import view_weights
 from workbench.rig.camera import Camera
 
 ALPHA = 0.05
@@ -47,6 +51,10 @@ ALPHA = 0.05
 
 DISTORTION_MODELS = {"none": (), "k1": (0,), "k1k2": (0, 1), "full": (0, 1, 2, 3)}
 """Distortion models (free terms of k1, k2, p1, p2) a refinement can be told to use for every camera."""
+
+PRE_TOL = 1e-5
+"""Stopping tolerance (relative cost decrease) of the unweighted adjustment that only serves to
+estimate the per-view noise of ``reweight``: its residuals are final to ~1e-3 px there."""
 
 TERM_NAMES = ("k1", "k2", "p1", "p2")
 WALD_TESTS = (("radial", (0, 1)), ("k2", (1,)), ("tangential", (2, 3)))
@@ -105,13 +113,17 @@ def select_distortion_terms(stats: list[dict[str, float]], alpha: float = ALPHA)
     return out
 
 
-def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, model: str = "auto", alpha: float = ALPHA, **kw) -> tuple[AdjustResult, str]:
+def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations, model: str = "auto", alpha: float = ALPHA,
+                            reweight: bool = False, **kw) -> tuple[AdjustResult, str]:
     """:func:`bundle_adjust` with the distortion terms of every OPENCV camera chosen by Wald tests.
 
     Parameters
     ----------
     model : ``"auto"`` (terms chosen per camera, see Notes) or a key of :data:`DISTORTION_MODELS` (all cameras).
     alpha : level of the Wald tests of ``"auto"``.
+    reweight : after the first adjustment (all four terms under ``"auto"``), estimate every view's
+        corner noise from its residuals and repeat it weighted (:mod:`workbench.calib.weights`);
+        the Wald tests and the final adjustment then use those weights.
 
     Returns
     -------
@@ -126,10 +138,13 @@ def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray,
     if model != "auto" or n_dist_cams == 0:
         terms = DISTORTION_MODELS["full" if model == "auto" else model]
         start = [_with_dist(c, terms) for c in cameras]
-        return bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **kw), model
+        first = bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **(kw | ({"tol": PRE_TOL} if reweight else {})))
+        return _reweighted(first, obs, reweight, distortion_terms=terms, **kw), model
     if not kw.get("refine_intrinsics", True) or not kw.get("refine_distortion", True):
-        return bundle_adjust(cameras, world_from_board, obs, **kw), model
-    full = bundle_adjust(cameras, world_from_board, obs, distortion_terms=(0, 1, 2, 3), **kw)
+        return _reweighted(bundle_adjust(cameras, world_from_board, obs, **kw), obs, reweight, **kw), model
+    first = bundle_adjust(cameras, world_from_board, obs, distortion_terms=(0, 1, 2, 3), **(kw | ({"tol": PRE_TOL} if reweight else {})))
+    full = _reweighted(first, obs, reweight, distortion_terms=(0, 1, 2, 3), **kw)
+    kw["weights"] = full.weights
     chosen = select_distortion_terms(wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * len(cameras), kw.get("weights")), alpha)
     chosen = [t if c.model == "OPENCV" else () for t, c in zip(chosen, cameras)]
     if all(t == (0, 1, 2, 3) for t, c in zip(chosen, cameras) if c.model == "OPENCV"):
@@ -139,6 +154,14 @@ def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray,
         res = bundle_adjust(start, full.world_from_board, obs, distortion_terms=chosen, **kw)
     used = set(np.unique(obs.cam).tolist())
     return res, "auto: " + " ".join(f"{c.name}={terms_name(t)}" for i, (c, t) in enumerate(zip(cameras, chosen)) if c.model == "OPENCV" and i in used)
+
+
+def _reweighted(res: AdjustResult, obs: Observations, reweight: bool, **kw) -> AdjustResult:
+    """``res`` re-adjusted from its optimum with per-view weights from its residuals (or ``res`` itself)."""
+    if not reweight or len(obs) == 0:
+        return res
+    kw["weights"] = view_weights(res.residuals, obs)
+    return bundle_adjust(res.cameras, res.world_from_board, obs, **kw)
 
 
 def _with_dist(c: Camera, terms: tuple[int, ...]) -> Camera:

@@ -6,9 +6,10 @@ pose cam_from_world (rotation vector, translation mm); per board pose world_from
 coordinates, so the object fixes the gauge (the world frame); without object observations
 the first board pose is held fixed and defines the world.
 
-Choices: residuals are plain pixel reprojection errors (least squares, no robust loss: the
-targets' corners are detected by their markers, not matched, so there are no outliers to
-down-weight); the Jacobian is analytic (rotation vectors through the SO(3) left Jacobian) and
+Choices: residuals are pixel reprojection errors, optionally weighted per observation by
+1 / its noise standard deviation (the per-view noise model of :mod:`workbench.calib.weights`),
+least squares with no robust loss (the targets' corners are detected by their markers, not
+matched, so there are no outliers to down-weight); the Jacobian is analytic (rotation vectors through the SO(3) left Jacobian) and
 sparse (each residual depends on one camera block and one board block); for rigs of a few
 cameras (<= 1500 unknowns) Levenberg-Marquardt runs on the normal equations ``J^T J`` formed
 from the sparse Jacobian (:func:`levenberg_marquardt`; MINPACK's dense QR costs O(m n^2) per
@@ -32,6 +33,12 @@ from workbench.rig.camera import Camera
 CAM_BLOCK = 14  # fx fy cx cy k1 k2 p1 p2 rx ry rz tx ty tz
 FRAME_BLOCK = 6  # rx ry rz tx ty tz
 DENSE_MAX = 1500
+LAMBDA0 = 1e-7
+"""Initial damping of :func:`levenberg_marquardt` (Jacobi-scaled unknowns: unit diagonal). The
+principal point, rotation and tangential terms of a narrow-angle camera make directions whose
+scaled curvature is ~1e-6 .. 1e-8; a start at 1e-3 throttled them for 4-5 iterations even from
+the optimum (7 Jacobians per adjustment on the sample rig, 3 now, same optimum); a start too small
+for a far initial guess only costs rejected steps (one residual evaluation each, x4 per rejection)."""
 """Most unknowns solved by :func:`levenberg_marquardt` (dense normal equations); more go to sparse trf + LSMR."""
 
 
@@ -45,6 +52,7 @@ class AdjustResult:
     world_from_board : (K, 4, 4) refined board poses (index = frame).
     rms_before, rms_after : reprojection RMS over all observations, px.
     residuals : (M, 2) final reprojection residuals (projected - observed), px.
+    weights : (M,) the observations' weights (None = unweighted).
     """
 
     cameras: list[Camera]
@@ -52,6 +60,7 @@ class AdjustResult:
     rms_before: float
     rms_after: float
     residuals: np.ndarray
+    weights: np.ndarray | None = None
 
 
 def project_observations(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations) -> np.ndarray:
@@ -70,6 +79,7 @@ def bundle_adjust(
     distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3),
     max_nfev: int = 200,
     weights: np.ndarray | None = None,
+    tol: float = 1e-10,
 ) -> AdjustResult:
     """Minimise the reprojection error of all observations over cameras and board poses.
 
@@ -85,6 +95,7 @@ def bundle_adjust(
     weights : (M,) optional weight of every observation (1 / its noise standard deviation, any
         common scale): the weighted least squares of ``weights * (projected - observed)``; the
         returned residuals and RMS are unweighted (px).
+    tol : stop when the relative decrease of the cost (or the step) falls below it.
 
     Returns
     -------
@@ -113,16 +124,16 @@ def bundle_adjust(
     r0 = fun(x0[idx]) / w2
     rms0 = float(np.sqrt(np.mean(r0.reshape(-1, 2) ** 2 @ np.ones(2)))) if len(obs) else 0.0
     if idx.size == 0 or len(obs) == 0:
-        return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2))
+        return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2), weights)
     if dense:
-        sol = levenberg_marquardt(fun, jac, x0[idx], max_iter=max_nfev)
+        sol = levenberg_marquardt(fun, jac, x0[idx], max_iter=max_nfev, tol=tol)
     else:
-        sol = least_squares(fun, x0[idx], jac=jac, method="trf", x_scale="jac", tr_solver="lsmr", max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+        sol = least_squares(fun, x0[idx], jac=jac, method="trf", x_scale="jac", tr_solver="lsmr", max_nfev=max_nfev, xtol=tol, ftol=tol, gtol=tol)
     x = x0.copy()
     x[idx] = sol.x
     cams, boards = _unpack(x, cameras, nb)
     r = (sol.fun / w2).reshape(-1, 2)
-    return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r)
+    return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r, weights)
 
 
 @dataclass(frozen=True)
@@ -158,7 +169,7 @@ def levenberg_marquardt(fun, jac, x0: np.ndarray, max_iter: int = 200, tol: floa
     x = np.array(x0, dtype=np.float64)
     r = fun(x)
     cost = float(r @ r)
-    lam, nit = 1e-3, 0
+    lam, nit = LAMBDA0, 0
     for nit in range(1, max_iter + 1):
         J = jac(x)
         A = (J.T @ J).toarray()

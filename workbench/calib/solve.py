@@ -25,7 +25,7 @@ from workbench.calib.dlt import decompose_projection, dlt_projection, zero_skew
 from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.distortion import adjust_distortion_model
 from workbench.calib.refine import bundle_adjust, project_observations
-from workbench.calib.weights import view_weights
+from workbench.calib.weights import view_sigmas
 from workbench.calib.zhang import calibrate_camera, stereo_calibrate
 from workbench.errors import InputError
 from workbench.rig.camera import Camera
@@ -111,11 +111,10 @@ def calibrate(
     boards = poses.board_poses_from_cameras(cams, obs, n_boards)
     info["rms_initial_px"] = per_camera_rms(cams, boards, obs)
     if refine:
-        res, info["distortion_model"] = adjust_distortion_model(cams, boards, obs, distortion)
-        if reweight:  # per-view corner noise (workbench.calib.weights), one re-estimation
-            w = view_weights(res.residuals, obs)
-            res, info["distortion_model"] = adjust_distortion_model(res.cameras, res.world_from_board, obs, distortion, weights=w)
-            info["view_sigma_px"] = {"min": float(np.min(1 / w)), "max": float(np.max(1 / w))}
+        res, info["distortion_model"] = adjust_distortion_model(cams, boards, obs, distortion, reweight=reweight)
+        if reweight:
+            s = view_sigmas(res.residuals, obs)
+            info["view_sigma_px"] = {"min": float(s.min()), "max": float(s.max())}
         cams, boards = res.cameras, res.world_from_board
     return Solution(cams, boards, per_camera_rms(cams, boards, obs), info)
 
