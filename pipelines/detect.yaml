@@ -14,7 +14,14 @@ masks:
 # The fit weights each landmark by 1/sigma^2 (sigma = triangulation and detection uncertainty
 # combined) and drops the few the others contradict (leave-one-out test, workbench/fit/robust.py):
 # inner-face p95 7.80 -> 6.17 mm on the sample rig, 3.77 -> 3.84 / 4.86 -> 4.77 mm on ICT heads 1 / 2.
+# Detected jaw points (iBUG 0-16) lie on the occluding contour, a different surface point in every
+# view, so their triangulation is no correspondence (jaw median 8.1 mm off, other groups 1.6-2.5):
+# the fit leaves them out and lets the detected head masks place the outline (silhouette rounds).
+# Sample rig, fit.surface_err_mm inner face / whole head median/p95: 1.29/6.76 / 4.03/25.3 mm with
+# the jaw points -> 1.12/3.54 / 1.82/17.0 mm (similarity alone 0.49/2.93 / 0.51/3.72).
 fit:
   use_weights: true
   smoothing: auto
   robust: true
+  contour_landmarks: exclude
+  silhouette_rounds: 2

@@ -98,3 +98,57 @@ def test_stage_rejects_unknown_landmarks(context):
 def test_stage_auto_smoothing_with_weights(context):
     figs = stage.run(context(), stage.Config(smoothing="auto", use_weights=True, heatmap_png=False))
     assert figs["smoothing"] >= 0 and figs["surface_err_mm"]["median"] < 1.0
+
+
+def test_contour_landmarks_exclude_drops_the_view_dependent_jaw(tmp_path, context, generic):
+    """Jaw points triangulated from occluding contours land off the true jaw (here: 8 mm in
+    varying directions, as outlines seen from different cameras do); excluding them fits the
+    inner face better (the whole head is not asserted: without the jaw the bend's lower head is
+    extrapolated, which the silhouette rounds constrain in a real run)."""
+    ctx = context()
+    truth = generic.warp(_bend)
+    rng = np.random.default_rng(3)
+    points = {n: truth.V[i] for n, i in generic.landmarks.items()}
+    for n in stage.CONTOUR_LANDMARKS:
+        u = rng.normal(size=3)
+        points[n] = points[n] + 8.0 * u / np.linalg.norm(u)
+    (tmp_path / "triangulate" / "points3d.json").unlink()
+    (tmp_path / "triangulate").rmdir()
+    _write_points(tmp_path / "triangulate", points)
+    keep = stage.run(ctx, stage.Config(heatmap_png=False))
+    excl = stage.run(context("excl"), stage.Config(contour_landmarks="exclude", heatmap_png=False))
+    assert keep["n_landmarks"] == len(generic.landmarks)
+    assert excl["n_landmarks"] == len(generic.landmarks) - len(stage.CONTOUR_LANDMARKS)
+    assert set(stage.load_fit(tmp_path / "excl")["landmarks"]).isdisjoint(stage.CONTOUR_LANDMARKS)
+    assert excl["surface_err_mm"]["p95"] < 0.7 * keep["surface_err_mm"]["p95"]
+    assert excl["surface_err_mm"]["median"] < keep["surface_err_mm"]["median"]
+    # with an explicit subset the jaw names go too; too few left -> the user's config is named
+    sub = stage.Config(landmarks=["0", "1", "2", "3", "30"], contour_landmarks="exclude")
+    with pytest.raises(InputError) as err:
+        stage.check(context("few"), sub)
+    assert err.value.field == "fit.landmarks"
+    assert stage.Config.model_validate({"contour_landmarks": "exclude"}).contour_landmarks == "exclude"
+    with pytest.raises(ValueError):
+        stage.Config.model_validate({"contour_landmarks": "drop"})
+
+
+def test_silhouette_masks_come_from_the_masks_stage_when_the_run_has_one(tmp_path):
+    """``masks: {source: detect}`` must feed the silhouette rounds, not the rig's mask files."""
+    from workbench.io.images import write_png
+
+    rig = tmp_path / "rig"
+    rig.mkdir()
+    write_png(rig / "c0_mask.png", np.zeros((48, 64), np.uint8))
+    (rig / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48, mask: c0_mask.png,\n     K: [[50, 0, 32], [0, 50, 24], [0, 0, 1]], R: [[1, 0, 0], [0, 1, 0], [0, 0, 1]], t: [0, 0, 500]}\n")
+    detected = np.zeros((48, 64), np.uint8)
+    detected[10:30, 20:40] = 255
+    (tmp_path / "masks" / "masks").mkdir(parents=True)
+    write_png(tmp_path / "masks" / "masks" / "c0.png", detected)
+    (tmp_path / "masks" / "masks.json").write_text(json.dumps({"c0": "masks/c0.png"}))
+
+    def ctx(inputs):
+        return StageContext(out=tmp_path, inputs=inputs, rig=load_rig(rig / "rig.yaml"),
+                            generic_card=model_mod.default_card_path(), pipeline=None)
+    _, (from_stage,) = stage._masks(ctx({"masks": tmp_path / "masks"}))
+    _, (from_rig,) = stage._masks(ctx({}))
+    assert from_stage.sum() == 20 * 20 and not from_rig.any()

@@ -25,7 +25,14 @@ drops landmarks that fail a leave-one-out test (:mod:`workbench.fit.robust`); th
 the skin vertices of the generic model within ``inner_radius_mm`` of an iBUG-68 landmark;
 interior card regions (:data:`INTERIOR_REGIONS`) are never measured.  ``silhouette_rounds``
 (off by default: the paper fits landmarks only) adds targets from the head masks
-(:mod:`workbench.fit.silhouette_fit`).
+(:mod:`workbench.fit.silhouette_fit`): the masks stage's when the run has one, else the rig's.
+
+``contour_landmarks: exclude`` leaves the jaw line (iBUG 0-16, :data:`CONTOUR_LANDMARKS`) out of
+the fitted set.  A detector puts those points on the face's occluding contour, the outline as
+seen from that camera: each view marks a different surface point, so their triangulation is no
+3D correspondence (on the sample rig: jaw median 8.1 mm off after triangulation, the other
+groups 1.6-2.5 mm).  Hand-marked or ground-truth jaw points are real surface points: the default
+``keep`` fits them.  With the contour excluded, ``silhouette_rounds`` constrains the outline.
 """
 
 from __future__ import annotations
@@ -42,6 +49,7 @@ from workbench.fit.model_fit import LandmarkFit, combined_sigma, fit_model
 from workbench.fit.rbf import KERNELS
 from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
 from workbench.io.jsonfile import write_json
+from workbench.landmarks.scheme import GROUPS, IBUG68
 from workbench.pipeline import StageConfig, StageContext
 
 NAME = "fit"
@@ -55,8 +63,11 @@ HEATMAP_PNG = "error_heatmap.png"
 INTERIOR_REGIONS = ("eyeballs", "mouth_cavity", "teeth", "eye_sockets")
 """Card regions without a counterpart on a true skin surface: excluded from the error sets."""
 
-FACE_LANDMARKS = tuple(str(i) for i in range(68))
+FACE_LANDMARKS = IBUG68
 """Landmarks that define the inner face (iBUG-68), whatever subset the fit used."""
+
+CONTOUR_LANDMARKS = GROUPS["jaw"]
+"""iBUG 0-16: on the occluding contour when detected (view-dependent); ``contour_landmarks: exclude``."""
 
 Kernel = Literal[tuple(KERNELS)]  # type: ignore[valid-type]
 
@@ -78,6 +89,8 @@ class Config(StageConfig):
     robust: bool = Field(False, description="drop landmarks the others contradict (leave-one-out test, workbench.fit.robust); dropped names and final weights go to metrics")
     landmarks: list[str] | Literal[tuple(PRESETS)] | None = Field(  # type: ignore[valid-type]
         None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
+    contour_landmarks: Literal["keep", "exclude"] = Field(
+        "keep", description="exclude = leave the jaw line (iBUG 0-16) out of the fit: detected, those points are view-dependent occluding-contour points, not 3D correspondences")
     inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm")
     heatmap_vmax_mm: float = Field(5.0, gt=0, description="error mapped to the top of the heat-map colour scale, mm")
     heatmap_png: bool = Field(True, description="also render the heat map (front and both sides) as error_heatmap.png")
@@ -158,14 +171,15 @@ def _landmark_residuals(fit: LandmarkFit, lm_fit: LandmarkFit) -> np.ndarray:
 
 
 def _masks(ctx: StageContext):
-    """The calibrated capture cameras and their head masks (every capture camera needs one)."""
-    from workbench.io.images import read_mask
-
-    cams, masks = ctx.cameras(), []
-    for i, (cam, entry) in enumerate(zip(cams, ctx.rig.entries())):
-        if entry.mask is None:
+    """The calibrated capture cameras and their head masks (every capture camera needs one): the
+    masks stage's when the run has one (``masks: {source: detect}``), else the rig's files."""
+    cams, by_name = ctx.cameras(), ctx.masks()
+    masks = []
+    for i, cam in enumerate(cams):
+        mask = by_name.get(cam.name)
+        if mask is None:
             raise InputError(ctx.rig.path, f"cameras[{i}].mask", "silhouette_rounds > 0 needs a head mask for every capture camera")
-        masks.append(read_mask(ctx.rig.resolve(entry.mask), (cam.width, cam.height), f"cameras[{i}].mask"))
+        masks.append(mask)
     return cams, masks
 
 
@@ -236,8 +250,16 @@ def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path, 
     return True
 
 
-def _subset(cfg: Config) -> list[str] | None:
-    return PRESETS[cfg.landmarks] if isinstance(cfg.landmarks, str) else cfg.landmarks
+def _subset(cfg: Config, available: list[str] | None = None) -> list[str] | None:
+    """The landmark names to fit: ``cfg.landmarks`` (a preset or a list; None = ``available``,
+    every name in both the model and the data), without :data:`CONTOUR_LANDMARKS` under
+    ``contour_landmarks: exclude``.  None = every shared name."""
+    subset = PRESETS[cfg.landmarks] if isinstance(cfg.landmarks, str) else cfg.landmarks
+    if cfg.contour_landmarks == "exclude":
+        subset = subset if subset is not None else available
+        if subset is not None:
+            subset = [k for k in subset if k not in CONTOUR_LANDMARKS]
+    return subset
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
@@ -261,7 +283,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
     points, sigma, detected = _load_points(ctx.inputs)
     generic = load_model(ctx.generic_card)
-    subset = _subset(cfg)
+    subset = _subset(cfg, [k for k in generic.landmarks if k in points])
     if cfg.use_weights:
         names = subset or [k for k in generic.landmarks if k in points]
         missing = [k for k in names if k in points and k not in sigma]
