@@ -124,8 +124,10 @@ def test_detect_pipeline_config_parses():
     pipe = load_pipeline(ROOT / "pipelines" / "detect.yaml", STAGES)
     cfg = pipe.section("fit")
     assert cfg.use_weights and cfg.smoothing == "auto" and cfg.robust
+    assert cfg.contour_landmarks == "exclude" and cfg.silhouette_rounds > 0  # detected jaw = occluding contour
     assert pipe.section("landmarks").source == "detect"
-    assert not load_pipeline(ROOT / "pipelines" / "sample.yaml", STAGES).section("fit").robust
+    sample = load_pipeline(ROOT / "pipelines" / "sample.yaml", STAGES).section("fit")
+    assert not sample.robust and sample.contour_landmarks == "keep"  # true jaw points are surface points
 
 
 def test_fit_stage_reports_dropped_landmarks_and_final_weights(tmp_path, generic):
