@@ -17,8 +17,10 @@ masks:
 # Detected jaw points (iBUG 0-16) lie on the occluding contour, a different surface point in every
 # view, so their triangulation is no correspondence (jaw median 8.1 mm off, other groups 1.6-2.5):
 # the fit leaves them out and lets the detected head masks place the outline (silhouette rounds).
-# Sample rig, fit.surface_err_mm inner face / whole head median/p95: 1.29/6.76 / 4.03/25.3 mm with
-# the jaw points -> 1.12/3.54 / 1.82/17.0 mm (similarity alone 0.49/2.93 / 0.51/3.72).
+# fit.surface_err_mm inner face | whole head, median/p95 mm, jaw fitted -> excluded + silhouette:
+# sample rig 1.29/6.76 | 4.03/25.3 -> 1.12/3.54 | 1.82/17.0; ICT head 1 1.32/3.82 | 2.87/16.2 ->
+# 1.02/4.26 | 1.97/12.6; ICT head 2 1.47/5.12 | 4.61/28.1 -> 1.09/4.78 | 1.55/13.6. Excluding
+# alone: sample 1.36/5.64 | 3.54/23.8, ICT 1 1.66/6.28 | 3.86/14.3 (worse: keep both together).
 fit:
   use_weights: true
   smoothing: auto

@@ -32,7 +32,9 @@ the fitted set.  A detector puts those points on the face's occluding contour, t
 seen from that camera: each view marks a different surface point, so their triangulation is no
 3D correspondence (on the sample rig: jaw median 8.1 mm off after triangulation, the other
 groups 1.6-2.5 mm).  Hand-marked or ground-truth jaw points are real surface points: the default
-``keep`` fits them.  With the contour excluded, ``silhouette_rounds`` constrains the outline.
+``keep`` fits them.  With the contour excluded, ``silhouette_rounds`` constrains the outline;
+excluding without silhouette rounds leaves the lower face unconstrained and measured worse on ICT
+heads (pipelines/detect.yaml carries the figures).
 """
 
 from __future__ import annotations
