@@ -6,6 +6,13 @@ by an RBF interpolant of the landmark residuals (phi(r) = r with an affine part,
 here via SciPy's ``RBFInterpolator``). The figure is the distance of the warped "inner face"
 vertices (outer skin within ``radius_mm`` of a landmark; eyeballs, eye sockets and mouth
 cavity excluded) to the target surface. What it measures is the shape BETWEEN the landmarks.
+
+:func:`eye_proportions` measures the eyes from the landmarks alone (intercanthal and biocular
+widths, fissure length, canthal tilt, and where the opening sits over the eyeball), the
+proportions a landmark detector trained on real faces expects (issue 10: dlib's eye points
+slip towards a human eye where the head's eye is not one). Adult references (Farkas,
+Anthropometry of the Head and Face, 1994): intercanthal en-en about 32 mm, biocular ex-ex about
+89 mm, fissure ex-en about 30 mm, lateral canthus a few degrees above the medial one.
 """
 
 from __future__ import annotations
@@ -24,6 +31,43 @@ ICT_FACEKIT_IBUG68 = (
 )
 """ICT-FaceKit's vertex index of each iBUG-68 landmark, as its README lists them (the reference
 heads of the anthropometric check; the meshes themselves are third-party data, never shipped)."""
+
+
+def eyeball_centres(V: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """(2, 3) mean of the eyeball vertices ``ids`` with x < 0 (subject's right) and x > 0 (left), mm."""
+    E = V[ids]
+    return np.array([E[E[:, 0] < 0].mean(axis=0), E[E[:, 0] > 0].mean(axis=0)])
+
+
+def eye_proportions(L68: np.ndarray, eyeball_centres: np.ndarray | None = None) -> dict[str, float]:
+    """Eye proportions of a head from its iBUG-68 landmarks, in the head frame (+x subject's left, +y up).
+
+    Parameters
+    ----------
+    L68 : (68, 3) landmarks, mm (36-41 subject's right eye, 42-47 left).
+    eyeball_centres : optional (2, 3) eyeball centres, mm (subject's right, left).
+
+    Returns
+    -------
+    ``intercanthal_mm`` (en-en, |39 - 42|), ``biocular_mm`` (ex-ex, |36 - 45|), ``fissure_mm``
+    (mean of |36 - 39| and |42 - 45|), ``canthal_tilt_deg`` (mean over the eyes of the angle of
+    the medial -> lateral canthus line in the x-y plane; positive: lateral canthus higher), and
+    with ``eyeball_centres`` ``fissure_offset_mm``: how far the centre of the opening (mean of
+    the six points) lies lateral of the eyeball centre, mean over the eyes.
+    """
+    L = np.asarray(L68, dtype=np.float64)
+    out = {"intercanthal_mm": float(np.linalg.norm(L[39] - L[42])), "biocular_mm": float(np.linalg.norm(L[36] - L[45])),
+           "fissure_mm": float(0.5 * (np.linalg.norm(L[36] - L[39]) + np.linalg.norm(L[42] - L[45])))}
+    tilt = []
+    for med, lat in ((39, 36), (42, 45)):
+        d = L[lat, :2] - L[med, :2]
+        tilt.append(np.degrees(np.arctan2(d[1], abs(d[0]))))
+    out["canthal_tilt_deg"] = float(np.mean(tilt))
+    if eyeball_centres is not None:
+        c = np.asarray(eyeball_centres, dtype=np.float64)
+        right, left = L[36:42].mean(axis=0), L[42:48].mean(axis=0)
+        out["fissure_offset_mm"] = float(0.5 * ((c[0, 0] - right[0]) + (left[0] - c[1, 0])))
+    return out
 
 
 def similarity(P: np.ndarray, Q: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
