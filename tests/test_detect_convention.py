@@ -94,3 +94,16 @@ def test_brows_hang_below_their_landmarks():
     for n in ("19", "24"):
         above, below = alb(np.array([L[n] + [0, 1.5, 0], L[n] - [0, 2.0, 0]]))
         assert below.sum() < 0.7 * above.sum(), n  # iBUG marks the upper edge: brow below, skin above
+
+
+def test_combine_gives_a_landmark_seen_on_no_head_a_finite_conservative_entry():
+    rng = np.random.default_rng(3)
+    per_head = rng.normal(0.0, 1.0, (5, 4, 3)) + np.array([1.0, 2.0, 3.0])
+    per_head[:, 2] = np.nan          # never detected
+    per_head[1, 0] = np.nan          # missed on one head only
+    o, spread = convention.combine(per_head)
+    assert np.isfinite(o).all() and np.isfinite(spread).all()
+    np.testing.assert_array_equal(o[2], 0.0)
+    assert spread[2] == spread[[0, 1, 3]].max()
+    np.testing.assert_allclose(o[0], np.median(per_head[[0, 2, 3, 4], 0], axis=0))
+    np.testing.assert_allclose(o[1], np.median(per_head[:, 1], axis=0))

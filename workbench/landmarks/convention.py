@@ -80,9 +80,20 @@ def head_offsets(X: np.ndarray, truth: np.ndarray, reference: np.ndarray, weight
 
 
 def combine(per_head: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Median offset (N, 3) and spread (N,) (median distance of the heads' offsets from it) of (H, N, 3) offsets."""
-    o = np.nanmedian(per_head, axis=0)
-    spread = np.nanmedian(np.linalg.norm(per_head - o[None], axis=2), axis=0)
+    """Median offset (N, 3) and spread (N,) (median distance of the heads' offsets from it) of (H, N, 3) offsets.
+
+    A landmark the detector found on no head (every row NaN) has no measured offset: it gets a zero
+    offset and the largest spread of the others (its uncertainty is at least theirs), so the file
+    stays finite (valid JSON) and the fit's weights treat it as the least certain point.
+    """
+    per_head = np.asarray(per_head, dtype=np.float64)
+    seen = np.isfinite(per_head).all(axis=2).any(axis=0)
+    o = np.zeros(per_head.shape[1:])
+    spread = np.zeros(per_head.shape[1])
+    if seen.any():
+        o[seen] = np.nanmedian(per_head[:, seen], axis=0)
+        spread[seen] = np.nanmedian(np.linalg.norm(per_head[:, seen] - o[None, seen], axis=2), axis=0)
+        spread[~seen] = spread[seen].max()
     return o, spread
 
 
