@@ -8,7 +8,7 @@ three capture cameras at 1024 x 1024, supersample 2; :func:`workbench.landmarks.
   vertex list> --subject-scale 10 --subject-keep-vertices 0-14061,21451-24590``;
 - built subject 1 with the sample rig's cameras (``workbench synth --subject-seed 1``, the sample rig).
 
-None of them was used to derive the convention offsets (generic head + built subjects 2-5:
+None of them was used to derive the convention offsets (generic head + built subjects 2-9:
 :mod:`workbench.landmarks.convention`): all are held out.
 
 Figures (dlib 68-point predictor): detection time per view; landmark error in px per view

@@ -53,9 +53,6 @@ def test_proportions_move_with_the_head():
     assert moved["canthal_tilt_deg"] == pytest.approx(e["canthal_tilt_deg"])
 
 
-@pytest.mark.xfail(strict=True, reason="issue 10: the card's eye opening is yawed 18 deg about the eyeball centre and "
-                   "rolled -6 deg (generic/shape.py eye_fissure_sdf, generic/features.py): en-en 44 mm, tilt -5.5 deg, "
-                   "opening 5.4 mm lateral of the eyeball; remove this mark when the card's eyes are fixed")
 def test_the_cards_eyes_have_adult_proportions():
     model = load_model(default_card_path())
     c = eyeball_centres(model.V, model.regions["eyeballs"])

@@ -172,10 +172,23 @@ EYE_GAP = 1.2
 """Clearance between eyeball and socket wall, mm."""
 
 
+FISSURE_FRAME = rot(roll_deg=1.9)
+"""(3, 3) frame of the left eye's opening (x lateral, y up, z forward), centred on the eyeball.
+No yaw: the opening is centred over the eyeball (0.9 mm lateral of its centre on the card).
+Roll +1.9 deg: with the corners projected onto the lids the lateral canthus ends up +4 deg above
+the medial one (adult canthal tilt about +3..+5 deg). Published adult proportions matched
+(Farkas, *Anthropometry of the Head and Face*, 1994): en-en about 32-35 mm, ex-ex about
+87-91 mm; the card measures en-en 36.8, ex-ex 87.0 mm, tilt +3.8 deg
+(:func:`workbench.generic.anthropometry.eye_proportions`)."""
+FISSURE_HALF = (12.9, 4.6)
+"""Half width and half height of the opening, mm: 25.8 mm long, about the eyeball's diameter
+(24 mm) plus the corners, so no socket shows beyond the eyeball; 9.2 mm open."""
+
+
 def eye_fissure_sdf(X: np.ndarray, a: Anatomy) -> np.ndarray:
-    """The almond-shaped opening between the eyelids, in front of each eyeball."""
-    q = sdf.local(X, a.eye_c, rot(yaw_deg=18.0, roll_deg=-6.0))
-    w, h = 14.0, 4.6
+    """The almond-shaped opening between the eyelids, in front of each eyeball (frame ``FISSURE_FRAME``)."""
+    q = sdf.local(X, a.eye_c, FISSURE_FRAME)
+    w, h = FISSURE_HALF
     rr = (w * w + h * h) / (2 * h)
     up = np.sqrt(q[0] * q[0] + (q[1] - (h - rr)) ** 2) - rr
     dn = np.sqrt(q[0] * q[0] + (q[1] + (h - rr)) ** 2) - rr

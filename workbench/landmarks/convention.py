@@ -9,10 +9,11 @@ that is the same on every head, so it is removed as a fixed offset per landmark 
 2: "derive and document the mapping").
 
 Derivation (:func:`derive_offsets`, ``python -m workbench.landmarks.convention``), on the
-PROJECT'S OWN heads only: the shipped generic head and built subjects 2-5 of the generic-head
+PROJECT'S OWN heads only: the shipped generic head and built subjects 2-9 of the generic-head
 builder (``workbench synth --subject-seed N``; seed 1, the sample rig, is held out), each
-rendered with the procedural skin by the synthetic rig's three cameras (two camera draws per
-head), detected and checked across views (:mod:`workbench.landmarks.consistency`). Per head the
+rendered with the procedural skin by the synthetic rig's three cameras (three camera draws per
+head: 27 samples; with the earlier 10, the median offset of a jaw point the check keeps on only
+some heads moved by up to 15 mm between two derivations that differed only in the shape prior), detected and checked across views (:mod:`workbench.landmarks.consistency`). Per head the
 consistent 3D points ``X`` are aligned to the generic card's landmark positions ``C`` by an
 Umeyama similarity ``S = (s, R, t)`` (:func:`workbench.fit.align.umeyama`, weighted by the
 multi-view confidences; the check uses the card's landmarks as its shape prior) and the offset to the
@@ -41,8 +42,10 @@ from workbench.fit.align import Similarity, umeyama
 
 DATA_DIR = Path(__file__).resolve().parents[1] / "data" / "landmark_conventions"
 FORMAT = "workbench-landmark-convention/1"
-DERIVATION_SEEDS = (2, 3, 4, 5)
+DERIVATION_SEEDS = (2, 3, 4, 5, 6, 7, 8, 9)
 """Built subjects the offsets are derived on (with the generic head); seed 1 (the sample rig) is held out."""
+CAMERA_DRAWS = (0, 1, 2)
+"""Camera draws of the synthetic rig each derivation head is rendered with (0 = the sample rig's layout)."""
 
 
 @dataclass(frozen=True)
@@ -170,7 +173,7 @@ def render_subject(subject, seed: int, supersample: int = 2):
     return cams, [scene.render(c, supersample=supersample, background=HEAD_BACKGROUND) for c in cams]
 
 
-def derive_offsets(seeds=DERIVATION_SEEDS, camera_seeds=(0, 1), detector: str = "dlib", log=print) -> Convention:
+def derive_offsets(seeds=DERIVATION_SEEDS, camera_seeds=CAMERA_DRAWS, detector: str = "dlib", log=print) -> Convention:
     """Derive the convention on the generic head and built subjects ``seeds`` (see the module docstring)."""
     from workbench.generic.model import default_card_path, load_model
     from workbench.landmarks.autodetect import detect_views
