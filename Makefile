@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | (sha1sum 2>/dev/null || shasum) | cut -c1-12)
 
-.PHONY: setup demo test bench sysdeps browser sample clean
+.PHONY: setup demo test bench sysdeps browser sample clean peer-mediapipe
 
 setup: $(STAMP)
 
@@ -59,9 +59,18 @@ test: setup $(GLTF_VALIDATOR) browser
 bench: setup
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/run.py
 
+# Benchmark-only peer: MediaPipe in its own venv (it replaces the headless OpenCV, so never in .venv);
+# benchmarks/bench_detect.py finds it there.
+MP_VENV := .venv-mediapipe
+peer-mediapipe: $(MP_VENV)/.installed
+$(MP_VENV)/.installed:
+	$(PYTHON) -m venv $(MP_VENV)
+	$(MP_VENV)/bin/python -m pip install --quiet mediapipe==0.10.14
+	touch $@
+
 # Regenerate the shipped sample rig from its seed (byte-identical to the committed one).
 sample: setup
 	$(BIN)/workbench synth sample_rigs/synthetic_3cam --subject-seed 1 --force
 
 clean:
-	rm -rf $(VENV) runs
+	rm -rf $(VENV) $(MP_VENV) runs

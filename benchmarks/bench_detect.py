@@ -21,11 +21,18 @@ the multi-view confidence (:func:`workbench.landmarks.convention.landmark_sigma`
 ``auto``, or with the unreliable points (sigma > 3x median) dropped, inner-face surface error
 against the true head; head-mask IoU (GrabCut).
 
+Peer (same renders, same multi-view check, no convention offsets): MediaPipe 0.10.14's legacy
+face mesh, run in its own interpreter (it replaces our headless OpenCV; ``make peer-mediapipe``
+builds ``.venv-mediapipe``, or set ``WORKBENCH_MEDIAPIPE_PYTHON``). Its 478 points are mapped to
+iBUG-68 by the nearest point to each true landmark in the generic head's frontal view (the
+project's own head, so every measured head is held out). Without the interpreter: no peer column.
+
     python benchmarks/bench_detect.py [--ict 1 2 3 4] [--no-sample]
 """
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import tempfile
@@ -92,7 +99,100 @@ def measure(label: str, subject, conv, generic, camera_seed: int = 0) -> dict:
            "prior": grouped_stats(prior_only, names), "errors_prior": prior_only,
            "rejected": int(dv.check.rejected.sum()), "errors_mapped": mapped, "errors_raw": raw}
     out["fit"] = _fit_effect(generic, subject, names, Xm, landmark_sigma(conv.spread, conf))
+    out["views"] = {"cameras": cams, "images": [r.rgb for r in renders], "L": L}
     return out
+
+
+# ------------------------------------------------------------------------------ peer: MediaPipe
+PEER = "mediapipe 0.10.14 face mesh"
+
+
+def mediapipe_python() -> str | None:
+    """Interpreter with mediapipe: ``WORKBENCH_MEDIAPIPE_PYTHON``, else ``.venv-mediapipe`` (``make peer-mediapipe``)."""
+    py = os.environ.get("WORKBENCH_MEDIAPIPE_PYTHON") or str(ROOT / ".venv-mediapipe" / "bin" / "python")
+    return py if Path(py).exists() else None
+
+
+def mediapipe_points(images: list[np.ndarray]) -> dict | None:
+    """MediaPipe's 478 points per image (None: no face), seconds per image and model load, via _mediapipe_peer.py."""
+    import subprocess
+
+    from workbench.io.images import write_png
+
+    py = mediapipe_python()
+    if py is None:
+        return None
+    with tempfile.TemporaryDirectory() as d:
+        paths = [Path(d) / f"view_{k:03d}.png" for k in range(len(images))]
+        for p, im in zip(paths, images):
+            write_png(p, im)
+        res = subprocess.run([py, str(ROOT / "benchmarks" / "_mediapipe_peer.py"), *map(str, paths)],
+                             capture_output=True, text=True, timeout=1800)
+    if res.returncode != 0:
+        print(f"bench_detect: the MediaPipe peer failed: {res.stderr[-1000:]}", file=sys.stderr)
+        return None
+    doc = json.loads(res.stdout.strip().splitlines()[-1])
+    doc["points"] = [None if v["points"] is None else np.array(v["points"], dtype=np.float64) for v in doc["views"]]
+    return doc
+
+
+def mediapipe_ibug_map(points: np.ndarray, truth_px: np.ndarray) -> np.ndarray:
+    """(68,) index of the MediaPipe point nearest to each true iBUG landmark (px) in one view.
+
+    Derived, like our detector convention, on the project's own generic head (its frontal view),
+    so every measured head is held out.
+    """
+    return np.argmin(np.linalg.norm(points[None, :, :] - truth_px[:, None, :], axis=2), axis=1)
+
+
+def peer_figures(heads: list[dict]) -> dict | None:
+    """MediaPipe on the same renders: {"det_s", "load_s", label: {"px": median px per view, "mm": (N,) errors}}."""
+    from workbench.landmarks.consistency import check_views, view_thresholds
+    from workbench.landmarks.convention import render_subject
+    from workbench.landmarks.scheme import IBUG68
+    from workbench.synth.subject import generic_subject
+
+    if mediapipe_python() is None:
+        print("bench_detect: no MediaPipe interpreter (make peer-mediapipe or WORKBENCH_MEDIAPIPE_PYTHON): no peer", file=sys.stderr)
+        return None
+    ref = generic_subject(0)
+    ref_cams, ref_renders = render_subject(ref, 0)
+    front = next(k for k, c in enumerate(ref_cams) if c.name == "center")
+    images = [ref_renders[front].rgb] + [im for h in heads for im in h["views"]["images"]]
+    mp = mediapipe_points(images)
+    if mp is None or mp["points"][0] is None:
+        return None
+    L_ref = np.array([ref.landmarks[n] for n in IBUG68])
+    mapping = mediapipe_ibug_map(mp["points"][0], ref_cams[front].project(L_ref)[0])
+    out = {"det_s": float(np.median([v["seconds"] for v in mp["views"][1:]])), "load_s": float(mp["load_s"])}
+    k = 1
+    for h in heads:
+        cams, L = h["views"]["cameras"], h["views"]["L"]
+        pts = mp["points"][k:k + len(cams)]
+        k += len(cams)
+        obs = np.stack([np.full((68, 2), np.nan) if p is None else p[mapping] for p in pts])
+        px = [np.linalg.norm(o - c.project(L)[0], axis=1) for o, c in zip(obs, cams)]
+        boxes = np.array([np.nan if p is None else np.sqrt(np.prod(np.ptp(p, axis=0))) for p in pts])
+        chk = check_views(cams, obs, view_thresholds(boxes, 0.03, 3.0))
+        out[h["label"]] = {"px": float(np.nanmedian(np.concatenate(px))), "mm": np.linalg.norm(chk.X - L, axis=1)}
+    return out
+
+
+def _with_peer(rows: list[dict], heads: list[dict], peer: dict) -> None:
+    """Put the MediaPipe figures beside ours (same renders, same multi-view check, no convention offsets)."""
+    by = {r["figure"]: r for r in rows}
+    by["detection time per 1024x1024 view (dlib HOG + 68-point predictor)"].update(peer=peer["det_s"], peer_name=PEER)
+    by["detector model load (once per process)"].update(peer=peer["load_s"], peer_name=PEER)
+    for group, hs in (("ICT heads", [h for h in heads if h["label"].startswith("ICT")]),
+                      ("sample", [h for h in heads if not h["label"].startswith("ICT")])):
+        if not hs:
+            continue
+        e = np.concatenate([peer[h["label"]]["mm"] for h in hs])
+        e = e[np.isfinite(e)]
+        for stat, val in (("median", np.median(e)), ("p95", np.percentile(e, 95))):
+            by[f"{group}: landmark error after triangulation, detected, {stat}"].update(
+                peer=float(val), peer_name=PEER + " (nearest-point iBUG map derived on the generic head)")
+    by["landmark error per view, median (all heads)"].update(peer=float(np.median([peer[h["label"]]["px"] for h in heads])), peer_name=PEER)
 
 
 def _fit_effect(generic, subject, names, X, sigma) -> dict:
@@ -191,6 +291,9 @@ def measure_all(ict_seeds=(1, 2, 3, 4), sample: bool = True) -> tuple[list[dict]
         r.setdefault("target", None)
         r.setdefault("peer", None)
         r.setdefault("peer_name", None)
+    peer = peer_figures(heads) if heads else None
+    if peer is not None:
+        _with_peer(rows, heads, peer)
     return rows, heads
 
 
