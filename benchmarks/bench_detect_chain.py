@@ -9,9 +9,9 @@ Per head, ``workbench synth`` renders a rig into a temporary folder (ICT-FaceKit
 ``../shared/assets`` with ``--subject-mesh``, as :mod:`bench_detect` loads them; the shipped sample
 rig is used as it is), then ``workbench run`` runs two pipelines on it:
 
-- ``detect``: calibrate (the 3D object), landmarks and masks ``source: detect`` and the fit
-  settings of ``pipelines/detect.yaml`` (weights, smoothing auto, robust, jaw contour excluded,
-  silhouette rounds);
+- ``detect``: calibrate (the 3D object), landmarks and masks ``source: detect`` and the
+  triangulate and fit settings of ``pipelines/detect.yaml`` (one outlier test; weights, smoothing
+  auto, robust, jaw contour excluded, silhouette rounds);
 - ``truth`` (the peer column): the rig's ground-truth landmark and mask files, the default fit
   with the same silhouette rounds.
 
@@ -67,7 +67,7 @@ def run_pair(rig_yaml: Path, folder: Path, use_board: bool) -> dict:
         cfg = {"name": kind, "rig": str(rig_yaml), "stages": STAGES, "calibrate": {"use_board": use_board},
                "fit": {"silhouette_rounds": detect_cfg["fit"].get("silhouette_rounds", 0)}}
         if kind == "detect":
-            cfg |= {"landmarks": detect_cfg["landmarks"], "masks": detect_cfg["masks"], "fit": detect_cfg["fit"]}
+            cfg |= {k: detect_cfg[k] for k in ("landmarks", "masks", "triangulate", "fit") if k in detect_cfg}
         p = folder / f"{rig_yaml.parent.name}_{kind}.yaml"
         p.write_text(yaml.safe_dump(cfg, sort_keys=False))
         run = folder / f"run_{rig_yaml.parent.name}_{kind}"
