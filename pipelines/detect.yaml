@@ -22,13 +22,12 @@ masks:
 # 1.02/4.26 | 1.97/12.6; ICT head 2 1.47/5.12 | 4.61/28.1 -> 1.09/4.78 | 1.55/13.6. Excluding
 # alone: sample 1.36/5.64 | 3.54/23.8, ICT 1 1.66/6.28 | 3.86/14.3 (worse: keep both together).
 # One multi-view outlier test: the landmarks stage's, with the detector's gate (max(3 px, 3 % of the
-# face box)), which also moves the kept views with the convention offsets. The triangulate stage's
-# 4 px test (made for hand or ground-truth marks) would drop views again and triangulate other
-# points than the ones the offsets were derived for. fit inner face | whole head median/p95 mm,
-# 4 px test -> none: sample rig 1.12/3.54 | 1.82/17.0 -> 0.94/2.79 | 1.37/12.7; ICT heads 1 and 2
-# (two renders each) within -0.03..+0.02 mm inner-face median, whole-head median -0.05..-0.11 mm.
-triangulate:
-  outlier_px: null
+# face box)), which also moves the kept views with the convention offsets; triangulate's default
+# outlier_px: auto leaves detected landmarks alone (its 4 px test, made for hand or ground-truth
+# marks, dropped views again, so the fit got other points than the ones the offsets were derived
+# for). fit inner face | whole head median/p95 mm, two tests -> one: sample rig 1.12/3.54 | 1.82/17.0
+# -> 0.94/2.79 | 1.37/12.7; ICT heads 1 and 2 (two renders each) within -0.03..+0.02 mm inner-face
+# median, whole-head median -0.05..-0.11 mm.
 fit:
   use_weights: true
   smoothing: auto

@@ -45,8 +45,7 @@ def test_detect_chain_without_landmark_or_mask_files(tmp_path):
     (tmp_path / "card.yaml").write_text("{}\n")
     (tmp_path / "p.yaml").write_text(
         "name: t\nrig: rig/rig.yaml\ngeneric: card.yaml\nstages: [landmarks, triangulate, masks]\n"
-        "landmarks: {source: detect}\nmasks: {source: detect}\n"
-        "triangulate: {colmap_check: false, overlays: false, outlier_px: null}\n"  # as pipelines/detect.yaml
+        "landmarks: {source: detect}\nmasks: {source: detect}\ntriangulate: {colmap_check: false, overlays: false}\n"
     )
     pipe = load_pipeline(tmp_path / "p.yaml", STAGES)
     run = tmp_path / "runs" / "t"
@@ -62,7 +61,7 @@ def test_detect_chain_without_landmark_or_mask_files(tmp_path):
     # the observations moved to the card's convention triangulate to the mapped points the landmarks stage scored
     med = _triangulated_median_err(run)
     assert abs(med - lm["gt_err_mm"]["median"]) < 0.01 and abs(med - lm["gt_err_mm_raw"]["median"]) > 0.1
-    assert m["triangulate"]["n_dropped_views"] == 0  # one outlier test, the landmarks stage's
+    assert m["triangulate"]["n_dropped_views"] == 0  # outlier_px auto: one outlier test, the landmarks stage's
     # the triangulate stage consumed the kept observations
     assert m["triangulate"]["n_points"] == lm["n_names"] >= 60
     assert m["masks"]["iou"]["min"] >= 0.95

@@ -126,7 +126,6 @@ def test_detect_pipeline_config_parses():
     assert cfg.use_weights and cfg.smoothing == "auto" and cfg.robust
     assert cfg.contour_landmarks == "exclude" and cfg.silhouette_rounds > 0  # detected jaw = occluding contour
     assert pipe.section("landmarks").source == "detect"
-    assert pipe.section("triangulate").outlier_px is None  # the landmarks stage already tested the views
     sample = load_pipeline(ROOT / "pipelines" / "sample.yaml", STAGES).section("fit")
     assert not sample.robust and sample.contour_landmarks == "keep"  # true jaw points are surface points
 

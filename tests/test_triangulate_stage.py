@@ -79,3 +79,14 @@ def test_overlay_uses_the_capture_image(tmp_path):
     triangulate.run(FakeContext(out, rig, {"landmarks": lm}), triangulate.Config(colmap_check=False))
     img = read_image(out / "overlays" / "front.png")
     assert np.median(img) == 200
+
+
+def test_outlier_gate_auto_tests_marked_landmarks_and_leaves_detected_ones_to_the_landmarks_stage():
+    from workbench.stages.triangulate import AUTO_OUTLIER_PX, Config, outlier_gate
+
+    assert Config().outlier_px == "auto"
+    assert outlier_gate("auto", detected=False) == AUTO_OUTLIER_PX == 4.0
+    assert outlier_gate("auto", detected=True) is None
+    assert outlier_gate(6.0, detected=True) == 6.0 and outlier_gate(None, detected=False) is None  # explicit wins
+    with pytest.raises(ValueError):
+        Config(outlier_px=0)

@@ -30,7 +30,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydantic import Field
+from typing import Literal
+
+from pydantic import Field, field_validator
 
 from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import read_json, write_json
@@ -42,6 +44,8 @@ from workbench.reconstruct.triangulate import Triangulation, triangulate
 from workbench.stages import landmarks as landmarks_stage
 
 NAME = "triangulate"
+AUTO_OUTLIER_PX = 4.0
+"""Outlier gate for marked landmarks (``outlier_px: auto``), px."""
 NEEDS = ("landmarks",)
 FILE = "points3d.json"
 
@@ -50,9 +54,18 @@ class Config(StageConfig):
     pixel_sigma_px: float | None = Field(
         None, gt=0, description="landmark pixel noise for the covariance; null = estimate from the residuals"
     )
-    outlier_px: float | None = Field(
-        4.0, gt=0, description="residual (px) above which a view of a >=3-view landmark is tested and dropped; null = off"
+    outlier_px: float | Literal["auto"] | None = Field(
+        "auto", description="residual (px) above which a view of a >=3-view landmark is tested and dropped; null = off; "
+        "auto = 4 px for landmark files (hand-marked or ground truth), off for detected landmarks (the landmarks "
+        "stage already tested every view with the detector's gate and moved the kept ones with the convention offsets)"
     )
+
+    @field_validator("outlier_px")
+    @classmethod
+    def _positive(cls, v):
+        if isinstance(v, (int, float)) and v <= 0:
+            raise ValueError("must be > 0, 'auto' or null")
+        return v
     colmap_check: bool = Field(True, description="re-triangulate and bundle-adjust with pycolmap and report the difference")
     overlays: bool = Field(True, description="write overlays/<camera>.png")
     overlay_magnify: float = Field(20.0, gt=0, description="residual vector magnification in the overlays")
@@ -87,15 +100,26 @@ def _camera_source(ctx: StageContext, name: str) -> tuple[str, str]:
     return str(path), f"cameras[{i}]" if i is not None else "cameras"
 
 
+def outlier_gate(outlier_px: float | str | None, detected: bool) -> float | None:
+    """The outlier test's residual (px) or None (off): ``"auto"`` is 4 px for marked landmarks and off
+    for detected ones, which the landmarks stage tested once already (one test per chain, with the
+    detector's own gate: a second 4 px test dropped views again, so the fit got other points than
+    the ones the convention offsets were derived for)."""
+    if outlier_px == "auto":
+        return None if detected else AUTO_OUTLIER_PX
+    return outlier_px
+
+
 def run(ctx: StageContext, cfg: Config) -> dict:
     lv = landmarks_stage.load(ctx.inputs["landmarks"])
     sources = [str(ctx.rig.resolve(s)) for s in lv.sources]
+    gate = outlier_gate(cfg.outlier_px, detected=lv.sigma_mm is not None)
     tri = triangulate(
         lv.cameras,
         lv.observed,
         lv.undistorted,
         pixel_sigma=cfg.pixel_sigma_px,
-        outlier_px=cfg.outlier_px,
+        outlier_px=gate,
         names=lv.names,
         sources=sources,
         camera_sources=[_camera_source(ctx, c.name) for c in lv.cameras],
@@ -106,7 +130,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     bad = [lv.names[n] for n in np.flatnonzero(tri.inconsistent)]
     if bad:
         ctx.log.warning("views disagree by more than %g px and no single view explains it (kept all views): %s",
-                        cfg.outlier_px, ", ".join(bad))
+                        gate, ", ".join(bad))
     skipped = [lv.names[n] for n in np.flatnonzero(~tri.valid)]
     if skipped:
         ctx.log.warning("not triangulated (fewer than 2 views): %s", ", ".join(skipped))
