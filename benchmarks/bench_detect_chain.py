@@ -10,8 +10,9 @@ Per head, ``workbench synth`` renders a rig into a temporary folder (ICT-FaceKit
 rig is used as it is), then ``workbench run`` runs two pipelines on it:
 
 - ``detect``: calibrate (the 3D object), landmarks and masks ``source: detect`` and the
-  triangulate and fit settings of ``pipelines/detect.yaml`` (one outlier test; weights, smoothing
-  auto, robust, jaw contour excluded, silhouette rounds);
+  settings of ``pipelines/detect.yaml`` (fit: weights, smoothing auto, robust, jaw contour
+  excluded, silhouette rounds; triangulate's default ``outlier_px: auto`` leaves the outlier test
+  to the landmarks stage);
 - ``truth`` (the peer column): the rig's ground-truth landmark and mask files, the default fit
   with the same silhouette rounds.
 
