@@ -61,7 +61,7 @@ def test_detect_chain_without_landmark_or_mask_files(tmp_path):
     # the observations moved to the card's convention triangulate to the mapped points the landmarks stage scored
     med = _triangulated_median_err(run)
     assert abs(med - lm["gt_err_mm"]["median"]) < 0.01 and abs(med - lm["gt_err_mm_raw"]["median"]) > 0.1
-    assert m["triangulate"]["n_dropped_views"] == 0  # outlier_px auto: one outlier test, the landmarks stage's
+    assert m["triangulate"]["n_dropped_views"] == 0 and m["triangulate"]["outlier_px"] is None  # auto: one test
     # the triangulate stage consumed the kept observations
     assert m["triangulate"]["n_points"] == lm["n_names"] >= 60
     assert m["masks"]["iou"]["min"] >= 0.95

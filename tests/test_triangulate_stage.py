@@ -41,7 +41,7 @@ def test_noisy_rig_with_a_misplaced_view(tmp_path):
 
     m, out, X, rig = _run(tmp_path, 0.5, edit)
     doc = read_json(out / "points3d.json")
-    assert m["n_dropped_views"] == 1 and doc["points"]["33"]["dropped_views"] == ["front"]
+    assert m["n_dropped_views"] == 1 and m["outlier_px"] == 4.0 and doc["points"]["33"]["dropped_views"] == ["front"]
     assert doc["points"]["33"]["views"] == ["right", "left"]
     assert m["colmap_max_diff_mm"] < 1e-4
     assert m["colmap_tri_max_diff_mm"] > m["colmap_max_diff_mm"]  # pycolmap's angular start differs

@@ -14,7 +14,8 @@ Outputs:
 - ``points3d.ply``: the points (binary PLY, no faces).
 - ``overlays/<camera>.png``: marked landmarks, reprojections, residuals magnified.
 
-Metrics: ``n_points``, ``n_skipped``, ``n_dropped_views``, ``n_inconsistent``, ``reproj_rms_px``,
+Metrics: ``outlier_px`` (the gate used, None = no test: ``auto`` leaves detected landmarks to the
+landmarks stage's check), ``n_points``, ``n_skipped``, ``n_dropped_views``, ``n_inconsistent``, ``reproj_rms_px``,
 ``reproj_max_px``, ``sigma_px``, ``min_angle_deg``, ``sigma_pred_mm`` (RMS over points of the
 predicted 1-sigma ``sqrt(trace cov)``), ``per_view_rms_px`` {camera: px}, ``sigma_mm`` (per
 point, list); with ground truth ``rmse_mm``, ``max_err_mm``, ``sigma_pred_over_rmse`` (predicted
@@ -28,10 +29,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 from typing import Literal
 
+import numpy as np
 from pydantic import Field, field_validator
 
 from workbench.io.images import read_image, write_png
@@ -59,6 +59,9 @@ class Config(StageConfig):
         "auto = 4 px for landmark files (hand-marked or ground truth), off for detected landmarks (the landmarks "
         "stage already tested every view with the detector's gate and moved the kept ones with the convention offsets)"
     )
+    colmap_check: bool = Field(True, description="re-triangulate and bundle-adjust with pycolmap and report the difference")
+    overlays: bool = Field(True, description="write overlays/<camera>.png")
+    overlay_magnify: float = Field(20.0, gt=0, description="residual vector magnification in the overlays")
 
     @field_validator("outlier_px")
     @classmethod
@@ -66,9 +69,6 @@ class Config(StageConfig):
         if isinstance(v, (int, float)) and v <= 0:
             raise ValueError("must be > 0, 'auto' or null")
         return v
-    colmap_check: bool = Field(True, description="re-triangulate and bundle-adjust with pycolmap and report the difference")
-    overlays: bool = Field(True, description="write overlays/<camera>.png")
-    overlay_magnify: float = Field(20.0, gt=0, description="residual vector magnification in the overlays")
 
 
 @dataclass
@@ -135,7 +135,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if skipped:
         ctx.log.warning("not triangulated (fewer than 2 views): %s", ", ".join(skipped))
     _write_points(ctx.out, lv.names, cams, tri, skipped)
-    metrics = _metrics(tri, cams)
+    metrics = _metrics(tri, cams) | {"outlier_px": gate}
     gt = _ground_truth(ctx)
     if gt is not None:
         metrics |= _truth_metrics(lv.names, tri, gt)
