@@ -83,6 +83,11 @@ class LandmarkViews:
     sources: list[str]
     sigma_mm: np.ndarray | None = None
 
+    @property
+    def detected(self) -> bool:
+        """The landmarks were found by the detector (``source: detect``), not read from files."""
+        return self.sigma_mm is not None
+
 
 def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: every capture camera's landmark file parses and lies inside its image,

@@ -113,7 +113,7 @@ def outlier_gate(outlier_px: float | str | None, detected: bool) -> float | None
 def run(ctx: StageContext, cfg: Config) -> dict:
     lv = landmarks_stage.load(ctx.inputs["landmarks"])
     sources = [str(ctx.rig.resolve(s)) for s in lv.sources]
-    gate = outlier_gate(cfg.outlier_px, detected=lv.sigma_mm is not None)
+    gate = outlier_gate(cfg.outlier_px, lv.detected)
     tri = triangulate(
         lv.cameras,
         lv.observed,
