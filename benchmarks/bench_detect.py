@@ -50,14 +50,20 @@ ICT_KEEP = "0-14061,21451-24590"  # skin shell + eyeballs
 TARGET_MM = 3.0
 
 
+def write_ict_landmarks(path: Path) -> Path:
+    """Write ICT-FaceKit's iBUG-68 vertex list as a ``--subject-landmarks`` file (a JSON list); returns ``path``."""
+    from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
+
+    path.write_text("[" + ", ".join(str(int(i)) for i in ICT_FACEKIT_IBUG68) + "]\n")
+    return path
+
+
 def ict_subject(seed: int):
     """ICT identity ``seed`` through :func:`workbench.synth.subject.mesh_subject` (what ``--subject-mesh`` runs)."""
-    from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
     from workbench.synth.subject import mesh_subject
 
     with tempfile.TemporaryDirectory() as d:
-        lm = Path(d) / "ict_ibug68.json"
-        lm.write_text("[" + ", ".join(str(int(i)) for i in ICT_FACEKIT_IBUG68) + "]\n")
+        lm = write_ict_landmarks(Path(d) / "ict_ibug68.json")
         return mesh_subject(ICT / "identities" / f"ict_identity_seed{seed}.obj", lm, scale=10.0, keep_vertices=ICT_KEEP, seed=seed)
 
 

@@ -36,9 +36,9 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets"))
-ICT = ASSETS / "ict_facekit"
-ICT_KEEP = "0-14061,21451-24590"  # skin shell + eyeballs, as bench_detect
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_detect import ICT, ICT_KEEP, write_ict_landmarks  # noqa: E402  (the same heads, loaded the same way)
+
 STAGES = ["calibrate", "landmarks", "triangulate", "masks", "fit"]
 
 
@@ -49,10 +49,7 @@ def _workbench(*args: str) -> None:
 
 def ict_rig(seed: int, folder: Path) -> Path:
     """Render ICT identity ``seed`` as a synthetic rig in ``folder`` (3D calibration object, 2 board poses)."""
-    from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
-
-    lm = folder / "ict_ibug68.json"
-    lm.write_text(json.dumps([int(i) for i in ICT_FACEKIT_IBUG68]) + "\n")
+    lm = write_ict_landmarks(folder / "ict_ibug68.json")
     rig = folder / f"ict{seed}"
     _workbench("synth", str(rig), "--subject-mesh", str(ICT / "identities" / f"ict_identity_seed{seed}.obj"),
                "--subject-landmarks", str(lm), "--subject-scale", "10", "--subject-keep-vertices", ICT_KEEP,
