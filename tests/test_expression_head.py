@@ -122,7 +122,8 @@ def test_no_inverted_triangles_in_jaw_presets(rig):
 
 def test_guard_without_the_jaw_misses_the_combined_folds(rig):
     """The folds of broad_smile / fear come only from muscles + jaw together: guarding the muscle
-    field alone (on the neutral mesh) leaves some, which is what the combined guard fixes."""
+    field alone (on the neutral mesh) leaves some, at the presets' jaw angles or 1.5 x them (9, 12
+    deg), which is what the combined guard fixes."""
     from workbench.expression.guard import fold_guard
 
     missed = 0
@@ -130,9 +131,12 @@ def test_guard_without_the_jaw_misses_the_combined_folds(rig):
         e = load_presets()[n]
         raw, _ = rig.muscle_displacement(e)
         Xm, _, _ = fold_guard(rig.V, rig.F, rig.V, raw, adjacency=rig.adjacency)
-        dJ = jaw_displacement(rig.V, rig.model.jaw_weights, rig.model.jaw_axis, e.jaw_deg)
-        assert inverted_triangles(rig.V, rig.V + dJ, rig.F) == 0  # the jaw alone folds nothing
-        missed += inverted_triangles(rig.V, Xm + dJ, rig.F)
+        for jaw_deg in (e.jaw_deg, 1.5 * e.jaw_deg):
+            dJ = jaw_displacement(rig.V, rig.model.jaw_weights, rig.model.jaw_axis, jaw_deg)
+            assert inverted_triangles(rig.V, rig.V + dJ, rig.F) == 0  # the jaw alone folds nothing
+            missed += inverted_triangles(rig.V, Xm + dJ, rig.F)
+            X, _, _ = rig.driven(Expression(n, e.muscles, jaw_deg))
+            assert inverted_triangles(rig.V, X, rig.F) == 0  # the combined guard leaves none
     assert missed > 0
 
 

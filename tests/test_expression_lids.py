@@ -45,3 +45,19 @@ def test_lip_protrusion_is_the_forward_shift_of_the_midline():
     X[2] = 0.0
     assert lip_protrusion(V, X, {"51": 0, "57": 1}) == 2.0
     assert lip_protrusion(V, X, {}) == 0.0
+
+
+def test_blink_closes_on_the_sample_fit():
+    """The lids of a fitted head (the sample rig's, RBF-warped from the card) close as the card's
+    do: the corner reach and the sliver hinges keep the fold guard from holding them open."""
+    from viz_run import sample_run
+
+    from workbench.expression.pose import ExpressionRig
+    from workbench.expression.presets import load_presets
+    from workbench.stages import fit as fit_stage
+
+    model = fit_stage.load(sample_run() / "fit")
+    rig = ExpressionRig(model)
+    X = rig.pose(load_presets()["blink"]).X
+    g = lid_gaps(X, rig.F, model.regions["eyeballs"], model.landmarks, V_ref=rig.V)
+    assert max(g.values()) < 0.5, g

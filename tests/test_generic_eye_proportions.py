@@ -54,10 +54,15 @@ def test_proportions_move_with_the_head():
 
 
 def test_the_cards_eyes_have_adult_proportions():
+    """Farkas (1994) adult ranges: en-en 32-36, ex-ex 87-91 mm, lateral canthus 3-5 deg higher, and
+    set back from the medial one (it lies on the eyeball's side, the medial one in front of it)."""
     model = load_model(default_card_path())
     c = eyeball_centres(model.V, model.regions["eyeballs"])
-    e = eye_proportions(model.landmark_positions(list(IBUG68))[1], c)
-    assert 28.0 <= e["intercanthal_mm"] <= 38.0
-    assert 82.0 <= e["biocular_mm"] <= 95.0
-    assert e["canthal_tilt_deg"] > 0.0
-    assert abs(e["fissure_offset_mm"]) < 3.0
+    L = model.landmark_positions(list(IBUG68))[1]
+    e = eye_proportions(L, c)
+    assert 32.0 <= e["intercanthal_mm"] <= 36.0
+    assert 87.0 <= e["biocular_mm"] <= 91.0
+    assert 3.0 <= e["canthal_tilt_deg"] <= 5.0
+    assert abs(e["fissure_offset_mm"]) < 2.0
+    for medial, lateral in ((39, 36), (42, 45)):
+        assert L[medial, 2] - L[lateral, 2] > 2.0

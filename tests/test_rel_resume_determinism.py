@@ -1,6 +1,7 @@
 """Runs are deterministic and resumable: two runs of the same pipeline (separate processes, different
 hash seeds) give byte-identical outputs, and a run killed with SIGKILL while a stage is running,
 then started again with the same command, completes with outputs identical to an uninterrupted run.
+The demo's own figures meet the README's targets.
 
 Every output file is compared by SHA-256 (metrics.json without its ``wall_s``/``skipped`` entries,
 the only values documented to differ between runs).
@@ -97,16 +98,39 @@ def test_killed_run_resumes_to_identical_outputs(project, reference, stage):
 SAMPLE = Path(__file__).resolve().parents[1] / "pipelines" / "sample.yaml"
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(not SAMPLE.is_file(), reason="pipelines/sample.yaml is absent")
-def test_sample_pipeline_twice_is_byte_identical(tmp_path):
+@pytest.fixture(scope="module")
+def sample_runs(tmp_path_factory):
     """The demo (the shipped sample pipeline on the shipped rig), twice, in two processes."""
-    hashes = []
+    if not SAMPLE.is_file():
+        pytest.skip("pipelines/sample.yaml is absent")
+    outs = []
     for seed in ("1", "2"):
-        out = tmp_path / f"run{seed}"
+        out = tmp_path_factory.mktemp("sample") / f"run{seed}"
         proc = subprocess.run([sys.executable, "-m", "workbench", "-q", "run", str(SAMPLE), "--out", str(out)],
                               env=env() | {"PYTHONHASHSEED": seed}, capture_output=True, text=True, timeout=3600)
         assert proc.returncode == 0, proc.stderr
-        hashes.append(output_hashes(out))
+        outs.append(out)
+    return outs
+
+
+@pytest.mark.slow
+def test_sample_pipeline_twice_is_byte_identical(sample_runs):
+    hashes = [output_hashes(out) for out in sample_runs]
     differ = sorted(k for k in set(hashes[0]) | set(hashes[1]) if hashes[0].get(k) != hashes[1].get(k))
     assert not differ, f"files differ between two runs of the sample pipeline: {differ}"
+
+
+@pytest.mark.slow
+def test_the_demo_meets_its_targets(sample_runs):
+    """The README's targets measured on the demo itself: the fit, the texture, the expressions
+    (the blink closes on the fitted head, not only on the card; nothing inverts)."""
+    import json
+
+    m = json.loads((sample_runs[0] / "metrics.json").read_text())
+    fit, tex, ex = m["fit"]["surface_err_mm"], m["texture"], m["expressions"]
+    assert fit["median"] <= 0.5 and fit["p95"] <= 2.0, fit
+    assert tex["heldout_psnr_db"] >= 30.0 and tex["misfit"]["leak_cut"] >= 0.5, tex
+    assert ex["lid_gap_mm"]["blink"] < 0.5 and ex["lid_gap_mm"]["neutral"] > 6.0, ex["lid_gap_mm"]
+    assert ex["lip_corner_strain"]["p95_cut"] >= 0.5, ex["lip_corner_strain"]
+    assert ex["lip_protrusion_mm"]["pucker"] > 2.0
+    assert not any(ex["inverted_triangles"].values()), ex["inverted_triangles"]

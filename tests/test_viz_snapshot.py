@@ -98,9 +98,12 @@ def test_landmarks_show_where_visible_and_not_behind_the_head(run, azimuth):
     if azimuth == 0.0:  # (seen from behind, the shown ones are ear points at grazing angles)
         # Where the skin is seen at a grazing angle its depth changes by more than the 2 mm
         # tolerance within one pixel, so only points on skin facing the camera must show.
+        # and, as the pixel centre's depth differs from the exact ray's, with 0.5 mm to spare
+        # (the medial canthus sits in a crease, 1.85 mm behind the skin its ray grazes)
         facing = scene.cast(origins, d / dist[:, None]).normal @ cam.R[2] < -0.7
-        assert np.all(lit[px[shown & facing, 1], px[shown & facing, 0]] == colour)
-        assert (shown & facing).sum() >= 25  # not vacuous
+        clear = facing & ~scene.occluded(origins, d / dist[:, None], 0.0, dist - 1.5)
+        assert np.all(lit[px[clear, 1], px[clear, 0]] == colour)
+        assert clear.sum() >= 25  # not vacuous
     far = np.array([np.min(np.linalg.norm(px[~hidden] - p, axis=1), initial=1e9) > 6 for p in px])
     # where a depth edge (an outline over the neck or the background) crosses the pixel, its
     # centre sees another surface than the landmark's exact ray: not a test site

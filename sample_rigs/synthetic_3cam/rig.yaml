@@ -13,7 +13,7 @@ calibration:
       square_mm: 30.0
       marker_mm: 22.0
       first_id: 0
-      origin: [-105.0, 80.35971572029746, -98.05515183130947]
+      origin: [-105.0, 80.44343375274775, -98.04171400602922]
       x_axis: [1.0, 0.0, 0.0]
       y_axis: [0.0, -0.7071067811865476, 0.7071067811865476]
     - name: lower
@@ -21,7 +21,7 @@ calibration:
       square_mm: 30.0
       marker_mm: 22.0
       first_id: 17
-      origin: [-105.0, -46.91950489328109, 8.010865346672652]
+      origin: [-105.0, -46.8357868608308, 8.024303171952916]
       x_axis: [1.0, 0.0, 0.0]
       y_axis: [0.0, -0.7071067811865476, -0.7071067811865476]
     images: {right: calib/object_right.png, center: calib/object_center.png, left: calib/object_left.png}

@@ -17,10 +17,14 @@ Geometry. Per eye: centre c = the mean of its eyeball's vertices (the ``eyeballs
     column across the eye, the skin just above and just below the eyeball showing between the
     lids (rays along -z); their angles are interpolated linearly in x and meet at the eye
     corners (iBUG 36, 39 / 42, 45). The iBUG lid landmarks alone (two per lid) miss the margin's
-    curve by enough to leave 2 mm gaps. Closed, the margins meet at
-    phi_low + ``meet`` (phi_up - phi_low) (meet = 0.3: the upper lid travels most of the way),
-    up to ``closure`` = 0.995 of the way (a 0.5 % seam keeps the socket lining between the
-    margins from collapsing to a line).
+    curve by enough to leave 2 mm gaps. Where the opening is still wide next to a corner (an eye
+    facing forward, whose corner lies just beyond the last column that sees the eyeball: 22 deg
+    of opening 1.5 mm from it on the generic head), the meeting point is moved out along x so
+    the margins close by at most ``corner_rate_deg_mm`` (4 deg per mm) towards it; a steeper
+    closure shears the corner's skin until it folds and the fold guard holds the blink open.
+    Closed, the margins meet at phi_low + ``meet`` (phi_up - phi_low) (meet = 0.3: the upper
+    lid travels most of the way), up to ``closure`` = 0.995 of the way (a 0.5 % seam keeps the
+    socket lining between the margins from collapsing to a line).
 Weights. Above the upper margin the turn fades to 0 over ``span_up_deg`` (50 degrees) of phi,
     below the lower one over ``span_low_deg`` (30), with the C1 ramp of the jaw weights; between
     the margins (the socket lining behind the eye) it is interpolated linearly in phi between the
@@ -59,7 +63,7 @@ class LidRig:
 
 def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmarks: dict[str, int], meet: float = 0.3,
              closure: float = 0.995, span_up_deg: float = 50.0, span_low_deg: float = 30.0,
-             r0: float = 6.0, r1: float = 14.0) -> list[LidRig]:
+             r0: float = 6.0, r1: float = 14.0, corner_rate_deg_mm: float = 4.0) -> list[LidRig]:
     """The lid rigs of both eyes of a head (see the module docstring); an eye whose landmarks or
     eyeball are missing is left out.
 
@@ -84,7 +88,7 @@ def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmar
         radius = float(np.linalg.norm(V[ball] - c, axis=1).max())
         phi = np.arctan2(V[:, 1] - c[1], V[:, 2] - c[2])
 
-        xu, au, al = _margins(V, F, eye, c, V[[landmarks[n] for n in up + low]], radius + r0)
+        xu, au, al = _margins(V, F, eye, c, V[[landmarks[n] for n in up + low]], radius + r0, corner_rate_deg_mm)
         x = V[:, 0]
         phi_u = np.interp(x, xu, au)
         phi_l = np.interp(x, xu, al)
@@ -106,7 +110,7 @@ def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmar
     return out
 
 
-def _margins(V, F, eye, c, P, reach, step: float = 0.1, col: float = 0.5, margin: float = 2.0):
+def _margins(V, F, eye, c, P, reach, corner_rate: float, step: float = 0.1, col: float = 0.5, margin: float = 2.0):
     """The lid margins as seen from the front: per column x (every ``col`` mm across the eye's
     landmark box P (N, 3)), the skin just above and just below the eyeball showing between the
     lids (rays along -z every ``step`` mm). Returns x (K,) sorted, and the angles about the eye
@@ -114,7 +118,9 @@ def _margins(V, F, eye, c, P, reach, step: float = 0.1, col: float = 0.5, margin
     no eyeball shows are replaced by the eye corners (the first and last of the upper margin's
     landmarks in P), where the margins meet. A column whose skin above or below lies
     farther than ``reach`` mm from c is dropped; a lower margin more than 1.2 times the median
-    opening below the upper one is raised to it (the ray slipped past the lid into the socket)."""
+    opening below the upper one is raised to it (the ray slipped past the lid into the socket).
+    A corner closer to the last column than its opening (deg) / ``corner_rate`` mm is moved out
+    to that distance, along x."""
     lo, hi = P.min(axis=0) - margin, P.max(axis=0) + margin
     xs = np.arange(lo[0], hi[0] + col / 2, col)
     ys = np.arange(lo[1] - 4 * margin, hi[1] + 4 * margin + step / 2, step)
@@ -143,6 +149,10 @@ def _margins(V, F, eye, c, P, reach, step: float = 0.1, col: float = 0.5, margin
     # inside the corners, and both margins in front of the eye's centre (not the socket behind it)
     inside = (X > corners[0, 0]) & (X < corners[1, 0]) & (np.abs(AU) < np.pi / 2) & (np.abs(AL) < np.pi / 2) & (AU > AL)
     X, AU, AL = X[inside], AU[inside], AL[inside]
+    if len(X):  # the margins close no faster than corner_rate (deg per mm) towards each corner
+        reach_x = np.degrees(AU[[0, -1]] - AL[[0, -1]]) / corner_rate
+        corners[0, 0] = min(corners[0, 0], X[0] - reach_x[0])
+        corners[1, 0] = max(corners[1, 0], X[-1] + reach_x[1])
     return (np.concatenate([[corners[0, 0]], X, [corners[1, 0]]]), np.concatenate([[ca[0]], AU, [ca[1]]]),
             np.concatenate([[ca[0]], AL, [ca[1]]]))
 

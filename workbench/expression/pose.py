@@ -27,9 +27,11 @@ Mouth cavity. The muscles' cones reach through the lips into the mouth cavity be
     With 1-4 mm the lining behind the slit stays still and, with the slivers hinged (``guard.py``),
     the smile's corners move 12.4 / 12.5 mm of 12.5 (generic head 12.6 / 12.6), fold-free; 1-3,
     0.5-4 and 1-6 mm give the same.
-Slivers (``sliver_quality``). The mesh's nearly collinear triangles (quality below 0.1) are
+Slivers (``sliver_quality``). The mesh's nearly collinear triangles (quality below 0.13) are
     hinged in the fold guard (``guard.sliver_hinges``): without it the one 3 mm from the right
-    mouth corner alone cuts that corner to 2.4 mm in the smile.
+    mouth corner alone cuts that corner to 2.4 mm in the smile, and (below 0.1 only) one of
+    quality 0.11 on the sample fit's right upper lid, squeezed flat at full closure, held that
+    blink 4.5 mm open.
 Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (the eyeballs:
     they are rigid and turn, they do not stretch). The jaw moves every vertex with a weight > 0.
 Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
@@ -173,7 +175,7 @@ class ExpressionRig:
     def __init__(self, model, gains: Gains | None = None, form: str = DEFAULT_FORM,
                  excluded_regions: tuple[str, ...] = ("eyeballs",), sphincter_depth_mm: float | None = None,
                  springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0, lids: bool = True,
-                 cavity_fade_mm: tuple[float, float] | None = (1.0, 4.0), sliver_quality: float | None = 0.1):
+                 cavity_fade_mm: tuple[float, float] | None = (1.0, 4.0), sliver_quality: float | None = 0.13):
         self.model = model
         self.V = np.asarray(model.V, dtype=np.float64)
         self.F = np.asarray(model.F, dtype=np.int64)

@@ -83,9 +83,13 @@ def similarity(P: np.ndarray, Q: np.ndarray) -> tuple[float, np.ndarray, np.ndar
 
 def landmark_fit(model: GenericModel, target_landmarks: np.ndarray, names=IBUG68):
     """The similarity + RBF map taking the model's landmarks ``names`` onto ``target_landmarks`` (n, 3)."""
+    return landmark_map(model.V[[model.landmarks[n] for n in names]], target_landmarks)
+
+
+def landmark_map(P: np.ndarray, target_landmarks: np.ndarray):
+    """The similarity + RBF map (a function of (N, 3) points, mm) taking landmarks ``P`` (n, 3) onto ``target_landmarks``."""
     from scipy.interpolate import RBFInterpolator
 
-    P = model.V[[model.landmarks[n] for n in names]]
     s, R, t = similarity(P, target_landmarks)
     Ps = s * P @ R.T + t
     rbf = RBFInterpolator(Ps, target_landmarks - Ps, kernel="linear", degree=1)

@@ -18,8 +18,9 @@ from typing import Callable
 
 import numpy as np
 
+from workbench.generic import shape
 from workbench.generic.sdf import rot
-from workbench.generic.shape import FISSURE_FRAME, FISSURE_HALF, Anatomy, skin_sdf
+from workbench.generic.shape import Anatomy, skin_sdf
 from workbench.landmarks.scheme import NAMES
 
 # Jaw line (subject's right, iBUG 0..8): (|x|, y, z) mm on the generic head; x scales with the
@@ -71,8 +72,8 @@ def anchors(a: Anatomy) -> dict[str, np.ndarray]:
     out["31"] = sub + [-12.5 * p.nose_width, 0.6, -6.0]
     out["34"], out["35"] = out["32"] * [-1, 1, 1], out["31"] * [-1, 1, 1]
     # eyes: lid margins around the fissure (right eye 36..41, left 42..47 mirrored)
-    R = FISSURE_FRAME
-    half_w, half_h = FISSURE_HALF
+    R = rot(*shape.FISSURE_TURN)  # read at call time: benchmarks/tune_generic_eyes.py varies them
+    half_w, half_h = shape.FISSURE_HALF
     for i, (u, v) in enumerate(_EYE):
         local = np.array([u * half_w, v * half_h, a.eye_r + 2.0])
         q = a.eye_c + R @ local

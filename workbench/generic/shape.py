@@ -14,7 +14,9 @@ profiles), and the centres, semi-axes, angles and blend radii of the masses in `
 then tuned once, by robust least squares, so that the generic head fitted by similarity + RBF
 from 68 landmarks lies close to the ICT-FaceKit heads (the anthropometric check of
 :mod:`workbench.generic.anthropometry`, residuals both ways, mass parameters kept near
-hand-placed starting values). Nothing of those heads is stored.
+hand-placed starting values). The eye region (lids, opening and the masses around them) was
+tuned again the same way with the opening centred on the eyeball, on three of those heads
+(``benchmarks/tune_generic_eyes.py``, see ``FISSURE_HALF``). Nothing of those heads is stored.
 """
 
 from __future__ import annotations
@@ -172,22 +174,31 @@ EYE_GAP = 1.2
 """Clearance between eyeball and socket wall, mm."""
 
 
-FISSURE_FRAME = rot(roll_deg=1.9)
-"""(3, 3) frame of the left eye's opening (x lateral, y up, z forward), centred on the eyeball.
-No yaw: the opening is centred over the eyeball (0.9 mm lateral of its centre on the card).
-Roll +1.9 deg: with the corners projected onto the lids the lateral canthus ends up +4 deg above
-the medial one (adult canthal tilt about +3..+5 deg). Published adult proportions matched
-(Farkas, *Anthropometry of the Head and Face*, 1994): en-en about 32-35 mm, ex-ex about
-87-91 mm; the card measures en-en 36.8, ex-ex 87.0 mm, tilt +3.8 deg
-(:func:`workbench.generic.anthropometry.eye_proportions`)."""
-FISSURE_HALF = (12.9, 4.6)
-"""Half width and half height of the opening, mm: 25.8 mm long, about the eyeball's diameter
-(24 mm) plus the corners, so no socket shows beyond the eyeball; 9.2 mm open."""
+LID_DOME = (2.46, 4.08, -1.38, -0.99)
+"""The eyelids over each eyeball, a sphere blended into the face: (thickness over the eyeball,
+blend radius, how far its centre lies medial of and in front of the eyeball centre), mm. With
+the centre 1.4 mm lateral of and 1.0 mm behind the eyeball's, the lids are about 1.4 mm thick
+over the front of the eyeball and 1 mm medially, fuller (3.8 mm) towards the lateral corner."""
+FISSURE_TURN = (-0.06, -0.38, 1.95)
+"""Yaw, pitch, roll (deg, :func:`workbench.generic.sdf.rot`) of the left eye's opening, centred on
+the eyeball (x lateral, y up, z forward). Facing forward, so the opening sits over the eyeball;
+rolled so that, with the corners projected onto the lids, the lateral canthus ends up 4 deg
+above the medial one."""
+FISSURE_HALF = (14.27, 5.03)
+"""Half width and half height of the opening, mm.
+
+The eye constants and the orbit, cheek, brow, cheek_low and face_mid masses of ``DESIGN`` were
+tuned together (``benchmarks/tune_generic_eyes.py``, issue 10): the anthropometric objective of
+the other masses, with the eye proportions held at published adult values (Farkas, *Anthropometry
+of the Head and Face*, 1994: en-en about 32-35 mm, ex-ex about 87-91 mm, canthal tilt +3..+5
+deg). The card measures en-en 34.0, ex-ex 89.0 mm, tilt +4.0 deg
+(:func:`workbench.generic.anthropometry.eye_proportions`). A detector trained on human faces
+finds such eyes where the card's landmarks are."""
 
 
 def eye_fissure_sdf(X: np.ndarray, a: Anatomy) -> np.ndarray:
-    """The almond-shaped opening between the eyelids, in front of each eyeball (frame ``FISSURE_FRAME``)."""
-    q = sdf.local(X, a.eye_c, FISSURE_FRAME)
+    """The almond-shaped opening between the eyelids, in front of each eyeball (``FISSURE_TURN``, ``FISSURE_HALF``)."""
+    q = sdf.local(X, a.eye_c, rot(*FISSURE_TURN))
     w, h = FISSURE_HALF
     rr = (w * w + h * h) / (2 * h)
     up = np.sqrt(q[0] * q[0] + (q[1] - (h - rr)) ** 2) - rr
@@ -203,7 +214,7 @@ def eye_fissure_sdf(X: np.ndarray, a: Anatomy) -> np.ndarray:
 DESIGN: dict[str, tuple[str, float, str, tuple[float, ...]]] = {
     "vault": ("union", 0.00, "head", (0.00, 17.19, -1.83, 75.15, 100.85, 93.85, 0.00, 3.46, 0.00)),
     "cranium": ("union", 10.52, "head", (0.00, 9.24, 6.98, 72.48, 80.89, 89.96, 0.00, -11.91, 0.00)),
-    "face_mid": ("union", 20.00, "face", (0.00, -14.69, 39.44, 63.97, 24.57, 65.28, 0.00, -1.76, 0.00)),
+    "face_mid": ("union", 20.09, "face", (0.00, -15.72, 38.75, 64.93, 23.17, 67.50, 0.00, 0.95, 0.00)),
     "maxilla": ("union", 7.92, "sub", (0.00, -52.12, 66.74, 51.86, 23.21, 35.52, 0.00, -2.01, 0.00)),
     "lower_face": ("union", 13.59, "jaw", (0.00, -70.11, 64.50, 48.48, 36.78, 31.39, 0.00, 8.68, 0.00)),
     "jaw_body": ("union", 10.74, "jaw", (27.79, -94.83, 53.33, 26.91, 11.92, 19.37, 68.92, -28.93, 7.05)),
@@ -211,10 +222,10 @@ DESIGN: dict[str, tuple[str, float, str, tuple[float, ...]]] = {
     "masseter": ("union", 12.36, "jaw", (47.68, -52.11, 18.97, 16.43, 35.66, 23.02, 6.56, -19.26, -9.09)),
     "jaw_angle": ("union", 7.88, "jaw", (37.99, -81.22, 24.16, 12.79, 12.38, 23.22, -1.59, -4.01, 0.15)),
     "chin": ("union", 15.55, "jaw", (0.00, -97.29, 77.28, 24.46, 15.96, 23.28, 0.00, -2.62, 0.00)),
-    "cheek": ("union", 17.02, "cheek", (38.08, -31.49, 73.30, 27.78, 14.60, 19.47, 35.85, 17.55, -1.49)),
-    "cheek_low": ("union", 17.34, "jaw", (45.01, -52.67, 49.42, 16.43, 33.75, 12.85, 45.55, 2.41, -12.00)),
-    "brow": ("union", 15.91, "brow", (27.35, 12.86, 71.28, 27.37, 10.15, 20.40, 16.24, -15.60, -15.29)),
-    "orbit": ("subtract", 16.40, "eye", (36.70, -6.57, 97.24, 21.38, 16.54, 5.64, 1.90, -6.82, -29.99)),
+    "cheek": ("union", 15.40, "cheek", (38.74, -30.67, 73.79, 26.19, 13.52, 17.33, 36.03, 11.89, -3.40)),
+    "cheek_low": ("union", 18.83, "jaw", (44.81, -53.28, 47.83, 15.39, 31.69, 13.07, 47.58, 8.58, -9.86)),
+    "brow": ("union", 16.40, "brow", (26.77, 13.39, 72.75, 27.63, 10.88, 19.05, 14.67, -19.08, -12.39)),
+    "orbit": ("subtract", 15.08, "eye", (33.43, -5.82, 97.16, 22.44, 18.02, 7.68, -0.37, -5.93, -28.15)),
     "nose_tip": ("nose", 6.14, "nose", (0.00, -30.38, 111.74, 13.57, 11.66, 6.65, 0.00, -14.99, 0.00)),
     "ala": ("nose", 8.98, "ala", (11.34, -38.43, 103.34, 8.82, 4.94, 6.31, 19.10, -14.76, -13.95)),
     "upper_lip": ("lips", 8.24, "mouth", (0.00, -59.28, 99.22, 20.88, 9.85, 6.65, 0.00, -7.87, 0.00)),
@@ -294,7 +305,9 @@ def skin_sdf(P: np.ndarray, a: Anatomy, design=None) -> np.ndarray:
     for name in ("cheek", "cheek_low", "brow", "orbit"):
         put(name)
     # --- eyelid domes
-    S.union(lambda Y: sdf.sphere(Y, a.eye_c, a.eye_r + 3.2), 4.0, a.eye_c, a.eye_r + 3.2)
+    lid_t, lid_k, lid_medial, lid_forward = LID_DOME
+    lid_c = a.eye_c + [-lid_medial, 0.0, lid_forward]
+    S.union(lambda Y: sdf.sphere(Y, lid_c, a.eye_r + lid_t), lid_k, lid_c, a.eye_r + lid_t)
     # --- nose: bridge from the nasion to the tip, tip and alae; nostrils
     nt = a.nose_tip
     b0, b1 = a.nasion + [0.0, 0.0, -4.0], nt + [0.0, 3.0, -7.0]

@@ -8,4 +8,4 @@ image_size: 1024
 board_poses: 24
 supersample: 2
 skin: {tone: 0.8754500071250689, seed: 1}
-neck_cut_y_mm: -159.936928
+neck_cut_y_mm: -159.98241
