@@ -11,6 +11,7 @@ Run alone: ``python benchmarks/bench_generic_anthropometry.py``.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -21,11 +22,11 @@ from workbench.io.mesh import read_obj
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 from workbench.landmarks.scheme import IBUG68
 
-ICT = Path(__file__).resolve().parents[1].parent.parent / "shared" / "assets" / "ict_facekit"
-if not ICT.is_dir():
-    ICT = Path("/work/shared/assets/ict_facekit")
+ROOT = Path(__file__).resolve().parents[1]
+ICT = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets")) / "ict_facekit"
 ICT_68 = list(ICT_FACEKIT_IBUG68)
 SKIN = 14062
+"""ICT-FaceKit's skin vertices come first (then eyes, teeth, inner mouth)."""
 EYEBALLS = slice(21451, 24591)
 """ICT-FaceKit's eyeball vertices (both eyes), split by the sign of x."""
 EYE_UNITS = {"intercanthal_mm": "mm", "biocular_mm": "mm", "fissure_mm": "mm", "canthal_tilt_deg": "deg",

@@ -23,7 +23,6 @@ anthropometric check and ``bench_detect_chain.py`` measure the tuned card on the
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 import numpy as np
@@ -36,11 +35,9 @@ from workbench.io.mesh import read_obj
 from workbench.landmarks.scheme import IBUG68
 from workbench.render.scene import RayScene
 
-ROOT = Path(__file__).resolve().parents[1]
-ICT = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets")) / "ict_facekit"
+from bench_generic_anthropometry import ICT, SKIN  # the same heads, found the same way
+
 REFERENCE = ("generic_neutral_mesh.obj", "identities/ict_identity_seed3.obj", "identities/ict_identity_seed4.obj")
-SKIN = 14062
-"""ICT-FaceKit's skin vertices come first (the rest: eyes, teeth, inner mouth)."""
 MASSES = ("orbit", "cheek", "brow", "cheek_low", "face_mid")
 FARKAS = {"intercanthal_mm": (34.0, 1.5), "biocular_mm": (89.0, 2.0), "canthal_tilt_deg": (4.0, 1.5)}
 EYE_SCALE = np.array([1.0, 1.5, 2.0, 2.0, 2.0, 3.0, 1.0, 0.5, 0.4])
