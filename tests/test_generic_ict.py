@@ -3,10 +3,9 @@ anthropometric check against the ICT-FaceKit heads (similarity + RBF from 68 lan
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import ASSETS
 
 from workbench.generic.anthropometry import inner_face_distances
 from workbench.generic.model import LinearMuscle, default_card_path, load_model, write_card
@@ -14,9 +13,7 @@ from workbench.generic.rigging import estimate_jaw_axis, jaw_weights, place_musc
 from workbench.io.mesh import read_obj
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
-ICT = Path(__file__).resolve().parents[1].parent.parent / "shared" / "assets" / "ict_facekit"
-if not ICT.is_dir():
-    ICT = Path("/work/shared/assets/ict_facekit")
+ICT = ASSETS / "ict_facekit"
 pytestmark = pytest.mark.skipif(not (ICT / "generic_neutral_mesh.obj").is_file(),
                                 reason="ICT-FaceKit assets (../shared/assets/ict_facekit) are not on this machine")
 

@@ -2,18 +2,17 @@
 
 import json
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ASSETS
 
 from workbench.errors import InputError
 from workbench.render.scene import RayScene
 from workbench.synth.capture import bake_albedo
 from workbench.synth.subject import mesh_subject, read_landmarks, toy_subject
 
-ICT = Path(__file__).resolve().parents[2] / "shared" / "assets" / "ict_facekit"
-ICT = ICT if ICT.is_dir() else Path("/work/shared/assets/ict_facekit")
+ICT = ASSETS / "ict_facekit"
 
 
 def _ict_indices() -> list[int]:
