@@ -42,6 +42,12 @@ def eye_rows(model, ict_heads: list[tuple[np.ndarray, np.ndarray]]) -> list[dict
              "peer_name": "ICT-FaceKit identities, mean" if peers else None, "target": None} for k, v in ours.items()]
 
 
+def ict_head(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """An ICT-FaceKit head: V (#V, 3) in mm (all its vertices) and its skin triangles (#F, 3)."""
+    V, F, _, _ = read_obj(path)
+    return V * 10.0, F[np.all(F < SKIN, axis=1)]
+
+
 def run() -> list[dict]:
     if not (ICT / "generic_neutral_mesh.obj").is_file():
         return []
@@ -50,11 +56,10 @@ def run() -> list[dict]:
     paths = [ICT / "generic_neutral_mesh.obj"] + sorted((ICT / "identities").glob("ict_identity_seed*.obj"))
     ict_eyes = []
     for p in paths:
-        V, F, _, _ = read_obj(p)
-        V = V * 10.0
+        V, F = ict_head(p)
         if p.parent.name == "identities":
             ict_eyes.append((V[ICT_68], eyeball_centres(V, np.arange(len(V))[EYEBALLS])))
-        d = inner_face_distances(model, V, F[np.all(F < SKIN, axis=1)], V[ICT_68])
+        d = inner_face_distances(model, V, F, V[ICT_68])
         rows.append({"figure": f"inner-face distance median, {p.stem}", "unit": "mm", "ours": float(np.median(d)),
                      "peer": None, "peer_name": None, "target": "<= 1.5"})
         rows.append({"figure": f"inner-face distance p95, {p.stem}", "unit": "mm", "ours": float(np.percentile(d, 95)),

@@ -23,19 +23,19 @@ anthropometric check and ``bench_detect_chain.py`` measure the tuned card on the
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from workbench.generic import features, shape
-from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68, eye_proportions, inner_face, landmark_map
+from workbench.generic.anthropometry import eye_proportions, inner_face, landmark_map
 from workbench.generic.model import default_card_path, load_model
-from workbench.io.mesh import read_obj
 from workbench.landmarks.scheme import IBUG68
 from workbench.render.scene import RayScene
 
-from bench_generic_anthropometry import ICT, SKIN  # the same heads, found the same way
+from bench_generic_anthropometry import ICT, ICT_68, ict_head  # the same heads, found and loaded the same way
 
 REFERENCE = ("generic_neutral_mesh.obj", "identities/ict_identity_seed3.obj", "identities/ict_identity_seed4.obj")
 MASSES = ("orbit", "cheek", "brow", "cheek_low", "face_mid")
@@ -72,11 +72,9 @@ def reference_heads(names=REFERENCE) -> list[tuple[str, RayScene, np.ndarray, np
     """(name, skin scene, triangle normals, 68 landmarks) of each reference head, mm."""
     out = []
     for rel in names:
-        V, F, _, _ = read_obj(ICT / rel)
-        V = V * 10.0
-        F = F[np.all(F < SKIN, axis=1)]
+        V, F = ict_head(ICT / rel)
         N = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-        out.append((Path(rel).stem, RayScene(V, F), N / np.linalg.norm(N, axis=1, keepdims=True), V[list(ICT_FACEKIT_IBUG68)]))
+        out.append((Path(rel).stem, RayScene(V, F), N / np.linalg.norm(N, axis=1, keepdims=True), V[ICT_68]))
     return out
 
 
@@ -125,7 +123,7 @@ def main() -> int:
     ap.add_argument("--evals", type=int, default=20)
     args = ap.parse_args()
     if not (ICT / REFERENCE[0]).is_file():
-        print(f"tune_generic_eyes: {ICT} is absent")
+        print(f"tune_generic_eyes: {ICT / REFERENCE[0]} is absent (set WORKBENCH_ASSETS)", file=sys.stderr)
         return 2
     model = load_model(default_card_path())
     P0 = model.V[inner_face(model)]
