@@ -26,11 +26,12 @@ sysdeps:
 
 $(STAMP): pyproject.toml | sysdeps
 	@test -n "$(PYTHON)" || { echo "Python 3.11 is required (python3.11 not found)" >&2; exit 1; }
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,detect]'
-	rm -f $(VENV)/.installed-*
-	touch $@
+	@echo "setting up $(VENV) (the package, its dependencies and the detect extra; log: $(VENV)/install.log)"
+	@$(PYTHON) -m venv $(VENV)
+	@{ $(BIN)/python -m pip install --upgrade pip && $(BIN)/python -m pip install -e '.[dev,detect]'; } > $(VENV)/install.log 2>&1 \
+	  || { tail -n 40 $(VENV)/install.log >&2; echo "setup failed: the whole log is $(VENV)/install.log" >&2; exit 1; }
+	@rm -f $(VENV)/.installed-*
+	@touch $@
 
 demo: setup
 	$(BIN)/workbench run pipelines/sample.yaml
@@ -66,7 +67,7 @@ peer-mediapipe: $(MP_VENV)/.installed
 $(MP_VENV)/.installed:
 	$(PYTHON) -m venv $(MP_VENV)
 	$(MP_VENV)/bin/python -m pip install --quiet mediapipe==0.10.14
-	touch $@
+	@touch $@
 
 # Regenerate the shipped sample rig from its seed (byte-identical to the committed one).
 sample: setup

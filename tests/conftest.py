@@ -1,14 +1,41 @@
-"""Shared test fixtures: the third-party assets folder and small rigs/pipelines on disk."""
+"""Shared test fixtures and the suite's two rules: which skips are allowed, and what counts as slow.
+
+Skips. A test may skip only for what a user can legitimately lack: the third-party assets beside
+the clone (``../shared/assets``), npm / the glTF validator, Chromium, or the optional ``detect``
+extra. Any other skip (the project's own module, the shipped generic head, the sample rig or a
+pipeline file missing or failing to load) is a failure: it would hide a broken checkout.
+
+Slow. A test whose setup + call + teardown uses more than ``SLOW_CPU_S`` seconds of CPU (this
+process and its finished subprocesses) must carry ``@pytest.mark.slow``, so that
+``pytest -m "not slow"`` is an honest inner loop. CPU time, not wall time, so a loaded machine
+does not make a test "slow"; the suite fails when an unmarked test uses more than twice the
+threshold, and lists the ones between one and two thresholds as a warning. A fixture shared by
+several tests (module or session scope) is counted on its own, not on the test that happens to
+set it up first, with four times the allowance, since its cost is paid once.
+"""
 
 from __future__ import annotations
 
 import os
+import resource
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", REPO.parent / "shared" / "assets"))
+
+ALLOWED_SKIPS = (
+    "third-party asset",  # ../shared/assets is not beside this clone
+    "node is not installed",
+    "gltf-validator is not installed",
+    "no Chromium installed",
+    "the 'detect' extra is not installed",
+)
+"""Prefixes of the skip reasons a test may give (see the module docstring)."""
+
+SLOW_CPU_S = 5.0
+"""CPU seconds above which a test must be marked ``slow`` (2x this fails the suite)."""
 
 
 def asset(*parts: str) -> Path:
@@ -24,3 +51,93 @@ def assets() -> Path:
     if not ASSETS.is_dir():
         pytest.skip(f"third-party assets folder {ASSETS} is absent")
     return ASSETS
+
+
+def _skip_reason(longrepr) -> str:
+    """The message of a skip report (pytest stores it as (file, line, 'Skipped: msg'))."""
+    msg = longrepr[2] if isinstance(longrepr, tuple) and len(longrepr) == 3 else str(longrepr)
+    return msg.removeprefix("Skipped: ")
+
+
+def _allowed(reason: str) -> bool:
+    return reason.startswith(ALLOWED_SKIPS) or reason.startswith("third-party assets folder")
+
+
+def _fail_disallowed_skip(report) -> None:
+    if report.skipped and not hasattr(report, "wasxfail"):
+        reason = _skip_reason(report.longrepr)
+        if not _allowed(reason):
+            report.outcome = "failed"
+            report.longrepr = f"a skip that hides a failure (not an allowed reason, see tests/conftest.py): {reason}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    outcome = yield
+    _fail_disallowed_skip(outcome.get_result())
+
+
+def _cpu_s() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+_CPU: dict[str, float] = {}
+"""CPU seconds of each unmarked test, without the setup of fixtures shared by several tests."""
+_SHARED: dict[str, float] = {}
+"""CPU seconds of each shared (module/session/class scope) fixture's setup requested by an unmarked test."""
+_shared_now = [0.0]
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_fixture_setup(fixturedef, request):
+    t0 = _cpu_s()
+    yield
+    if fixturedef.scope != "function":
+        dt = _cpu_s() - t0
+        _shared_now[0] += dt
+        item = getattr(request, "_pyfuncitem", None)  # the test whose setup triggered the fixture
+        if item is not None and item.get_closest_marker("slow") is None:
+            key = f"{fixturedef.baseid or '<conftest>'}::{fixturedef.argname}"
+            _SHARED[key] = _SHARED.get(key, 0.0) + dt
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    t0, shared0 = _cpu_s(), _shared_now[0]
+    yield
+    if item.get_closest_marker("slow") is None:
+        _CPU[item.nodeid] = _cpu_s() - t0 - (_shared_now[0] - shared0)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    _fail_disallowed_skip(outcome.get_result())
+
+
+def _unmarked_slow(factor: float) -> list[tuple[str, float]]:
+    """Unmarked tests and the shared fixtures they request, over ``factor`` thresholds (shared
+    fixtures get four: their cost is paid once for several tests)."""
+    rows = [(k, v) for k, v in _CPU.items() if v > factor * SLOW_CPU_S]
+    rows += [(f"{k} (shared fixture)", v) for k, v in _SHARED.items() if v > 4 * factor * SLOW_CPU_S]
+    return sorted(rows, key=lambda kv: -kv[1])
+
+
+def pytest_terminal_summary(terminalreporter):
+    warn = [kv for kv in _unmarked_slow(1.0) if kv[1] <= 2 * SLOW_CPU_S]
+    bad = _unmarked_slow(2.0)
+    if warn:
+        terminalreporter.section(f"unmarked tests near the slow threshold ({SLOW_CPU_S:g}-{2 * SLOW_CPU_S:g} s CPU)")
+        for nodeid, cpu in warn:
+            terminalreporter.line(f"{cpu:7.1f} s CPU  {nodeid}")
+    if bad:
+        terminalreporter.section(f"FAILED: unmarked slow tests (over {2 * SLOW_CPU_S:g} s CPU): mark them @pytest.mark.slow")
+        for nodeid, cpu in bad:
+            terminalreporter.line(f"{cpu:7.1f} s CPU  {nodeid}")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if _unmarked_slow(2.0) and session.exitstatus == 0:
+        session.exitstatus = 1

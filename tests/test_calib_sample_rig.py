@@ -1,4 +1,4 @@
-"""The calibrate stage on the shipped sample rig (skipped until sample_rigs/synthetic_3cam exists)."""
+"""The calibrate stage on the shipped sample rig."""
 
 from pathlib import Path
 
@@ -9,7 +9,6 @@ SAMPLE = Path(__file__).resolve().parents[1] / "sample_rigs" / "synthetic_3cam" 
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not SAMPLE.is_file(), reason="sample_rigs/synthetic_3cam not present (synth branch not merged)")
 @pytest.mark.parametrize("method,extrinsics", [("dlt", "from_target"), ("zhang", "epipolar")])
 def test_sample_rig_calibrates_within_the_targets(tmp_path, method, extrinsics):
     m, cams = run_stage(SAMPLE, tmp_path / "run" / "calibrate", method=method, extrinsics=extrinsics)

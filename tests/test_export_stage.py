@@ -71,7 +71,8 @@ def test_preview_shows_three_views(run):
 
 
 def test_glb_loads_with_trimesh(run):
-    trimesh = pytest.importorskip("trimesh", reason="trimesh is not installed (optional: pip install trimesh)")
+    import trimesh  # a dev dependency: make test installs it
+
     scene = trimesh.load(export.load(run / "export")["glb"])
     model = fit.load(run / "fit")
     assert np.allclose(scene.bounds, 0.001 * np.array([model.V.min(axis=0), model.V.max(axis=0)]), atol=1e-6)  # metres

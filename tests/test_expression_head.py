@@ -11,15 +11,12 @@ from workbench.expression.jaw import jaw_displacement
 from workbench.expression.muscles import angular_falloff, linear_muscle_displacement
 from workbench.expression.pose import ExpressionRig, inverted_triangles
 from workbench.expression.presets import Expression, load_presets
+from workbench.generic.model import default_card_path, load_model
 
 
 @pytest.fixture(scope="module")
 def model():
-    gm = pytest.importorskip("workbench.generic.model")
-    try:
-        return gm.load_model(gm.default_card_path())
-    except Exception as e:  # the shipped head is generated data; absent in a partial checkout
-        pytest.skip(f"the shipped generic head does not load: {e}")
+    return load_model(default_card_path())
 
 
 @pytest.fixture(scope="module")
@@ -90,6 +87,7 @@ def test_inverted_triangles_counts_flips(rig):
     assert inverted_triangles(rig.V, rig.V + 5.0, rig.F) == 0
 
 
+@pytest.mark.slow
 def test_no_inverted_triangles_in_muscle_presets(rig):
     lib = load_presets()
     bad = {n: inverted_triangles(rig.V, rig.pose(e).X, rig.F) for n, e in lib.presets.items()
@@ -97,6 +95,7 @@ def test_no_inverted_triangles_in_muscle_presets(rig):
     assert len(bad) >= 7 and all(v == 0 for v in bad.values()), bad
 
 
+@pytest.mark.slow
 def test_no_inverted_triangles_in_jaw_presets(rig):
     """Muscles + jaw together fold nothing (the guard checks the combined shape), with and
     without the springs, and the guard leaves the jaw's opening of the lower lip whole."""
@@ -155,6 +154,7 @@ def test_cached_basis_equals_the_pure_muscle_sum(model, rig):
         np.testing.assert_array_equal(pure[~rig.movable], 0.0)  # the eyeballs stay rigid
 
 
+@pytest.mark.slow
 def test_springs_leave_the_upper_face_where_the_jaw_put_it(rig):
     """The relaxation acts around the lip corners only: skin farther than the reach's r1 from both
     corners (the upper lip's middle, the cheeks, the nose) is not dragged down by the springs."""

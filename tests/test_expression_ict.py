@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from expression_heads import ict_head
 from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
@@ -21,6 +22,7 @@ def test_springs_cut_lip_corner_strain_on_the_ict_face():
     assert np.percentile(rig.lip_corner_strain(posed.X), 95) <= 0.5 * without
 
 
+@pytest.mark.slow
 def test_hand_placed_muscles_fold_nothing_on_the_ict_face():
     rig = ExpressionRig(ict_head(hard=False))
     for acts in ({"zygomatic_major": 0.8}, {"frontalis_inner": 1.0, "frontalis_outer": 1.0},

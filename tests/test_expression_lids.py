@@ -7,15 +7,12 @@ import pytest
 
 from workbench.expression.lids import lid_displacement, lid_rigs
 from workbench.expression.measure import lid_gaps, lip_protrusion
+from workbench.generic.model import default_card_path, load_model
 
 
 @pytest.fixture(scope="module")
 def model():
-    gm = pytest.importorskip("workbench.generic.model")
-    try:
-        return gm.load_model(gm.default_card_path())
-    except Exception as e:
-        pytest.skip(f"the shipped generic head does not load: {e}")
+    return load_model(default_card_path())
 
 
 def test_neutral_eyes_are_open_and_equal(model):
@@ -47,6 +44,7 @@ def test_lip_protrusion_is_the_forward_shift_of_the_midline():
     assert lip_protrusion(V, X, {}) == 0.0
 
 
+@pytest.mark.slow
 def test_blink_closes_on_the_sample_fit():
     """The lids of a fitted head (the sample rig's, RBF-warped from the card) close as the card's
     do: the corner reach and the sliver hinges keep the fold guard from holding them open."""

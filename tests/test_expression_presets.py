@@ -11,6 +11,8 @@ import pytest
 
 from workbench.errors import InputError
 from workbench.expression.presets import Expression, activations_for, animate, base_name, blend, load_presets
+from workbench.generic.model import default_card_path, load_model, save_model
+from workbench.stages import expressions as stage
 
 REQUIRED = ["neutral", "smile", "broad_smile", "surprise", "anger", "sadness", "disgust", "fear", "pucker",
             "jaw_open", "blink", "brow_raise"]
@@ -67,22 +69,21 @@ def _digest(p: Path) -> str:
     return hashlib.sha256(p.read_bytes()).hexdigest()
 
 
+@pytest.mark.slow
 def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
-    gm = pytest.importorskip("workbench.generic.model")
-    stage = pytest.importorskip("workbench.stages.expressions")
     from workbench.io.mesh import read_obj
     from workbench.pipeline import StageContext
 
-    model = gm.load_model(gm.default_card_path())
+    model = load_model(default_card_path())
     fit = tmp_path / "fit"
     fit.mkdir()
-    gm.save_model(model, fit / "model.yaml")
+    save_model(model, fit / "model.yaml")
     cfg = stage.Config(presets=["neutral", "smile", "jaw_open"], sheet_px=96, timeline=[(0, "neutral"), (0.4, "smile")], fps=5)
     digests = []
     for k in range(2):
         out = tmp_path / f"out{k}"
         out.mkdir()
-        ctx = StageContext(out=out, inputs={"fit": fit}, rig=None, generic_card=gm.default_card_path(), pipeline=None)
+        ctx = StageContext(out=out, inputs={"fit": fit}, rig=None, generic_card=default_card_path(), pipeline=None)
         fig = stage.run(ctx, cfg)
         digests.append({p.name: _digest(p) for p in sorted(out.rglob("*")) if p.is_file()})
     assert digests[0] == digests[1]  # deterministic, byte for byte
@@ -100,11 +101,9 @@ def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
 
 
 def test_stage_check_rejects_bad_config_up_front():
-    gm = pytest.importorskip("workbench.generic.model")
-    stage = pytest.importorskip("workbench.stages.expressions")
     from workbench.pipeline import StageContext
 
-    ctx = StageContext(out=Path("."), inputs={}, rig=None, generic_card=gm.default_card_path(), pipeline=None)
+    ctx = StageContext(out=Path("."), inputs={}, rig=None, generic_card=default_card_path(), pipeline=None)
     stage.check(ctx, stage.Config())
     with pytest.raises(InputError, match=r"expressions\.presets"):
         stage.check(ctx, stage.Config(presets=["smile", "smirk"]))

@@ -8,17 +8,14 @@ from scipy.spatial import cKDTree
 
 from workbench.expression.pose import ExpressionRig
 from workbench.expression.presets import Expression
+from workbench.generic.model import default_card_path, load_model
 
 FLIP = np.array([-1.0, 1.0, 1.0])
 
 
 @pytest.fixture(scope="module")
 def rig():
-    gm = pytest.importorskip("workbench.generic.model")
-    try:
-        return ExpressionRig(gm.load_model(gm.default_card_path()))
-    except Exception as e:
-        pytest.skip(f"the shipped generic head does not load: {e}")
+    return ExpressionRig(load_model(default_card_path()))
 
 
 def _mirrored_field(V, F, d, points):

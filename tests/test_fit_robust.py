@@ -12,7 +12,7 @@ import pytest
 from workbench.fit.model_fit import combined_sigma, fit_model, landmark_weights
 from workbench.fit.robust import FLOOR_MM, loo_scores, robust_fit
 
-model_mod = pytest.importorskip("workbench.generic.model", reason="the generic model is not merged yet")
+import workbench.generic.model as model_mod  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 
 

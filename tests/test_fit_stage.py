@@ -12,7 +12,7 @@ from workbench.io.mesh import write_ply
 from workbench.pipeline import StageContext
 from workbench.rig.rigfile import load_rig
 
-model_mod = pytest.importorskip("workbench.generic.model", reason="the generic model (head engineer) is not merged yet")
+import workbench.generic.model as model_mod  # noqa: E402
 from workbench.stages import fit as stage  # noqa: E402
 
 

@@ -54,12 +54,18 @@ def test_subjects_get_another_tessellation_than_the_generic_head(subject):
 
 
 @pytest.mark.slow
-def test_rebuilding_the_shipped_head_is_byte_identical(tmp_path):
-    """``python -m workbench.generic.builder`` regenerates the committed files exactly (~50 s)."""
+def test_rebuilding_the_shipped_head_reproduces_the_committed_files(tmp_path):
+    """``python -m workbench.generic.builder`` regenerates the committed card, PLY and NPZ (~50 s).
+
+    Byte-identical on the machine that built them; on any CPU within tests/regen.py's tolerances
+    (card numbers to 1e-5 mm, vertices and UVs to 1e-4, faces, regions and landmark indices equal):
+    a builder change that forgets to regenerate the shipped head fails here.
+    """
+    from regen import compare_trees
+
     from workbench.generic.builder import main
     from workbench.generic.model import default_card_path
 
     main(["--out", str(tmp_path)])
-    shipped = default_card_path()
-    for suffix in (".yaml", ".ply", ".npz"):
-        assert (tmp_path / shipped.name).with_suffix(suffix).read_bytes() == shipped.with_suffix(suffix).read_bytes(), suffix
+    problems = compare_trees(tmp_path, default_card_path().parent)
+    assert not problems, "\n".join(problems[:20])

@@ -43,6 +43,7 @@ def test_every_shell_is_closed_manifold_and_outward(model):
     assert np.all(h.hit) and np.all(np.sum(h.normal * dirs, axis=1) < 0)
 
 
+@pytest.mark.slow
 def test_no_self_intersections(model):
     assert len(self_intersecting_faces(model.V, model.F)) == 0
 

@@ -15,7 +15,7 @@ from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
 ICT = ASSETS / "ict_facekit"
 pytestmark = pytest.mark.skipif(not (ICT / "generic_neutral_mesh.obj").is_file(),
-                                reason="ICT-FaceKit assets (../shared/assets/ict_facekit) are not on this machine")
+                                reason=f"third-party asset {ICT} is absent (../shared/assets is not beside this clone)")
 
 # Multi-PIE 68-point vertex indices of the ICT-FaceKit topology (its README, quoted in SOURCE.md).
 ICT_68 = list(ICT_FACEKIT_IBUG68)

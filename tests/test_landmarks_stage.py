@@ -6,8 +6,6 @@ import numpy as np
 import pytest
 from _tri_synth import FakeContext, head_points, three_cameras, write_rig_folder
 
-pytest.importorskip("workbench.pipeline")
-
 from workbench.errors import InputError  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
 from workbench.rig.rigfile import load_rig  # noqa: E402

@@ -101,8 +101,6 @@ SAMPLE = Path(__file__).resolve().parents[1] / "pipelines" / "sample.yaml"
 @pytest.fixture(scope="module")
 def sample_runs(tmp_path_factory):
     """The demo (the shipped sample pipeline on the shipped rig), twice, in two processes."""
-    if not SAMPLE.is_file():
-        pytest.skip("pipelines/sample.yaml is absent")
     outs = []
     for seed in ("1", "2"):
         out = tmp_path_factory.mktemp("sample") / f"run{seed}"

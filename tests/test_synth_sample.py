@@ -1,20 +1,22 @@
-"""The shipped sample rig regenerates byte-identically from the command recorded in it."""
+"""The shipped sample rig regenerates from the command recorded in it.
+
+On the machine that made it the regeneration is byte-identical; on any machine it matches within
+the tolerances of tests/regen.py (ground-truth numbers to 1e-5, images to one grey level in at
+most 0.1 % of the pixels), which is what this test checks so that it holds on every CPU.
+"""
 
 import argparse
 import shlex
 from pathlib import Path
 
 import pytest
+from regen import compare_trees, files
 
 from workbench.io.yamlfile import read_yaml
 from workbench.rig.rigfile import load_rig
 from workbench.synth.cli import add_arguments, main
 
 SAMPLE = Path(__file__).resolve().parents[1] / "sample_rigs" / "synthetic_3cam"
-
-
-def _files(root: Path) -> list[Path]:
-    return sorted(p.relative_to(root) for p in root.rglob("*") if p.is_file())
 
 
 def test_sample_rig_is_complete_and_small():
@@ -28,7 +30,7 @@ def test_sample_rig_is_complete_and_small():
 
 
 @pytest.mark.slow
-def test_sample_rig_regenerates_byte_identically(tmp_path):
+def test_sample_rig_regenerates_within_the_cross_machine_tolerances(tmp_path):
     command = read_yaml(SAMPLE / "ground_truth" / "synth.yaml")["command"]
     argv = shlex.split(command)[2:]  # drop "workbench synth"
     out = tmp_path / "rig"
@@ -36,6 +38,6 @@ def test_sample_rig_regenerates_byte_identically(tmp_path):
     p = argparse.ArgumentParser()
     add_arguments(p)
     assert main(p.parse_args(argv)) == 0
-    assert _files(out) == _files(SAMPLE)
-    for rel in _files(SAMPLE):
-        assert (out / rel).read_bytes() == (SAMPLE / rel).read_bytes(), rel
+    assert files(out) == files(SAMPLE)
+    problems = compare_trees(out, SAMPLE)
+    assert not problems, "\n".join(problems[:20])

@@ -21,7 +21,7 @@ def _ict_indices() -> list[int]:
     return [int(x) for x in m.group(1).replace("\n", " ").split(",")]
 
 
-@pytest.mark.skipif(not (ICT / "identities").is_dir(), reason="ICT-FaceKit assets not present")
+@pytest.mark.skipif(not (ICT / "identities").is_dir(), reason=f"third-party asset {ICT / 'identities'} is absent (../shared/assets is not beside this clone)")
 def test_ict_identity_as_subject(tmp_path):
     idx = _ict_indices()
     lm = tmp_path / "ict_landmarks.json"

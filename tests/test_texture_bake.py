@@ -60,6 +60,7 @@ def test_bake_reproduces_a_texture_image_texel_for_texel():
     assert b.sampled.sum() > 0.6 * b.covered.sum()
 
 
+@pytest.mark.slow
 def test_bake_reproduces_the_ict_head_texture():
     head = ict_with_atlas()
     if head is None:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from _tri_synth import FakeContext, head_points, three_cameras, write_rig_folder
 
-pytest.importorskip("pycolmap")
+import pycolmap  # noqa: E402,F401  (a core dependency: never skipped)
 
 from workbench.cli import main as cli_main  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402

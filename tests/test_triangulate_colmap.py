@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from _tri_synth import head_points, observe, three_cameras
 
-pycolmap = pytest.importorskip("pycolmap")
+import pycolmap  # noqa: E402  (a core dependency: never skipped)
 
 from workbench.reconstruct.colmap import (  # noqa: E402
     build_reconstruction,

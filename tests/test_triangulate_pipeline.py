@@ -5,8 +5,6 @@ import json
 import pytest
 from _tri_synth import head_points, three_cameras, write_rig_folder
 
-pytest.importorskip("workbench.pipeline")
-
 from workbench.config import load_pipeline  # noqa: E402
 from workbench.errors import InputError  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402

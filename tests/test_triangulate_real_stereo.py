@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import asset
 
-cv2 = pytest.importorskip("cv2")
+import cv2  # noqa: E402  (a core dependency: never skipped)
 
 from workbench.reconstruct.colmap import build_reconstruction, colmap_bundle_adjust, colmap_triangulate, points_of  # noqa: E402
 from workbench.reconstruct.triangulate import triangulate  # noqa: E402

@@ -14,9 +14,6 @@ RIG = Path(__file__).resolve().parents[1] / "sample_rigs" / "synthetic_3cam"
 
 @pytest.fixture(scope="module")
 def sample(tmp_path_factory):
-    if not (RIG / "rig.yaml").is_file() or not (RIG / "ground_truth" / "rig.yaml").is_file():
-        pytest.skip(f"sample rig {RIG} is absent")
-    pytest.importorskip("workbench.pipeline")
     from workbench.stages import landmarks, triangulate
 
     rig = load_rig(RIG / "rig.yaml")

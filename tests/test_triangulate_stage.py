@@ -4,8 +4,6 @@ import numpy as np
 import pytest
 from _tri_synth import FakeContext, head_points, three_cameras, write_rig_folder
 
-pytest.importorskip("workbench.pipeline")
-
 from workbench.io.images import read_image, write_png  # noqa: E402
 from workbench.io.jsonfile import read_json  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402

@@ -61,7 +61,5 @@ def _build() -> Path:
 
 
 def sample_run() -> Path:
-    """The run folder (skips when the sample rig is absent)."""
-    if not (SAMPLE / "rig.yaml").is_file():
-        pytest.skip(f"sample rig {SAMPLE} is absent")
+    """The run folder of the sample pipeline (built once per process)."""
     return _build()

@@ -63,13 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_config)
 
     for modname in PLUGINS:
-        try:
-            mod = importlib.import_module(modname)
-        except ModuleNotFoundError as e:
-            if e.name and modname.startswith(e.name):
-                continue  # that subpackage has not landed
-            raise
-        p = mod.add_parser(sub)
+        p = importlib.import_module(modname).add_parser(sub)
         for a in common._actions:
             if a.dest in ("verbose", "quiet") and not any(x.dest == a.dest for x in p._actions):
                 p._add_action(a)

@@ -149,8 +149,12 @@ def load(detector: str = "dlib", path: str | Path | None = None) -> Convention |
                       {k: v for k, v in doc.items() if k not in ("offsets_mm", "spread_mm", "reference_mm")})
 
 
-def save(conv: Convention, path: str | Path) -> None:
-    """Write a convention as stable, rounded JSON."""
+def save(conv: Convention, path: str | Path, samples: tuple[list[str], np.ndarray] | None = None) -> None:
+    """Write a convention as stable, rounded JSON (0.1 um), and its derivation samples beside it.
+
+    ``samples``: (labels (H,), offsets (H, N, 3) mm) of :func:`derive_samples`, written to
+    :func:`samples_path` so that a test can regenerate some samples and check the shipped file.
+    """
     r = lambda a: [round(float(x), 4) for x in a]  # noqa: E731
     doc = {"format": FORMAT, **conv.meta,
            "offsets_mm": {n: r(o) for n, o in zip(conv.names, conv.offsets)},
@@ -158,6 +162,22 @@ def save(conv: Convention, path: str | Path) -> None:
            "reference_mm": {n: r(c) for n, c in zip(conv.names, conv.reference)}}
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(json.dumps(doc, indent=1) + "\n")
+    if samples is not None:
+        labels, per_head = samples
+        with open(samples_path(path), "wb") as f:
+            np.savez(f, labels=np.array(labels), offsets_mm=np.round(np.asarray(per_head, dtype=np.float64), 4))
+
+
+def samples_path(path: str | Path) -> Path:
+    """Where the derivation samples of the convention file ``path`` are kept (``<stem>_samples.npz``)."""
+    p = Path(path)
+    return p.with_name(f"{p.stem}_samples.npz")
+
+
+def load_samples(path: str | Path) -> tuple[list[str], np.ndarray]:
+    """The derivation samples saved beside a convention file: labels (H,) and offsets (H, N, 3) mm."""
+    with np.load(samples_path(path)) as z:
+        return [str(s) for s in z["labels"]], z["offsets_mm"].astype(np.float64)
 
 
 # ------------------------------------------------------------------------------ derivation
@@ -173,8 +193,14 @@ def render_subject(subject, seed: int, supersample: int = 2):
     return cams, [scene.render(c, supersample=supersample, background=HEAD_BACKGROUND) for c in cams]
 
 
-def derive_offsets(seeds=DERIVATION_SEEDS, camera_seeds=CAMERA_DRAWS, detector: str = "dlib", log=print) -> Convention:
-    """Derive the convention on the generic head and built subjects ``seeds`` (see the module docstring)."""
+def derive_samples(heads=("generic", *(f"subject_{s}" for s in DERIVATION_SEEDS)), camera_seeds=CAMERA_DRAWS,
+                   detector: str = "dlib", log=print) -> tuple[list[str], np.ndarray]:
+    """The per-sample offsets (H, N, 3) mm of :func:`head_offsets`, one per head and camera draw.
+
+    ``heads``: "generic" (the shipped generic head) or "subject_<seed>" (a built subject). Labels
+    are "<head>/<camera draw>", in the order of the loops (heads outer). The prior of the
+    multi-view check is the card alone, so the derivation does not depend on its own result.
+    """
     from workbench.generic.model import default_card_path, load_model
     from workbench.landmarks.autodetect import detect_views
     from workbench.landmarks.scheme import IBUG68
@@ -182,20 +208,35 @@ def derive_offsets(seeds=DERIVATION_SEEDS, camera_seeds=CAMERA_DRAWS, detector: 
 
     names = list(IBUG68)
     _, C = load_model(default_card_path()).landmark_positions(names)
-    prior = detector_reference(None, C)  # the card alone: the derivation does not depend on its own result
-    subjects = [("generic", lambda: generic_subject(0))] + [(f"subject_{s}", lambda s=s: built_subject(s)) for s in seeds]
-    per_head = []
-    for label, make in subjects:
-        subj = make()
+    prior = detector_reference(None, C)
+    labels, per_head = [], []
+    for head in heads:
+        subj = generic_subject(0) if head == "generic" else built_subject(int(head.removeprefix("subject_")))
         L = np.array([subj.landmarks[n] for n in names])
         for cs in camera_seeds:
             cams, renders = render_subject(subj, cs)
             chk = detect_views([r.rgb for r in renders], cams, detector, reference=prior).check
-            X = chk.X
-            per_head.append(head_offsets(X, L, C, alignment_weights(chk.confidence)))
-            e = np.linalg.norm(X - L, axis=1)
-            log(f"{label} cameras {cs}: {int(np.isfinite(e).sum())} points, median error {np.nanmedian(e):.2f} mm")
-    o, spread = combine(np.array(per_head))
+            per_head.append(head_offsets(chk.X, L, C, alignment_weights(chk.confidence)))
+            labels.append(f"{head}/{cs}")
+            e = np.linalg.norm(chk.X - L, axis=1)
+            log(f"{head} cameras {cs}: {int(np.isfinite(e).sum())} points, median error {np.nanmedian(e):.2f} mm")
+    return labels, np.array(per_head)
+
+
+def derive_offsets(seeds=DERIVATION_SEEDS, camera_seeds=CAMERA_DRAWS, detector: str = "dlib", log=print,
+                   samples: tuple[list[str], np.ndarray] | None = None) -> Convention:
+    """Derive the convention on the generic head and built subjects ``seeds`` (see the module docstring).
+
+    ``samples``: the output of :func:`derive_samples` for these heads, when already computed.
+    """
+    from workbench.generic.model import default_card_path, load_model
+    from workbench.landmarks.scheme import IBUG68
+
+    names = list(IBUG68)
+    _, C = load_model(default_card_path()).landmark_positions(names)
+    if samples is None:
+        samples = derive_samples(("generic", *(f"subject_{s}" for s in seeds)), camera_seeds, detector, log)
+    o, spread = combine(samples[1])
     meta = {"detector": detector, "reference": "generic head card landmarks (workbench/data/generic_head)",
             "derived_on": ["generic head"] + [f"built subject {s}" for s in seeds],
             "camera_draws": list(camera_seeds), "views": 3, "image_size": 1024,
@@ -211,6 +252,7 @@ if __name__ == "__main__":
     ap.add_argument("--detector", default="dlib")
     ap.add_argument("--out", type=Path, default=None)
     a = ap.parse_args()
-    c = derive_offsets(detector=a.detector)
-    save(c, a.out or DATA_DIR / f"{a.detector}.json")
+    samples = derive_samples(detector=a.detector)
+    c = derive_offsets(detector=a.detector, samples=samples)
+    save(c, a.out or DATA_DIR / f"{a.detector}.json", samples)
     print(f"median |offset| {np.median(np.linalg.norm(c.offsets, axis=1)):.2f} mm, median spread {np.median(c.spread):.2f} mm")

@@ -168,6 +168,7 @@ def detect_all(rig, templates: list[Camera], cfg: Config, log, progress=None) ->
     n_boards = 0
     board_count = {i: 0 for i in range(len(templates))}
     board_files = {i: [] for i in range(len(templates))}
+    skipped: dict[str, list[str]] = {}
     for (i, k, rel, field), d in zip(jobs, dets):
         t = templates[i]
         path = rig.resolve(rel)
@@ -179,13 +180,15 @@ def detect_all(rig, templates: list[Camera], cfg: Config, log, progress=None) ->
             parts.append(Observations.of(i, OBJECT, d.ids, X_obj[d.ids], d.uv))
         else:
             board_files[i].append(str(path))
-            if len(d) < 6:
-                log.info("calibrate: %s: %d board corners, view skipped", path, len(d))
+            if len(d) < 6:  # the board turned away or out of view: expected in some poses of a sweep
+                skipped.setdefault(t.name, []).append(Path(rel).name)
                 continue
             parts.append(Observations.of(i, k, d.ids, X_board[d.ids], d.uv))
             board_count[i] += 1
             n_boards = max(n_boards, k + 1)
         names[(i, k)] = Path(rel).as_posix()
+    for cam, files in skipped.items():
+        log.info("calibrate: camera %s: %d board view(s) with fewer than 6 corners not used (%s)", cam, len(files), ", ".join(files))
     if cfg.method == "zhang":
         for i, t in enumerate(templates):
             if board_count[i] < cfg.min_board_views:
