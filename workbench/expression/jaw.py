@@ -1,4 +1,4 @@
-"""Jaw rotation: the jaw-weighted skin turned about the axis through the jaw joints (PAPER.md §4).
+"""Jaw rotation: the jaw-weighted skin turned about the axis through the jaw joints (paper Sec. 3.2; docs/method.md#jaw-rotation).
 
 Choices the paper leaves open
 -----------------------------

@@ -10,8 +10,8 @@ only its geometric attributes, so any object carrying them works:
 - sheet: ``attachment`` V1 and ``insertion`` V2 (3,) mm, the midpoints of the fibres' bony and
   skin edges, ``width_axis`` w (3,), ``width_mm`` W, ``rf_mm`` Rf, ``depth_mm``.
 
-Choices the paper leaves open (PAPER.md §4)
--------------------------------------------
+Choices the paper leaves open (Sec. 3.1; docs/method.md#open-choices)
+--------------------------------------------------------------------
 Sign and units of K.
     A positive K *contracts* every muscle: a linear muscle pulls skin towards its bone
     attachment V1, a sphincter pulls skin towards its centre C. Eq. (11) as printed pushes
@@ -46,7 +46,7 @@ Sphincter bulge.
     ellipse, largest on the lips between, linear in K like the rest; ``presets.yaml`` gives the
     orbicularis oris a bulge, the orbicularis oculi none.
 Sheet muscles.
-    PAPER.md names the sheet muscle as the third type without equations; we follow Waters
+    The paper (Sec. 3.1) names the sheet muscle as the third type without equations; we follow Waters
     (1987): parallel fibres over a rectangle of width W from the bony edge (through V1) to the
     skin edge (through V2), all pulling along the one direction u = V2 -> V1 (not towards a
     point: that is what sets them apart from a linear muscle). The weight along the fibres is

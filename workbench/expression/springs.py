@@ -1,4 +1,4 @@
-"""Mass-spring relaxation of the skin, Eq. (12)-(13): the triangle edges as springs (PAPER.md §4).
+"""Mass-spring relaxation of the skin, Eq. (12)-(13): the triangle edges as springs (paper Sec. 3.2; docs/method.md#mass-spring).
 
 Its purpose in the paper: when the jaw turns only the lower lip, the springs carry the stretch at
 the lip corners into the surrounding skin.

@@ -1,7 +1,7 @@
 """Radial basis function interpolation with an affine term, Eq. (2)-(5), in any dimension.
 
-The deformation of the generic model (3D, PAPER.md Sec. 2.2) and the silhouette warp of the
-texture stage (2D, Sec. 2.3) are the same object: centres ``P (n, d)`` mapped to targets
+The deformation of the generic model (3D, paper Sec. 2.2; docs/method.md#rbf-warp) and the silhouette warp of the
+texture stage (2D, Sec. 2.3; docs/method.md#silhouette-warp) are the same object: centres ``P (n, d)`` mapped to targets
 ``Q (n, d)`` by
 
     f(x) = sum_i c_i phi(eps |x - p_i|) + M x + t                            (2)

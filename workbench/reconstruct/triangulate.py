@@ -1,4 +1,4 @@
-"""Multi-view triangulation of landmarks with uncertainty (PAPER.md Sec. 1, "triangulated to 3D").
+"""Multi-view triangulation of landmarks with uncertainty (paper Sec. 2.1; docs/method.md#triangulation).
 
 Pipeline per landmark, vectorized over all landmarks at once (arrays of shape (V, N, ...) for V
 views and N points; NaN marks an observation a view does not have):

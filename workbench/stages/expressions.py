@@ -1,4 +1,4 @@
-"""expressions: pose the fitted head with Waters muscles, the jaw and the mass-spring skin (PAPER.md §4).
+"""expressions: pose the fitted head with Waters muscles, the jaw and the mass-spring skin (paper Sec. 3; docs/method.md#linear-muscle).
 
 Reads the fit stage's model card (``fit/model.yaml``: the fitted mesh with the card's muscles,
 jaw and regions moved by the fit) and, when the pipeline ran a texture stage before this one,

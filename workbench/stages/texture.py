@@ -1,4 +1,4 @@
-"""texture: bake the photographs onto the fitted head's UV atlas (PAPER.md Sec. 3).
+"""texture: bake the photographs onto the fitted head's UV atlas (paper Sec. 2.3; docs/method.md#texture-atlas).
 
 Reads the fitted model (the fit stage's card: the generic model's topology and its xatlas atlas
 ``UV``/``FUV``), the calibrated capture cameras (``ctx.cameras()``), their images and head masks;

@@ -2,7 +2,7 @@
 
 The atlas is the generic model's xatlas parametrisation (``GenericModel.UV``, ``.FUV``, computed
 once when the model card is built: :func:`workbench.generic.builder.uv_atlas`) and reused for
-every individual, so textures of different people line up texel for texel (PAPER.md Sec. 3: "a predefined triangle layout").
+every individual, so textures of different people line up texel for texel (paper Sec. 2.3, a predefined triangle layout; docs/method.md#texture-atlas).
 
 Conventions
 -----------

@@ -1,4 +1,4 @@
-"""The paper's modified interpolation (silhouette warp), PAPER.md Sec. 3.
+"""The paper's modified interpolation (silhouette warp), Sec. 2.3 (docs/method.md#silhouette-warp).
 
 Where the fitted model does not follow the head outline exactly, projected vertices near the
 outline fall on the background, and background colours leak into the texture. The fix: take

@@ -1,6 +1,6 @@
 """Which surface points a camera sees: back faces (Eq. (6)), hidden surfaces, image and mask bounds.
 
-PAPER.md Sec. 3 removes back faces and hidden surfaces before texture is taken from a view, so
+The paper (Sec. 2.3; docs/method.md#visibility) removes back faces and hidden surfaces before texture is taken from a view, so
 occluded parts do not get a second, wrong texture. Here both run per texel surface point:
 
 - Back faces, Eq. (6): with ``N`` the face normal and ``V`` the vector from the camera centre to
