@@ -16,16 +16,16 @@ scale varies gently and does not tear the skin; scales above 0.995 are reset to 
 ring, until nothing this displacement causes is folded. Where the field folds nothing, it is left exactly as it was, so the guarded shape is
 Eq. (7)-(11) (or the jaw rotation) wherever they are valid, and deterministic.
 
-Slivers (``hinges``). A nearly collinear triangle (the generic head has 118 with quality
-``2 sqrt(3) |n| / sum l^2`` below 0.05; one, 3 mm from the right mouth corner, is 0.01 mm high)
+Slivers (``hinges``). A nearly collinear triangle (quality ``2 sqrt(3) |n| / sum l^2`` near 0;
+a mesh made by marching cubes and decimation has some, a hundredth of a millimetre high)
 turns over under any displacement that is not affine across it: the field's own curvature,
 and the guard's own scale gradient (a scale difference of 1e-3 across a sliver riding a 12 mm
-pull moves its middle vertex 0.012 mm, more than its height). The guard then halves and spreads
-the cut over the whole corner: on the sample fit that one sliver holds the smile's right corner
-to 2.4 of 12.5 mm (the left moves 12.5). With :func:`sliver_hinges` the middle vertex of each
+pull moves its middle vertex 0.012 mm, more than its height). The guard would then halve and
+spread the cut over the whole neighbourhood, e.g. hold a mouth corner of a smile for one
+sliver beside it. With :func:`sliver_hinges` the middle vertex of each
 sliver follows its long edge: it moves by the interpolation of the edge ends' (scaled)
 displacements at its foot on that edge, so the sliver keeps its orientation under any moderate
-stretch or turn of the edge and the guard no longer cuts for it. A hinge is used only where the
+stretch or turn of the edge and the guard does not cut for it. A hinge is used only where the
 field moves all three corners (a still vertex, an eyeball or the deep cavity, stays still), and
 the flip test still covers every triangle, slivers too.
 """

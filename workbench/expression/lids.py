@@ -3,7 +3,7 @@
 The paper's sphincter (Eq. (11)) pulls the skin towards the ring's centre in its plane: it narrows
 the eye and raises the cheek (the orbital part, AU6/7), but it cannot close the lids: they would
 have to slide over the eyeball, and pulling them together in a plane folds the thin lid skin
-long before they meet (1.5-4.5 mm gaps with the fold guard on). Real lids close by turning about
+long before they meet (the fold guard then stops them apart). Real lids close by turning about
 the eye's centre, so this module turns them.
 
 Choices the paper leaves open (it has no lid model)
@@ -17,9 +17,8 @@ Geometry. Per eye: centre c = the mean of its eyeball's vertices (the ``eyeballs
     column across the eye, the skin just above and just below the eyeball showing between the
     lids (rays along -z); their angles are interpolated linearly in x and meet at the eye
     corners (iBUG 36, 39 / 42, 45). The iBUG lid landmarks alone (two per lid) miss the margin's
-    curve by enough to leave 2 mm gaps. Where the opening is still wide next to a corner (an eye
-    facing forward, whose corner lies just beyond the last column that sees the eyeball: 22 deg
-    of opening 1.5 mm from it on the generic head), the meeting point is moved out along x so
+    curve by enough to leave a gap. Where the opening is still wide next to a corner (an eye
+    facing forward, whose corner lies just beyond the last column that sees the eyeball), the meeting point is moved out along x so
     the margins close by at most ``corner_rate_deg_mm`` (4 deg per mm) towards it; a steeper
     closure shears the corner's skin until it folds and the fold guard holds the blink open.
     Closed, the margins meet at phi_low + ``meet`` (phi_up - phi_low) (meet = 0.3: the upper

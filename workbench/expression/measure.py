@@ -7,7 +7,7 @@ Lid gap. How much eyeball shows between the lids, seen from the front: rays alon
     ``margin_mm``); a ray whose first hit is an eyeball triangle (all corners in the model's
     ``eyeballs`` region) sees the eye. Per grid column the gap is the number of such rays times
     the step; the figure is the largest over the columns of both eyes (0 when the lids meet
-    everywhere). On the neutral generic head it is the open eye's height (~9 mm).
+    everywhere). On a neutral head it is the open eye's height.
 Lip protrusion. The mean +z (forward, out of the face) displacement of the outer-lip midline
     landmarks iBUG 51 (upper) and 57 (lower), mm.
 """

@@ -12,26 +12,19 @@ Order. Muscle displacements (summed from the neutral mesh) and the jaw rotation 
     carries the skin, so a smile with the mouth open is the sum of both.
 Lids. The orbicularis oculi's activation per side also turns that eye's lids closed
     (``lids.py``); the turn is added to the muscle field and guarded with it, so a blink closes
-    as far as it can without folding (< 0.5 mm of eye showing on the generic head and the
-    sample fit), and the sphincter's own in-plane pull (gain factor 0.5) narrows the eye.
-Mouth cavity. The muscles' cones reach through the lips into the mouth cavity behind them; a
-    zygomatic pull there drags the cavity's lining 15 mm behind the lips as far as the lip
-    corner, folds it, and the fold guard then cuts the whole smile to ~10 % (corner moved 1.5 of
-    12.5 mm on the sample fit). The lining is not skin the muscles pull: the muscle field
-    fades out with the depth behind the lips' parting line, in full up to 1 mm, 0 from 4 mm
-    (``cavity_fade_mm``). A long fade folds the lining itself: the zygomatic's pull (up, out and
-    ~6 mm back) taken in part over 10 mm of depth compresses the slit's flat upper and lower faces
-    along it (the smoothstep's slope 1.5 x 6 / 10 ~ 0.9), they turn over near the corners and the
-    guard cuts the smile to 0.3-10 mm, a different amount on each side of the (asymmetric) mesh
-    (fade 2-12 mm: 3.7 / 10.2 mm right / left on the sample fit, 3.7 / 0.3 on the generic head).
-    With 1-4 mm the lining behind the slit stays still and, with the slivers hinged (``guard.py``),
-    the smile's corners move 12.4 / 12.5 mm of 12.5 (generic head 12.6 / 12.6), fold-free; 1-3,
-    0.5-4 and 1-6 mm give the same.
-Slivers (``sliver_quality``). The mesh's nearly collinear triangles (quality below 0.13) are
-    hinged in the fold guard (``guard.sliver_hinges``): without it the one 3 mm from the right
-    mouth corner alone cuts that corner to 2.4 mm in the smile, and (below 0.1 only) one of
-    quality 0.11 on the sample fit's right upper lid, squeezed flat at full closure, held that
-    blink 4.5 mm open.
+    as far as it can without folding, and the sphincter's own in-plane pull (gain factor 0.5)
+    narrows the eye.
+Mouth cavity. The muscles' cones reach through the lips into the mouth cavity behind them. The
+    cavity's lining is not skin the muscles pull, and a pull there folds it (a zygomatic drags
+    the lining behind the lips as far as the lip corner), after which the fold guard cuts the
+    whole smile. So the muscle field fades out with the depth behind the lips' parting line: in
+    full up to 1 mm, 0 from 4 mm (``cavity_fade_mm``). The fade must be short: a field taken in
+    part over a long depth compresses the slit's flat upper and lower faces along the pull
+    until they turn over near the corners.
+Slivers (``sliver_quality``, default 0.13). The mesh's nearly collinear triangles are hinged in
+    the fold guard (``guard.sliver_hinges``): a sliver turns over under any displacement that is
+    not affine across it, and without the hinge one sliver near a mouth corner or on a lid
+    squeezed flat at closure makes the guard hold that corner or that lid.
 Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (the eyeballs:
     they are rigid and turn, they do not stretch). The jaw moves every vertex with a weight > 0.
 Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
@@ -40,7 +33,7 @@ Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices
     every vertex farther than ``free_radius_mm`` from a spring the drive stretched by more than
     ``free_strain`` (a mass-spring net has no bending stiffness, so skin far from any load has
     nothing that holds it in place but its neighbours; freeing only the loaded neighbourhood
-    keeps it where it was and makes the relaxation converge in hundreds, not thousands of steps).
+    keeps it where it was and lets the relaxation converge in far fewer steps).
 Reach of the springs (``corner_reach_mm``). The paper's springs are there to stop the lip
     corners over-stretching when the jaw turns the lower lip alone. Left to themselves, the
     tension-only springs also drag every free vertex of the upper lip and cheeks down towards
@@ -52,8 +45,8 @@ Reach of the springs (``corner_reach_mm``). The paper's springs are there to sto
     wherever it is (the edges of a raised brow, a pulled cheek): the reach limits the jaw's
     drag, not the muscles' relaxation.
     Vertices farther than ``r1 + reach_margin_mm`` (10 mm) from both corners are held: the
-    margin is the free skin the tapered zone pulls against (and it makes the relaxation ~200
-    steps instead of ~1000).
+    margin is the free skin the tapered zone pulls against, and holding the rest keeps the
+    relaxation short.
 Folds. With ``fold_guard`` (default) the muscle displacement is scaled down locally where the
     combined shape ``V + dV_jaw + s dV_muscles`` would turn a triangle over (``guard.py``): the
     guard starts from the jaw-turned mesh, so folds that only the muscle push and the jaw turn
@@ -66,17 +59,12 @@ Folds. With ``fold_guard`` (default) the muscle displacement is scaled down loca
     ring of its triangles that touch the lips stays watched), so the guard only has to mend
     the few folds the corner taper and the cavity make. The cavity's triangles are thin and
     compressed when the jaw opens: watching them all stops the lip-corner vertices they hang
-    from (relaxation p95 cut 0.375 on the sample fit); leaving the cavity's interior free lets
-    the corners relax, and the final guard folds back the cavity triangles that turned (cut
-    0.53 on the sample fit, 0.52 on the generic head, 0 inverted triangles).
-    Leaving the lips' ring free as well cuts more on the sample fit (0.54) but stretches one
-    0.3 mm cavity edge at the generic head's corner 16-fold, more than the jaw alone does.
-    The cut depends on how far the relaxation runs: ``ke_tol`` 2e-6 (default) and 1e-6 give
-    0.526 on the sample fit, 4e-6 and 1e-5 stop early, at 0.377 (the generic head: 0.522 at
-    every one of them). Relaxing freely and
-    guarding afterwards (``False``) scales the relief away wherever the free net folded (p95
-    cut 0.22-0.55 and the odd fold the guard could not mend, against 0.37-0.58 fold-free, on
-    the generic and two fitted heads at 15-25 degrees).
+    from; leaving the cavity's interior free lets the corners relax, and the final guard folds
+    back the cavity triangles that turned. The lips' ring stays watched because freeing it
+    lets a short cavity edge at a mouth corner stretch more than the jaw alone stretches it.
+    How much strain the relaxation removes depends on how far it runs: stopping early (a larger
+    ``ke_tol``) leaves the corners stretched. Relaxing freely and guarding afterwards
+    (``fold_free_steps: False``) scales the relief away wherever the free net folded.
 Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an end within
     ``corner_radius_mm`` of the mouth-corner landmarks (iBUG "48" and "54"); a triangle is
     inverted when its normal turned by more than 90 degrees from the neutral one.
