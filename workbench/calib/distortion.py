@@ -6,9 +6,9 @@ coordinates as :mod:`workbench.calib.refine` estimates and the synthetic rig ren
 refinement may free all of them (``"full"``), a fixed subset for every camera
 (:data:`DISTORTION_MODELS`), or, by default (``"auto"``), per camera the groups the data show:
 
-- Rule: adjust with all four terms over all cameras and observations jointly (a k1-only
-  adjustment first, as a safer start, reached the same optimum on both sample rigs and cost
-  30 % more time, so there is none); in that joint fit test, per camera, the radial pair (k1, k2), k2 alone
+- Rule: adjust with all four terms over all cameras and observations jointly, starting
+  directly from the initial cameras (a k1-only adjustment first as a safer start reaches the
+  same optimum at more cost); in that joint fit test, per camera, the radial pair (k1, k2), k2 alone
   and the tangential pair (p1, p2) by their Wald statistic ``d^T C^-1 d`` (``C`` the pair's
   covariance at the optimum, ``s^2 (J^T J)^-1`` with the residual variance ``s^2``) against
   chi^2 at level :data:`ALPHA` = 0.05 (a pair is kept when W > 6.0, k2 when W > 3.8: about 2
@@ -18,19 +18,18 @@ refinement may free all of them (``"full"``), a fixed subset for every camera
   image homography, whatever the scene depth or the board's tilt) moves a normalized point by
   ``d (1 + x^2, x y)``, a principal-point shift by ``d (1, 0)``, p2 by ``p2 (3 x^2 + y^2, 2 x y)``:
   only corners in the image periphery tell them apart. Dropping tangential terms the data show
-  moves the principal point by several pixels (4.9 px on the former sample rig, rotation 0.09 deg);
-  estimating absent ones triples its variance. The former rule, one BIC over nested models
-  shared by all cameras (penalty ln(#residuals) ~ 9 per term and camera), dropped them in every
-  camera although two of the former sample rig's three showed them (W = 18.8 and 6.7 below).
+  moves the principal point by several pixels; estimating absent ones inflates its variance
+  severalfold. One choice shared by all cameras cannot serve both: the cameras of one rig
+  differ in how much tangential distortion their data show, so the test is per camera. A
+  penalised-likelihood rule over nested models (BIC, penalty ln(#residuals) per term) is too
+  strict at the corner counts of a calibration and drops terms the data show.
 - Why this level: dropping a group whose Wald noncentrality is lambda biases the principal
   point by ~sqrt(lambda) x the standard-deviation increase that estimating it would cost, so
   keeping it pays once lambda exceeds its degrees of freedom (the AIC / Mallows argument, a
   ~14 % test for a pair); a 5 % test is close to that and still keeps absent terms out of 19
   cameras in 20, so that the principal point stays put on data without them
-  (tests/test_calib_refine.py). Measured Wald statistics of (p1, p2): former sample rig
-  18.8 / 6.7 / 0.5 (right / center / left; at 1e-3 the center camera lost its terms and its
-  principal point moved 3.2 px), regenerated sample rig 103 / 26 / 5.1 (true p of the left
-  camera ~7e-5, negligible).
+  (tests/test_calib_refine.py). A stricter level (e.g. 1e-3) drops terms a camera's data
+  clearly show and moves its principal point by pixels.
 - With ``reweight`` (the whole-rig solver's default) the tests run on the adjustment weighted by
   the per-view corner noise (:mod:`workbench.calib.weights`): the first, unweighted adjustment
   only estimates that noise.

@@ -13,7 +13,7 @@ matched, so there are no outliers to down-weight); the Jacobian is analytic (rot
 sparse (each residual depends on one camera block and one board block); for rigs of a few
 cameras (<= 1500 unknowns) Levenberg-Marquardt runs on the normal equations ``J^T J`` formed
 from the sparse Jacobian (:func:`levenberg_marquardt`; MINPACK's dense QR costs O(m n^2) per
-iteration, ~10x more on a rig with 24 board poses and 13 000 corners); larger problems use
+iteration, where the normal equations cost O(nnz(J) n + n^3)); larger problems use
 scipy's ``trf`` with LSMR on the sparse Jacobian. Zero skew; intrinsics, distortion and camera
 poses can each be frozen.
 """
@@ -36,9 +36,9 @@ DENSE_MAX = 1500
 LAMBDA0 = 1e-7
 """Initial damping of :func:`levenberg_marquardt` (Jacobi-scaled unknowns: unit diagonal). The
 principal point, rotation and tangential terms of a narrow-angle camera make directions whose
-scaled curvature is ~1e-6 .. 1e-8; a start at 1e-3 throttled them for 4-5 iterations even from
-the optimum (7 Jacobians per adjustment on the sample rig, 3 now, same optimum); a start too small
-for a far initial guess only costs rejected steps (one residual evaluation each, x4 per rejection)."""
+scaled curvature is ~1e-6 .. 1e-8; a large start (1e-3) throttles them for several iterations
+even from the optimum; a start too small for a far initial guess only costs rejected steps (one
+residual evaluation each, x4 per rejection)."""
 """Most unknowns solved by :func:`levenberg_marquardt` (dense normal equations); more go to sparse trf + LSMR."""
 
 
@@ -164,7 +164,7 @@ def levenberg_marquardt(fun, jac, x0: np.ndarray, max_iter: int = 200, tol: floa
     focal lengths in px and distortion terms ~0.1 meet one conditioning), lambda divided by 10
     after an accepted step and multiplied by 4 after a rejected one. ``J^T J`` is formed from the sparse J (each
     residual touches one camera and one board block), so an iteration costs O(nnz(J) x 20 + n^3)
-    instead of the O(m n^2) QR of MINPACK: ~10x faster on a 3-camera, 24-pose rig.
+    instead of the O(m n^2) QR of MINPACK.
     """
     x = np.array(x0, dtype=np.float64)
     r = fun(x)

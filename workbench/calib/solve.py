@@ -57,7 +57,7 @@ def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, source: str = "<
     c = Camera(template.name, template.width, template.height, zero_skew(K), R, t, dist, template.model)
     one = Observations.of(0, OBJECT, np.arange(len(X)), X, uv)
     # one view of the object cannot separate tangential terms from the principal point (its
-    # pp is uncertain by ~20 px): under "auto" this start estimates k1 only, the joint refinement decides
+    # pp is uncertain by tens of px): under "auto" this start estimates k1 only, the joint refinement decides
     return adjust_distortion_model([c], np.zeros((0, 4, 4)), one, "k1" if distortion == "auto" else distortion)[0].cameras[0]
 
 

@@ -9,13 +9,12 @@ Choices the paper leaves open:
   corner: half size = 0.7 x the white margin between the corner and the nearest marker,
   ``(square - marker) / 2`` scaled by the corner's shortest image distance to an adjacent
   corner (so the window never reaches a marker edge, also in tilted views); corners whose
-  half window would be below 4 px keep the detector's position. Measured against the true
-  projections of 10 x 7-square boards of 22 mm (16 mm markers, the former sample rig, 3583
-  corners): RMS 0.112 px (detector alone) -> 0.086 px; a fixed window is worse (7 x 7: 0.094 px;
-  9 x 9: 0.12 px and 11 x 11: 0.21 px, which reach the markers), as is the detector's own
-  refinement run to convergence (0.128 px). On the sample rig's 18 x 13 board of 15 mm squares
-  (11 mm markers, 2 mm margins, 12 891 corners) the pass changes little: 0.093 -> 0.092 px.
-  The detections are unbiased (mean < 0.005 px).
+  half window would be below 4 px keep the detector's position. A fixed window is worse: a
+  small one uses less of the corner's saddle, a large one reaches the markers' edges and is
+  pulled by them; so is the detector's own refinement run to convergence (its window is not
+  sized per corner). The gain is largest on boards with wide white margins between corner and
+  marker; ``benchmarks/bench_calibrate.py`` reports the detection RMS against the true
+  projections.
   A corner id is OpenCV's: corner i of
   a board with ``(sx, sy)`` squares sits at ``((i mod (sx-1)) + 1, (i div (sx-1)) + 1)`` squares
   from the board's outer corner (0, 0), in the board's x/y axes.

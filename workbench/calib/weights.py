@@ -1,16 +1,14 @@
 """Corner noise model of the joint refinement: one standard deviation per view, from its residuals.
 
-The paper leaves the noise model open. Detected corners are not equally precise: on the
-sample rig the reprojection RMS of one (camera, target view) after the joint refinement ranges
-from 0.045 to 0.20 px (sharp fronto-parallel views vs strongly tilted or foreshortened ones),
-i.e. variances differing ~16x; plain least squares weights them all alike, which is not the
-maximum-likelihood estimate. Choice: Gaussian corner noise, isotropic, with one standard
+The paper leaves the noise model open. Detected corners are not equally precise: the
+reprojection RMS of one (camera, target view) after the joint refinement differs severalfold
+between sharp fronto-parallel views and strongly tilted or foreshortened ones; plain least
+squares weights them all alike, which is not the maximum-likelihood estimate. Choice: Gaussian corner noise, isotropic, with one standard
 deviation per view ``sigma_v^2 = sum r^2 / (2 n_v)`` estimated from the residuals of a first
 (unweighted) adjustment; the refinement is then repeated once with weights ``1 / sigma_v``
-(a second re-estimation moved the sample rig's principal points by < 0.01 px). ``sigma_v`` is
+(once is enough: a second re-estimation barely moves the estimates). ``sigma_v`` is
 floored at :data:`FLOOR` x the median so that a view with few corners cannot dominate.
-Measured on sample_rigs/synthetic_3cam (benchmarks/bench_calibrate.py): max principal-point
-error 0.99 -> 0.63 px, rotation 0.025 -> 0.017 deg, camera centre 0.229 -> 0.206 mm.
+``benchmarks/bench_calibrate.py`` measures the effect.
 """
 
 from __future__ import annotations
