@@ -10,7 +10,7 @@ The fit is the composition ``f = rbf o S``:
 
 Choices the paper leaves open
 -----------------------------
-* The similarity is fitted first (the paper goes straight to the RBF).  For ``phi(r) = r`` and
+* The similarity is fitted first (the paper goes straight to the RBF).  For ``phi(r) = -r`` and
   no smoothing the composed map equals the RBF fitted from the raw generic landmarks (the
   kernel is homogeneous and the affine term absorbs S), but the similarity gives the
   "similarity only" baseline reported by the fit stage, and puts the length-scale of the shape

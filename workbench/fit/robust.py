@@ -1,7 +1,7 @@
 """Robust landmark fit: landmarks that the others contradict are dropped (leave-one-out test).
 
 Detected landmarks (``landmarks: {source: detect}``) carry a few badly wrong points (jaw
-points 10+ mm off the true contour); an interpolating or lightly smoothed RBF (Eq. 2-5)
+points a centimetre or more off the true contour); an interpolating or lightly smoothed RBF (Eq. 2-5)
 follows them and dents the surface.  The paper marks landmarks by hand and leaves outliers
 (and regularisation) open; our rule is a leave-one-out residual test:
 
@@ -12,20 +12,19 @@ follows them and dents the surface.  The paper marks landmarks by hand and leave
    landmarks predict it), ``|e_k|`` in mm;
 3. the scale is robust and relative: ``z_k = |e_k| / median_j |e_j|``.  The LOO error is mostly
    the generic shape's failure to predict an individual landmark, which the landmark sigmas do
-   not describe (triangulation sigmas are ~0.3 mm, clean LOO errors up to 3 mm), so an absolute
+   not describe (clean LOO errors are about ten times the triangulation sigmas), so an absolute
    ``k sigma`` gate would drop every landmark of a ground-truth run; the median adapts to it.
    The test is *not* in units of each landmark's sigma: the detected points that are badly
-   wrong are the low-confidence ones (sigma 20-140 mm for jaw points 10-19 mm off on the
-   sample rig), so in sigma units they pass, while the weights alone do not neutralise them
-   (``smoothing: auto`` picks a small lambda); in sigma units the test dropped two brow points
-   instead and the fit got worse (sample rig, detect pipeline: inner face 1.47 / 6.78 mm vs
-   1.50 / 6.17 mm in mm units).  The weights still act on the similarity and the smoothing;
+   wrong are the low-confidence ones (sigmas larger than their errors), so in sigma units they
+   pass, while the weights alone do not neutralise them (``smoothing: auto`` picks a small
+   lambda), and a sigma-unit test drops well-placed confident points instead.  The weights
+   still act on the similarity and the smoothing;
 4. a landmark fails when ``z_k >`` :data:`K_LOO` (4: for 3D Gaussian errors the median of
    ``|e|`` is 1.54 sigma, so the gate is ~6 sigma) **and** ``|e_k| >`` :data:`FLOOR_MM` (5 mm):
-   on true landmarks (the sample rig's ground truth) the generic shape predicts every landmark
-   to <= 3.1 mm but the LOO errors are heavy-tailed (ears, jaw corners reach 7x their median),
-   and the relative gate alone dropped six true landmarks and doubled the p95 surface error;
-   the floor keeps them, the gross errors are 10+ mm;
+   on true landmarks the generic shape predicts every landmark to a few mm but the LOO errors
+   are heavy-tailed (ears and jaw corners reach several times their median), so the relative
+   gate alone drops true landmarks and worsens the surface; the floor keeps them, while the
+   gross errors are a centimetre or more;
 5. the worst failing landmark is dropped and we go to 1; stop when none fails, when
    :data:`MAX_DROP_FRACTION` (10 %) of the landmarks are dropped, or at :data:`MIN_KEPT`.
 

@@ -30,11 +30,11 @@ interior card regions (:data:`INTERIOR_REGIONS`) are never measured.  ``silhouet
 ``contour_landmarks: exclude`` leaves the jaw line (iBUG 0-16, :data:`CONTOUR_LANDMARKS`) out of
 the fitted set.  A detector puts those points on the face's occluding contour, the outline as
 seen from that camera: each view marks a different surface point, so their triangulation is no
-3D correspondence (on the sample rig: jaw median 8.1 mm off after triangulation, the other
-groups 1.6-2.5 mm).  Hand-marked or ground-truth jaw points are real surface points: the default
+3D correspondence (it lands several times farther from the true surface than the other
+groups).  Hand-marked or ground-truth jaw points are real surface points: the default
 ``keep`` fits them.  With the contour excluded, ``silhouette_rounds`` constrains the outline;
-excluding without silhouette rounds leaves the lower face unconstrained and measured worse on ICT
-heads (pipelines/detect.yaml carries the figures).
+excluding without silhouette rounds leaves the lower face unconstrained, so exclude the contour
+only together with silhouette rounds (as pipelines/detect.yaml does).
 """
 
 from __future__ import annotations
