@@ -2,15 +2,15 @@
 when fitted by similarity + RBF from the 68 landmarks alone.
 
 The generic head is aligned to the target's landmarks by a similarity (Umeyama), then warped
-by an RBF interpolant of the landmark residuals (phi(r) = r with an affine part, Eq. (2)-(5),
+by an RBF interpolant of the landmark residuals (phi(r) = -r, SciPy's ``linear``, with an affine part, Eq. (2)-(5),
 here via SciPy's ``RBFInterpolator``). The figure is the distance of the warped "inner face"
 vertices (outer skin within ``radius_mm`` of a landmark; eyeballs, eye sockets and mouth
 cavity excluded) to the target surface. What it measures is the shape BETWEEN the landmarks.
 
 :func:`eye_proportions` measures the eyes from the landmarks alone (intercanthal and biocular
 widths, fissure length, canthal tilt, and where the opening sits over the eyeball), the
-proportions a landmark detector trained on real faces expects (issue 10: dlib's eye points
-slip towards a human eye where the head's eye is not one). Adult references (Farkas,
+proportions a landmark detector trained on real faces expects (dlib's eye points slip
+towards a human eye where the head's eye is not one). Adult references (Farkas,
 Anthropometry of the Head and Face, 1994): intercanthal en-en about 32 mm, biocular ex-ex about
 89 mm, fissure ex-en about 30 mm, lateral canthus a few degrees above the medial one.
 """

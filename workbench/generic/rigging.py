@@ -13,8 +13,8 @@ Choices the paper leaves open (Sec. 3, 3.2):
   weight that fell sideways below the line would fall along the cheek as the cheek curves
   back), and a fade down the neck. The parting line is the landmark lip line (iBUG 48, 60,
   61-67 pairs, 64, 54), level in depth like the slit; behind the slit (the mouth cavity) the
-  step widens upwards too. Fold counts of the weighted rotation alone on the generic head:
-  0 at 5-25 degrees (:func:`workbench.expression.jaw.jaw_fold_counts`).
+  step widens upwards too. The expressions stage reports the fold counts of the weighted
+  rotation alone (:func:`workbench.expression.jaw.jaw_fold_counts`, ``jaw_folds_by_deg``).
 - Muscles: the standard Waters set (zygomatic major, levator labii superioris, depressor
   anguli oris, frontalis inner/outer, corrugator, risorius, mentalis, left and right;
   orbicularis oris and oculi sphincters) and the platysma as a sheet muscle (parallel fibres

@@ -188,10 +188,10 @@ FISSURE_HALF = (14.27, 5.03)
 """Half width and half height of the opening, mm.
 
 The eye constants and the orbit, cheek, brow, cheek_low and face_mid masses of ``DESIGN`` were
-tuned together (``benchmarks/tune_generic_eyes.py``, issue 10): the anthropometric objective of
+tuned together (``benchmarks/tune_generic_eyes.py``): the anthropometric objective of
 the other masses, with the eye proportions held at published adult values (Farkas, *Anthropometry
 of the Head and Face*, 1994: en-en about 32-35 mm, ex-ex about 87-91 mm, canthal tilt +3..+5
-deg). The card measures en-en 34.0, ex-ex 89.0 mm, tilt +4.0 deg
+deg), which ``tests/test_generic_eye_proportions.py`` checks on the card
 (:func:`workbench.generic.anthropometry.eye_proportions`). A detector trained on human faces
 finds such eyes where the card's landmarks are."""
 
