@@ -5,15 +5,14 @@ different hands: the 300-W annotators (whose images trained the dlib predictor) 
 corners, the nose bridge and the jaw contour a few mm away from where the generic-head builder
 puts its landmark vertices (:mod:`workbench.generic.features`), and the jaw points (0-16) follow
 the face's silhouette, which a frontal-ish camera sees in front of the true jaw line. Most of
-that is the same on every head, so it is removed as a fixed offset per landmark (issue 10, item
-2: "derive and document the mapping").
+that is the same on every head, so it is removed as a fixed offset per landmark.
 
 Derivation (:func:`derive_offsets`, ``python -m workbench.landmarks.convention``), on the
 PROJECT'S OWN heads only: the shipped generic head and built subjects 2-9 of the generic-head
 builder (``workbench synth --subject-seed N``; seed 1, the sample rig, is held out), each
 rendered with the procedural skin by the synthetic rig's three cameras (three camera draws per
-head: 27 samples; with the earlier 10, the median offset of a jaw point the check keeps on only
-some heads moved by up to 15 mm between two derivations that differed only in the shape prior), detected and checked across views (:mod:`workbench.landmarks.consistency`). Per head the
+head: 27 samples; with far fewer, the median offset of a jaw point the check keeps on only
+some heads is not stable between derivations), detected and checked across views (:mod:`workbench.landmarks.consistency`). Per head the
 consistent 3D points ``X`` are aligned to the generic card's landmark positions ``C`` by an
 Umeyama similarity ``S = (s, R, t)`` (:func:`workbench.fit.align.umeyama`, weighted by the
 multi-view confidences; the check uses the card's landmarks as its shape prior) and the offset to the
