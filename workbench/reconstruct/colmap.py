@@ -11,9 +11,9 @@
   in distorted pixels, the same objective as :func:`workbench.reconstruct.triangulate.refine_points`
   (stopping tolerances tightened to machine precision; the defaults already agree to ~1e-8 mm).
 
-What breaks the agreement (measured on 68 points, 3 OPENCV views, 0.5 px noise; tolerance
-1e-4 mm): refining in undistorted pixels instead of distorted ones 2e-3 mm; a robust (Cauchy)
-loss instead of squared 9e-2 mm; forgetting the +0.5 pixel offset on the keypoints 0.3 mm.
+Each of these breaks the agreement by far more than its 1e-4 mm tolerance: refining in
+undistorted pixels instead of distorted ones, a robust (Cauchy) loss instead of squared, and
+forgetting the +0.5 pixel offset on the keypoints.
 
 Pixel convention: the workbench puts (0, 0) at the centre of the top-left pixel, COLMAP at its
 corner, so cx, cy and every keypoint get +0.5 here and nowhere else.

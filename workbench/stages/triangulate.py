@@ -103,8 +103,8 @@ def _camera_source(ctx: StageContext, name: str) -> tuple[str, str]:
 def outlier_gate(outlier_px: float | str | None, detected: bool) -> float | None:
     """The outlier test's residual (px) or None (off): ``"auto"`` is 4 px for marked landmarks and off
     for detected ones, which the landmarks stage tested once already (one test per chain, with the
-    detector's own gate: a second 4 px test dropped views again, so the fit got other points than
-    the ones the convention offsets were derived for)."""
+    detector's own gate: a second test would drop views the convention offsets were applied with,
+    so the fit would get other points than the ones those offsets were derived for)."""
     if outlier_px == "auto":
         return None if detected else AUTO_OUTLIER_PX
     return outlier_px
