@@ -50,12 +50,11 @@ CALIB_BACKGROUND = (118, 118, 118)
 CALIB_AMBIENT = 0.7
 OBJECT_BOARD = Board((7, 5), 30.0, 22.0)
 PLANAR_BOARD = Board((18, 13), 15.0, 11.0, 0, "DICT_4X4_250")
-"""The planar calibration board: 270 x 195 mm, 204 inner corners (was 10 x 7 squares of 22 mm, 54
-corners). With f ~ 2900 px on 1024 px images the principal point is told apart from a rotation
-plus tangential distortion only by corners in the image periphery (workbench.calib.refine), so
-its precision grows with the number of corners there, not with the board's tilt: the Cramer-Rao
-bound of the sample rig's principal point (full distortion model, 0.08 px corners, 24 poses)
-falls from 2.0 to 0.8 px with this board."""
+"""The planar calibration board: 270 x 195 mm, 204 inner corners of 15 mm squares. With f ~ 2900
+px on 1024 px images the principal point is told apart from a rotation plus tangential
+distortion only by corners in the image periphery (workbench.calib.refine), so its precision
+grows with the number of corners there, not with the board's tilt: hence many small squares
+(``benchmarks/bench_calibrate.py`` reports the Cramer-Rao bound of the principal point)."""
 
 
 @dataclass(frozen=True)
