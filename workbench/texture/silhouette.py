@@ -16,9 +16,9 @@ Choices the paper leaves open
   ``r_eq = sqrt(hull area / pi)`` (the radius of the disc of the hull's area); grid spacing
   ``band``. The warp therefore acts in a band of width ``band`` along the silhouette and is
   (close to) the identity inside it, where the fit is trusted. Default ``band_frac = 0.1``:
-  on the synthetic rig it halves the leakage of a good fit at a held-out cost of < 0.1 dB,
-  and on a fit 3 % too large it cuts leakage by ~75 % and gains ~0.5 dB; 0.2 cuts leakage
-  further but smears correctly registered texture (-0.4 dB on the good fit).
+  a wider band cuts more leakage of a misfit model but also smears correctly registered
+  texture of a good fit; 0.1 cuts most of the leakage of both at almost no held-out cost
+  (the texture stage's ``warp_on`` / ``warp_off`` and ``misfit`` figures measure it).
 * **Displacement cap**: a source moves at most ``max_shift_frac * band`` towards its outline
   point; a larger gap (a missing or wrong mask, a grossly misfit model) would fold the map
   across the reference points. The cap and the number of capped sources are reported.
