@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 # The workbench's linear algebra is many small solves: OpenBLAS threads only add overhead on
-# them (10-20x slower measured on 2 cores). Set before NumPy is imported; a user's value wins.
+# them (many times slower on few cores). Set before NumPy is imported; a user's value wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from workbench.errors import EXIT_BAD_INPUT, InputError

@@ -6,7 +6,7 @@ grid of (sub-)pixel positions (:meth:`Camera.pixel_grid`, (0, 0) = centre of the
 pixel), with the lens distortion undone. Two ways to undo it:
 
 - exact (default): :meth:`Camera.rays` per sample (Gauss-Newton to machine precision), in
-  chunks of 65536 samples (5x faster than one big batch: the iteration stays in cache). The last
+  chunks of 65536 samples (faster than one big batch: the iteration stays in cache). The last
   few full-image grids are cached: a synthetic rig renders many scenes from the same cameras.
 - ``step = n``: the undistortion runs on a grid of nodes every ``n`` pixels and is interpolated
   bilinearly in between (the way undistortion maps are built). The distortion field is smooth,
