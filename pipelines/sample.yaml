@@ -9,7 +9,7 @@ calibrate:
   extrinsics: from_target
   refine: true
 fit:
-  kernel: linear         # phi(r) = r, biharmonic in 3D
+  kernel: linear         # phi(r) = -r, biharmonic in 3D (docs/method.md#rbf-warp)
   silhouette_rounds: 2   # our extension: pull the outline onto the head masks
 texture:
   resolution: 2048       # texels per side of the shared atlas
