@@ -4,8 +4,8 @@ The generic head is fitted to each ICT-FaceKit head (generic neutral + 4 identit
 similarity + RBF from the 68 landmarks alone; the figure is the distance of the fitted
 inner-face vertices (outer skin within 25 mm of a landmark) to the true surface. The eye
 proportions (:func:`~workbench.generic.anthropometry.eye_proportions`) of the generic card are
-compared with the ICT-FaceKit identities' (issue 10: they decide whether a detector trained on
-real faces can find the card's eye landmarks).
+compared with the ICT-FaceKit identities' (they decide whether a detector trained on real
+faces can find the card's eye landmarks).
 Run alone: ``python benchmarks/bench_generic_anthropometry.py``.
 """
 

@@ -12,7 +12,7 @@ each parameter kept near its start (weight 0.3 per scale: 3 mm, 5 deg, 2 mm blen
 opening 0.4-3). The surface is sampled cheaply: the shipped card's inner-face vertices moved
 onto the new zero level set (:func:`workbench.generic.features.project_to_surface`).
 
-Reference heads (issue 10): ICT-FaceKit's neutral head and identities 3 and 4 (third party,
+Reference heads: ICT-FaceKit's neutral head and identities 3 and 4 (third party,
 read from ``../shared/assets``, nothing of them stored). Identities 1 and 2 are held out: the
 anthropometric check and ``bench_detect_chain.py`` measure the tuned card on them.
 (The rest of ``DESIGN`` was tuned once before, on all five heads.)

@@ -14,7 +14,7 @@ SAMPLE = Path(__file__).resolve().parents[1] / "sample_rigs" / "synthetic_3cam" 
 def test_sample_rig_calibrates_within_the_targets(tmp_path, method, extrinsics):
     m, cams = run_stage(SAMPLE, tmp_path / "run" / "calibrate", method=method, extrinsics=extrinsics)
     assert len(cams) == 3
-    # issue 4's targets (the sample's 18 x 13 board; the Cramer-Rao bound of its principal point is ~0.8 px)
+    # the README's calibration targets (the sample's 18 x 13 board keeps the principal point's Cramer-Rao bound below them)
     assert m["rms_px"]["overall"] < 0.3
     assert m["focal_err_pct"]["max"] < 0.2
     assert m["pp_err_px"]["max"] < 1.0

@@ -99,8 +99,8 @@ def _assert_symmetric_smile(rig):
 
 def test_smile_moves_both_mouth_corners_alike(rig):
     """The smile's corners (iBUG 48, 54) move up and out by the same amount: the cavity lining
-    behind the slit and the sliver 3 mm from the right corner no longer make the fold guard cut
-    one side (it was 3.7 / 0.3 mm right / left on this head, 3.7 / 10.2 on the sample fit)."""
+    behind the slit and a sliver beside a corner must not make the fold guard cut one side
+    (the cavity fade and the sliver hinges, docs/method.md#fold-guard)."""
     _assert_symmetric_smile(rig)
 
 

@@ -145,7 +145,7 @@ def test_failing_stage_leaves_no_folder_and_keeps_previous(project):
     fresh = project / "runs" / "fresh"
     with pytest.raises(InputError):
         run_pipeline(load_pipeline(project / "p.yaml", broken), broken, fresh)
-    assert not fresh.exists()  # a failed run leaves the run folder as it was (issue 11): here, absent
+    assert not fresh.exists()  # a failed run leaves the run folder as it was: here, absent
 
 
 def test_metrics_json(project):

@@ -1,4 +1,4 @@
-"""Eye proportions from the landmarks (issue 10): known synthetic eyes, invariances, and the shipped card."""
+"""Eye proportions from the landmarks: known synthetic eyes, invariances, and the shipped card."""
 
 from __future__ import annotations
 
