@@ -48,7 +48,6 @@ import numpy as np
 
 import workbench
 from workbench.config import Pipeline, StageConfig
-from workbench.errors import InputError
 from workbench.io.jsonfile import dumps_json, write_json
 from workbench.rig.camera import Camera
 from workbench.rig.rigfile import Rig, load_rig
@@ -384,12 +383,3 @@ def _run_stages(pipe, modules, run_dir, force, context, rig_digest, generic_dige
         if on_stage:
             on_stage(name, "done", wall)
     return metrics
-
-
-def stage_files(folder: Path) -> Iterator[Path]:
-    """Files a finished stage wrote (from its manifest)."""
-    m = _read_manifest(folder)
-    if m is None:
-        raise InputError(folder, MANIFEST, "not a finished stage folder")
-    for rel in m["files"]:
-        yield folder / rel

@@ -111,8 +111,3 @@ class Sculpture:
             b = prim(self.X[:, i])
             self.d[i] = np.maximum(self.d[i], -b) if k <= 0 else smooth_subtract(self.d[i], b, k)
         return self
-
-    def intersect(self, prim: Prim, k: float) -> "Sculpture":
-        """d <- smooth_intersect(d, prim, k) (evaluated everywhere)."""
-        self.d = smooth_intersect(self.d, prim(self.X), k)
-        return self

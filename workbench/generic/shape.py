@@ -231,7 +231,6 @@ DESIGN: dict[str, tuple[str, float, str, tuple[float, ...]]] = {
     "upper_lip": ("lips", 8.24, "mouth", (0.00, -59.28, 99.22, 20.88, 9.85, 6.65, 0.00, -7.87, 0.00)),
     "lower_lip": ("lips", 5.00, "mouth", (0.00, -78.92, 92.23, 21.43, 4.78, 14.30, 0.00, -15.00, 0.00)),
 }
-MIDLINE = {k for k, v in DESIGN.items() if v[3][0] == 0.0}
 
 _G = None  # the generic anatomy (reference for _place), computed on first use
 

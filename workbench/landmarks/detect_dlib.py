@@ -38,13 +38,6 @@ def _models():
     return dlib, dlib.get_frontal_face_detector(), dlib.shape_predictor(face_recognition_models.pose_predictor_model_location())
 
 
-def model_info() -> dict[str, str]:
-    """Versions of the backend's packages (for run records)."""
-    from importlib.metadata import version
-
-    return {"backend": "dlib", "dlib": version("dlib-bin"), "face_recognition_models": version("face_recognition_models")}
-
-
 def detect(image: np.ndarray, detect_px: int = 640) -> Detection | None:
     """68 iBUG points of the largest face in an RGB image, or None when no face is found.
 

@@ -60,23 +60,3 @@ def project_jacobian(cam: Camera, X: np.ndarray) -> tuple[np.ndarray, np.ndarray
     uv = np.column_stack([K2[0, 0] * xd + K2[0, 1] * yd + cam.K[0, 2], K2[1, 1] * yd + cam.K[1, 2]])
     J = K2 @ Jn @ cam.R  # (2,2) @ (N,2,3) @ (3,3)
     return uv, J, z
-
-
-def reprojection_residuals(cameras: list[Camera], X: np.ndarray, obs: np.ndarray) -> np.ndarray:
-    """Residuals ``project(X) - obs`` in every view.
-
-    Parameters
-    ----------
-    cameras : V cameras.
-    X : (N, 3) world points, mm.
-    obs : (V, N, 2) observed distorted pixels (NaN where a view does not see a point).
-
-    Returns
-    -------
-    (V, N, 2) residuals, px (NaN where ``obs`` is NaN or the point is behind the camera).
-    """
-    res = np.full(obs.shape, np.nan)
-    for v, cam in enumerate(cameras):
-        uv, _ = cam.project(X)
-        res[v] = uv - obs[v]
-    return res

@@ -120,7 +120,3 @@ class RayScene:
     def distance(self, points: np.ndarray) -> np.ndarray:
         """(N,) unsigned point-to-surface distance, mm."""
         return self._scene.compute_distance(o3d.core.Tensor(np.asarray(points, dtype=np.float32))).numpy().astype(np.float64)
-
-    def signed_distance(self, points: np.ndarray) -> np.ndarray:
-        """(N,) signed distance (negative inside; needs a closed, consistently oriented mesh), mm."""
-        return self._scene.compute_signed_distance(o3d.core.Tensor(np.asarray(points, dtype=np.float32))).numpy().astype(np.float64)

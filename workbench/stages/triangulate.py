@@ -80,9 +80,6 @@ class Points3D:
     sigma_mm: np.ndarray
     cov: np.ndarray
 
-    def as_dict(self) -> dict[str, np.ndarray]:
-        return {n: x for n, x in zip(self.names, self.X)}
-
 
 def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: with overlays on, every capture camera's image decodes at the rig's size."""

@@ -54,6 +54,7 @@ import cv2
 import numpy as np
 
 from workbench.render.scene import RayScene
+from workbench.rig.camera import Camera
 from workbench.texture.atlas import TexelCoverage, face_normals, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
 from workbench.texture.viewmaps import depth_map, discontinuity_distance, projected_box, sample_bilinear, signed_mask_distance
