@@ -5,7 +5,7 @@ Algorithm: :func:`workbench.reconstruct.triangulate.triangulate` (normalized DLT
 of the distorted-pixel reprojection error, leave-one-view-out outlier removal, covariance from
 the Jacobian). Cross-check (``colmap_check``): pycolmap triangulates the same observations,
 pycolmap bundle adjustment refines them with every camera held fixed, and the largest distance
-to our points is ``colmap_max_diff_mm`` (same objective: ~1e-9 mm expected).
+to our points is ``colmap_max_diff_mm`` (same objective: they agree to rounding).
 
 Outputs:
 - ``points3d.json``: ``{"sigma_px", "points": {name: {"xyz", "sigma_mm", "sigma_xyz_mm",
