@@ -188,10 +188,10 @@ FISSURE_HALF = (14.27, 5.03)
 """Half width and half height of the opening, mm.
 
 The eye constants and the orbit, cheek, brow, cheek_low and face_mid masses of ``DESIGN`` were
-tuned together (``benchmarks/tune_generic_eyes.py``, issue 10): the anthropometric objective of
+tuned together (``benchmarks/tune_generic_eyes.py``): the anthropometric objective of
 the other masses, with the eye proportions held at published adult values (Farkas, *Anthropometry
 of the Head and Face*, 1994: en-en about 32-35 mm, ex-ex about 87-91 mm, canthal tilt +3..+5
-deg). The card measures en-en 34.0, ex-ex 89.0 mm, tilt +4.0 deg
+deg), which ``tests/test_generic_eye_proportions.py`` checks on the card
 (:func:`workbench.generic.anthropometry.eye_proportions`). A detector trained on human faces
 finds such eyes where the card's landmarks are."""
 
@@ -231,7 +231,6 @@ DESIGN: dict[str, tuple[str, float, str, tuple[float, ...]]] = {
     "upper_lip": ("lips", 8.24, "mouth", (0.00, -59.28, 99.22, 20.88, 9.85, 6.65, 0.00, -7.87, 0.00)),
     "lower_lip": ("lips", 5.00, "mouth", (0.00, -78.92, 92.23, 21.43, 4.78, 14.30, 0.00, -15.00, 0.00)),
 }
-MIDLINE = {k for k, v in DESIGN.items() if v[3][0] == 0.0}
 
 _G = None  # the generic anatomy (reference for _place), computed on first use
 
