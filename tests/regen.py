@@ -11,12 +11,19 @@ texture) exceeds by orders of magnitude:
 - text numbers (YAML, JSON): integers, strings and structure equal; floats within ``NUMBER_ABS``
   (1e-5 mm or px: the card rounds to 1e-6, so one rounding flip is 1e-6; a real change is >= 1e-3);
 - images (PNG): same size and channels, every pixel within ``PIXEL_LEVELS`` (1 grey level) and at
-  most ``PIXEL_FRACTION`` of the pixels different (0.1 %; measured across CPUs: at most 80 of
-  the 1 M pixels of a sample view, 0.008 %);
+  most ``PIXEL_FRACTION`` of the pixels different (0.1 %);
 - binary PLY: the same element counts and integer data (faces, colours within one level), float
   data within ``PLY_ABS`` (1e-4 mm, float32 storage);
 - NPZ arrays: integer arrays equal, float arrays within ``PLY_ABS``;
 - anything else: byte-identical.
+
+Measured: the sample rig regenerated with NumPy's AVX2 kernels disabled
+(``NPY_DISABLE_CPU_FEATURES=X86_V3``) and OpenBLAS forced to another kernel
+(``OPENBLAS_CORETYPE=Sandybridge``) differs from the committed one in every ground-truth YAML and
+landmark JSON file, by at most 2.3e-13 mm or px, and in 79 of its 92 PNGs, by one grey level in at
+most 0.0074 % of the pixels; on an AVX-512 machine, 7-80 pixels per 1024^2 image. The bounds
+above hold these with a margin of 10^7 and 13, and a regenerated rig that is really different
+(another seed, subject or camera) fails them everywhere.
 """
 
 from __future__ import annotations
