@@ -29,7 +29,7 @@ from workbench.progress import console, progress_for, setup_logging
 log = logging.getLogger("workbench")
 
 # Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
-PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli", "workbench.render.view_cli")
+PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli", "workbench.render.view_cli", "workbench.capture.cli")
 
 
 def _common(top: bool = False) -> argparse.ArgumentParser:
