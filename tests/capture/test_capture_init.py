@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import re
 import shutil
 import subprocess
 import sys
@@ -173,3 +174,29 @@ def test_refuses_a_non_empty_rig_folder(tmp_path, capsys):
     assert main(["init", str(tmp_path / "rig"), "--images", str(d)]) == 2
     assert "exists and is not empty" in capsys.readouterr().err
     assert sorted(p.name for p in (tmp_path / "rig").iterdir()) == ["keep.txt"]
+
+
+def readme_rig_block() -> str:
+    """The yaml block of the README's "Your own capture" section."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## Your own capture\n"):]
+    start = section.index("```yaml\n") + len("```yaml\n")
+    return section[start:section.index("```\n", start)]
+
+
+def test_readme_example_is_inits_output_and_loads(sample_rig, tmp_path):
+    block = readme_rig_block()
+    assert block == (sample_rig / "rig.yaml").read_text(encoding="utf-8")
+    copy = tmp_path / "rig"
+    shutil.copytree(sample_rig, copy)
+    (copy / "rig.yaml").write_text(block, encoding="utf-8")
+    rig = load_rig(copy / "rig.yaml")
+    assert len(rig.entries()) == 3 and rig.doc.calibration.object is not None
+    first_lines = {}
+    for line in block.splitlines():
+        m = re.match(r"^\s*(?:- )?([a-z_]+):", line)
+        if m and m[1] not in CAMERAS:  # under images: camera names, not keys
+            first_lines.setdefault(m[1], line)
+    assert len(first_lines) >= 20
+    for key, line in first_lines.items():
+        assert "#" in line, f"key {key!r} is not explained: {line}"

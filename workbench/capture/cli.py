@@ -81,6 +81,8 @@ def main_targets(args: argparse.Namespace) -> int:
 
     t = targets_from_args(args)
     written = write_targets(args.out_dir, t)
+    if getattr(args, "quiet", False):
+        return 0
     bw, bh = sheet_size_mm(t.board, t.margin_mm)
     pw, ph = sheet_size_mm(t.plate, t.gap_mm)
     print(f"targets: wrote {len(written)} files to {args.out_dir}/")
@@ -96,7 +98,8 @@ def main_init(args: argparse.Namespace) -> int:
     from workbench.capture.init import InitOptions, init_rig
 
     report = init_rig(args.rig_dir, InitOptions(images=args.images, calib=args.calib, targets=args.targets, link=args.link))
-    for line in report.lines:
-        print(f"init: {line}")
-    print(f"next: {report.next_command}")
+    if not getattr(args, "quiet", False):
+        for line in report.lines:
+            print(f"init: {line}")
+        print(f"next: {report.next_command}")
     return 0

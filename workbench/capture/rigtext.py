@@ -24,11 +24,11 @@ CAMERA_NOTES = {
     "name": "camera name: the capture's file name without extension",
     "width": "image width, px (read from the file)",
     "height": "image height, px",
-    "model": "lens model (COLMAP's names): OPENCV = pinhole + distortion k1 k2 p1 p2, PINHOLE = none",
+    "model": "lens model (COLMAP's): OPENCV = pinhole + k1 k2 p1 p2; PINHOLE = no distortion",
     "role": "capture (used by the pipeline) or heldout (evaluation only)",
     "image": "the capture; every camera's is taken at the same instant",
     "mask": "optional head mask, white = head (the fit's silhouette rounds use it)",
-    "landmarks": "optional landmarks {name: [x, y]} px: iBUG-68 numbers \"1\"..\"68\" and ear names",
+    "landmarks": "optional landmarks {name: [x, y]} px: iBUG-68 numbers \"0\"..\"67\" and ear names",
 }
 PLANE_NOTES = {
     "name": "plate name (its print file is object_<name>.pdf)",
@@ -36,9 +36,9 @@ PLANE_NOTES = {
     "square_mm": "square side, mm (check your print with a ruler)",
     "marker_mm": "marker side, mm",
     "first_id": "id of the plate's first ArUco marker (the plates' ids never overlap)",
-    "origin": "world position of the plate's square corner (0, 0) (top left of the printed squares), mm",
-    "x_axis": "world direction of the plate's x axis (along the printed rows), unit",
-    "y_axis": "world direction of the plate's y axis (down the printed columns), unit",
+    "origin": "world mm of the printed squares' top-left corner",
+    "x_axis": "world direction along the printed rows",
+    "y_axis": "world direction down the printed columns",
 }
 BOARD_NOTES = {
     "type": "charuco (markers: every view agrees on the corner ids) or chessboard",
@@ -46,7 +46,7 @@ BOARD_NOTES = {
     "squares": "squares along the board's x and y",
     "square_mm": "square side, mm (check your print with a ruler)",
     "marker_mm": "marker side, mm",
-    "images": "camera -> its board shots; entry k of every camera is the same pose, shot at the same instant",
+    "images": "camera -> its shots; entry k is pose k, the same instant in every camera",
 }
 
 
@@ -89,7 +89,7 @@ def rig_text(doc: dict, camera_hints: dict[str, list[str]] | None = None) -> str
 
 
 def _object_lines(obj: dict) -> list[str]:
-    out = [_line(2, "object", None, "the two-plate ChArUco object: every camera sees it at once; it defines the world frame")]
+    out = [_line(2, "object", None, "the two-plate object: seen by every camera at once; defines the world frame")]
     out.append(_line(4, "dictionary", obj["dictionary"], "ArUco dictionary of the plates' markers"))
     out.append(_line(4, "planes", None, "world frame: origin mid-ridge, x along the ridge, y up, z towards the cameras"))
     for k, plane in enumerate(obj["planes"]):
