@@ -200,3 +200,13 @@ def test_readme_example_is_inits_output_and_loads(sample_rig, tmp_path):
     assert len(first_lines) >= 20
     for key, line in first_lines.items():
         assert "#" in line, f"key {key!r} is not explained: {line}"
+
+
+def test_printed_targets_file_beside_the_shots_is_used(tmp_path, capsys):
+    d = _small(tmp_path)
+    assert main(["-q", "targets", str(tmp_path / "prints"), "--board", "9x7", "--square-mm", "20", "--marker-mm", "15"]) == 0
+    shutil.copy(tmp_path / "prints" / "rig_calibration.yaml", d / "rig_calibration.yaml")
+    assert main(["init", str(tmp_path / "rig"), "--images", str(d)]) == 0
+    assert f"targets: {d / 'rig_calibration.yaml'}" in capsys.readouterr().out
+    board = load_rig(tmp_path / "rig" / "rig.yaml").doc.calibration.board
+    assert (board.squares, board.square_mm, board.marker_mm) == ((9, 7), 20.0, 15.0)
