@@ -137,6 +137,11 @@ def _bad_unreadable(d: Path) -> str:
     return "b.png: not a readable JPEG or PNG image"
 
 
+def _bad_camera_name(d: Path) -> str:
+    _png(d / "a.png"), _png(d / "cam 2.png")
+    return "cam 2.png: a camera name (the file name) may hold letters, digits"
+
+
 def _bad_mixed_sizes(d: Path) -> str:
     _png(d / "a.png"), _png(d / "b.png"), _png(d / "board_a_0.png"), _png(d / "board_b_0.png", w=80)
     return "board_b_0.png: 80x48 px, but the capture of camera 'b' (b.png) is 64x48 px"
@@ -157,7 +162,7 @@ def _bad_camera_without_calibration(d: Path) -> str:
     return "camera 'b' has no calibration shots"
 
 
-@pytest.mark.parametrize("make", [_bad_no_images, _bad_one_camera, _bad_unreadable, _bad_mixed_sizes, _bad_missing_pose,
+@pytest.mark.parametrize("make", [_bad_no_images, _bad_one_camera, _bad_unreadable, _bad_camera_name, _bad_mixed_sizes, _bad_missing_pose,
                                   _bad_unknown_camera, _bad_camera_without_calibration], ids=lambda f: f.__name__[5:])
 def test_bad_folder_gives_one_line(tmp_path, capsys, make):
     says = make(tmp_path / "shots")

@@ -44,6 +44,8 @@ IMAGE_EXTENSIONS = (".jpg", ".jpeg", ".png")
 BOARD_NAME = re.compile(r"^board_(?P<camera>.+)_(?P<pose>[^_]+)$")
 OBJECT_NAME = re.compile(r"^object_(?P<camera>.+)$")
 MASK_NAME = re.compile(r"^mask_(?P<camera>.+)$")
+CAMERA_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+"""Camera names: letters, digits, ``.``, ``-``, ``_`` (they become YAML keys and file names)."""
 TARGETS_FILE = "rig_calibration.yaml"
 FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
 """Diagonal of the 35 mm frame: a 35 mm equivalent focal length f35 gives f_px = f35 * diag_px / this."""
@@ -148,6 +150,8 @@ def scan_captures(images: Path, calib: Path) -> Capture:
         if m:
             cap.masks[m["camera"]] = read_shot(p)
             continue
+        if not CAMERA_NAME.match(p.stem):
+            raise InputError(p, "", "a camera name (the file name) may hold letters, digits, '.', '-' and '_' only; rename the file")
         if p.stem in cap.images:
             raise InputError(p, "", f"a second capture of camera {p.stem!r} (also {cap.images[p.stem].path.name}); keep one")
         cap.images[p.stem] = read_shot(p)
@@ -301,10 +305,12 @@ def _place(src: Path, dst: Path, link: bool) -> None:
 
 def pipeline_text(rig_name: str, detect: bool) -> str:
     """The rig folder's ``pipeline.yaml``: the whole pipeline on this rig, landmarks from files or detection."""
+    from workbench.capture.rigtext import yaml_scalar
+
     source = ("detect     # no landmark file for every camera: found in the images (needs the detect extra)" if detect
               else "files      # the cameras' landmark files (rig.yaml: cameras[].landmarks)")
     return (f"# The whole pipeline on this rig: workbench run pipeline.yaml (every key: workbench config --doc).\n"
-            f"name: {rig_name}\n"
+            f"name: {yaml_scalar(rig_name)}\n"
             f"rig: rig.yaml\n"
             f"stages: [calibrate, landmarks, triangulate, fit, texture, expressions, export, report]\n"
             f"landmarks:\n"

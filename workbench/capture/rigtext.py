@@ -113,7 +113,7 @@ def _board_lines(board: dict) -> list[str]:
     return out
 
 
-def _scalar(value) -> str:
+def yaml_scalar(value) -> str:
     """One value in YAML flow style (``[7, 5]``, ``30.0``, ``images/left.png``)."""
     return yaml.safe_dump([value], default_flow_style=True, width=10**6).strip()[1:-1]
 
@@ -121,7 +121,7 @@ def _scalar(value) -> str:
 def _line(indent: int, key: str, value, note: str = "", dash: bool = False) -> str:
     """``key: value  # note`` at ``indent`` spaces (a sequence entry's first key gets ``- ``)."""
     lead = " " * (indent - 2) + "- " if dash else " " * indent
-    text = f"{lead}{key}:" + ("" if value is None else f" {_scalar(value)}")
+    text = f"{lead}{key}:" + ("" if value is None else f" {yaml_scalar(value)}")
     if not note:
         return text
     return f"{text.ljust(COMMENT_COLUMN - 1)} # {note}" if len(text) < COMMENT_COLUMN - 1 else f"{text}  # {note}"
@@ -131,7 +131,7 @@ def _wrapped(indent: int, key: str, items: list[str]) -> str:
     """``key: [a, b, ...]`` as a flow list wrapped at :data:`WIDTH`, continuation lines indented deeper."""
     lines, cur = [], " " * indent + f"{key}: ["
     for i, item in enumerate(items):
-        piece = _scalar(item) + (", " if i < len(items) - 1 else "]")
+        piece = yaml_scalar(item) + (", " if i < len(items) - 1 else "]")
         if len(cur) + len(piece.rstrip()) > WIDTH and not cur.endswith("["):
             lines.append(cur.rstrip())
             cur = " " * (indent + 2)
