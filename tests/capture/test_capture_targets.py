@@ -40,6 +40,8 @@ def test_pdf_pages_have_the_physical_size(printed):
         assert (x0, y0) == (0, 0)
         assert abs(x1 - w_mm / MM_PER_INCH * PT_PER_INCH) < 0.1 and abs(y1 - h_mm / MM_PER_INCH * PT_PER_INCH) < 0.1, stem
         png = Image.open(printed / f"{stem}.png")
+        raster = re.findall(rb"/Width (\d+)\s*/Height (\d+)|/Height (\d+)\s*/Width (\d+)", (printed / f"{stem}.pdf").read_bytes())
+        assert png.size in {(int(a or d), int(b or c)) for a, b, c, d in raster}, stem  # the raster is embedded as printed
         assert png.info["dpi"] == pytest.approx((300, 300), abs=1e-2)  # pHYs is whole pixels per metre
         assert png.size == pytest.approx((w_mm / MM_PER_INCH * 300, h_mm / MM_PER_INCH * 300), abs=1)
     assert (printed / "object_assembly.pdf").is_file() and (printed / "object_assembly.png").is_file()
