@@ -2,6 +2,7 @@
 that triangulate to the moved points, a shipped file in sync with the card, brows under their landmarks."""
 
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
 from _tri_synth import three_cameras
@@ -107,3 +108,41 @@ def test_combine_gives_a_landmark_seen_on_no_head_a_finite_conservative_entry():
     assert spread[2] == spread[[0, 1, 3]].max()
     np.testing.assert_allclose(o[0], np.median(per_head[[0, 2, 3, 4], 0], axis=0))
     np.testing.assert_allclose(o[1], np.median(per_head[:, 1], axis=0))
+
+
+REGEN_TOL_MM = 0.05
+"""Tolerance of a regenerated derivation sample: another CPU renders a few pixels one grey level
+apart, which moves a detected point by a small fraction of a pixel (0.3 mm/px at 1 m); a change of
+the head builder, the renderer or the detector moves samples by more (a builder change that moves a
+landmark by a millimetre moves its offset by about as much)."""
+
+
+def test_shipped_convention_is_the_median_of_its_samples():
+    conv = convention.load("dlib")
+    labels, samples = convention.load_samples(convention.DATA_DIR / "dlib.json")
+    heads = ["generic", *(f"subject_{s}" for s in convention.DERIVATION_SEEDS)]
+    assert labels == [f"{h}/{c}" for h in heads for c in convention.CAMERA_DRAWS]
+    o, spread = convention.combine(samples)
+    np.testing.assert_allclose(conv.offsets, o, atol=1.5e-4)  # both rounded to 1e-4 mm
+    np.testing.assert_allclose(conv.spread, spread, atol=1.5e-4)
+
+
+@pytest.mark.slow
+def test_shipped_convention_samples_regenerate(tmp_path):
+    """Two of the derivation's samples, regenerated (the generic head and built subject 2, each
+    seen by the sample rig's camera draw): they match the shipped samples within REGEN_TOL_MM (at most
+    two landmarks of 68 may be kept or dropped otherwise by the multi-view check, a threshold that a
+    point on its edge may cross on another CPU), and
+    the shipped offsets are their median (above), so a change to the generic-head builder, the
+    synthetic renderer or the detector that forgets ``python -m workbench.landmarks.convention``
+    fails here."""
+    pytest.importorskip("dlib", reason="the 'detect' extra is not installed (pip install '.[detect]')")
+    labels, samples = convention.load_samples(convention.DATA_DIR / "dlib.json")
+    new_labels, new = convention.derive_samples(("generic", "subject_2"), camera_seeds=(0,), log=lambda *_: None)
+    for label, row in zip(new_labels, new):
+        old = samples[labels.index(label)]
+        both = np.isfinite(row).all(axis=1) & np.isfinite(old).all(axis=1)
+        flips = int(np.sum(np.isfinite(row).all(axis=1) != np.isfinite(old).all(axis=1)))
+        assert flips <= 2, f"{label}: {flips} landmarks kept or dropped otherwise than in the shipped sample"
+        err = np.abs(row[both] - old[both]).max()
+        assert err <= REGEN_TOL_MM, f"{label}: a sample moved by {err:.3f} mm: regenerate the convention"
