@@ -107,7 +107,7 @@ def pp_bound(rig: dict, obs, sigma: np.ndarray) -> float:
 def compare(rig: dict, n_draws: int, seed: int = 0) -> dict:
     """{route: {key: (mean, max) over draws of the max over cameras}} for joint (weighted / unweighted) and OpenCV alone."""
     from workbench.calib.solve import calibrate, opencv_route
-    from workbench.rig.camera import Camera
+    from workbench.core.camera import Camera
 
     cams = rig["cams"]
     tmpl = [Camera(c.name, c.width, c.height, np.eye(3), np.eye(3), np.zeros(3), np.zeros(4) if c.model == "OPENCV" else np.zeros(0), c.model) for c in cams]

@@ -15,11 +15,11 @@ import numpy as np
 import open3d as o3d
 
 from timing import best_of
+from workbench.core.camera import Camera
 from workbench.render import rays as ray_dirs
 from workbench.render.raycast import Scene, Surface
 from workbench.render.rays import camera_directions
 from workbench.render.views import look_at
-from workbench.rig.camera import Camera
 
 
 def _setup():

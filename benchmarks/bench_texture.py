@@ -42,7 +42,7 @@ def _head():
 
 def _camera(name, eye, size=1024, f=2200.0):
     from workbench.render.views import look_at
-    from workbench.rig.camera import Camera
+    from workbench.core.camera import Camera
 
     R, t = look_at(eye, np.zeros(3))
     K = np.array([[f, 0, (size - 1) / 2], [0, f, (size - 1) / 2], [0, 0, 1]])

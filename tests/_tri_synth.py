@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 DIST = np.array([-0.12, 0.05, 1e-3, -5e-4])
 

@@ -6,7 +6,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from workbench.calib.observations import OBJECT, Observations
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 
 def look_at(center, target=(0, 0, 0), up=(0, 1, 0)) -> tuple[np.ndarray, np.ndarray]:

@@ -10,7 +10,7 @@ from workbench.calib import refine as rf
 from workbench.calib.solve import calibrate, opencv_route
 from workbench.calib.verify import errors_vs_truth
 from workbench.calib.weights import view_weights
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 
 def _perturb(c: Camera, rng) -> Camera:

@@ -3,9 +3,9 @@
 import numpy as np
 import open3d as o3d
 
+from workbench.core.camera import Camera
 from workbench.fit.silhouette_fit import rim_vertices, silhouette_targets, thin
 from workbench.render.scene import RayScene
-from workbench.rig.camera import Camera
 
 
 def _sphere(r):

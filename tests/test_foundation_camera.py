@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
+from workbench.core.camera import Camera, distort_normalized, undistort_normalized
+from workbench.core.errors import FieldError
 from workbench.errors import InputError
-from workbench.rig.camera import Camera, distort_normalized, undistort_normalized
+from workbench.rig.rigfile import camera_from_entry
 
 
 def rot(axis, deg):
@@ -86,6 +88,9 @@ def test_round_trip_dict(cam):
 )
 def test_from_dict_rejects(cam, change, field):
     d = cam.to_dict() | change
+    with pytest.raises(FieldError) as e:
+        Camera.from_dict(d, "cameras[0]")
+    assert e.value.field == f"cameras[0].{field}"
     with pytest.raises(InputError) as e:
-        Camera.from_dict(d, "rig.yaml", "cameras[0]")
+        camera_from_entry(d, "rig.yaml", "cameras[0]")
     assert str(e.value).startswith(f"rig.yaml: cameras[0].{field}:")

@@ -21,11 +21,11 @@ from workbench.expression.muscles import (
     linear_muscle_displacement,
     sphincter_displacement,
 )
+from workbench.core.camera import Camera
 from workbench.expression.springs import edge_lengths, relax, spring_edges
 from workbench.fit.rbf import KERNELS, rbf_fit
-from workbench.reconstruct.triangulate import triangulate
-from workbench.rig.camera import Camera
 from workbench.generic.model import LinearMuscle, Sphincter
+from workbench.reconstruct.triangulate import triangulate
 
 FAST = settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 seeds = st.integers(0, 2**31 - 1)

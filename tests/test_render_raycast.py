@@ -4,8 +4,8 @@ import numpy as np
 import open3d as o3d
 import pytest
 
+from workbench.core.camera import Camera
 from workbench.render import Scene, Surface, contact_sheet, render, sample_bilinear
-from workbench.rig.camera import Camera
 from workbench.render.views import look_at
 
 SIZE = 200

@@ -77,7 +77,7 @@ def test_bundle_adjustment_with_fixed_cameras_agrees_with_our_refinement():
 @pytest.mark.parametrize("mismatch", ["undistorted_space", "pixel_offset"])
 def test_the_tolerance_detects_a_different_objective(mismatch):
     """The 1e-4 mm agreement is not vacuous: a subtly different objective misses it."""
-    from workbench.rig.camera import Camera
+    from workbench.core.camera import Camera
 
     cams, X, obs, tri = _setup(0.5)
     if mismatch == "undistorted_space":  # refine pinhole cameras on undistorted points

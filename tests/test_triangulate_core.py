@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from _tri_synth import head_points, look_at, observe, three_cameras
 
+from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.reconstruct.reprojection import project_jacobian
 from workbench.reconstruct.triangulate import triangulate, triangulate_linear
-from workbench.rig.camera import Camera
 
 
 def _moved(cam: Camera, Rw: np.ndarray, tw: np.ndarray, s: float = 1.0) -> Camera:

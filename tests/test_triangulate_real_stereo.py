@@ -11,9 +11,9 @@ from conftest import asset
 
 cv2 = pytest.importorskip("cv2")
 
+from workbench.core.camera import Camera  # noqa: E402
 from workbench.reconstruct.colmap import build_reconstruction, colmap_bundle_adjust, colmap_triangulate, points_of  # noqa: E402
 from workbench.reconstruct.triangulate import triangulate  # noqa: E402
-from workbench.rig.camera import Camera  # noqa: E402
 
 SQUARE = 25.0
 PAIRS = (1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14)

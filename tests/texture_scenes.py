@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.generic.builder import uv_atlas
 from workbench.render.views import look_at as look_at_rt
-from workbench.rig.camera import Camera
 
 from conftest import ASSETS
 

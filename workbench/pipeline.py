@@ -48,9 +48,9 @@ import numpy as np
 
 import workbench
 from workbench.config import Pipeline, StageConfig
+from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.io.jsonfile import dumps_json, write_json
-from workbench.rig.camera import Camera
 from workbench.rig.rigfile import Rig, load_rig
 
 __all__ = ["StageConfig", "StageContext", "run_pipeline", "file_digest", "tree_digest"]

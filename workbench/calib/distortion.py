@@ -1,7 +1,7 @@
 """Which distortion terms each camera's refinement estimates: Wald tests on the joint problem.
 
 The paper leaves the lens model open. Every OPENCV camera has (k1, k2, p1, p2)
-(:func:`workbench.rig.camera.distort_normalized`, the same terms, order and normalized
+(:func:`workbench.core.camera.distort_normalized`, the same terms, order and normalized
 coordinates as :mod:`workbench.calib.refine` estimates and the synthetic rig renders); a
 refinement may free all of them (``"full"``), a fixed subset for every camera
 (:data:`DISTORTION_MODELS`), or, by default (``"auto"``), per camera the groups the data show:
@@ -44,7 +44,7 @@ from scipy.stats import chi2
 from workbench.calib.observations import Observations
 from workbench.calib.refine import CAM_BLOCK, AdjustResult, bundle_adjust, parameter_covariance
 from workbench.calib.weights import view_weights
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 ALPHA = 0.05
 """Level of the Wald tests of ``"auto"`` (module notes)."""

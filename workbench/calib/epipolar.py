@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.calib.dlt import normalize_points
+from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.reconstruct.triangulate import triangulate_linear
-from workbench.rig.camera import Camera
 
 
 def fundamental_8point(x1: np.ndarray, x2: np.ndarray, source: str = "<points>", field: str = "") -> np.ndarray:

@@ -27,8 +27,8 @@ import numpy as np
 
 from workbench.calib.epipolar import essential_from_fundamental, fundamental_8point, metric_scale, pose_from_essential, triangulate_pair
 from workbench.calib.observations import OBJECT, Observations
+from workbench.core.camera import Camera
 from workbench.errors import InputError
-from workbench.rig.camera import Camera
 
 
 def solve_pnp(cam: Camera, X: np.ndarray, uv: np.ndarray) -> np.ndarray:

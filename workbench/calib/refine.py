@@ -28,7 +28,7 @@ from scipy.sparse import csr_matrix
 from scipy.spatial.transform import Rotation
 
 from workbench.calib.observations import OBJECT, Observations
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 CAM_BLOCK = 14  # fx fy cx cy k1 k2 p1 p2 rx ry rz tx ty tz
 FRAME_BLOCK = 6  # rx ry rz tx ty tz

@@ -21,14 +21,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.calib import poses
+from workbench.calib.distortion import adjust_distortion_model
 from workbench.calib.dlt import decompose_projection, dlt_projection, zero_skew
 from workbench.calib.observations import OBJECT, Observations
-from workbench.calib.distortion import adjust_distortion_model
 from workbench.calib.refine import bundle_adjust, project_observations
 from workbench.calib.weights import view_sigmas
 from workbench.calib.zhang import calibrate_camera, stereo_calibrate
+from workbench.core.camera import Camera
 from workbench.errors import InputError
-from workbench.rig.camera import Camera
 
 
 @dataclass

@@ -15,7 +15,7 @@ import numpy as np
 
 from workbench.calib.observations import Observations
 from workbench.calib.targets import board_corners, detect_chessboard
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 SQUARES = (10, 7)  # 9 x 6 inner corners
 

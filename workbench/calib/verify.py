@@ -21,7 +21,7 @@ from scipy.spatial.transform import Rotation
 
 from workbench.calib.epipolar import fundamental_from_cameras
 from workbench.calib.observations import Observations
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 COLMAP_OFFSET = 0.5
 """COLMAP pixel coordinates = OpenCV/workbench pixel coordinates + 0.5."""

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from workbench.calib.observations import Observations
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 _CRIT = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-12)
 

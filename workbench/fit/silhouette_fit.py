@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from workbench.core.camera import Camera
 from workbench.render.scene import RayScene
-from workbench.rig.camera import Camera
 
 SILHOUETTE_REGIONS = ("face", "skull", "ears")
 """Card regions whose vertices may take silhouette targets."""

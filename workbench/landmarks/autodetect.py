@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.landmarks.consistency import ViewCheck, check_views, view_thresholds
 from workbench.landmarks.detect import Detection, detect
 from workbench.landmarks.scheme import IBUG68
-from workbench.rig.camera import Camera
 
 
 @dataclass

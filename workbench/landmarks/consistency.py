@@ -40,8 +40,8 @@ from itertools import combinations
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.reconstruct.triangulate import refine_points, triangulate_linear
-from workbench.rig.camera import Camera
 
 
 @dataclass

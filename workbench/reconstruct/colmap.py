@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 COLMAP_OFFSET = 0.5
 """COLMAP pixel coordinate minus workbench pixel coordinate."""

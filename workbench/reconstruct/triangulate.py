@@ -37,9 +37,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.reconstruct.reprojection import project_jacobian
-from workbench.rig.camera import Camera
 
 
 @dataclass

@@ -36,7 +36,7 @@ from typing import Sequence, Union
 
 import numpy as np
 
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 LAYERS = ("cameras", "landmarks", "rays", "generic", "fitted", "textured", "heatmap", "muscles", "jaw_axis", "springs", "presets")
 """Every layer name (``presets`` stands for all the ``preset:<name>`` layers)."""

@@ -28,9 +28,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.render.rays import camera_directions
 from workbench.render.scene import RayScene
-from workbench.rig.camera import Camera
 
 AlbedoFn = Callable[[np.ndarray], np.ndarray]
 """Solid texture: world points (N, 3) mm -> RGB albedo (N, 3) float in [0, 1]."""

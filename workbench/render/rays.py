@@ -24,7 +24,7 @@ from collections import OrderedDict
 import cv2
 import numpy as np
 
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 _DIR_CACHE: OrderedDict[tuple, np.ndarray] = OrderedDict()
 _CACHE_SIZE = 8

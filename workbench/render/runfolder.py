@@ -17,7 +17,7 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.render.layers import (COLORS, LAYERS, Item, Layer, MeshItem, PointItem, frustum, jaw_axis_item,
                                      landmark_rays, muscle_items, spring_item)
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 
 @dataclass

@@ -20,10 +20,10 @@ from typing import Sequence
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.render.layers import Layer, LineItem, MeshItem, PointItem
 from workbench.render.raycast import Scene, Surface
 from workbench.render.views import bounding_sphere, orbit_camera
-from workbench.rig.camera import Camera
 
 BACKGROUND = (32, 32, 40)
 

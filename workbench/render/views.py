@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from workbench.rig.camera import Camera
+from workbench.core.camera import Camera
 
 UP = np.array([0.0, 1.0, 0.0])
 """The head frame's up direction."""

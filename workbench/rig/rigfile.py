@@ -32,9 +32,10 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from workbench.core.camera import Camera
+from workbench.core.errors import FieldError
 from workbench.errors import InputError
 from workbench.io.yamlfile import parse, read_yaml, write_yaml
-from workbench.rig.camera import Camera
 
 
 class _Strict(BaseModel):
@@ -130,10 +131,19 @@ class Rig:
         i, e = next((i, c) for i, c in enumerate(self.doc.cameras) if c.name == name)
         if e.K is None or e.R is None or e.t is None:
             raise InputError(self.path, f"cameras[{i}]", f"camera {name!r} has no calibration (K, R, t); add a calibrate stage")
-        return Camera.from_dict(e.model_dump(), self.path, f"cameras[{i}]")
+        return camera_from_entry(e.model_dump(), self.path, f"cameras[{i}]")
 
     def cameras(self, role: str = "capture") -> list[Camera]:
         return [self.camera(e.name) for e in self.entries(role)]
+
+
+def camera_from_entry(entry: dict, source: str | Path, where: str) -> Camera:
+    """:meth:`Camera.from_dict` of one camera entry of ``source``; a bad value raises :class:`InputError`
+    naming the file and the field (``source: where.key: what``)."""
+    try:
+        return Camera.from_dict(entry, where)
+    except FieldError as e:
+        raise InputError(source, e.field, e.message) from None
 
 
 def load_rig(path: str | Path) -> Rig:

@@ -30,12 +30,12 @@ from workbench.calib import targets, verify
 from workbench.calib.dlt import check_non_coplanar
 from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.solve import calibrate, opencv_route
+from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.io.images import read_gray
 from workbench.io.yamlfile import parse, read_yaml
 from workbench.pipeline import StageConfig, StageContext
-from workbench.rig.camera import Camera
-from workbench.rig.rigfile import RigFile, camera_entry, load_rig, write_rig
+from workbench.rig.rigfile import RigFile, camera_entry, camera_from_entry, load_rig, write_rig
 
 NAME = "calibrate"
 NEEDS: tuple[str, ...] = ()
@@ -128,7 +128,7 @@ def load(stage_dir: Path) -> list[Camera]:
     """The calibrated capture cameras of a finished calibrate stage (reads ``rig.yaml``)."""
     path = Path(stage_dir) / "rig.yaml"
     doc = parse(RigFile, read_yaml(path), path)
-    return [Camera.from_dict(c.model_dump(), path, f"cameras[{i}]") for i, c in enumerate(doc.cameras) if c.role == "capture"]
+    return [camera_from_entry(c.model_dump(), path, f"cameras[{i}]") for i, c in enumerate(doc.cameras) if c.role == "capture"]
 
 
 # ---------------------------------------------------------------------------- detection

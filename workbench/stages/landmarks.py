@@ -30,12 +30,13 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.io.jsonfile import read_json, write_json
 from workbench.landmarks.io import read_landmarks
 from workbench.landmarks.scheme import NAMES
 from workbench.pipeline import StageConfig, StageContext
-from workbench.rig.camera import Camera
+from workbench.rig.rigfile import camera_from_entry
 
 NAME = "landmarks"
 NEEDS: tuple[str, ...] = ()
@@ -174,7 +175,7 @@ def load(stage_dir: Path) -> LandmarkViews:
     col = {n: j for j, n in enumerate(names)}
     cameras, sources = [], []
     for v, view in enumerate(doc["views"]):
-        cameras.append(Camera.from_dict(view["camera"], path, f"views[{v}].camera"))
+        cameras.append(camera_from_entry(view["camera"], path, f"views[{v}].camera"))
         sources.append(view["source"])
         for n, xy in view["observed"].items():
             observed[v, col[n]] = xy

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.render.views import look_at
-from workbench.rig.camera import Camera
 
 
 def camera_names(n: int) -> list[str]:

@@ -14,9 +14,9 @@ from typing import Callable
 import cv2
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.render.raycast import Render, camera_directions
 from workbench.render.scene import RayScene
-from workbench.rig.camera import Camera
 
 
 def hit_points(render: Render, camera: Camera) -> np.ndarray:

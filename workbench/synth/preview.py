@@ -6,12 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.io.images import read_image, write_png
 from workbench.render.raycast import Scene
 from workbench.render.sheet import contact_sheet
-from workbench.rig.camera import Camera
-from workbench.rig.rigfile import load_rig
 from workbench.render.views import look_at
+from workbench.rig.rigfile import load_rig
 from workbench.synth.subject import Subject
 
 VIEWS = (("front", 0.0), ("3/4", 40.0), ("side", 90.0))

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.render.raycast import Surface
-from workbench.rig.camera import Camera
 
 PX_PER_MM = 8
 """Texture resolution of the printed boards (a 30 mm square is 240 texels)."""

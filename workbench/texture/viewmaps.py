@@ -15,9 +15,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.render.rays import camera_directions
 from workbench.render.scene import RayScene
-from workbench.rig.camera import Camera
 
 RAY_STEP = 4
 """Node spacing (px) of the depth maps' interpolated undistortion."""

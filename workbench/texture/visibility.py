@@ -20,8 +20,8 @@ from typing import Callable
 
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.render.scene import RayScene
-from workbench.rig.camera import Camera
 
 
 def backfacing(N: np.ndarray, P: np.ndarray, camera_center: np.ndarray) -> np.ndarray:

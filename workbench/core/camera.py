@@ -15,12 +15,11 @@ Conventions (the same everywhere in the workbench):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from workbench.errors import InputError
+from workbench.core.errors import FieldError
 
 MODELS = {"PINHOLE": 0, "OPENCV": 4}
 """Camera model name (COLMAP's) -> number of distortion coefficients."""
@@ -185,29 +184,33 @@ class Camera:
         }
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any], source: str | Path = "<camera>", where: str = "camera") -> "Camera":
-        """Build and validate a camera from its rig-file entry; bad values raise :class:`InputError`."""
+    def from_dict(cls, d: dict[str, Any], where: str = "camera") -> "Camera":
+        """Build and validate a camera from its rig-file entry.
+
+        Bad values raise :class:`~workbench.core.errors.FieldError` naming ``where.key``; the reader
+        of the file adds the file name (:func:`workbench.rig.rigfile.camera_from_entry`).
+        """
         name = d.get("name", where)
         for key in ("width", "height", "K", "R", "t"):
             if key not in d:
-                raise InputError(source, f"{where}.{key}", "missing")
+                raise FieldError(f"{where}.{key}", "missing")
         w, h = d["width"], d["height"]
         for key, v in (("width", w), ("height", h)):
             if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
-                raise InputError(source, f"{where}.{key}", f"expected a positive integer, got {v!r}")
+                raise FieldError(f"{where}.{key}", f"expected a positive integer, got {v!r}")
         model = d.get("model", "PINHOLE")
         if model not in MODELS:
-            raise InputError(source, f"{where}.model", f"expected one of {sorted(MODELS)}, got {model!r}")
-        K = _matrix(d["K"], (3, 3), source, f"{where}.K")
-        R = _matrix(d["R"], (3, 3), source, f"{where}.R")
-        t = _matrix(d["t"], (3,), source, f"{where}.t")
-        dist = _matrix(d.get("dist", []) or [0.0] * MODELS[model], (MODELS[model],), source, f"{where}.dist")
+            raise FieldError(f"{where}.model", f"expected one of {sorted(MODELS)}, got {model!r}")
+        K = _matrix(d["K"], (3, 3), f"{where}.K")
+        R = _matrix(d["R"], (3, 3), f"{where}.R")
+        t = _matrix(d["t"], (3,), f"{where}.t")
+        dist = _matrix(d.get("dist", []) or [0.0] * MODELS[model], (MODELS[model],), f"{where}.dist")
         if K[0, 0] <= 0 or K[1, 1] <= 0:
-            raise InputError(source, f"{where}.K", f"focal lengths must be positive, got fx={K[0, 0]}, fy={K[1, 1]}")
+            raise FieldError(f"{where}.K", f"focal lengths must be positive, got fx={K[0, 0]}, fy={K[1, 1]}")
         if not np.allclose(K[2], [0, 0, 1]) or abs(K[1, 0]) > 0 or abs(K[0, 1]) > 1e-9 * K[0, 0]:
-            raise InputError(source, f"{where}.K", "expected [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]")
+            raise FieldError(f"{where}.K", "expected [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]")
         if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
-            raise InputError(source, f"{where}.R", "not a rotation (R^T R != I or det(R) != +1)")
+            raise FieldError(f"{where}.R", "not a rotation (R^T R != I or det(R) != +1)")
         return cls(name=str(name), width=w, height=h, K=K, R=R, t=t, dist=dist, model=model)
 
 
@@ -275,13 +278,13 @@ def _rows(M: np.ndarray) -> list[list[float]]:
     return [[float(x) for x in row] for row in M]
 
 
-def _matrix(value: Any, shape: tuple[int, ...], source: str | Path, where: str) -> np.ndarray:
+def _matrix(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
     try:
         a = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise InputError(source, where, f"expected numbers of shape {shape}") from None
+        raise FieldError(where, f"expected numbers of shape {shape}") from None
     if a.shape != shape:
-        raise InputError(source, where, f"expected shape {shape}, got {a.shape}")
+        raise FieldError(where, f"expected shape {shape}, got {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise InputError(source, where, "contains NaN or inf")
+        raise FieldError(where, "contains NaN or inf")
     return a
