@@ -6,7 +6,7 @@ from scipy.spatial.transform import Rotation
 
 from _tri_synth import three_cameras
 
-from workbench.fit.align import Similarity
+from workbench.core.similarity import Similarity
 from workbench.landmarks import convention
 from workbench.landmarks.autodetect import DetectedViews, grouped_stats, kept_points, mapped_observations
 from workbench.landmarks.consistency import check_views

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from workbench.errors import InputError
-from workbench.fit.align import umeyama
+from workbench.core.similarity import umeyama
 
 
 def test_recovers_a_known_similarity():
@@ -55,7 +54,7 @@ def test_degenerate_input_raises(case):
         Y[3, 0] = np.nan
     else:
         Y = Y[:5]
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         umeyama(X, Y)
 
 

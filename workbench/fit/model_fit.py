@@ -25,7 +25,7 @@ Choices the paper leaves open
   ``GenericModel.warp(f)`` (vertices, eyeballs, mouth, muscles, jaw axis), so the fitted model
   is a valid card with the generic topology.
 
-See also: :mod:`workbench.fit.rbf`, :mod:`workbench.fit.align`, :mod:`workbench.fit.surface_error`.
+See also: :mod:`workbench.fit.rbf`, :mod:`workbench.core.similarity`, :mod:`workbench.fit.surface_error`.
 """
 
 from __future__ import annotations
@@ -35,8 +35,9 @@ from typing import Mapping
 
 import numpy as np
 
+from workbench.core.errors import FieldError
+from workbench.core.similarity import Similarity, umeyama
 from workbench.errors import InputError
-from workbench.fit.align import Similarity, umeyama
 from workbench.fit.rbf import RBF, rbf_fit
 from workbench.fit.smoothing import choose_smoothing
 
@@ -108,7 +109,10 @@ def fit_landmarks(
     names = tuple(names) if names is not None else tuple(str(i) for i in range(len(source)))
     if len(names) != len(source):
         raise InputError(origin, "landmarks", f"{len(names)} names for {len(source)} points")
-    S = umeyama(source, target, weights, source=origin)
+    try:
+        S = umeyama(source, target, weights)
+    except FieldError as e:
+        raise InputError(origin, e.field, e.message) from None
     if smoothing == "auto":
         smoothing, _ = choose_smoothing(S(source), target, kernel, epsilon, weights)
     rbf = rbf_fit(S(source), target, kernel, epsilon, smoothing, weights, source=origin)

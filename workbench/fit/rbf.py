@@ -45,7 +45,7 @@ Choices the paper leaves open (documented here, tested in tests/test_fit_rbf.py)
 * **Evaluation** uses exact coordinate differences (``scipy.spatial.distance.cdist``, no
   ``|x|^2 - 2 x.p + |p|^2`` cancellation near the centres) in chunks of rows.
 
-See also: :func:`workbench.fit.align.umeyama` (similarity), :mod:`workbench.fit.model_fit`.
+See also: :func:`workbench.core.similarity.umeyama` (similarity), :mod:`workbench.fit.model_fit`.
 """
 
 from __future__ import annotations

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.core.similarity import umeyama
 from workbench.generic.model import GenericModel
 from workbench.landmarks.scheme import IBUG68
 
@@ -70,17 +71,6 @@ def eye_proportions(L68: np.ndarray, eyeball_centres: np.ndarray | None = None) 
     return out
 
 
-def similarity(P: np.ndarray, Q: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Least-squares similarity (s, R, t) with ``Q ~ s R P + t`` (Umeyama 1991); P, Q (n, 3)."""
-    mp, mq = P.mean(0), Q.mean(0)
-    A, B = P - mp, Q - mq
-    U, S, Vt = np.linalg.svd(B.T @ A)
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
-    R = U @ D @ Vt
-    s = float(np.trace(np.diag(S) @ D) / (A * A).sum())
-    return s, R, mq - s * R @ mp
-
-
 def landmark_fit(model: GenericModel, target_landmarks: np.ndarray, names=IBUG68):
     """The similarity + RBF map taking the model's landmarks ``names`` onto ``target_landmarks`` (n, 3)."""
     return landmark_map(model.V[[model.landmarks[n] for n in names]], target_landmarks)
@@ -90,12 +80,12 @@ def landmark_map(P: np.ndarray, target_landmarks: np.ndarray):
     """The similarity + RBF map (a function of (N, 3) points, mm) taking landmarks ``P`` (n, 3) onto ``target_landmarks``."""
     from scipy.interpolate import RBFInterpolator
 
-    s, R, t = similarity(P, target_landmarks)
-    Ps = s * P @ R.T + t
+    S = umeyama(P, target_landmarks)
+    Ps = S(P)
     rbf = RBFInterpolator(Ps, target_landmarks - Ps, kernel="linear", degree=1)
 
     def f(X: np.ndarray) -> np.ndarray:
-        Xs = s * np.asarray(X) @ R.T + t
+        Xs = S(X)
         return Xs + rbf(Xs)
 
     return f

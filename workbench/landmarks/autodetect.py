@@ -24,6 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.core.camera import Camera
+from workbench.core.errors import FieldError
+from workbench.core.similarity import umeyama
+from workbench.errors import InputError
 from workbench.landmarks.consistency import ViewCheck, check_views, view_thresholds
 from workbench.landmarks.detect import Detection, detect
 from workbench.landmarks.scheme import IBUG68
@@ -99,7 +102,6 @@ def detect_views(
 
 def shape_prior(chk: ViewCheck, reference: np.ndarray) -> np.ndarray | None:
     """(N, 3) the reference landmarks moved onto the reliably triangulated points, or None (fewer than 6)."""
-    from workbench.fit.align import umeyama
 
     ref = np.asarray(reference, dtype=np.float64)
     ok = np.all(np.isfinite(ref), axis=1) & chk.valid
@@ -107,7 +109,10 @@ def shape_prior(chk: ViewCheck, reference: np.ndarray) -> np.ndarray | None:
     use = every if every.sum() >= 6 else ok
     if use.sum() < 6:
         return None
-    S = umeyama(ref[use], chk.X[use], chk.confidence[use], source="landmarks")
+    try:
+        S = umeyama(ref[use], chk.X[use], chk.confidence[use])
+    except FieldError as e:
+        raise InputError("landmarks", e.field, e.message) from None
     return S(ref)
 
 

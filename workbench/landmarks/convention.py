@@ -15,7 +15,7 @@ rendered with the procedural skin by the synthetic rig's three cameras (three ca
 head: 27 samples; with the earlier 10, the median offset of a jaw point the check keeps on only
 some heads moved by up to 15 mm between two derivations that differed only in the shape prior), detected and checked across views (:mod:`workbench.landmarks.consistency`). Per head the
 consistent 3D points ``X`` are aligned to the generic card's landmark positions ``C`` by an
-Umeyama similarity ``S = (s, R, t)`` (:func:`workbench.fit.align.umeyama`, weighted by the
+Umeyama similarity ``S = (s, R, t)`` (:func:`workbench.core.similarity.umeyama`, weighted by the
 multi-view confidences; the check uses the card's landmarks as its shape prior) and the offset to the
 true landmarks ``L`` is taken in the card frame: ``o_n = s R (L_n - X_n)``. The shipped offset is
 the per-landmark median over the heads, its ``spread_mm`` the median distance of the heads'
@@ -38,7 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.fit.align import Similarity, umeyama
+from workbench.core.errors import FieldError
+from workbench.core.similarity import Similarity, umeyama
+from workbench.errors import InputError
 
 DATA_DIR = Path(__file__).resolve().parents[1] / "data" / "landmark_conventions"
 FORMAT = "workbench-landmark-convention/1"
@@ -70,7 +72,10 @@ def align(X: np.ndarray, reference: np.ndarray, weights: np.ndarray | None = Non
     """Similarity taking the detected (N, 3) points onto the (N, 3) reference over the rows finite in both."""
     ok = np.all(np.isfinite(X), axis=1) & np.all(np.isfinite(reference), axis=1)
     w = None if weights is None else np.asarray(weights, dtype=np.float64)[ok]
-    return umeyama(X[ok], reference[ok], w, source="landmark convention")
+    try:
+        return umeyama(X[ok], reference[ok], w)
+    except FieldError as e:
+        raise InputError("landmark convention", e.field, e.message) from None
 
 
 def head_offsets(X: np.ndarray, truth: np.ndarray, reference: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:

@@ -1,8 +1,9 @@
-"""Similarity alignment of two point sets (Umeyama 1991), the first step of the model fit.
+"""Similarity alignment of two point sets (Umeyama 1991).
 
-Before the RBF of Eq. (2) bends the generic model onto the triangulated landmarks, a
-similarity ``x -> s R x + t`` (uniform scale, rotation, translation) brings it into the
-subject's frame and size, so the RBF only has to carry the individual shape.  The least-squares
+A similarity ``x -> s R x + t`` (uniform scale, rotation, translation) brings one point set
+into the frame and size of another: the model fit aligns the generic landmarks to the
+triangulated ones with it before the RBF carries the individual shape, and the landmark
+convention and the anthropometric check align heads with it.  The least-squares
 similarity has a closed form (S. Umeyama, "Least-squares estimation of transformation
 parameters between two point patterns", IEEE PAMI 13(4), 1991): SVD of the cross-covariance,
 with the reflection fix ``det(R) = +1``.  Optional per-point weights (e.g. ``1 / sigma^2`` of
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.errors import InputError
+from workbench.core.errors import FieldError
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class Similarity:
 
 
 def umeyama(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None,
-            with_scale: bool = True, source: str = "align") -> Similarity:
+            with_scale: bool = True) -> Similarity:
     """Least-squares similarity mapping ``src`` onto ``dst`` (Umeyama 1991).
 
     Minimises ``sum_i w_i |dst_i - (s R src_i + t)|^2``.
@@ -52,7 +53,6 @@ def umeyama(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None,
     src, dst : (n, d) float corresponding points (n >= d, not all collinear for d = 3).
     weights : (n,) positive weights or None (uniform).
     with_scale : False fixes ``s = 1`` (rigid alignment).
-    source : name for :class:`InputError` messages.
 
     Returns
     -------
@@ -60,20 +60,20 @@ def umeyama(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None,
 
     Raises
     ------
-    InputError
-        Shape mismatch, NaN, non-positive weights, or points too degenerate to fix a rotation
+    FieldError
+        (a ValueError naming the field ``points`` or ``weights``) Shape mismatch, NaN, non-positive weights, or points too degenerate to fix a rotation
         (all coincident, or collinear so that the rotation about the line is undetermined).
     """
     X = np.asarray(src, dtype=np.float64)
     Y = np.asarray(dst, dtype=np.float64)
     if X.ndim != 2 or X.shape != Y.shape:
-        raise InputError(source, "points", f"expected two (n, d) arrays of the same shape, got {X.shape}, {Y.shape}")
+        raise FieldError("points", f"expected two (n, d) arrays of the same shape, got {X.shape}, {Y.shape}")
     if not (np.all(np.isfinite(X)) and np.all(np.isfinite(Y))):
-        raise InputError(source, "points", "NaN or inf in the points to align")
+        raise FieldError("points", "NaN or inf in the points to align")
     n, d = X.shape
     w = np.ones(n) if weights is None else np.asarray(weights, dtype=np.float64).reshape(-1)
     if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
-        raise InputError(source, "weights", f"expected {n} finite positive weights")
+        raise FieldError("weights", f"expected {n} finite positive weights")
     w = w / w.sum()
     mx, my = w @ X, w @ Y
     Xc, Yc = X - mx, Y - my
@@ -81,7 +81,7 @@ def umeyama(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None,
     Sigma = (Yc * w[:, None]).T @ Xc
     U, D, Vt = np.linalg.svd(Sigma)
     if var_x == 0 or D[0] == 0 or (d > 1 and D[d - 2] <= 1e-12 * D[0]):
-        raise InputError(source, "points", f"{n} points are too degenerate (coincident or collinear) to fix a rotation")
+        raise FieldError("points", f"{n} points are too degenerate (coincident or collinear) to fix a rotation")
     S = np.ones(d)
     if np.linalg.det(U) * np.linalg.det(Vt) < 0:
         S[-1] = -1.0
