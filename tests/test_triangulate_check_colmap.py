@@ -9,7 +9,7 @@ pytest.importorskip("pycolmap")
 from workbench.cli import main as cli_main  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
 from workbench.reconstruct.check_colmap_cli import check_colmap  # noqa: E402
-from workbench.reconstruct.colmap import read_model  # noqa: E402
+from workbench.core.colmap import read_model  # noqa: E402
 from workbench.rig.rigfile import load_rig  # noqa: E402
 from workbench.stages import landmarks, triangulate  # noqa: E402
 

@@ -6,14 +6,13 @@ from _tri_synth import head_points, observe, three_cameras
 
 pycolmap = pytest.importorskip("pycolmap")
 
+from workbench.core.colmap import read_model, write_model  # noqa: E402
 from workbench.reconstruct.colmap import (  # noqa: E402
     build_reconstruction,
     colmap_bundle_adjust,
     colmap_triangulate,
     compare_reconstructions,
     points_of,
-    read_model,
-    write_model,
 )
 from workbench.reconstruct.triangulate import triangulate  # noqa: E402
 

@@ -1,8 +1,8 @@
 """Verification of a calibrated rig with pycolmap, and errors against ground-truth cameras.
 
-The calibrated cameras and the target observations become a ``pycolmap.Reconstruction``:
-one COLMAP camera per rig camera (``PINHOLE`` / ``OPENCV``, principal point + 0.5: COLMAP puts
-the centre of the top-left pixel at (0.5, 0.5)), one image per (camera, target view), one 3D
+The calibrated cameras and the target observations become a ``pycolmap.Reconstruction``
+(:func:`calibration_model`, through the one conversion :mod:`workbench.core.colmap`):
+one COLMAP camera per rig camera, one image per (camera, target view), one 3D
 point per target corner (object corners at their world positions, board corners moved by their
 refined board pose). pycolmap then projects every corner (``Image.project_point``) — an
 implementation independent of ours — and gives each camera's mean and max reprojection error;
@@ -13,7 +13,6 @@ the F of the two calibrated cameras on the undistorted common corners.
 from __future__ import annotations
 
 from itertools import combinations
-from pathlib import Path
 
 import numpy as np
 import pycolmap
@@ -22,17 +21,8 @@ from scipy.spatial.transform import Rotation
 from workbench.calib.epipolar import fundamental_from_cameras
 from workbench.calib.observations import Observations
 from workbench.core.camera import Camera
-
-COLMAP_OFFSET = 0.5
-"""COLMAP pixel coordinates = OpenCV/workbench pixel coordinates + 0.5."""
-
-
-def colmap_camera(cam: Camera, camera_id: int) -> pycolmap.Camera:
-    """The pycolmap camera of a workbench camera (principal point shifted by +0.5)."""
-    c = pycolmap.Camera.create_from_model_name(camera_id, cam.model, float(cam.K[0, 0]), cam.width, cam.height)
-    K = cam.K
-    c.params = np.concatenate([[K[0, 0], K[1, 1], K[0, 2] + COLMAP_OFFSET, K[1, 2] + COLMAP_OFFSET], cam.dist])
-    return c
+from workbench.core.colmap import ImageKeypoints, colmap_model
+from workbench.core.similarity import umeyama
 
 
 def world_points(obs: Observations, world_from_board: np.ndarray) -> np.ndarray:
@@ -45,8 +35,8 @@ def world_points(obs: Observations, world_from_board: np.ndarray) -> np.ndarray:
     return Xw
 
 
-def build_reconstruction(cams: list[Camera], obs: Observations, world_from_board: np.ndarray, names: dict[tuple[int, int], str]) -> pycolmap.Reconstruction:
-    """A pycolmap Reconstruction of the calibrated rig and its target observations.
+def calibration_model(cams: list[Camera], obs: Observations, world_from_board: np.ndarray, names: dict[tuple[int, int], str]) -> pycolmap.Reconstruction:
+    """A pycolmap Reconstruction of the calibrated rig and its target observations, with point errors.
 
     Parameters
     ----------
@@ -55,25 +45,15 @@ def build_reconstruction(cams: list[Camera], obs: Observations, world_from_board
     world_from_board : (K, 4, 4) board poses.
     names : {(camera, frame): image name} (the calibration image's file name).
     """
-    rec = pycolmap.Reconstruction()
-    for i, cam in enumerate(cams):
-        rec.add_camera_with_trivial_rig(colmap_camera(cam, i + 1))
     Xw = world_points(obs, world_from_board)
     key = (obs.frame.astype(np.int64) + 1) * (1 << 32) + obs.point
-    ukeys, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    tracks = [pycolmap.Track() for _ in ukeys]
-    image_id = 0
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    images = []
     for ci in range(len(cams)):
         for k in np.unique(obs.frame[obs.cam == ci]):
             sel = np.flatnonzero((obs.cam == ci) & (obs.frame == k))
-            image_id += 1
-            img = pycolmap.Image(name=names.get((ci, int(k)), f"{cams[ci].name}_{int(k)}"), keypoints=obs.uv[sel] + COLMAP_OFFSET, camera_id=ci + 1, image_id=image_id)
-            pose = pycolmap.Rigid3d(pycolmap.Rotation3d(cams[ci].R), cams[ci].t)
-            rec.add_image_with_trivial_frame(img, pose)
-            for p2d, m in enumerate(sel):
-                tracks[inverse[m]].add_element(image_id, p2d)
-    for u, tr in enumerate(tracks):
-        rec.add_point3D(Xw[first[u]], tr, np.zeros(3, dtype=np.uint8))
+            images.append(ImageKeypoints(ci, names.get((ci, int(k)), f"{cams[ci].name}_{int(k)}"), obs.uv[sel], inverse[sel]))
+    rec, _ = colmap_model(cams, images, Xw[first])
     rec.update_point_3d_errors()
     return rec
 
@@ -109,24 +89,13 @@ def sampson_errors(cams: list[Camera], obs: Observations) -> dict[str, dict[str,
     return out
 
 
-def write_model(rec: pycolmap.Reconstruction, folder: Path) -> None:
-    """Write the COLMAP model as binary (``folder/bin``) and text (``folder/text``)."""
-    for sub, writer in (("bin", rec.write_binary), ("text", rec.write_text)):
-        d = Path(folder) / sub
-        d.mkdir(parents=True, exist_ok=True)
-        writer(str(d))
-
-
 def rigid_alignment(est: list[Camera], ref: list[Camera]) -> np.ndarray:
     """(4, 4) rigid transform ref_world_from_est_world best aligning the cameras (centres + 100 mm along each axis)."""
     P = np.vstack([np.vstack([c.center, c.center + 100 * c.R]) for c in est])
     Q = np.vstack([np.vstack([c.center, c.center + 100 * c.R]) for c in ref])
-    mp, mq = P.mean(0), Q.mean(0)
-    U, _, Vt = np.linalg.svd((P - mp).T @ (Q - mq))
-    D = np.diag([1, 1, np.sign(np.linalg.det(Vt.T @ U.T))])
-    R = Vt.T @ D @ U.T
+    S = umeyama(P, Q, with_scale=False)
     T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, mq - R @ mp
+    T[:3, :3], T[:3, 3] = S.R, S.t
     return T
 
 

@@ -51,6 +51,7 @@ class ColmapCheck:
 
 def check_colmap(run_dir: str | Path) -> ColmapCheck:
     """Export, read back, re-triangulate and bundle-adjust a run's landmarks with pycolmap."""
+    from workbench.core.colmap import read_model, write_model
     from workbench.reconstruct import colmap
     from workbench.stages import landmarks as landmarks_stage
 
@@ -72,16 +73,16 @@ def check_colmap(run_dir: str | Path) -> ColmapCheck:
             used[cams.index(v), col[name]] = True
     rec, ids = colmap.build_reconstruction(lv.cameras, lv.observed, used, X, _image_names(run_dir, cams))
     out = run_dir / "colmap"
-    colmap.write_model(rec, out / "sparse" / "0", out / "text")
+    write_model(rec, out / "sparse" / "0", out / "text")
     roundtrip = {
-        "binary": colmap.compare_reconstructions(rec, colmap.read_model(out / "sparse" / "0")),
-        "text": colmap.compare_reconstructions(rec, colmap.read_model(out / "text")),
+        "binary": colmap.compare_reconstructions(rec, read_model(out / "sparse" / "0")),
+        "text": colmap.compare_reconstructions(rec, read_model(out / "text")),
     }
     Xt = colmap.colmap_triangulate(lv.cameras, lv.observed, used)
     rec_ba, ids_ba = colmap.build_reconstruction(lv.cameras, lv.observed, used, Xt, _image_names(run_dir, cams))
     colmap.colmap_bundle_adjust(rec_ba)
     rec_ba.update_point_3d_errors()
-    colmap.write_model(rec_ba, out / "bundle_adjusted", None)
+    write_model(rec_ba, out / "bundle_adjusted", None)
     keep = np.flatnonzero(ids >= 0)
     ours_rms = np.array([_rms([pts[lv.names[n]]["residuals_px"][v] for v in pts[lv.names[n]]["views"]]) for n in keep])
     return ColmapCheck(

@@ -3,7 +3,6 @@
 - :func:`build_reconstruction`: cameras + per-view observations + 3D points -> a
   ``pycolmap.Reconstruction`` (one camera, trivial rig and frame per view; every observed
   landmark is a keypoint; the used observations form each point's track).
-- :func:`write_model` / :func:`read_model`: COLMAP's binary and text formats.
 - :func:`compare_reconstructions`: largest differences between two models (round-trip check).
 - :func:`colmap_triangulate`: pycolmap's own multi-view triangulation of the same observations.
 - :func:`colmap_bundle_adjust`: pycolmap/Ceres bundle adjustment of the points with every
@@ -15,34 +14,17 @@ What breaks the agreement (measured on 68 points, 3 OPENCV views, 0.5 px noise; 
 1e-4 mm): refining in undistorted pixels instead of distorted ones 2e-3 mm; a robust (Cauchy)
 loss instead of squared 9e-2 mm; forgetting the +0.5 pixel offset on the keypoints 0.3 mm.
 
-Pixel convention: the workbench puts (0, 0) at the centre of the top-left pixel, COLMAP at its
-corner, so cx, cy and every keypoint get +0.5 here and nowhere else.
+The conversion itself (cameras, poses, the +0.5 pixel offset of COLMAP's convention) is
+:mod:`workbench.core.colmap`; this module only says which observations form the tracks.
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pycolmap
 
 from workbench.core.camera import Camera
-
-COLMAP_OFFSET = 0.5
-"""COLMAP pixel coordinate minus workbench pixel coordinate."""
-
-
-def to_colmap_camera(cam: Camera, camera_id: int) -> pycolmap.Camera:
-    """A workbench camera's intrinsics as a pycolmap camera (PINHOLE or OPENCV)."""
-    K = cam.K
-    pc = pycolmap.Camera.create_from_model_name(camera_id, cam.model, float(K[0, 0]), cam.width, cam.height)
-    pc.params = [K[0, 0], K[1, 1], K[0, 2] + COLMAP_OFFSET, K[1, 2] + COLMAP_OFFSET, *cam.dist]
-    return pc
-
-
-def cam_from_world(cam: Camera) -> pycolmap.Rigid3d:
-    """The camera's pose as a pycolmap ``Rigid3d`` (world -> camera)."""
-    return pycolmap.Rigid3d(pycolmap.Rotation3d(cam.R), cam.t)
+from workbench.core.colmap import ImageKeypoints, colmap_camera, colmap_model, colmap_pose, to_colmap_pixels
 
 
 def build_reconstruction(
@@ -67,26 +49,13 @@ def build_reconstruction(
     rec : the reconstruction.
     point_ids : (N,) int64 point3D id of each point (-1 where left out).
     """
-    V, N, _ = obs.shape
     names = image_names or [f"{c.name}.png" for c in cameras]
     observed = np.all(np.isfinite(obs), axis=2)
-    rec = pycolmap.Reconstruction()
-    kp_index = np.full((V, N), -1, dtype=np.int64)
-    for v, cam in enumerate(cameras):
-        rec.add_camera_with_trivial_rig(to_colmap_camera(cam, v + 1))
+    images = []
+    for v in range(len(cameras)):
         cols = np.flatnonzero(observed[v])
-        kp_index[v, cols] = np.arange(cols.size)
-        img = pycolmap.Image(name=names[v], keypoints=obs[v, cols] + COLMAP_OFFSET, camera_id=v + 1, image_id=v + 1)
-        rec.add_image_with_trivial_frame(img, cam_from_world(cam))
-    point_ids = np.full(N, -1, dtype=np.int64)
-    keep = (used & observed).sum(axis=0) >= 2
-    keep &= np.all(np.isfinite(X), axis=1)
-    for n in np.flatnonzero(keep):
-        track = pycolmap.Track()
-        for v in np.flatnonzero(used[:, n] & observed[:, n]):
-            track.add_element(int(v + 1), int(kp_index[v, n]))
-        point_ids[n] = rec.add_point3D(np.asarray(X[n], dtype=np.float64), track, np.array([255, 64, 0], np.uint8))
-    return rec, point_ids
+        images.append(ImageKeypoints(v, names[v], obs[v, cols], np.where(used[v, cols], cols, -1)))
+    return colmap_model(cameras, images, X, min_track=2, color=(255, 64, 0))
 
 
 def points_of(rec: pycolmap.Reconstruction, point_ids: np.ndarray) -> np.ndarray:
@@ -96,19 +65,6 @@ def points_of(rec: pycolmap.Reconstruction, point_ids: np.ndarray) -> np.ndarray
         if pid >= 0:
             out[n] = rec.point3D(int(pid)).xyz
     return out
-
-
-def write_model(rec: pycolmap.Reconstruction, binary_dir: str | Path | None, text_dir: str | Path | None) -> None:
-    """Write COLMAP binary (``cameras.bin`` ...) and/or text (``cameras.txt`` ...) files."""
-    for d, writer in ((binary_dir, rec.write_binary), (text_dir, rec.write_text)):
-        if d is not None:
-            Path(d).mkdir(parents=True, exist_ok=True)
-            writer(str(d))
-
-
-def read_model(folder: str | Path) -> pycolmap.Reconstruction:
-    """Read a COLMAP model folder (binary or text)."""
-    return pycolmap.Reconstruction(str(folder))
 
 
 def compare_reconstructions(a: pycolmap.Reconstruction, b: pycolmap.Reconstruction) -> dict[str, float]:
@@ -163,15 +119,15 @@ def colmap_triangulate(cameras: list[Camera], obs: np.ndarray, used: np.ndarray,
     opts = pycolmap.EstimateTriangulationOptions()
     opts.ransac.random_seed = seed
     opts.ransac.max_error = np.radians(20.0)
-    pcs = [to_colmap_camera(c, v + 1) for v, c in enumerate(cameras)]
-    poses = [cam_from_world(c) for c in cameras]
+    pcs = [colmap_camera(c, v + 1) for v, c in enumerate(cameras)]
+    poses = [colmap_pose(c) for c in cameras]
     out = np.full((obs.shape[1], 3), np.nan)
     for n in range(obs.shape[1]):
         views = np.flatnonzero(used[:, n])
         if views.size < 2:
             continue
         r = pycolmap.estimate_triangulation(
-            obs[views, n] + COLMAP_OFFSET, [poses[v] for v in views], [pcs[v] for v in views], opts
+            to_colmap_pixels(obs[views, n]), [poses[v] for v in views], [pcs[v] for v in views], opts
         )
         if r is not None:
             out[n] = r["xyz"]

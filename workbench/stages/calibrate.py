@@ -31,6 +31,7 @@ from workbench.calib.dlt import check_non_coplanar
 from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.solve import calibrate, opencv_route
 from workbench.core.camera import Camera
+from workbench.core.colmap import write_model
 from workbench.errors import InputError
 from workbench.io.images import read_gray
 from workbench.io.yamlfile import parse, read_yaml
@@ -100,7 +101,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         if e.source.startswith("<"):
             raise InputError(rig.path, e.field, e.message) from None
         raise
-    rec = verify.build_reconstruction(sol.cameras, obs, sol.world_from_board, names)
+    rec = verify.calibration_model(sol.cameras, obs, sol.world_from_board, names)
     reproj = verify.reprojection_errors(rec, sol.cameras)
     metrics: dict = {
         "method": cfg.method,
@@ -118,7 +119,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         metrics["opencv_alone"] = {"rms_px": peer.rms_px} | truth_metrics(rig, peer.cameras, world_is_object=OBJECT in obs.frames)
     final_dir = ctx.out.parent / NAME  # where the runner renames ctx.out to
     write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, sol.cameras, final_dir))
-    verify.write_model(rec, ctx.out / "colmap")
+    write_model(rec, ctx.out / "colmap" / "bin", ctx.out / "colmap" / "text")
     for name, r in sol.rms_px.items():
         ctx.log.info("calibrate: %s RMS %.3f px", name, r)
     return metrics
