@@ -132,7 +132,8 @@ def run() -> list[dict]:
 
     # Occlusion queries alone: the front view's front-facing texel points towards its centre,
     # through the workbench (RayScene.occluded via visibility.occluded) and raw Open3D.
-    from workbench.texture.atlas import face_normals, surface_samples
+    from workbench.core.mesh import face_normals
+    from workbench.texture.atlas import surface_samples
     from workbench.texture.visibility import backfacing, occluded
 
     _, tri, bary = cov.flat()

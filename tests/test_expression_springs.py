@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from workbench.expression.jaw import jaw_axis_direction, jaw_displacement, rotate_about_axis
-from workbench.expression.springs import edge_lengths, max_stable_dt, relax, spring_edges, spring_forces
+from workbench.core.mesh import edge_lengths, edges, flipped
+from workbench.expression.springs import max_stable_dt, relax, spring_forces
 
 C, M, G = 10.0, 1e-3, 0.05
 
@@ -33,7 +34,7 @@ def grid(n=12):
 
 def test_edges_are_unique_and_forces_match_eq13():
     X, F = grid(5)
-    E = spring_edges(F)
+    E = edges(F)
     assert len(E) == len({tuple(sorted(e)) for e in E.tolist()}) == 3 * 16 + 2 * 4
     rest = edge_lengths(X, E) * 0.9
     g = spring_forces(X, E, rest, C)
@@ -49,7 +50,7 @@ def test_edges_are_unique_and_forces_match_eq13():
 
 def test_springs_at_rest_stay_at_rest():
     X, F = grid()
-    E = spring_edges(F)
+    E = edges(F)
     pinned = np.zeros(len(X), bool)
     pinned[:12] = True
     res = relax(X, E, edge_lengths(X, E), pinned, C, M, G)
@@ -111,7 +112,7 @@ def test_jaw_rotation_by_weighted_angle():
 
 
 def test_fold_guard_unfolds_and_leaves_good_fields_alone():
-    from workbench.expression.guard import flipped, fold_guard
+    from workbench.expression.guard import fold_guard
 
     X, F = grid(20)
     n0 = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
@@ -134,7 +135,7 @@ def test_fold_guard_unfolds_and_leaves_good_fields_alone():
 def test_sliver_hinge_keeps_a_collinear_triangle_and_the_pull():
     """A sliver 0.01 mm high riding a 10 mm pull turns over at a 0.05 mm bump: the plain guard
     cuts the pull around it, the hinged guard moves its middle with its long edge instead."""
-    from workbench.expression.guard import flipped, fold_guard, sliver_hinges
+    from workbench.expression.guard import fold_guard, sliver_hinges
 
     V = np.array([[0.0, 0, 0], [2.0, 0, 0], [1.0, -0.01, 0], [1.0, 1.0, 0], [1.0, -1.0, 0]])
     F = np.array([[0, 2, 1], [0, 1, 3], [0, 4, 2], [2, 4, 1]])  # a, m, b the sliver; c above, d below

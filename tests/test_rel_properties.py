@@ -16,13 +16,14 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from _tri_synth import head_points, observe, three_cameras
+from workbench.core.camera import Camera
+from workbench.core.mesh import edge_lengths, edges
 from workbench.expression.muscles import (
     expression_displacement,
     linear_muscle_displacement,
     sphincter_displacement,
 )
-from workbench.core.camera import Camera
-from workbench.expression.springs import edge_lengths, relax, spring_edges
+from workbench.expression.springs import relax
 from workbench.fit.rbf import KERNELS, rbf_fit
 from workbench.generic.model import LinearMuscle, Sphincter
 from workbench.reconstruct.triangulate import triangulate
@@ -175,7 +176,7 @@ def _sheet(rng, n):
 def test_spring_network_at_rest_stays_at_rest(seed, n, stiffness, damping, pinned_frac, tension_only):
     rng = np.random.default_rng(seed)
     X, F = _sheet(rng, n)
-    E = spring_edges(F)
+    E = edges(F)
     pinned = rng.random(len(X)) < pinned_frac
     res = relax(X, E, edge_lengths(X, E), pinned, stiffness=stiffness, damping=damping, tension_only=tension_only)
     assert res.converged

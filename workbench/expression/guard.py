@@ -35,21 +35,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-
-def _normals(X: np.ndarray, F: np.ndarray) -> np.ndarray:
-    return np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
-
-
-def flipped(N0: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(#F,) bool: triangles whose normal on X is more than 90 degrees from the neutral normal N0."""
-    return np.einsum("ij,ij->i", N0, _normals(X, F)) < 0
-
-
-def vertex_adjacency(F: np.ndarray, n: int) -> sp.csr_matrix:
-    """(#V, #V) boolean sparse adjacency (with the diagonal) of a triangle mesh."""
-    i = np.concatenate([F[:, 0], F[:, 1], F[:, 2], F[:, 0], F[:, 1], F[:, 2], np.arange(n)])
-    j = np.concatenate([F[:, 1], F[:, 2], F[:, 0], F[:, 2], F[:, 0], F[:, 1], np.arange(n)])
-    return sp.csr_matrix((np.ones(len(i), dtype=bool), (i, j)), shape=(n, n))
+from workbench.core.mesh import face_cross, flipped, triangle_quality, vertex_adjacency
 
 
 def sliver_hinges(V0: np.ndarray, F: np.ndarray, min_quality: float = 0.05) -> tuple[np.ndarray, ...]:
@@ -58,7 +44,7 @@ def sliver_hinges(V0: np.ndarray, F: np.ndarray, min_quality: float = 0.05) -> t
     Parameters
     ----------
     V0 : (#V, 3) neutral positions, mm; F : (#F, 3) triangles.
-    min_quality : triangles with ``2 sqrt(3) |n| / sum l^2`` (1 equilateral, 0 collinear) below it.
+    min_quality : triangles with :func:`~workbench.core.mesh.triangle_quality` below it.
 
     Returns
     -------
@@ -70,8 +56,7 @@ def sliver_hinges(V0: np.ndarray, F: np.ndarray, min_quality: float = 0.05) -> t
     P = np.asarray(V0, dtype=np.float64)[F]
     E = np.roll(P, -1, axis=1) - P  # edge k runs from corner k to corner k + 1
     L2 = np.einsum("ijk,ijk->ij", E, E)
-    q = 2.0 * np.sqrt(3.0) * np.linalg.norm(np.cross(E[:, 0], E[:, 1]), axis=1) / np.maximum(L2.sum(axis=1), 1e-300)
-    t = np.flatnonzero(q < min_quality)
+    t = np.flatnonzero(triangle_quality(V0, F) < min_quality)
     k = np.argmax(L2[t], axis=1)
     a, b, m = F[t, k], F[t, (k + 1) % 3], F[t, (k + 2) % 3]
     m, first = np.unique(m, return_index=True)
@@ -105,7 +90,7 @@ def fold_guard(V0: np.ndarray, F: np.ndarray, X0: np.ndarray, dX: np.ndarray, ma
     X0 : (#V, 3) start positions (the neutral mesh, or an already guarded pose), mm.
     dX : (#V, 3) displacement to apply, mm.
     max_halvings : rounds of halving before the offenders' vertices are held at X0.
-    adjacency : optional :func:`vertex_adjacency` of F (computed when absent).
+    adjacency : optional :func:`~workbench.core.mesh.vertex_adjacency` of F (computed when absent).
     hinges : optional :func:`sliver_hinges` of (V0, F): their middle vertices follow their long
         edge's (scaled) displacement.
 
@@ -125,7 +110,7 @@ def fold_guard(V0: np.ndarray, F: np.ndarray, X0: np.ndarray, dX: np.ndarray, ma
     X = X0 + dX
     act = np.flatnonzero(moving[F].any(axis=1))  # only triangles with a moving corner can turn over
     Fa = F[act]
-    N0 = _normals(np.asarray(V0, dtype=np.float64), Fa)
+    N0 = face_cross(np.asarray(V0, dtype=np.float64), Fa)
     bad = flipped(N0, X, Fa)
     if not bad.any():
         return X, s, 0

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.core.mesh import face_cross, flipped
+
 
 def jaw_axis_direction(jaw_axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Origin (3,) and unit direction (3,) of the jaw axis, the direction oriented towards +x.
@@ -94,10 +96,9 @@ def jaw_fold_counts(V: np.ndarray, F: np.ndarray, weights: np.ndarray, jaw_axis:
     V = np.asarray(V, dtype=np.float64)
     act = (np.asarray(weights) > 0)[F].any(axis=1)
     Fa = F[act]
-    n0 = np.cross(V[Fa[:, 1]] - V[Fa[:, 0]], V[Fa[:, 2]] - V[Fa[:, 0]])
+    n0 = face_cross(V, Fa)
     out = {}
     for a in angles_deg:
         X = V + jaw_displacement(V, weights, jaw_axis, a)
-        n1 = np.cross(X[Fa[:, 1]] - X[Fa[:, 0]], X[Fa[:, 2]] - X[Fa[:, 0]])
-        out[f"{a:g}"] = int(np.count_nonzero(np.einsum("ij,ij->i", n0, n1) < 0))
+        out[f"{a:g}"] = int(np.count_nonzero(flipped(n0, X, Fa)))
     return out

@@ -90,12 +90,13 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from workbench.expression.guard import fold_guard, sliver_hinges, vertex_adjacency
+from workbench.core.mesh import edge_lengths, edges, face_cross, flipped, vertex_adjacency
+from workbench.expression.guard import fold_guard, sliver_hinges
 from workbench.expression.jaw import jaw_displacement
 from workbench.expression.lids import lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
-from workbench.expression.springs import Relaxation, edge_lengths, relax, spring_edges
+from workbench.expression.springs import Relaxation, relax
 
 MOUTH_CORNERS = ("48", "54")
 LID_MUSCLE = "orbicularis_oculi"
@@ -144,14 +145,9 @@ def edge_strain(X: np.ndarray, E: np.ndarray, rest: np.ndarray) -> np.ndarray:
     return np.abs(edge_lengths(X, E) - rest) / rest
 
 
-def triangle_normals(X: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """Unnormalised triangle normals (#F, 3) (twice the area, by the winding)."""
-    return np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
-
-
 def inverted_triangles(V0: np.ndarray, X: np.ndarray, F: np.ndarray) -> int:
     """Number of triangles whose normal on X points away (> 90 deg) from its normal on V0."""
-    return int(np.count_nonzero(np.einsum("ij,ij->i", triangle_normals(V0, F), triangle_normals(X, F)) < 0))
+    return int(np.count_nonzero(flipped(face_cross(V0, F), X, F)))
 
 
 class ExpressionRig:
@@ -196,7 +192,7 @@ class ExpressionRig:
         self.fold_guard = springs.fold_guard
         self.adjacency = vertex_adjacency(self.F, n)
         self.hinges = sliver_hinges(self.V, self.F, sliver_quality) if sliver_quality else None
-        self.N0 = np.cross(self.V[self.F[:, 1]] - self.V[self.F[:, 0]], self.V[self.F[:, 2]] - self.V[self.F[:, 0]])
+        self.N0 = face_cross(self.V, self.F)
         unwatched = np.zeros(n, bool)
         for r in springs.unwatched_regions:  # a region the model lacks leaves nothing unwatched
             if r in (getattr(model, "regions", {}) or {}):
@@ -204,7 +200,7 @@ class ExpressionRig:
         # the regions' interior (not the ring next to the rest of the mesh) is left unwatched
         unwatched &= ~(self.adjacency @ (~unwatched).astype(np.float64) > 0)
         self.watched = ~unwatched[self.F].all(axis=1)  # triangles the fold-free steps keep unfolded
-        self.E = spring_edges(self.F)
+        self.E = edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
         self.corner_edges = self._corner_edges(corner_radius_mm)
         self.spring_weight, self.reach_pinned = self._spring_weight(springs.corner_reach_mm, springs.reach_margin_mm)

@@ -61,19 +61,10 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
-import igl
 import numpy as np
 import scipy.sparse as sp
 
-
-def spring_edges(F: np.ndarray) -> np.ndarray:
-    """Unique undirected edges (#E, 2) int64 of a triangle mesh (libigl ``edges``)."""
-    return np.asarray(igl.edges(np.asarray(F, dtype=np.int64)), dtype=np.int64)
-
-
-def edge_lengths(X: np.ndarray, E: np.ndarray) -> np.ndarray:
-    """Lengths (#E,) of edges E (#E, 2) on positions X (#V, 3)."""
-    return np.linalg.norm(X[E[:, 0]] - X[E[:, 1]], axis=1)
+from workbench.core.mesh import flipped
 
 
 def spring_forces(X: np.ndarray, E: np.ndarray, rest: np.ndarray, stiffness: float) -> np.ndarray:
@@ -156,7 +147,7 @@ def relax(
     Parameters
     ----------
     X0 : (#V, 3) start positions (the neutral mesh moved by muscles and jaw), mm.
-    E : (#E, 2) springs (:func:`spring_edges`); rest : (#E,) rest lengths l_j, mm (neutral mesh).
+    E : (#E, 2) springs (:func:`workbench.core.mesh.edges`); rest : (#E,) rest lengths l_j, mm (neutral mesh).
     pinned : (#V,) bool, vertices held at X0.
     stiffness, mass, damping : c (N/m), m (kg per vertex), gamma (kg/s).
     dt : time step (s), or None for ``safety * max_stable_dt``.
@@ -214,7 +205,8 @@ def relax(
         watch = free[F].any(axis=1)
         Fw, Nw = F[watch], np.asarray(N0, dtype=np.float64)[watch]
         Fw_free = row[Fw]  # local free index of each corner, -1 for pinned corners
-        Fw, Nw, Fw_free = Fw[~_turned(Nw, X, Fw)], Nw[~_turned(Nw, X, Fw)], Fw_free[~_turned(Nw, X, Fw)]
+        ok = ~flipped(Nw, X, Fw)
+        Fw, Nw, Fw_free = Fw[ok], Nw[ok], Fw_free[ok]
         corner = Fw_free >= 0  # free vertex -> its watched triangles
         tri_of = sp.csr_matrix((np.ones(int(corner.sum())), (Fw_free[corner], np.nonzero(corner)[0])),
                                shape=(fidx.size, len(Fw)))
@@ -245,11 +237,6 @@ def relax(
     return Relaxation(X, steps, converged, ke, float(dt), dt_max)
 
 
-def _turned(N0: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
-    n = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
-    return np.einsum("ij,ij->i", N0, n) < 0
-
-
 def _fold_free_step(X, fidx, step, v, Fw, Nw, Fw_free, tri_of, halvings: int = 8) -> None:
     """Move the free vertices by ``step``; a vertex whose step would turn a watched triangle
     over takes half of it (and half its velocity), again and again, and after ``halvings``
@@ -257,7 +244,7 @@ def _fold_free_step(X, fidx, step, v, Fw, Nw, Fw_free, tri_of, halvings: int = 8
     positions were fold-free, so the result is too."""
     prev = X[fidx].copy()
     X[fidx] += step
-    bad = _turned(Nw, X, Fw)
+    bad = flipped(Nw, X, Fw)
     if not bad.any():
         return
     frac = np.ones(len(fidx))
@@ -268,5 +255,5 @@ def _fold_free_step(X, fidx, step, v, Fw, Nw, Fw_free, tri_of, halvings: int = 8
         frac[loc] = np.where(frac[loc] > 0.5 ** halvings, 0.5 * frac[loc], 0.0)
         X[fidx[loc]] = prev[loc] + frac[loc, None] * step[loc]
         check = np.unique(tri_of[loc].indices)  # only triangles at a vertex just moved back
-        bad = check[_turned(Nw[check], X, Fw[check])]
+        bad = check[flipped(Nw[check], X, Fw[check])]
     v *= frac[:, None]

@@ -31,6 +31,7 @@ import numpy as np
 from scipy import ndimage
 
 from workbench.core.camera import Camera
+from workbench.core.mesh import face_cross
 from workbench.render.scene import RayScene
 
 SILHOUETTE_REGIONS = ("face", "skull", "ears")
@@ -64,7 +65,7 @@ def rim_vertices(V: np.ndarray, F: np.ndarray, center: np.ndarray) -> np.ndarray
     """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
-    N = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    N = face_cross(V, F)
     back = np.einsum("ij,ij->i", N, V[F[:, 0]] - center) > 0
     E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
     face = np.tile(np.arange(len(F)), 3)

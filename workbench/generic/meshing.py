@@ -14,6 +14,8 @@ from typing import Callable
 import numpy as np
 from scipy import sparse
 
+from workbench.core.mesh import face_cross
+
 SDF = Callable[[np.ndarray], np.ndarray]
 
 
@@ -173,7 +175,7 @@ def uv_sphere(center: np.ndarray, radius: float, axis: np.ndarray, n_lat: int = 
         F.append([last, ring(n_lat - 2, j + 1), ring(n_lat - 2, j)])
     F = np.array(F, dtype=np.int32)
     # orient outward: the first face's normal must point away from the centre
-    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    n = face_cross(V, F)
     if np.sum(n * (V[F].mean(1) - center)) < 0:
         F = F[:, ::-1].copy()
     return V, F

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.core.mesh import face_cross, flipped
 from workbench.generic.model import LinearMuscle, SheetMuscle, Sphincter
 
 
@@ -118,12 +119,12 @@ def even_out_folds(V: np.ndarray, F: np.ndarray, w: np.ndarray, jaw_axis: np.nda
 
     F = np.asarray(F, dtype=np.int64)
     w = np.asarray(w, dtype=np.float64).copy()
-    n0 = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    n0 = face_cross(V, F)
     for _ in range(max_rounds):
         bad = np.zeros(len(F), bool)
         for a in angles_deg:
             X = V + jaw_displacement(V, w, jaw_axis, a)
-            bad |= np.einsum("ij,ij->i", n0, np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])) < 0
+            bad |= flipped(n0, X, F)
         if not bad.any():
             break
         Fb = F[bad]

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.core.mesh import vertex_normals
+
 _FLOAT, _UINT = 5126, 5125
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 
@@ -101,7 +103,7 @@ def write_glb(
         return len(accessors) - 1
 
     attributes = {"POSITION": add_accessor(P, "VEC3", _FLOAT, _ARRAY_BUFFER, minmax=True),
-                  "NORMAL": add_accessor(_vertex_normals(P, G), "VEC3", _FLOAT, _ARRAY_BUFFER)}
+                  "NORMAL": add_accessor(vertex_normals(P, G), "VEC3", _FLOAT, _ARRAY_BUFFER)}
     if uv is not None:
         attributes["TEXCOORD_0"] = add_accessor(uv, "VEC2", _FLOAT, _ARRAY_BUFFER)
     primitive: dict = {"attributes": attributes, "indices": add_accessor(G.ravel(), "SCALAR", _UINT, _ELEMENT_ARRAY_BUFFER, minmax=True), "mode": 4}
@@ -151,17 +153,6 @@ def write_glb(
         f.write(struct.pack("<III", 0x46546C67, 2, total))
         f.write(struct.pack("<II", len(js), 0x4E4F534A) + js)
         f.write(struct.pack("<II", len(blob), 0x004E4942) + bytes(blob))
-
-
-def _vertex_normals(P: np.ndarray, G: np.ndarray) -> np.ndarray:
-    """Area-weighted unit vertex normals (a vertex in no triangle gets +z)."""
-    n = np.cross(P[G[:, 1]] - P[G[:, 0]], P[G[:, 2]] - P[G[:, 0]])
-    N = np.zeros_like(P)
-    for k in range(3):
-        np.add.at(N, G[:, k], n)
-    length = np.linalg.norm(N, axis=1, keepdims=True)
-    N = np.where(length > 0, N / np.where(length > 0, length, 1), [0.0, 0.0, 1.0])
-    return N
 
 
 def read_glb_json(path: str | Path) -> dict:

@@ -195,7 +195,7 @@ def jaw_axis_item(jaw_axis: np.ndarray, extend: float = 0.2) -> LineItem:
 
 
 def spring_item(V: np.ndarray, F: np.ndarray) -> LineItem:
-    """The mass-spring network: every unique mesh edge (the expressions' own ``spring_edges``, libigl ``edges``)."""
-    from workbench.expression.springs import spring_edges
+    """The mass-spring network: every unique mesh edge (:func:`workbench.core.mesh.edges`, libigl ``edges``)."""
+    from workbench.core.mesh import edges
 
-    return LineItem(np.asarray(V, dtype=np.float64), spring_edges(F), COLORS["springs"])
+    return LineItem(np.asarray(V, dtype=np.float64), edges(F), COLORS["springs"])

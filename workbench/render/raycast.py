@@ -29,6 +29,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from workbench.core.camera import Camera
+from workbench.core.mesh import vertex_normals
 from workbench.render.rays import camera_directions
 from workbench.render.scene import RayScene
 
@@ -124,7 +125,7 @@ class Scene:
         V = np.vstack([s.V for s in self.surfaces])
         F = np.vstack([s.F + o for s, o in zip(self.surfaces, offsets_v)])
         self.V, self.F = V, F
-        self.vertex_normals = _vertex_normals(V, F)
+        self.vertex_normals = vertex_normals(V, F)
         self.rays = RayScene(V, F)
 
     def render(
@@ -301,12 +302,3 @@ def _background(background, H: int, W: int) -> np.ndarray:
     if b.shape != (H, W, 3):
         raise ValueError(f"background must be an RGB triple or an ({H}, {W}, 3) image, got shape {b.shape}")
     return b.copy()
-
-
-def _vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(#V, 3) area-weighted unit vertex normals (zeros for unused vertices)."""
-    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    N = np.zeros_like(V)
-    for k in range(3):
-        np.add.at(N, F[:, k], fn)
-    return N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-12)

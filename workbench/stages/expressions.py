@@ -148,9 +148,10 @@ def check(ctx: StageContext, cfg: Config) -> None:
         if missing:
             raise InputError(source, f"expressions.{field}", f"regions {missing} are not in the generic model {ctx.generic_card}")
     if cfg.springs and cfg.dt is not None and cfg.on_unstable_dt == "error":
-        from workbench.expression.springs import max_stable_dt, spring_edges
+        from workbench.core.mesh import edges
+        from workbench.expression.springs import max_stable_dt
 
-        bound = max_stable_dt(spring_edges(generic.F), len(generic.V), cfg.stiffness, cfg.mass, cfg.damping)
+        bound = max_stable_dt(edges(generic.F), len(generic.V), cfg.stiffness, cfg.mass, cfg.damping)
         if cfg.dt >= bound:
             raise InputError(source, "expressions.dt", f"{cfg.dt:g} s is beyond the explicit Euler stability bound "
                              f"{bound:.4g} s for stiffness {cfg.stiffness:g}, mass {cfg.mass:g}, damping {cfg.damping:g}")

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.core.mesh import vertex_normals
 from workbench.render.scene import RayScene
 
 
@@ -113,22 +114,6 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, resolution: int) -> TexelCoverage
     return TexelCoverage(R, tri.reshape(R, R), bary.reshape(R, R, 3))
 
 
-def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(#V, 3) unit area-weighted vertex normals (libigl)."""
-    import igl
-
-    N = igl.per_vertex_normals(np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64), igl.PerVertexNormalsWeightingType.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA)
-    return np.nan_to_num(np.asarray(N, dtype=np.float64))
-
-
-def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(#F, 3) unit geometric face normals from the winding (right-hand rule)."""
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F)
-    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-
-
 def surface_samples(V: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray, VN: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Surface points and normals of texels on the (fitted) mesh.
 
@@ -136,13 +121,13 @@ def surface_samples(V: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndar
     ----------
     V : (#V, 3) vertex positions, mm; F : (#F, 3) triangles (the atlas' triangle order).
     tri : (M,) triangle per texel (all >= 0); bary : (M, 3) barycentric weights.
-    VN : optional (#V, 3) vertex normals (default :func:`vertex_normals`).
+    VN : optional (#V, 3) vertex normals (default :func:`workbench.core.mesh.vertex_normals`).
 
     Returns
     -------
     P : (M, 3) float32 surface points, mm (the ray caster's precision: 1e-5 mm at 200 mm).
     N : (M, 3) float32 unit interpolated (smooth) normals, for viewing-angle weights.
-    (The back-face test of Eq. (6) uses the face normals, :func:`face_normals`, per triangle.)
+    (The back-face test of Eq. (6) uses the face normals, :func:`workbench.core.mesh.face_normals`, per triangle.)
     """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)

@@ -53,8 +53,9 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from workbench.core.mesh import face_normals
 from workbench.render.scene import RayScene
-from workbench.texture.atlas import TexelCoverage, face_normals, interpolate, rasterize, surface_samples
+from workbench.texture.atlas import TexelCoverage, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
 from workbench.texture.viewmaps import depth_map, discontinuity_distance, projected_box, sample_bilinear, signed_mask_distance
 from workbench.texture.visibility import backfacing, visible
