@@ -142,7 +142,7 @@ def test_triangulation_angle():
 
 
 def test_inv3_matches_lapack():
-    from workbench.reconstruct.triangulate import inv3
+    from workbench.core.lm import inv3
 
     A = np.random.default_rng(0).normal(size=(50, 3, 3)) + 3 * np.eye(3)
     np.testing.assert_allclose(inv3(A), np.linalg.inv(A), rtol=1e-10, atol=1e-12)

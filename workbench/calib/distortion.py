@@ -38,11 +38,13 @@ refinement may free all of them (``"full"``), a fixed subset for every camera
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from scipy.stats import chi2
 
 from workbench.calib.observations import Observations
-from workbench.calib.refine import CAM_BLOCK, AdjustResult, bundle_adjust, parameter_covariance
+from workbench.calib.refine import CAM_BLOCK, AdjustResult, Freedom, bundle_adjust, parameter_covariance
 from workbench.calib.weights import view_weights
 from workbench.core.camera import Camera
 
@@ -135,15 +137,17 @@ def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray,
     The rule of ``"auto"`` and why: the module docstring.
     """
     n_dist_cams = sum(c.model == "OPENCV" for c in cameras)
+    free = kw.pop("free", Freedom())
     if model != "auto" or n_dist_cams == 0:
         terms = DISTORTION_MODELS["full" if model == "auto" else model]
         start = [_with_dist(c, terms) for c in cameras]
-        first = bundle_adjust(start, world_from_board, obs, distortion_terms=terms, **(kw | ({"tol": PRE_TOL} if reweight else {})))
-        return _reweighted(first, obs, reweight, distortion_terms=terms, **kw), model
-    if not kw.get("refine_intrinsics", True) or not kw.get("refine_distortion", True):
-        return _reweighted(bundle_adjust(cameras, world_from_board, obs, **kw), obs, reweight, **kw), model
-    first = bundle_adjust(cameras, world_from_board, obs, distortion_terms=(0, 1, 2, 3), **(kw | ({"tol": PRE_TOL} if reweight else {})))
-    full = _reweighted(first, obs, reweight, distortion_terms=(0, 1, 2, 3), **kw)
+        first = bundle_adjust(start, world_from_board, obs, replace(free, distortion_terms=terms), **(kw | ({"tol": PRE_TOL} if reweight else {})))
+        return _reweighted(first, obs, reweight, free=replace(free, distortion_terms=terms), **kw), model
+    if not free.intrinsics or not free.distortion:
+        return _reweighted(bundle_adjust(cameras, world_from_board, obs, free, **kw), obs, reweight, free=free, **kw), model
+    free = replace(free, distortion_terms=(0, 1, 2, 3))
+    first = bundle_adjust(cameras, world_from_board, obs, free, **(kw | ({"tol": PRE_TOL} if reweight else {})))
+    full = _reweighted(first, obs, reweight, free=free, **kw)
     kw["weights"] = full.weights
     chosen = select_distortion_terms(wald_statistics(full, full.world_from_board, obs, [(0, 1, 2, 3)] * len(cameras), kw.get("weights")), alpha)
     chosen = [t if c.model == "OPENCV" else () for t, c in zip(chosen, cameras)]
@@ -151,7 +155,7 @@ def adjust_distortion_model(cameras: list[Camera], world_from_board: np.ndarray,
         res = full
     else:
         start = [_with_dist(c, t) for c, t in zip(full.cameras, chosen)]
-        res = bundle_adjust(start, full.world_from_board, obs, distortion_terms=chosen, **kw)
+        res = bundle_adjust(start, full.world_from_board, obs, replace(free, distortion_terms=chosen), **kw)
     used = set(np.unique(obs.cam).tolist())
     return res, "auto: " + " ".join(f"{c.name}={terms_name(t)}" for i, (c, t) in enumerate(zip(cameras, chosen)) if c.model == "OPENCV" and i in used)
 

@@ -12,7 +12,7 @@ least squares with no robust loss (the targets' corners are detected by their ma
 matched, so there are no outliers to down-weight); the Jacobian is analytic (rotation vectors through the SO(3) left Jacobian) and
 sparse (each residual depends on one camera block and one board block); for rigs of a few
 cameras (<= 1500 unknowns) Levenberg-Marquardt runs on the normal equations ``J^T J`` formed
-from the sparse Jacobian (:func:`levenberg_marquardt`; MINPACK's dense QR costs O(m n^2) per
+from the sparse Jacobian (:func:`workbench.core.lm.levenberg_marquardt` with :data:`SCHEDULE`; MINPACK's dense QR costs O(m n^2) per
 iteration, ~10x more on a rig with 24 board poses and 13 000 corners); larger problems use
 scipy's ``trf`` with LSMR on the sparse Jacobian. Zero skew; intrinsics, distortion and camera
 poses can each be frozen.
@@ -20,7 +20,7 @@ poses can each be frozen.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -29,17 +29,18 @@ from scipy.spatial.transform import Rotation
 
 from workbench.calib.observations import OBJECT, Observations
 from workbench.core.camera import Camera
+from workbench.core.lm import Schedule, jacobi_scaled_step, levenberg_marquardt
 
 CAM_BLOCK = 14  # fx fy cx cy k1 k2 p1 p2 rx ry rz tx ty tz
 FRAME_BLOCK = 6  # rx ry rz tx ty tz
-DENSE_MAX = 1500
 LAMBDA0 = 1e-7
-"""Initial damping of :func:`levenberg_marquardt` (Jacobi-scaled unknowns: unit diagonal). The
+"""Initial damping of the dense adjustment (Jacobi-scaled unknowns: unit diagonal). The
 principal point, rotation and tangential terms of a narrow-angle camera make directions whose
 scaled curvature is ~1e-6 .. 1e-8; a start at 1e-3 throttled them for 4-5 iterations even from
 the optimum (7 Jacobians per adjustment on the sample rig, 3 now, same optimum); a start too small
 for a far initial guess only costs rejected steps (one residual evaluation each, x4 per rejection)."""
-"""Most unknowns solved by :func:`levenberg_marquardt` (dense normal equations); more go to sparse trf + LSMR."""
+DENSE_MAX = 1500
+"""Most unknowns solved by the dense normal equations; more go to sparse trf + LSMR."""
 
 
 @dataclass(frozen=True)
@@ -69,16 +70,32 @@ def project_observations(cameras: list[Camera], world_from_board: np.ndarray, ob
     return _project(x, cameras, len(world_from_board), obs)
 
 
+@dataclass(frozen=True)
+class Freedom:
+    """Which unknowns :func:`bundle_adjust` frees.
+
+    Attributes
+    ----------
+    intrinsics : free fx, fy, cx, cy (and distortion when ``distortion``).
+    distortion : free the distortion terms ``distortion_terms`` of OPENCV cameras.
+    poses : free the camera poses (False + intrinsics False: only the board poses move).
+    distortion_terms : which of (k1, k2, p1, p2) are free (indices), for every camera, or a list
+        with one such tuple per camera; the others keep their value.
+    """
+
+    intrinsics: bool = True
+    distortion: bool = True
+    poses: bool = True
+    distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3)
+
+
 def bundle_adjust(
     cameras: list[Camera],
     world_from_board: np.ndarray,
     obs: Observations,
-    refine_intrinsics: bool = True,
-    refine_distortion: bool = True,
-    refine_poses: bool = True,
-    distortion_terms: tuple[int, ...] | list[tuple[int, ...]] = (0, 1, 2, 3),
-    max_nfev: int = 200,
+    free: Freedom = Freedom(),
     weights: np.ndarray | None = None,
+    max_nfev: int = 200,
     tol: float = 1e-10,
 ) -> AdjustResult:
     """Minimise the reprojection error of all observations over cameras and board poses.
@@ -88,13 +105,11 @@ def bundle_adjust(
     cameras : initial cameras (K, dist, R, t); the model decides whether distortion is free.
     world_from_board : (K, 4, 4) initial board poses (K may be 0).
     obs : the observations (camera indices into ``cameras``).
-    refine_intrinsics : free fx, fy, cx, cy (and distortion when ``refine_distortion``).
-    refine_poses : free the camera poses (False + refine_intrinsics False: only the board poses move).
-    distortion_terms : which of (k1, k2, p1, p2) are free (indices), for every camera, or a list
-        with one such tuple per camera; the others keep their value.
+    free : the unknowns to refine (:class:`Freedom`).
     weights : (M,) optional weight of every observation (1 / its noise standard deviation, any
         common scale): the weighted least squares of ``weights * (projected - observed)``; the
         returned residuals and RMS are unweighted (px).
+    max_nfev : most Jacobian evaluations.
     tol : stop when the relative decrease of the cost (or the step) falls below it.
 
     Returns
@@ -105,7 +120,7 @@ def bundle_adjust(
     w = np.ones(len(obs)) if weights is None else np.asarray(weights, dtype=np.float64)
     w2 = np.repeat(w, 2)
     x0 = _pack(cameras, world_from_board)
-    idx = np.flatnonzero(_free_mask(cameras, nb, obs, refine_intrinsics, refine_distortion, refine_poses, distortion_terms))
+    idx = np.flatnonzero(_free_mask(cameras, nb, obs, free))
 
     dense = idx.size <= DENSE_MAX
     col_of = -np.ones(x0.size, dtype=int)
@@ -126,80 +141,47 @@ def bundle_adjust(
     if idx.size == 0 or len(obs) == 0:
         return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2), weights)
     if dense:
-        sol = levenberg_marquardt(fun, jac, x0[idx], max_iter=max_nfev, tol=tol)
+        schedule = replace(SCHEDULE, cost_rtol=tol, step_rtol=tol, step_atol=tol, max_iter=max_nfev, count_linearizations=True)
+        sol = levenberg_marquardt(_Adjustment(fun, jac), x0[idx][None], schedule)
+        xf, rf = sol.x[0], sol.aux[0][0]
     else:
         sol = least_squares(fun, x0[idx], jac=jac, method="trf", x_scale="jac", tr_solver="lsmr", max_nfev=max_nfev, xtol=tol, ftol=tol, gtol=tol)
+        xf, rf = sol.x, sol.fun
     x = x0.copy()
-    x[idx] = sol.x
+    x[idx] = xf
     cams, boards = _unpack(x, cameras, nb)
-    r = (sol.fun / w2).reshape(-1, 2)
+    r = (rf / w2).reshape(-1, 2)
     return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r, weights)
 
 
-@dataclass(frozen=True)
-class LMResult:
-    """Result of :func:`levenberg_marquardt`: ``x`` (n,), ``fun`` (m,) residuals at x, ``nit`` iterations."""
-
-    x: np.ndarray
-    fun: np.ndarray
-    nit: int
+SCHEDULE = Schedule(lam0=LAMBDA0, up=4.0, down=10.0, lam_min=1e-12, lam_max=1e16)
+"""Damping schedule of the dense adjustment (Jacobi-scaled unknowns): start at :data:`LAMBDA0`,
+x4 after a rejected step, /10 after an accepted one; :func:`bundle_adjust` adds its tolerances."""
 
 
-def levenberg_marquardt(fun, jac, x0: np.ndarray, max_iter: int = 200, tol: float = 1e-10) -> LMResult:
-    """Minimise ``|fun(x)|^2`` by Levenberg-Marquardt on the normal equations of a sparse Jacobian.
+class _Adjustment:
+    """The adjustment's least-squares problem for :func:`workbench.core.lm.levenberg_marquardt`
+    (one problem; ``J^T J`` formed from the sparse Jacobian)."""
 
-    Parameters
-    ----------
-    fun : x (n,) -> residuals (m,). jac : x -> (m, n) scipy sparse Jacobian.
-    x0 : (n,) start. max_iter : most Jacobian evaluations. tol : stop when the relative decrease
-        of the cost or the step (relative to |x|) falls below it.
+    def __init__(self, fun, jac):
+        self.fun, self.jac = fun, jac
 
-    Returns
-    -------
-    :class:`LMResult`.
+    def evaluate(self, x, idx):
+        r = self.fun(x[0])
+        return np.array([float(r @ r)]), (r[None],)
 
-    Notes
-    -----
-    Marquardt's scaling (damping ``lambda diag(J^T J)``, solved in Jacobi-scaled unknowns so that
-    focal lengths in px and distortion terms ~0.1 meet one conditioning), lambda divided by 10
-    after an accepted step and multiplied by 4 after a rejected one. ``J^T J`` is formed from the sparse J (each
-    residual touches one camera and one board block), so an iteration costs O(nnz(J) x 20 + n^3)
-    instead of the O(m n^2) QR of MINPACK: ~10x faster on a 3-camera, 24-pose rig.
-    """
-    x = np.array(x0, dtype=np.float64)
-    r = fun(x)
-    cost = float(r @ r)
-    lam, nit = LAMBDA0, 0
-    for nit in range(1, max_iter + 1):
-        J = jac(x)
-        A = (J.T @ J).toarray()
-        g = J.T @ r
-        D = 1.0 / np.sqrt(np.maximum(np.diag(A), 1e-300))  # Jacobi scaling: unit diagonal
-        As, gs = A * D[:, None] * D[None, :], g * D
-        while True:
-            try:
-                step = -D * np.linalg.solve(As + lam * np.eye(len(x)), gs)
-            except np.linalg.LinAlgError:
-                step = None
-            if step is not None:
-                r_new = fun(x + step)
-                cost_new = float(r_new @ r_new)
-                if np.isfinite(cost_new) and cost_new <= cost:
-                    break
-            lam *= 4.0
-            if lam > 1e16:
-                return LMResult(x, r, nit)
-        x, r = x + step, r_new
-        done = cost - cost_new <= tol * cost or np.linalg.norm(step) <= tol * (np.linalg.norm(x) + tol)
-        cost, lam = cost_new, max(lam / 10.0, 1e-12)
-        if done:
-            break
-    return LMResult(x, r, nit)
+    def linearize(self, x, idx, aux):
+        J = self.jac(x[0])
+        return (J.T @ J).toarray()[None], (J.T @ aux[0][0])[None]
+
+    damped_step = staticmethod(jacobi_scaled_step)
 
 
-def _free_mask(cameras, nb, obs, refine_intrinsics=True, refine_distortion=True, refine_poses=True, distortion_terms=(0, 1, 2, 3)) -> np.ndarray:
-    """(n_params,) bool: the unknowns :func:`bundle_adjust` frees (see its parameters)."""
-    per_cam = distortion_terms if isinstance(distortion_terms, list) else [distortion_terms] * len(cameras)
+def _free_mask(cameras, nb, obs, freedom: Freedom) -> np.ndarray:
+    """(n_params,) bool: the unknowns :func:`bundle_adjust` frees (see :class:`Freedom`)."""
+    refine_intrinsics, refine_distortion, refine_poses = freedom.intrinsics, freedom.distortion, freedom.poses
+    terms = freedom.distortion_terms
+    per_cam = terms if isinstance(terms, list) else [terms] * len(cameras)
     free = np.zeros(len(cameras) * CAM_BLOCK + nb * FRAME_BLOCK, dtype=bool)
     used_cams = set(np.unique(obs.cam).tolist())
     for i, cam in enumerate(cameras):
@@ -236,7 +218,7 @@ def parameter_covariance(cameras: list[Camera], world_from_board: np.ndarray, ob
     C : (F, F) ``s^2 (J^T J)^-1`` with ``s^2 = sum r^2 / (2M - F)`` (pseudo-inverse).
     """
     nb = len(world_from_board)
-    free = _free_mask(cameras, nb, obs, distortion_terms=distortion_terms)
+    free = _free_mask(cameras, nb, obs, Freedom(distortion_terms=distortion_terms))
     idx = np.flatnonzero(free)
     col = -np.ones(free.size, dtype=int)
     col[idx] = np.arange(idx.size)

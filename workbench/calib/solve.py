@@ -24,7 +24,7 @@ from workbench.calib import poses
 from workbench.calib.distortion import adjust_distortion_model
 from workbench.calib.dlt import decompose_projection, dlt_projection, zero_skew
 from workbench.calib.observations import OBJECT, Observations
-from workbench.calib.refine import bundle_adjust, project_observations
+from workbench.calib.refine import Freedom, bundle_adjust, project_observations
 from workbench.calib.weights import view_sigmas
 from workbench.calib.zhang import calibrate_camera, stereo_calibrate
 from workbench.core.camera import Camera
@@ -150,5 +150,5 @@ def opencv_route(templates: list[Camera], obs: Observations, n_boards: int) -> S
         out.append(Camera(c.name, c.width, c.height, c.K, R @ T0[:3, :3], R @ T0[:3, 3] + t, c.dist, c.model))
     boards = poses.board_poses_from_cameras(out, obs, n_boards)
     # the board poses that fit these cameras best (cameras frozen): the fair RMS of this route
-    boards = bundle_adjust(out, boards, obs, refine_intrinsics=False, refine_poses=False).world_from_board
+    boards = bundle_adjust(out, boards, obs, Freedom(intrinsics=False, poses=False)).world_from_board
     return Solution(out, boards, per_camera_rms(out, boards, obs), info)

@@ -33,11 +33,12 @@ A point with non-positive depth in a view it is seen in raises :class:`InputErro
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from workbench.core.camera import Camera
+from workbench.core.lm import Schedule, inv3, levenberg_marquardt, marquardt_step_3x3
 from workbench.errors import InputError
 from workbench.reconstruct.reprojection import project_jacobian
 
@@ -133,51 +134,36 @@ def refine_points(
     X : (N, 3) refined points, mm.
     H : (N, 3, 3) ``J^T J`` at the optimum (px^2 / mm^2), for the covariance.
     """
-    X = np.array(X0, dtype=np.float64)
-    N = len(X)
-    lam = np.full(N, 1e-6)
-    active = np.all(np.isfinite(X), axis=1) & (mask.sum(axis=0) >= 2)
-    cost, H, g = _normal_equations(cameras, obs, mask, X)
-    for _ in range(max_iter):
-        if not active.any():
-            break
-        idx = np.flatnonzero(active)
-        Hd = H[idx] + lam[idx, None, None] * np.einsum("nii->ni", H[idx])[:, :, None] * np.eye(3)
-        step = -np.einsum("nij,nj->ni", inv3(Hd), g[idx])
-        Xt = X[idx] + step
-        ct, Ht, gt = _normal_equations(cameras, obs[:, idx], mask[:, idx], Xt)
-        # accept when not worse up to rounding: near the optimum the cost change of a step is
-        # below float resolution and a strict test would reject good Gauss-Newton steps
-        better = ct <= cost[idx] * (1 + 1e-12) + 1e-300
-        acc = idx[better]
-        X[acc], cost[acc], H[acc], g[acc] = Xt[better], ct[better], Ht[better], gt[better]
-        lam[acc] = np.maximum(lam[acc] / 10, 1e-12)
-        lam[idx[~better]] *= 10
-        small = np.linalg.norm(step, axis=1) <= tol * (1 + np.linalg.norm(X[idx], axis=1))
-        active[idx[small | (lam[idx] > 1e12)]] = False
-    return X, H
+    X0 = np.array(X0, dtype=np.float64)
+    active = np.all(np.isfinite(X0), axis=1) & (mask.sum(axis=0) >= 2)
+    schedule = replace(SCHEDULE, step_rtol=tol, max_iter=max_iter)
+    sol = levenberg_marquardt(_PointProblem(cameras, obs, mask), X0, schedule, active)
+    return sol.x, sol.aux[0]
 
 
-def inv3(A: np.ndarray) -> np.ndarray:
-    """Inverses of a stack of 3x3 matrices (N, 3, 3) by the adjugate (inf/NaN where singular).
+SCHEDULE = Schedule(lam0=1e-6, up=10.0, down=10.0, lam_min=1e-12, lam_max=1e12, accept_rtol=1e-12, accept_atol=1e-300,
+                    step_atol=1.0, step_test_on_reject=True)
+"""Damping schedule of the point refinement: start at 1e-6, x10 after a rejected step, /10 after
+an accepted one; a step is accepted when not worse up to rounding (near the optimum the cost
+change of a step is below float resolution and a strict test would reject good Gauss-Newton
+steps); a point stops when its step, accepted or not, is below ``tol (1 + |X|)``."""
 
-    Closed form: for thousands of tiny systems it is several times faster than a LAPACK call
-    per matrix, and exact enough for the well-conditioned normal equations of triangulation.
-    """
-    a, b, c = A[:, 0, 0], A[:, 0, 1], A[:, 0, 2]
-    d, e, f = A[:, 1, 0], A[:, 1, 1], A[:, 1, 2]
-    g, h, i = A[:, 2, 0], A[:, 2, 1], A[:, 2, 2]
-    adj = np.stack(
-        [
-            np.stack([e * i - f * h, c * h - b * i, b * f - c * e], axis=1),
-            np.stack([f * g - d * i, a * i - c * g, c * d - a * f], axis=1),
-            np.stack([d * h - e * g, b * g - a * h, a * e - b * d], axis=1),
-        ],
-        axis=1,
-    )
-    det = a * adj[:, 0, 0] + b * adj[:, 1, 0] + c * adj[:, 2, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return adj / det[:, None, None]
+
+class _PointProblem:
+    """Every point's reprojection error as a batch of 3-unknown problems for
+    :func:`workbench.core.lm.levenberg_marquardt`; the normal equations come with the cost."""
+
+    def __init__(self, cameras, obs, mask):
+        self.cameras, self.obs, self.mask = cameras, obs, mask
+
+    def evaluate(self, X, idx):
+        cost, H, g = _normal_equations(self.cameras, self.obs[:, idx], self.mask[:, idx], X)
+        return cost, (H, g)
+
+    def linearize(self, X, idx, aux):
+        return aux
+
+    damped_step = staticmethod(marquardt_step_3x3)
 
 
 def _normal_equations(cameras, obs, mask, X):
