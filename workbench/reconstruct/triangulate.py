@@ -238,9 +238,7 @@ def triangulate(
     sources = sources if sources is not None else [c.name for c in cameras]
     observed = np.all(np.isfinite(obs), axis=2)
     if undistorted is None:
-        undistorted = np.full_like(obs, np.nan)
-        for v, cam in enumerate(cameras):
-            undistorted[v, observed[v]] = cam.undistort_pixels(obs[v, observed[v]])
+        undistorted = _undistorted(cameras, obs, observed)
     valid = observed.sum(axis=0) >= 2
     used = observed & valid[None, :]
     X0 = triangulate_linear(cameras, undistorted, used)
@@ -257,16 +255,9 @@ def triangulate(
         uv, _ = cam.project(Xr)
         res[v] = np.where(observed[v, :, None], uv - obs[v], np.nan)
     inconsistent = valid & (_max_residual(cameras, obs, used, np.nan_to_num(Xr)) > (outlier_px or np.inf))
-    if pixel_sigma is None:  # pooled over the consistent points
-        pool = used & ~inconsistent[None, :]
-        dof = 2 * pool.sum() - 3 * (valid & ~inconsistent).sum()
-        r2 = np.nansum(np.where(pool[:, :, None], res, 0.0) ** 2)
-        pixel_sigma = float(np.sqrt(r2 / dof)) if dof > 0 else float("nan")
-    Hinv = inv3(H)
-    cond = np.linalg.norm(H, axis=(1, 2)) * np.linalg.norm(Hinv, axis=(1, 2))  # Frobenius condition number
-    ok = valid & np.isfinite(cond) & (cond < 1e15)
-    cov = np.full((N, 3, 3), np.nan)
-    cov[ok] = pixel_sigma**2 * 0.5 * (Hinv[ok] + Hinv[ok].transpose(0, 2, 1))
+    if pixel_sigma is None:
+        pixel_sigma = _pooled_sigma(res, used & ~inconsistent[None, :], valid & ~inconsistent)
+    cov = _covariance(H, valid, pixel_sigma)
     Xr[~valid] = np.nan
     return Triangulation(
         X=Xr,
@@ -280,6 +271,31 @@ def triangulate(
         inconsistent=inconsistent,
         dropped=dropped,
     )
+
+
+def _undistorted(cameras, obs, observed):
+    """(V, N, 2) the observed pixels undistorted (NaN where not observed)."""
+    undistorted = np.full_like(obs, np.nan)
+    for v, cam in enumerate(cameras):
+        undistorted[v, observed[v]] = cam.undistort_pixels(obs[v, observed[v]])
+    return undistorted
+
+
+def _pooled_sigma(res, pool, points):
+    """Pixel noise pooled over the observations ``pool`` (V, N) of the ``points`` (N,): sqrt(sum r^2 / (2 n_obs - 3 n_points))."""
+    dof = 2 * pool.sum() - 3 * points.sum()
+    r2 = np.nansum(np.where(pool[:, :, None], res, 0.0) ** 2)
+    return float(np.sqrt(r2 / dof)) if dof > 0 else float("nan")
+
+
+def _covariance(H, valid, pixel_sigma):
+    """(N, 3, 3) ``sigma^2 H^-1`` (symmetrised) of the valid points whose H is invertible, NaN elsewhere."""
+    Hinv = inv3(H)
+    cond = np.linalg.norm(H, axis=(1, 2)) * np.linalg.norm(Hinv, axis=(1, 2))  # Frobenius condition number
+    ok = valid & np.isfinite(cond) & (cond < 1e15)
+    cov = np.full((len(H), 3, 3), np.nan)
+    cov[ok] = pixel_sigma**2 * 0.5 * (Hinv[ok] + Hinv[ok].transpose(0, 2, 1))
+    return cov
 
 
 def _solve(cameras, obs, undistorted, mask):
