@@ -71,7 +71,8 @@ def ict_rows() -> list[dict]:
     if not (ICT / "generic_neutral_mesh.obj").is_file():
         return []
     from workbench.fit.model_fit import fit_landmarks
-    from workbench.fit.surface_error import error_report, near_landmarks
+    from workbench.fit.surface_error import error_report
+    from workbench.generic.skin import near_landmarks
     from workbench.io.mesh import read_mesh
     from workbench.render.scene import RayScene
 

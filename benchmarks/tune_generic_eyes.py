@@ -30,8 +30,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from workbench.generic import features, shape
-from workbench.generic.anthropometry import eye_proportions, inner_face, landmark_map
+from workbench.generic.anthropometry import eye_proportions, landmark_map
 from workbench.generic.model import default_card_path, load_model
+from workbench.generic.skin import inner_face
 from workbench.landmarks.scheme import IBUG68
 from workbench.render.scene import RayScene
 

@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from workbench.core.figures import summary
 from workbench.errors import InputError
 from workbench.fit.model_fit import correspondences, fit_landmarks, fit_model, landmark_weights
-from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
+from workbench.fit.surface_error import error_colors, error_report
+from workbench.generic.skin import near_landmarks
 from workbench.render.scene import RayScene
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
@@ -81,7 +83,7 @@ def test_surface_error_of_a_scaled_sphere():
     assert figs["all"]["median"] == pytest.approx(4.0, abs=0.05)  # 5 % of 80 mm
     assert figs["top"]["max"] <= figs["all"]["max"] + 1e-9
     assert np.isfinite(d).all()
-    assert set(summarize(np.array([]))) == {"median", "p95", "max"}
+    assert set(summary(np.array([]))) == {"median", "p95", "max"}
 
 
 def test_near_landmarks_and_colors():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from workbench.errors import InputError
+from workbench.generic.skin import INTERIOR_REGIONS
 from workbench.io.mesh import write_ply
 from workbench.pipeline import StageContext
 from workbench.rig.rigfile import load_rig
@@ -41,7 +42,7 @@ def context(tmp_path, generic):
     truth = generic.warp(_bend)
     (tmp_path / "rig" / "ground_truth").mkdir(parents=True)
     skin = np.ones(len(generic.V), bool)
-    for r in stage.INTERIOR_REGIONS:
+    for r in INTERIOR_REGIONS:
         if r in generic.regions:
             skin[np.asarray(generic.regions[r])] = False
     F = generic.F[np.all(skin[generic.F], axis=1)]

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.core.figures import round_figure
 from workbench.render.scene import RayScene
 
 EYES = {"r": [str(i) for i in range(36, 42)], "l": [str(i) for i in range(42, 48)]}
@@ -60,7 +61,7 @@ def lid_gaps(X: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmar
         sees = np.zeros(len(O), bool)
         ok = hits.prim >= 0
         sees[ok] = eye_face[hits.prim[ok]]
-        out[side] = float(np.round(sees.reshape(gx.shape).sum(axis=1).max() * step_mm, 6))
+        out[side] = round_figure(sees.reshape(gx.shape).sum(axis=1).max() * step_mm, 6)
     return out
 
 
@@ -69,4 +70,4 @@ def lip_protrusion(V: np.ndarray, X: np.ndarray, landmarks: dict[str, int]) -> f
     idx = [landmarks[n] for n in LIP_MIDLINE if n in landmarks]
     if not idx:
         return 0.0
-    return float(np.round(np.mean(np.asarray(X)[idx, 2] - np.asarray(V)[idx, 2]), 6))
+    return round_figure(np.mean(np.asarray(X)[idx, 2] - np.asarray(V)[idx, 2]), 6)

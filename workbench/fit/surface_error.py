@@ -20,28 +20,14 @@ Choices (the paper has no quantitative evaluation)
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from workbench.core.figures import summary
 from workbench.render.scene import RayScene
-
-
-def near_landmarks(V: np.ndarray, L: np.ndarray, radius_mm: float = 25.0) -> np.ndarray:
-    """(#V,) bool: vertex lies within ``radius_mm`` of one of the points ``L (k, 3)`` (mm)."""
-    d, _ = cKDTree(np.asarray(L, dtype=np.float64)).query(np.asarray(V, dtype=np.float64), k=1)
-    return d <= radius_mm
 
 
 def surface_distances(points: np.ndarray, scene: RayScene) -> np.ndarray:
     """(m,) unsigned distance of each point ``(m, 3)`` to the surface in ``scene``, mm."""
     return scene.distance(points)
-
-
-def summarize(d: np.ndarray) -> dict[str, float]:
-    """``{"median", "p95", "max"}`` of distances ``d`` (mm); NaN for an empty set."""
-    d = np.asarray(d, dtype=np.float64)
-    if d.size == 0:
-        return {"median": float("nan"), "p95": float("nan"), "max": float("nan")}
-    return {"median": float(np.median(d)), "p95": float(np.percentile(d, 95)), "max": float(d.max())}
 
 
 def error_colors(d: np.ndarray, vmax_mm: float = 5.0, cmap: str = "inferno") -> np.ndarray:
@@ -66,11 +52,11 @@ def error_report(V_fit: np.ndarray, scene: RayScene, masks: dict[str, np.ndarray
 
     Returns
     -------
-    d : (#V,) distances (mm; NaN outside every set), figures : set name -> :func:`summarize`.
+    d : (#V,) distances (mm; NaN outside every set), figures : set name -> :func:`workbench.core.figures.summary`.
     """
     use = np.zeros(len(V_fit), dtype=bool)
     for m in masks.values():
         use |= m
     d = np.full(len(V_fit), np.nan)
     d[use] = surface_distances(np.asarray(V_fit)[use], scene)
-    return d, {name: summarize(d[m]) for name, m in masks.items()}
+    return d, {name: summary(d[m]) for name, m in masks.items()}

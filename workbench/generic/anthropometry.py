@@ -4,8 +4,8 @@ when fitted by similarity + RBF from the 68 landmarks alone.
 The generic head is aligned to the target's landmarks by a similarity (Umeyama), then warped
 by an RBF interpolant of the landmark residuals (phi(r) = r with an affine part, Eq. (2)-(5),
 here via SciPy's ``RBFInterpolator``). The figure is the distance of the warped "inner face"
-vertices (outer skin within ``radius_mm`` of a landmark; eyeballs, eye sockets and mouth
-cavity excluded) to the target surface. What it measures is the shape BETWEEN the landmarks.
+vertices (:func:`workbench.generic.skin.inner_face`: the skin within ``radius_mm`` of a landmark,
+interior regions excluded) to the target surface. What it measures is the shape BETWEEN the landmarks.
 
 :func:`eye_proportions` measures the eyes from the landmarks alone (intercanthal and biocular
 widths, fissure length, canthal tilt, and where the opening sits over the eyeball), the
@@ -21,6 +21,7 @@ import numpy as np
 
 from workbench.core.similarity import umeyama
 from workbench.generic.model import GenericModel
+from workbench.generic.skin import inner_face
 from workbench.landmarks.scheme import IBUG68
 
 ICT_FACEKIT_IBUG68 = (
@@ -91,24 +92,11 @@ def landmark_map(P: np.ndarray, target_landmarks: np.ndarray):
     return f
 
 
-def inner_face(model: GenericModel, radius_mm: float = 25.0, names=IBUG68) -> np.ndarray:
-    """Vertex ids of the outer skin within ``radius_mm`` of any of the landmarks ``names``."""
-    from scipy.spatial import cKDTree
-
-    P = model.V[[model.landmarks[n] for n in names]]
-    near = np.isfinite(cKDTree(P).query(model.V, distance_upper_bound=radius_mm)[0])
-    hidden = np.zeros(len(model.V), dtype=bool)
-    for r in ("eyeballs", "eye_sockets", "mouth_cavity"):
-        if r in model.regions:
-            hidden[model.regions[r]] = True
-    return np.flatnonzero(near & ~hidden)
-
-
 def inner_face_distances(model: GenericModel, target_V: np.ndarray, target_F: np.ndarray, target_landmarks: np.ndarray,
                          radius_mm: float = 25.0) -> np.ndarray:
     """(k,) distances (mm) of the fitted inner-face vertices to the target surface."""
     from workbench.render.scene import RayScene
 
     f = landmark_fit(model, target_landmarks)
-    ids = inner_face(model, radius_mm)
+    ids = np.flatnonzero(inner_face(model, radius_mm))
     return RayScene(target_V, target_F).distance(f(model.V[ids]))

@@ -25,6 +25,7 @@ import numpy as np
 
 from workbench.core.camera import Camera
 from workbench.core.errors import FieldError
+from workbench.core.figures import round_figure, summary
 from workbench.core.similarity import umeyama
 from workbench.errors import InputError
 from workbench.landmarks.consistency import ViewCheck, check_views, view_thresholds
@@ -152,7 +153,7 @@ def figures(dv: DetectedViews, camera_names: list[str]) -> dict:
         per_view[name] = {
             "detected": int(c.observed[v].sum()),
             "rejected": int(c.rejected[v].sum()),
-            "residual_px": stats(r),
+            "residual_px": summary(r, 6),
             "threshold_px": float(c.threshold[v]),
             "score": None if d is None else float(d.score),
         }
@@ -165,7 +166,7 @@ def figures(dv: DetectedViews, camera_names: list[str]) -> dict:
         "rejected": int(c.rejected.sum()),
         "kept": int(c.inlier.sum()),
         "points_rejected": int((c.observed.any(axis=0) & ~c.valid).sum()),
-        "confidence": {"median": _f(np.median(conf)) if conf.size else None, "min": _f(conf.min()) if conf.size else None},
+        "confidence": {"median": round_figure(np.median(conf), 6) if conf.size else None, "min": round_figure(conf.min(), 6) if conf.size else None},
         "per_view": per_view,
     }
 
@@ -186,10 +187,10 @@ def detections_doc(dv: DetectedViews, camera_names: list[str]) -> dict:
                 continue
             r = c.residuals[v, j]
             pts[n] = {"xy": [float(dv.obs[v, j, 0]), float(dv.obs[v, j, 1])],
-                      "residual_px": _f(r) if np.isfinite(r) else None, "kept": bool(c.inlier[v, j])}
+                      "residual_px": round_figure(r, 6) if np.isfinite(r) else None, "kept": bool(c.inlier[v, j])}
         views[cam] = {"box": None if d is None else [float(b) for b in d.box], "score": None if d is None else float(d.score),
                       "points": pts}
-    return {"names": dv.names, "confidence": {n: _f(x) for n, x in zip(dv.names, c.confidence)}, "views": views}
+    return {"names": dv.names, "confidence": {n: round_figure(x, 6) for n, x in zip(dv.names, c.confidence)}, "views": views}
 
 
 def grouped_stats(e: np.ndarray, names: list[str]) -> dict:
@@ -204,17 +205,7 @@ def grouped_stats(e: np.ndarray, names: list[str]) -> dict:
     for g, members in GROUPS.items():
         sel = np.isin(np.asarray(names), members)
         if sel.any():
-            groups[g] = stats(e[sel])
-    return stats(e) | {"groups": groups}
+            groups[g] = summary(e[sel], 6)
+    return summary(e, 6) | {"groups": groups}
 
 
-def stats(r: np.ndarray) -> dict:
-    """``{"median", "p95", "max"}`` of the finite values of r (None when there are none)."""
-    r = r[np.isfinite(r)]
-    if r.size == 0:
-        return {"median": None, "p95": None, "max": None}
-    return {"median": _f(np.median(r)), "p95": _f(np.percentile(r, 95)), "max": _f(r.max())}
-
-
-def _f(x) -> float:
-    return round(float(x), 6)

@@ -198,14 +198,14 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         strain = rig.lip_corner_strain(X)
         if "eyeballs" in model.regions:
             gaps = lid_gaps(X, rig.F, model.regions["eyeballs"], model.landmarks, V_ref=rig.V)
-            lid_gap[expr.name] = _round(max(gaps.values())) if gaps else None
+            lid_gap[expr.name] = round_figure(max(gaps.values()), 6) if gaps else None
         protrusion[expr.name] = lip_protrusion(rig.V, X, model.landmarks)
         acts, _ = _activations(rig, expr)
         info[expr.name] = {
             "jaw_deg": expr.jaw_deg, "activations": acts,
-            "contractions": {k: round(v, 9) for k, v in rig_contractions(rig, expr).items()},
+            "contractions": {k: round_figure(v, 9) for k, v in rig_contractions(rig, expr).items()},
             "inverted_triangles": inverted[expr.name], **relaxation[expr.name],
-            "lip_corner_strain_p95": _round(np.percentile(strain, 95)) if strain.size else None,
+            "lip_corner_strain_p95": round_figure(np.percentile(strain, 95), 6) if strain.size else None,
             "files": [f"{MESHES}/{expr.name}.obj", f"{MESHES}/{expr.name}.ply"],
         }
         if cam is not None:
@@ -229,7 +229,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         from workbench.expression.springs import max_stable_dt
 
         bound = max_stable_dt(rig.E, len(rig.V), cfg.stiffness, cfg.mass, cfg.damping)
-        figures["dt_bound_s"] = _round(bound)
+        figures["dt_bound_s"] = round_figure(bound, 6)
     write_json(ctx.out / INFO, {"form": cfg.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle), "bulge": dict(library.gains.bulge)},
                                 "presets": info})
     if cfg.timeline:
@@ -267,14 +267,14 @@ def _corner_strain(rig: ExpressionRig, cfg: Config, cache: dict) -> dict:
     jaw = Expression(f"jaw_{cfg.strain_jaw_deg:g}", {}, cfg.strain_jaw_deg)
     without = rig.lip_corner_strain(rig.pose(jaw, springs=False).X)
     out = {"jaw_deg": cfg.strain_jaw_deg, "edges": int(rig.corner_edges.size),
-           "no_springs": {"max": _round(without.max()), "p95": _round(np.percentile(without, 95))}}
+           "no_springs": {"max": round_figure(without.max(), 6), "p95": round_figure(np.percentile(without, 95), 6)}}
     if cfg.springs:
         posed = _pose(rig, jaw, cfg, cache)
         with_ = rig.lip_corner_strain(posed.X)
         p95 = np.percentile(with_, 95)
-        out["springs"] = {"max": _round(with_.max()), "p95": _round(p95)}
+        out["springs"] = {"max": round_figure(with_.max(), 6), "p95": round_figure(p95, 6)}
         base = np.percentile(without, 95)
-        out["p95_cut"] = _round(1.0 - p95 / base) if base > 0 else 0.0
+        out["p95_cut"] = round_figure(1.0 - p95 / base, 6) if base > 0 else 0.0
         r = posed.relaxation
         out["relaxation"] = {"converged": True if r is None else bool(r.converged), "steps": 0 if r is None else r.steps}
     return out
@@ -300,8 +300,8 @@ def _animation(cfg: Config, library, names: list[str]) -> dict:
             w[key_p[seg]] = w.get(key_p[seg], 0.0) + (1 - u)
             w[key_p[seg + 1]] = w.get(key_p[seg + 1], 0.0) + u
         for n in names:
-            weights[n].append(round(w.get(n, 0.0), 6))
-    return {"fps": cfg.fps, "times": [round(t, 6) for t, _ in frames], "weights": weights,
+            weights[n].append(round_figure(w.get(n, 0.0), 6))
+    return {"fps": cfg.fps, "times": [round_figure(t, 6) for t, _ in frames], "weights": weights,
             "note": "weights of the posed meshes/<preset> relative to neutral; muscle activations blend linearly"}
 
 
@@ -311,10 +311,6 @@ def _render(X, F, cam, texture, UV, FUV) -> np.ndarray:
     if texture is not None:
         return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=1).rgb
     return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=1).rgb
-
-
-def _round(x: float) -> float:
-    return float(np.round(float(x), 6))
 
 
 def load(stage_dir: Path) -> dict:

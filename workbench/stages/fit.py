@@ -23,7 +23,7 @@ triangulation's, combined with the landmarks stage's detection sigma when the la
 detected (``sqrt(sigma_tri^2 + sigma_det^2)``, read in :func:`_load_points` only); ``robust``
 drops landmarks that fail a leave-one-out test (:mod:`workbench.fit.robust`); the inner face is
 the skin vertices of the generic model within ``inner_radius_mm`` of an iBUG-68 landmark;
-interior card regions (:data:`INTERIOR_REGIONS`) are never measured.  ``silhouette_rounds``
+interior card regions (:data:`workbench.generic.skin.INTERIOR_REGIONS`) are never measured.  ``silhouette_rounds``
 (off by default: the paper fits landmarks only) adds targets from the head masks
 (:mod:`workbench.fit.silhouette_fit`): the masks stage's when the run has one, else the rig's.
 
@@ -46,12 +46,14 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
+from workbench.core.figures import json_figures, summary
 from workbench.errors import InputError
 from workbench.fit.model_fit import LandmarkFit, combined_sigma, fit_model
 from workbench.fit.rbf import KERNELS
-from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
+from workbench.fit.surface_error import error_colors, error_report
+from workbench.generic.skin import inner_face, skin_mask
 from workbench.io.jsonfile import write_json
-from workbench.landmarks.scheme import GROUPS, IBUG68
+from workbench.landmarks.scheme import GROUPS
 from workbench.pipeline import StageConfig, StageContext
 
 NAME = "fit"
@@ -61,12 +63,6 @@ MODEL_CARD = "model.yaml"
 FIT_JSON = "fit.json"
 HEATMAP_PLY = "error_heatmap.ply"
 HEATMAP_PNG = "error_heatmap.png"
-
-INTERIOR_REGIONS = ("eyeballs", "mouth_cavity", "teeth", "eye_sockets")
-"""Card regions without a counterpart on a true skin surface: excluded from the error sets."""
-
-FACE_LANDMARKS = IBUG68
-"""Landmarks that define the inner face (iBUG-68), whatever subset the fit used."""
 
 CONTOUR_LANDMARKS = GROUPS["jaw"]
 """iBUG 0-16: on the occluding contour when detected (view-dependent); ``contour_landmarks: exclude``."""
@@ -124,15 +120,6 @@ def _load_points(inputs: dict[str, Path]) -> tuple[dict[str, np.ndarray], dict[s
     return points, sigma, s_det is not None
 
 
-def _skin_mask(model) -> np.ndarray:
-    keep = np.ones(len(model.V), dtype=bool)
-    for name in INTERIOR_REGIONS:
-        idx = model.regions.get(name) if getattr(model, "regions", None) else None
-        if idx is not None:
-            keep[np.asarray(idx, dtype=np.int64)] = False
-    return keep
-
-
 def _ground_truth_mesh(ctx: StageContext) -> Path | None:
     gt = ctx.rig.doc.ground_truth
     if gt is None:
@@ -144,23 +131,6 @@ def _ground_truth_mesh(ctx: StageContext) -> Path | None:
 SIGNIFICANT = 9
 """Significant digits of the numbers the stage writes: last-bit BLAS differences (thread count)
 do not reach the files, so outputs stay byte-identical across machines of the same build."""
-
-
-def _rounded(x):
-    """Nested figures with every float rounded to :data:`SIGNIFICANT` digits (NaN/inf -> None)."""
-    if isinstance(x, dict):
-        return {k: _rounded(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_rounded(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _rounded(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (float, np.floating)):
-        return float(f"{float(x):.{SIGNIFICANT}g}") if np.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def _finite(x: float) -> float | None:
@@ -225,11 +195,9 @@ def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: floa
 
     Vt, Ft = read_mesh(true_mesh)
     scene = RayScene(Vt, Ft)
-    skin = _skin_mask(generic)
+    skin = skin_mask(generic)
     V_sim = fit.similarity(generic.V)
-    face = [generic.landmarks[k] for k in FACE_LANDMARKS if k in generic.landmarks]
-    # Inner face on the generic model itself: the same vertex set whatever the fit settings.
-    inner = skin & near_landmarks(generic.V, generic.V[face], radius_mm) if face else np.zeros_like(skin)
+    inner = inner_face(generic, radius_mm)  # on the generic model: the same set whatever the fit
     masks = {"inner": inner, "head": skin}
     d_rbf, rbf = error_report(fitted.V, scene, masks)
     _, sim = error_report(V_sim, scene, masks)
@@ -315,14 +283,14 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     doc = _fit_json(fit, lm_fit, cfg.use_weights, silhouette)
     if cfg.use_weights or cfg.robust:
         doc |= _robust_figures(lm_fit, detected and cfg.use_weights, generic, points)
-    write_json(ctx.out / FIT_JSON, _rounded(doc))
+    write_json(ctx.out / FIT_JSON, json_figures(doc, SIGNIFICANT))
     figures = {
         "n_landmarks": len(lm_fit.names), "kernel": fit.rbf.kernel, "epsilon": fit.rbf.epsilon,
         "smoothing": lm_fit.rbf.smoothing, "solver": fit.rbf.solver, "cond": fit.rbf.cond,
         "cond_saddle": fit.rbf.cond_saddle, "ill_conditioned": fit.rbf.ill_conditioned,
         "similarity_scale": lm_fit.similarity.scale,
-        "landmark_residual_mm": {"rbf": summarize(_landmark_residuals(fit, lm_fit)),
-                                 "similarity": summarize(lm_fit.similarity_residuals())},
+        "landmark_residual_mm": {"rbf": summary(_landmark_residuals(fit, lm_fit)),
+                                 "similarity": summary(lm_fit.similarity_residuals())},
     }
     if cfg.use_weights or cfg.robust:
         figures |= _robust_figures(lm_fit, detected and cfg.use_weights, generic, points)
@@ -331,14 +299,14 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     true_mesh = _ground_truth_mesh(ctx)
     if true_mesh is None:
         ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
-        return _rounded(figures)
+        return json_figures(figures, SIGNIFICANT)
     d, err = evaluate(generic, fitted, lm_fit, true_mesh, cfg.inner_radius_mm)
     figures.update(err)
     colors = error_colors(d, cfg.heatmap_vmax_mm)
     write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)
     if cfg.heatmap_png and not render_heatmap(fitted.V, fitted.F, colors, ctx.out / HEATMAP_PNG, cfg.heatmap_vmax_mm):
         ctx.log.info("fit: no renderer available; wrote only %s", HEATMAP_PLY)
-    return _rounded(figures)
+    return json_figures(figures, SIGNIFICANT)
 
 
 def load(stage_dir: Path):

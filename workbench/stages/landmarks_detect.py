@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.core.figures import round_figure
 from workbench.errors import InputError
 from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import write_json
@@ -99,7 +100,7 @@ def run(ctx: StageContext, cfg) -> dict:
     doc = autodetect.detections_doc(dv, names_cam)
     if conv is not None:  # per-landmark uncertainty for the fit's weights (convention spread, confidence)
         sig = convention.landmark_sigma(conv.spread, dv.check.confidence)
-        doc["sigma_mm"] = {n: round(float(x), 6) for n, x, ok in zip(dv.names, sig, dv.check.valid & keep) if ok}
+        doc["sigma_mm"] = {n: round_figure(x, 6) for n, x, ok in zip(dv.names, sig, dv.check.valid & keep) if ok}
     write_json(ctx.out / DETECTIONS, doc)
     figures = autodetect.figures(dv, names_cam)
     figures |= {"n_views": len(views), "n_names": len(kept), "n_triangulable": len(kept),

@@ -20,6 +20,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from workbench.core.figures import round_figure
 from workbench.errors import InputError
 from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.jsonfile import read_json, write_json
@@ -71,7 +72,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                 p = _detect(img, rig.path, i, e.name)
             m = head_mask(img, p, params)
             if e.mask is not None:
-                ious[e.name] = round(iou(m, read_mask(rig.resolve(e.mask), size, f"cameras[{i}].mask")), 6)
+                ious[e.name] = round_figure(iou(m, read_mask(rig.resolve(e.mask), size, f"cameras[{i}].mask")), 6)
         rel = f"masks/{e.name}.png"
         write_png(ctx.out / rel, m)
         index[e.name] = rel
@@ -81,7 +82,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     fig = {"source": cfg.source, "area_px": area}
     if ious:
         v = np.array(list(ious.values()))
-        fig["iou"] = {"median": round(float(np.median(v)), 6), "min": round(float(v.min()), 6), "per_view": ious}
+        fig["iou"] = {"median": round_figure(np.median(v), 6), "min": round_figure(v.min(), 6), "per_view": ious}
     return fig
 
 

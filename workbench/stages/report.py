@@ -15,6 +15,7 @@ from pathlib import Path
 from pydantic import Field
 
 from workbench.config import StageConfig
+from workbench.core.figures import round_figure
 from workbench.pipeline import MANIFEST, StageContext
 from workbench.report.html import Section, numeric_lists, render_html
 
@@ -46,4 +47,4 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     page = render_html(title, secs, cfg.max_image_px)
     (ctx.out / "report.html").write_text(page, encoding="utf-8")
     return {"sections": len(secs), "images": sum(len(s.images) + len(s.histograms) for s in secs),
-            "size_kb": round(len(page.encode()) / 1024, 1)}
+            "size_kb": round_figure(len(page.encode()) / 1024, 1)}

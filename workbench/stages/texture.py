@@ -37,6 +37,7 @@ import numpy as np
 from pydantic import Field
 
 from workbench.config import StageConfig
+from workbench.core.figures import round_figure
 from workbench.errors import InputError
 from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.mesh import write_mtl, write_obj
@@ -182,9 +183,9 @@ def heldout_scores(V, F, UV, FUV, texture, heldout, supersample: int = 2):
 
 
 def _figures(b: Bake, scores) -> dict:
-    out = {"bg_leak_fraction": round(b.stats["bg_leak_fraction"], 6)}
+    out = {"bg_leak_fraction": round_figure(b.stats["bg_leak_fraction"], 6)}
     if scores is not None:
-        out = {"heldout_psnr_db": round(scores[0], 3), "heldout_ssim": round(scores[1], 5)} | out
+        out = {"heldout_psnr_db": round_figure(scores[0], 3), "heldout_ssim": round_figure(scores[1], 5)} | out
     return out
 
 
@@ -210,7 +211,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     scores = heldout_scores(V, F, UV, FUV, main.texture, heldout, cfg.heldout_supersample) if heldout else None
     figures: dict = {"resolution": cfg.resolution, "silhouette_warp": cfg.silhouette_warp, "mode": cfg.mode}
     figures |= _figures(main, scores)
-    figures["sampled_fraction"] = round(main.stats["sampled_fraction"], 6)
+    figures["sampled_fraction"] = round_figure(main.stats["sampled_fraction"], 6)
     if cfg.compare_warp:
         other = bakes[1]
         other_scores = heldout_scores(V, F, UV, FUV, other.texture, heldout, cfg.heldout_supersample) if heldout else None
@@ -224,9 +225,9 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         leak = {False: off.stats["bg_leak_fraction"], True: on.stats["bg_leak_fraction"]}
         figures["misfit"] = {
             "scale": cfg.misfit_scale,
-            "bg_leak_fraction_warp_off": round(leak[False], 6),
-            "bg_leak_fraction_warp_on": round(leak[True], 6),
-            "leak_cut": round(1 - leak[True] / leak[False], 4) if leak[False] > 0 else None,
+            "bg_leak_fraction_warp_off": round_figure(leak[False], 6),
+            "bg_leak_fraction_warp_on": round_figure(leak[True], 6),
+            "leak_cut": round_figure(1 - leak[True] / leak[False], 4) if leak[False] > 0 else None,
         }
     figures["views"] = main.stats["views"]
 

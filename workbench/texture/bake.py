@@ -53,6 +53,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from workbench.core.figures import round_figure
 from workbench.core.mesh import face_normals
 from workbench.render.scene import RayScene
 from workbench.texture.atlas import TexelCoverage, interpolate, rasterize, surface_samples
@@ -214,7 +215,7 @@ def view_samples(
         uvs = uv + texel_displacement(vertex_displacement(warp, g.uvV), scene.F, tri[sel], bary[sel])
         info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
                  "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
-                 "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
+                 "warp_max_shift_px": round_figure(np.linalg.norm(warp.targets - warp.sources, axis=1).max(), 3)}
     # Geometry layers at the unwarped projection (g.geo), photo layers at the (warped) sample position.
     layers = [np.asarray(view.image).astype(np.float32)]
     if view.mask is not None:
