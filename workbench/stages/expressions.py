@@ -34,6 +34,7 @@ import numpy as np
 from pydantic import Field
 
 from workbench.config import StageConfig, path_field
+from workbench.core.figures import round_figure
 from workbench.errors import InputError
 from workbench.expression.jaw import jaw_fold_counts
 from workbench.expression.measure import lid_gaps, lip_protrusion
