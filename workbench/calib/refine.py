@@ -13,7 +13,7 @@ matched, so there are no outliers to down-weight); the Jacobian is analytic (rot
 sparse (each residual depends on one camera block and one board block); for rigs of a few
 cameras (<= 1500 unknowns) Levenberg-Marquardt runs on the normal equations ``J^T J`` formed
 from the sparse Jacobian (:func:`workbench.core.lm.levenberg_marquardt` with :data:`SCHEDULE`; MINPACK's dense QR costs O(m n^2) per
-iteration, ~10x more on a rig with 24 board poses and 13 000 corners); larger problems use
+iteration, where the normal equations cost O(nnz(J) n + n^3)); larger problems use
 scipy's ``trf`` with LSMR on the sparse Jacobian. Zero skew; intrinsics, distortion and camera
 poses can each be frozen.
 """
@@ -36,9 +36,9 @@ FRAME_BLOCK = 6  # rx ry rz tx ty tz
 LAMBDA0 = 1e-7
 """Initial damping of the dense adjustment (Jacobi-scaled unknowns: unit diagonal). The
 principal point, rotation and tangential terms of a narrow-angle camera make directions whose
-scaled curvature is ~1e-6 .. 1e-8; a start at 1e-3 throttled them for 4-5 iterations even from
-the optimum (7 Jacobians per adjustment on the sample rig, 3 now, same optimum); a start too small
-for a far initial guess only costs rejected steps (one residual evaluation each, x4 per rejection)."""
+scaled curvature is ~1e-6 .. 1e-8; a large start (1e-3) throttles them for several iterations
+even from the optimum; a start too small for a far initial guess only costs rejected steps (one
+residual evaluation each, x4 per rejection)."""
 DENSE_MAX = 1500
 """Most unknowns solved by the dense normal equations; more go to sparse trf + LSMR."""
 

@@ -10,9 +10,9 @@
   in distorted pixels, the same objective as :func:`workbench.reconstruct.triangulate.refine_points`
   (stopping tolerances tightened to machine precision; the defaults already agree to ~1e-8 mm).
 
-What breaks the agreement (measured on 68 points, 3 OPENCV views, 0.5 px noise; tolerance
-1e-4 mm): refining in undistorted pixels instead of distorted ones 2e-3 mm; a robust (Cauchy)
-loss instead of squared 9e-2 mm; forgetting the +0.5 pixel offset on the keypoints 0.3 mm.
+Each of these breaks the agreement by far more than its 1e-4 mm tolerance: refining in
+undistorted pixels instead of distorted ones, a robust (Cauchy) loss instead of squared, and
+forgetting the +0.5 pixel offset on the keypoints.
 
 The conversion itself (cameras, poses, the +0.5 pixel offset of COLMAP's convention) is
 :mod:`workbench.core.colmap`; this module only says which observations form the tracks.

@@ -53,6 +53,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.core.figures import round_figure
 from workbench.core.mesh import face_normals
 from workbench.render.scene import RayScene
