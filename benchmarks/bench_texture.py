@@ -42,7 +42,7 @@ def _head():
 
 def _camera(name, eye, size=1024, f=2200.0):
     from workbench.render.views import look_at
-    from workbench.rig.camera import Camera
+    from workbench.core.camera import Camera
 
     R, t = look_at(eye, np.zeros(3))
     K = np.array([[f, 0, (size - 1) / 2], [0, f, (size - 1) / 2], [0, 0, 1]])
@@ -132,7 +132,8 @@ def run() -> list[dict]:
 
     # Occlusion queries alone: the front view's front-facing texel points towards its centre,
     # through the workbench (RayScene.occluded via visibility.occluded) and raw Open3D.
-    from workbench.texture.atlas import face_normals, surface_samples
+    from workbench.core.mesh import face_normals
+    from workbench.texture.atlas import surface_samples
     from workbench.texture.visibility import backfacing, occluded
 
     _, tri, bary = cov.flat()

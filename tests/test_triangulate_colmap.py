@@ -6,14 +6,13 @@ from _tri_synth import head_points, observe, three_cameras
 
 import pycolmap  # noqa: E402  (a core dependency: never skipped)
 
+from workbench.core.colmap import read_model, write_model  # noqa: E402
 from workbench.reconstruct.colmap import (  # noqa: E402
     build_reconstruction,
     colmap_bundle_adjust,
     colmap_triangulate,
     compare_reconstructions,
     points_of,
-    read_model,
-    write_model,
 )
 from workbench.reconstruct.triangulate import triangulate  # noqa: E402
 
@@ -77,7 +76,7 @@ def test_bundle_adjustment_with_fixed_cameras_agrees_with_our_refinement():
 @pytest.mark.parametrize("mismatch", ["undistorted_space", "pixel_offset"])
 def test_the_tolerance_detects_a_different_objective(mismatch):
     """The 1e-4 mm agreement is not vacuous: a subtly different objective misses it."""
-    from workbench.rig.camera import Camera
+    from workbench.core.camera import Camera
 
     cams, X, obs, tri = _setup(0.5)
     if mismatch == "undistorted_space":  # refine pinhole cameras on undistorted points

@@ -4,8 +4,8 @@ when fitted by similarity + RBF from the 68 landmarks alone.
 The generic head is aligned to the target's landmarks by a similarity (Umeyama), then warped
 by an RBF interpolant of the landmark residuals (phi(r) = -r, SciPy's ``linear``, with an affine part, Eq. (2)-(5),
 here via SciPy's ``RBFInterpolator``). The figure is the distance of the warped "inner face"
-vertices (outer skin within ``radius_mm`` of a landmark; eyeballs, eye sockets and mouth
-cavity excluded) to the target surface. What it measures is the shape BETWEEN the landmarks.
+vertices (:func:`workbench.generic.skin.inner_face`: the skin within ``radius_mm`` of a landmark,
+interior regions excluded) to the target surface. What it measures is the shape BETWEEN the landmarks.
 
 :func:`eye_proportions` measures the eyes from the landmarks alone (intercanthal and biocular
 widths, fissure length, canthal tilt, and where the opening sits over the eyeball), the
@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.core.similarity import umeyama
 from workbench.generic.model import GenericModel
+from workbench.generic.skin import inner_face
 from workbench.landmarks.scheme import IBUG68
 
 ICT_FACEKIT_IBUG68 = (
@@ -70,17 +72,6 @@ def eye_proportions(L68: np.ndarray, eyeball_centres: np.ndarray | None = None) 
     return out
 
 
-def similarity(P: np.ndarray, Q: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Least-squares similarity (s, R, t) with ``Q ~ s R P + t`` (Umeyama 1991); P, Q (n, 3)."""
-    mp, mq = P.mean(0), Q.mean(0)
-    A, B = P - mp, Q - mq
-    U, S, Vt = np.linalg.svd(B.T @ A)
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
-    R = U @ D @ Vt
-    s = float(np.trace(np.diag(S) @ D) / (A * A).sum())
-    return s, R, mq - s * R @ mp
-
-
 def landmark_fit(model: GenericModel, target_landmarks: np.ndarray, names=IBUG68):
     """The similarity + RBF map taking the model's landmarks ``names`` onto ``target_landmarks`` (n, 3)."""
     return landmark_map(model.V[[model.landmarks[n] for n in names]], target_landmarks)
@@ -90,28 +81,15 @@ def landmark_map(P: np.ndarray, target_landmarks: np.ndarray):
     """The similarity + RBF map (a function of (N, 3) points, mm) taking landmarks ``P`` (n, 3) onto ``target_landmarks``."""
     from scipy.interpolate import RBFInterpolator
 
-    s, R, t = similarity(P, target_landmarks)
-    Ps = s * P @ R.T + t
+    S = umeyama(P, target_landmarks)
+    Ps = S(P)
     rbf = RBFInterpolator(Ps, target_landmarks - Ps, kernel="linear", degree=1)
 
     def f(X: np.ndarray) -> np.ndarray:
-        Xs = s * np.asarray(X) @ R.T + t
+        Xs = S(X)
         return Xs + rbf(Xs)
 
     return f
-
-
-def inner_face(model: GenericModel, radius_mm: float = 25.0, names=IBUG68) -> np.ndarray:
-    """Vertex ids of the outer skin within ``radius_mm`` of any of the landmarks ``names``."""
-    from scipy.spatial import cKDTree
-
-    P = model.V[[model.landmarks[n] for n in names]]
-    near = np.isfinite(cKDTree(P).query(model.V, distance_upper_bound=radius_mm)[0])
-    hidden = np.zeros(len(model.V), dtype=bool)
-    for r in ("eyeballs", "eye_sockets", "mouth_cavity"):
-        if r in model.regions:
-            hidden[model.regions[r]] = True
-    return np.flatnonzero(near & ~hidden)
 
 
 def inner_face_distances(model: GenericModel, target_V: np.ndarray, target_F: np.ndarray, target_landmarks: np.ndarray,
@@ -120,5 +98,5 @@ def inner_face_distances(model: GenericModel, target_V: np.ndarray, target_F: np
     from workbench.render.scene import RayScene
 
     f = landmark_fit(model, target_landmarks)
-    ids = inner_face(model, radius_mm)
+    ids = np.flatnonzero(inner_face(model, radius_mm))
     return RayScene(target_V, target_F).distance(f(model.V[ids]))

@@ -30,12 +30,13 @@ from workbench.calib import targets, verify
 from workbench.calib.dlt import check_non_coplanar
 from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.solve import calibrate, opencv_route
+from workbench.core.camera import Camera
+from workbench.core.colmap import write_model
 from workbench.errors import InputError
 from workbench.io.images import read_gray
 from workbench.io.yamlfile import parse, read_yaml
 from workbench.pipeline import StageConfig, StageContext
-from workbench.rig.camera import Camera
-from workbench.rig.rigfile import RigFile, camera_entry, load_rig, write_rig
+from workbench.rig.rigfile import RigFile, camera_entry, camera_from_entry, load_rig, write_rig
 
 NAME = "calibrate"
 NEEDS: tuple[str, ...] = ()
@@ -100,7 +101,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         if e.source.startswith("<"):
             raise InputError(rig.path, e.field, e.message) from None
         raise
-    rec = verify.build_reconstruction(sol.cameras, obs, sol.world_from_board, names)
+    rec = verify.calibration_model(sol.cameras, obs, sol.world_from_board, names)
     reproj = verify.reprojection_errors(rec, sol.cameras)
     metrics: dict = {
         "method": cfg.method,
@@ -118,7 +119,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         metrics["opencv_alone"] = {"rms_px": peer.rms_px} | truth_metrics(rig, peer.cameras, world_is_object=OBJECT in obs.frames)
     final_dir = ctx.out.parent / NAME  # where the runner renames ctx.out to
     write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, sol.cameras, final_dir))
-    verify.write_model(rec, ctx.out / "colmap")
+    write_model(rec, ctx.out / "colmap" / "bin", ctx.out / "colmap" / "text")
     for name, r in sol.rms_px.items():
         ctx.log.info("calibrate: %s RMS %.3f px", name, r)
     return metrics
@@ -128,7 +129,7 @@ def load(stage_dir: Path) -> list[Camera]:
     """The calibrated capture cameras of a finished calibrate stage (reads ``rig.yaml``)."""
     path = Path(stage_dir) / "rig.yaml"
     doc = parse(RigFile, read_yaml(path), path)
-    return [Camera.from_dict(c.model_dump(), path, f"cameras[{i}]") for i, c in enumerate(doc.cameras) if c.role == "capture"]
+    return [camera_from_entry(c.model_dump(), path, f"cameras[{i}]") for i, c in enumerate(doc.cameras) if c.role == "capture"]
 
 
 # ---------------------------------------------------------------------------- detection

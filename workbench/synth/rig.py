@@ -31,6 +31,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.io.images import write_png
 from workbench.io.jsonfile import write_json

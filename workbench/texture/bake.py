@@ -53,9 +53,11 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from workbench.core.camera import Camera
+from workbench.core.figures import round_figure
+from workbench.core.mesh import face_normals
 from workbench.render.scene import RayScene
-from workbench.rig.camera import Camera
-from workbench.texture.atlas import TexelCoverage, face_normals, interpolate, rasterize, surface_samples
+from workbench.texture.atlas import TexelCoverage, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
 from workbench.texture.viewmaps import depth_map, discontinuity_distance, projected_box, sample_bilinear, signed_mask_distance
 from workbench.texture.visibility import backfacing, visible
@@ -214,7 +216,7 @@ def view_samples(
         uvs = uv + texel_displacement(vertex_displacement(warp, g.uvV), scene.F, tri[sel], bary[sel])
         info |= {"warp_sources": int(len(warp.sources)), "warp_references": int(len(warp.references)),
                  "warp_capped": warp.capped, "warp_band_px": round(warp.band_px, 3),
-                 "warp_max_shift_px": round(float(np.linalg.norm(warp.targets - warp.sources, axis=1).max()), 3)}
+                 "warp_max_shift_px": round_figure(np.linalg.norm(warp.targets - warp.sources, axis=1).max(), 3)}
     # Geometry layers at the unwarped projection (g.geo), photo layers at the (warped) sample position.
     layers = [np.asarray(view.image).astype(np.float32)]
     if view.mask is not None:
