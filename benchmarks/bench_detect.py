@@ -212,7 +212,7 @@ def _fit_effect(generic, subject, names, X, sigma) -> dict:
     """
     from workbench.fit.model_fit import fit_model
     from workbench.io.mesh import write_ply
-    from workbench.stages.fit import evaluate
+    from workbench.stages.fit import surface_errors
 
     ok = np.all(np.isfinite(X), axis=1)
     pts = {n: x for n, x, k in zip(names, X, ok) if k}
@@ -226,7 +226,7 @@ def _fit_effect(generic, subject, names, X, sigma) -> dict:
                                                    ("drop", keep, None, 0.0, False), ("robust", None, sig, "auto", True),
                                                    ("robust_plain", None, None, 0.0, True)):
             fitted, fit = fit_model(generic, pts, subset, s, smoothing=smoothing, robust=robust)
-            e = evaluate(generic, fitted, fit, mesh, 25.0)[1]["surface_err_mm"]
+            e = surface_errors(generic, fitted, fit, mesh, 25.0)[1]["surface_err_mm"]
             res[key] = {"median": float(e["median"]), "p95": float(e["p95"])}
             if robust:
                 res[key]["dropped"] = list(fit.robust.dropped)

@@ -156,7 +156,8 @@ def run(vertices: int = TARGET_VERTICES, only: list[str] | None = None) -> list[
         doc = {"name": "large", "rig": str(rig), "generic": str(work / "large" / "large_head.yaml"), "stages": stages,
                "triangulate": {"colmap_check": False, "overlays": False},
                "fit": {"heatmap_png": False},
-               "texture": {"resolution": ATLAS_PX},  # the stage defaults otherwise (warp comparison and misfit bakes on)
+               "texture": {"bake": {"resolution": ATLAS_PX},  # with the demo's experiments: warp comparison and misfit bakes
+                           "evaluate": {"compare_warp": True, "misfit_scale": 1.05}},
                "expressions": {"presets": ["neutral", "smile", "jaw_open"], "sheet": False}}
         doc = {k: v for k, v in doc.items() if k in ("name", "rig", "generic", "stages") or k in stages}
         pipeline = work / "large.yaml"

@@ -12,9 +12,12 @@ fit:
   kernel: linear         # phi(r) = r, biharmonic in 3D
   silhouette_rounds: 2   # our extension: pull the outline onto the head masks
 texture:
-  resolution: 2048       # texels per side of the shared atlas
-  silhouette_warp: true  # the paper's modified interpolation against background bleeding
-  compare_warp: true     # also bake without the warp and on a 5 % misfit: metrics for both
+  bake:
+    resolution: 2048       # texels per side of the shared atlas
+    silhouette_warp: true  # the paper's modified interpolation against background bleeding
+  evaluate:                # experiments the demo reports (each bakes again):
+    compare_warp: true     #   the same bake without the warp: warp_on / warp_off figures
+    misfit_scale: 1.05     #   a 5 % misfit head baked with and without the warp: misfit figures
 expressions:
   presets: [neutral, smile, broad_smile, surprise, anger, sadness, disgust, fear, pucker, jaw_open, blink, brow_raise]
   timeline: [[0.0, neutral], [0.5, smile], [1.0, surprise], [1.5, neutral]]

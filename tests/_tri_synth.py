@@ -87,6 +87,11 @@ class FakeContext:
         self.log = logging.getLogger("workbench.test")
         out.mkdir(parents=True, exist_ok=True)
 
+    def input(self, stage):
+        from workbench.stages import READERS
+
+        return READERS[stage](self.inputs[stage]) if stage in self.inputs else None
+
     def cameras(self):
         return self._cameras if self._cameras is not None else self.rig.cameras()
 

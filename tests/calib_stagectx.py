@@ -20,7 +20,8 @@ class Ctx:
 
 
 def run_stage(rig_path: Path, out: Path, **cfg):
-    """Run the calibrate stage on a rig file into ``out``; returns (metrics, cameras loaded back)."""
+    """Run the calibrate stage (run, then evaluate with ground truth) on a rig file into ``out``; returns (metrics, cameras loaded back)."""
+    from workbench.pipeline import produce
     from workbench.rig.rigfile import load_rig
     from workbench.stages import calibrate
 
@@ -28,5 +29,5 @@ def run_stage(rig_path: Path, out: Path, **cfg):
     ctx = Ctx(out, load_rig(rig_path))
     c = calibrate.Config(**cfg)
     calibrate.check(ctx, c)
-    metrics = calibrate.run(ctx, c)
+    metrics = produce(calibrate, ctx, c, has_ground_truth=bool(ctx.rig.doc.ground_truth))
     return metrics, calibrate.load(out)

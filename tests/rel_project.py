@@ -45,7 +45,7 @@ PIPELINES = {
             "stages": ["landmarks", "triangulate", "fit", "texture"],
             "triangulate": {"colmap_check": False, "overlays": False},
             "fit": {"heatmap_png": False},
-            "texture": {"resolution": 128, "compare_warp": False, "misfit_scale": 0.0}},
+            "texture": {"bake": {"resolution": 128}}},
 }
 PRESETS = REPO / "workbench" / "expression" / "presets.yaml"
 

@@ -46,7 +46,7 @@ def test_glb_is_valid_with_texture_morph_targets_and_animation(run):
 
 def test_export_is_deterministic(run, tmp_path):
     from workbench.io.yamlfile import read_yaml
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
     from workbench.rig.rigfile import load_rig
 
     config = read_yaml(run / "config.yaml")

@@ -71,7 +71,7 @@ def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
     gm = pytest.importorskip("workbench.generic.model")
     stage = pytest.importorskip("workbench.stages.expressions")
     from workbench.io.mesh import read_obj
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
 
     model = gm.load_model(gm.default_card_path())
     fit = tmp_path / "fit"
@@ -102,7 +102,7 @@ def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
 def test_stage_check_rejects_bad_config_up_front():
     gm = pytest.importorskip("workbench.generic.model")
     stage = pytest.importorskip("workbench.stages.expressions")
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
 
     ctx = StageContext(out=Path("."), inputs={}, rig=None, generic_card=gm.default_card_path(), pipeline=None)
     stage.check(ctx, stage.Config())

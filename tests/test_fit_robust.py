@@ -102,17 +102,17 @@ def _stage_dirs(tmp_path, sigma_det):
 
 
 def test_fit_stage_reads_detection_sigma_through_the_landmarks_reader(tmp_path):
-    from workbench.stages import fit, landmarks
+    from workbench.stages import context, fit, landmarks
 
     inputs = _stage_dirs(tmp_path, {"0": 0.4, "1": 2.0})
     lv = landmarks.load(inputs["landmarks"])
     assert lv.sigma_mm[0] == 0.4 and np.isnan(lv.sigma_mm[2])
-    _, sigma, detected = fit._load_points(inputs)
+    _, sigma, detected = fit._load_points(context(out=tmp_path, inputs=inputs, rig=None, generic_card=None, pipeline=None))
     assert detected and sigma["0"] == pytest.approx(0.5) and sigma["2"] == pytest.approx(0.3)
     assert sigma["1"] == pytest.approx(np.hypot(0.3, 2.0))
     (tmp_path / "files").mkdir()
     plain = _stage_dirs(tmp_path / "files", None)
-    _, sigma, detected = fit._load_points(plain)
+    _, sigma, detected = fit._load_points(context(out=tmp_path, inputs=plain, rig=None, generic_card=None, pipeline=None))
     assert not detected and landmarks.load(plain["landmarks"]).sigma_mm is None
     assert sigma == {"0": 0.3, "1": 0.3, "2": 0.3}
 
@@ -131,7 +131,7 @@ def test_detect_pipeline_config_parses():
 
 
 def test_fit_stage_reports_dropped_landmarks_and_final_weights(tmp_path, generic):
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
     from workbench.rig.rigfile import load_rig
     from workbench.stages import fit as stage
 

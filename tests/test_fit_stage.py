@@ -9,7 +9,7 @@ import pytest
 
 from workbench.errors import InputError
 from workbench.io.mesh import write_ply
-from workbench.pipeline import StageContext
+from workbench.stages import context as StageContext
 from workbench.rig.rigfile import load_rig
 
 model_mod = pytest.importorskip("workbench.generic.model", reason="the generic model (head engineer) is not merged yet")

@@ -23,7 +23,7 @@ from rel_project import env, make_project, output_hashes, run_cli
 
 ALL_STAGES = {"name": "all", "rig": "rig/rig.yaml", "generic": "generic/generic_head.yaml",
               "stages": ["calibrate", "landmarks", "triangulate", "masks", "fit", "texture", "expressions", "report"],
-              "texture": {"resolution": 256, "compare_warp": False, "misfit_scale": 0.0},
+              "texture": {"bake": {"resolution": 256}},
               "expressions": {"presets": ["neutral", "smile", "jaw_open"], "sheet_px": 128}}
 
 

@@ -10,6 +10,7 @@ import pytest
 from texture_scenes import look_at, photograph, sphere_with_atlas
 from workbench.io.images import write_png
 from workbench.io.yamlfile import write_yaml
+from workbench.pipeline import produce
 from workbench.rig.rigfile import load_rig
 
 EYES = {"front": (0, 0, 600), "left": (480, 60, 360), "right": (-480, -40, 360), "held": (250, -150, 520)}
@@ -38,24 +39,34 @@ def _rig(tmp_path, V, F):
     return load_rig(root / "rig.yaml")
 
 
+def config(**flat):
+    """A texture stage Config from flat keys: bake options go to ``bake``, scoring ones to ``evaluate``."""
+    from workbench.stages import texture
+    from workbench.texture.bake import BakeOptions
+
+    bake = {k: v for k, v in flat.items() if k in BakeOptions.model_fields}
+    ev = {k: v for k, v in flat.items() if k in texture.Evaluation.model_fields}
+    rest = {k: v for k, v in flat.items() if k not in bake and k not in ev}
+    return texture.Config(bake=bake, evaluate=ev, **rest)
+
+
 @pytest.fixture
 def stage(tmp_path, monkeypatch):
-    import workbench.stages.fit as fit_stage
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
     from workbench.stages import texture
 
     V, F, UV, FUV = sphere_with_atlas()
     rig = _rig(tmp_path, V, F)
     fitted = {"V": V}
-    monkeypatch.setattr(fit_stage, "load", lambda d: SimpleNamespace(V=fitted["V"], F=F, UV=UV, FUV=FUV, regions={"neck": np.zeros(0, dtype=int)}))
+    fake_fit = lambda d: SimpleNamespace(V=fitted["V"], F=F, UV=UV, FUV=FUV, regions={"neck": np.zeros(0, dtype=int)})  # noqa: E731
 
     def run(name, V_fit=V, **cfg):
         fitted["V"] = V_fit
         out = tmp_path / name
         out.mkdir()
         ctx = StageContext(out=out, inputs={"fit": tmp_path / "fit"}, rig=rig, generic_card=tmp_path / "card.yaml",
-                           pipeline=None, log=logging.getLogger("test"))
-        return texture.run(ctx, texture.Config(**cfg)), out
+                           pipeline=None, log=logging.getLogger("test"), readers={"fit": fake_fit})
+        return produce(texture, ctx, config(**cfg), has_ground_truth=True), out
 
     return run
 
@@ -63,7 +74,7 @@ def stage(tmp_path, monkeypatch):
 def test_stage_writes_its_outputs_and_scores_the_heldout_view(stage):
     from workbench.stages import texture
 
-    figs, out = stage("true", resolution=256, misfit_resolution=128)
+    figs, out = stage("true", resolution=256, compare_warp=True, misfit_scale=1.05, misfit_resolution=128)
     for f in ("texture.png", "head.obj", "head.mtl", "confidence.png", "source_view.png", "texture.json", "heldout.png"):
         assert (out / f).is_file(), f
     assert figs["heldout_psnr_db"] >= 30.0  # the geometry is the true mesh
@@ -87,7 +98,7 @@ def test_stage_is_deterministic(stage):
 
 def test_warp_cuts_leakage_on_a_misfit_fit(stage):
     V, _, _, _ = sphere_with_atlas()
-    figs, _ = stage("fat", V_fit=V * 1.05, resolution=256, misfit_scale=0)
+    figs, _ = stage("fat", V_fit=V * 1.05, resolution=256, compare_warp=True)
     off, on = figs["warp_off"], figs["warp_on"]
     assert on["bg_leak_fraction"] <= 0.5 * off["bg_leak_fraction"]
     assert on["heldout_psnr_db"] > off["heldout_psnr_db"]
@@ -96,7 +107,7 @@ def test_warp_cuts_leakage_on_a_misfit_fit(stage):
 def test_stage_on_the_shipped_generic_head(tmp_path):
     """The real model card through the fit stage's reader: held-out PSNR >= 30 dB on true geometry."""
     from workbench.generic.model import default_card_path, load_model, save_model
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
     from workbench.stages import texture
 
     model = load_model(default_card_path())
@@ -107,7 +118,7 @@ def test_stage_on_the_shipped_generic_head(tmp_path):
     out.mkdir()
     ctx = StageContext(out=out, inputs={"fit": tmp_path / "fit"}, rig=rig, generic_card=default_card_path(), pipeline=None,
                        log=logging.getLogger("test"))
-    figs = texture.run(ctx, texture.Config(resolution=512, compare_warp=False, misfit_resolution=256, heldout_supersample=1))
+    figs = produce(texture, ctx, config(resolution=512, misfit_scale=1.05, misfit_resolution=256, heldout_supersample=1), True)
     assert figs["heldout_psnr_db"] >= 30.0
     assert figs["misfit"]["leak_cut"] >= 0.5
 
@@ -115,7 +126,7 @@ def test_stage_on_the_shipped_generic_head(tmp_path):
 def test_check_refuses_a_capture_camera_without_an_image(tmp_path):
     from workbench.errors import InputError
     from workbench.io.yamlfile import read_yaml
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
     from workbench.stages import texture
 
     V, F, _, _ = sphere_with_atlas()

@@ -52,7 +52,7 @@ def _build() -> Path:
         "name": "viz", "rig": str(rig), "stages": [m.NAME for m in registry],
         "triangulate": {"colmap_check": False, "overlays": False},
         "fit": {"heatmap_png": False},
-        "texture": {"resolution": 256, "compare_warp": False, "misfit_scale": 0, "heldout_supersample": 1},
+        "texture": {"bake": {"resolution": 256}, "evaluate": {"heldout_supersample": 1}},
         "expressions": {"presets": list(PRESETS), "sheet": False, "fps": 2,
                         "timeline": [[0.0, PRESETS[0]], [1.0, PRESETS[1]], [2.0, PRESETS[0]]]},
     })

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
 
@@ -42,7 +43,7 @@ class _PipelineBase(BaseModel):
     name: str = Field(description="run name; outputs go to runs/<name>/ unless --out is given")
     rig: str = Field(description="the rig file (rig.yaml), relative to this pipeline file")
     generic: str | None = Field(None, description="generic model card; default: the workbench's own head")
-    stages: list[str] = Field(description="stages to run, in data-flow order")
+    stages: list[str] = Field(description="stages to run; each after the stages it needs or uses (their NEEDS / USES)")
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,69 @@ class Pipeline:
 
     def dump(self) -> str:
         return dump_yaml(self.resolved())
+
+
+EVERY_STAGE = "*"
+"""``USES = EVERY_STAGE``: the stage reads every other stage of the pipeline (the report)."""
+
+
+def inputs_of(stage: ModuleType, among: Sequence[str]) -> tuple[str, ...]:
+    """The upstream stages a stage module declares: its ``NEEDS`` (required), then those of its
+    ``USES`` (optional) that are among ``among``; ``USES = EVERY_STAGE`` means every stage of
+    ``among`` that does not itself use every stage."""
+    needs = tuple(getattr(stage, "NEEDS", ()))
+    uses = getattr(stage, "USES", ())
+    if uses == EVERY_STAGE:
+        uses = tuple(n for n in among if n != stage.NAME and n not in needs)
+    return needs + tuple(n for n in uses if n in among and n not in needs)
+
+
+def stage_order(stages: Sequence[ModuleType]) -> list[ModuleType]:
+    """The stage modules in a stable topological order of their declared inputs.
+
+    Kahn's algorithm that, among the stages whose inputs are all placed, always places the one
+    given first: the order of ``stages`` decides only between independent stages. Inputs that
+    are not among ``stages`` are ignored (a registry may hold a subset of the stages).
+
+    Raises
+    ------
+    ValueError
+        When the declarations form a cycle (names the stages on it).
+    """
+    known = {m.NAME for m in stages}
+    names = [m.NAME for m in stages if getattr(m, "USES", ()) != EVERY_STAGE]
+    placed: list[ModuleType] = []
+    done: set[str] = set()
+    waiting = list(stages)
+    while waiting:
+        ready = next((m for m in waiting if all(d in done or d not in known for d in inputs_of(m, names))), None)
+        if ready is None:
+            raise ValueError(f"stage inputs form a cycle among: {', '.join(m.NAME for m in waiting)}")
+        placed.append(ready)
+        done.add(ready.NAME)
+        waiting.remove(ready)
+    return placed
+
+
+def order_problem(listed: Sequence[str], modules: dict[str, ModuleType]) -> str | None:
+    """Why the pipeline's ``stages`` list cannot run in that order (one line), or None.
+
+    Every ``NEEDS`` stage of a listed stage must be listed, and every listed stage a stage
+    ``NEEDS`` or ``USES`` must come before it: the listing is then a topological order of the
+    declarations and the runner follows it.
+    """
+    at = {n: i for i, n in enumerate(listed)}
+    plain = [n for n in listed if getattr(modules[n], "USES", ()) != EVERY_STAGE]
+    for i, name in enumerate(listed):
+        m = modules[name]
+        for need in getattr(m, "NEEDS", ()):
+            if need not in at:
+                return f"stage {name!r} needs stage {need!r}"
+        for dep in inputs_of(m, plain):
+            if dep in at and at[dep] > i:
+                verb = "needs" if dep in getattr(m, "NEEDS", ()) else "uses"
+                return f"{dep!r} must come before {name!r} ({name!r} {verb} {dep!r})"
+    return None
 
 
 def schema(stages: tuple[ModuleType, ...]) -> type[BaseModel]:
@@ -131,15 +195,9 @@ def load_pipeline(path: str | Path, stages: tuple[ModuleType, ...], overrides: l
         if s not in known:
             raise InputError(path, f"stages[{i}]", f"unknown stage {s!r} (expected one of: {', '.join(known)})")
     cfg = parse(schema(stages), doc, path)
-    order = {n: i for i, n in enumerate(known)}
-    for a, b in zip(cfg.stages, cfg.stages[1:]):
-        if order[a] >= order[b]:
-            raise InputError(path, "stages", f"{b!r} must come before {a!r} (data-flow order: {', '.join(known)})")
-    for m in stages:
-        if m.NAME in cfg.stages:
-            for need in getattr(m, "NEEDS", ()):
-                if need not in cfg.stages:
-                    raise InputError(path, "stages", f"stage {m.NAME!r} needs stage {need!r}")
+    problem = order_problem(cfg.stages, {m.NAME: m for m in stages})
+    if problem:
+        raise InputError(path, "stages", problem)
     base = path.parent
     rig = (base / cfg.rig).resolve()
     if not rig.is_file():

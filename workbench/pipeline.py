@@ -12,9 +12,9 @@ run ends), ``config.yaml``, ``metrics.json`` and published files get their old b
 a run folder the run created is removed. An interrupted run (Ctrl-C, ``kill -9``) keeps the
 stages it completed; the same command again skips them and finishes the rest.
 
-Each stage folder carries ``manifest.json``: the stage's cache key (a hash of the workbench
-source, the stage's config section, the rig folder, the generic model and the keys of the
-upstream stages), the SHA-256 of every file the stage wrote, and its figures. A re-run whose
+Each stage folder carries ``manifest.json``: the stage's cache key (a hash of the stage
+module's import closure, the stage's config section, the rig folder, the generic model and the
+keys of the upstream stages it declares), the SHA-256 of every file the stage wrote, and its figures. A re-run whose
 key is unchanged skips the stage (``--force`` redoes it).
 
 ``metrics.json`` schema::
@@ -38,7 +38,7 @@ import logging
 import os
 import shutil
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
@@ -47,8 +47,9 @@ from typing import Any
 import numpy as np
 
 import workbench
-from workbench.config import Pipeline, StageConfig
+from workbench.config import Pipeline, StageConfig, inputs_of
 from workbench.errors import InputError
+from workbench.import_closure import closure_digest
 from workbench.io.jsonfile import dumps_json, write_json
 from workbench.rig.camera import Camera
 from workbench.rig.rigfile import Rig, load_rig
@@ -68,7 +69,8 @@ class StageContext:
     out : Path
         The (temporary) folder the stage writes into; renamed into place on success.
     inputs : dict[str, Path]
-        Finished folders of the upstream stages of this run, by stage name.
+        Finished folders of the stage's declared upstream stages (``NEEDS`` and the ``USES``
+        this run has), in pipeline order. Read them through :meth:`input`.
     rig : Rig
         The loaded rig file.
     generic_card : Path
@@ -79,6 +81,9 @@ class StageContext:
     progress : callable
         ``progress(iterable, total=None, description="")``: a progress bar on a terminal,
         silent in non-interactive output.
+    readers : dict[str, callable]
+        The one reader (``load(folder)``) of each upstream stage's output, by stage name; the
+        registry supplies them, so the runner itself imports no stage.
     """
 
     out: Path
@@ -88,22 +93,32 @@ class StageContext:
     pipeline: Pipeline
     log: logging.Logger = log
     progress: Callable[..., Iterable] = field(default=lambda it, total=None, description="": it)
+    readers: Mapping[str, Callable[[Path], Any]] = field(default_factory=dict)
+    _loaded: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def input(self, stage: str) -> Any:
+        """The output of upstream stage ``stage`` read by that stage's ``load``, or None when this
+        run has no such stage (an optional input). Read once per context."""
+        if stage not in self.inputs:
+            return None
+        if stage not in self._loaded:
+            reader = self.readers.get(stage)
+            if reader is None:
+                raise LookupError(f"no reader for stage {stage!r}: the registry did not supply its load()")
+            self._loaded[stage] = reader(self.inputs[stage])
+        return self._loaded[stage]
 
     def cameras(self, role: str = "capture") -> list[Camera]:
         """The calibrated cameras: the calibrate stage's rig if this run has one, else the rig file's priors."""
-        if "calibrate" in self.inputs and role == "capture":
-            from workbench.stages import calibrate  # the one reader of its output
-
-            return calibrate.load(self.inputs["calibrate"])
-        return self.rig.cameras(role)
+        calibrated = self.input("calibrate") if role == "capture" else None
+        return calibrated if calibrated is not None else self.rig.cameras(role)
 
     def masks(self) -> dict[str, np.ndarray | None]:
         """Head masks (H, W) bool of the capture cameras, by name: the masks stage's if this run
         has one, else the rig's mask files (None for a camera without one)."""
-        if "masks" in self.inputs:
-            from workbench.stages import masks  # the one reader of its output
-
-            return masks.load(self.inputs["masks"])
+        staged = self.input("masks")
+        if staged is not None:
+            return staged
         from workbench.io.images import read_mask
 
         return {
@@ -183,25 +198,27 @@ def document_digest(path: Path) -> str:
     return h.hexdigest()
 
 
-_SOURCE_DIGEST: str | None = None
-
-
-def source_digest() -> str:
-    """Hash of the workbench's own source and package data: a code change invalidates the cache."""
-    global _SOURCE_DIGEST
-    if _SOURCE_DIGEST is None:
-        root = Path(workbench.__file__).parent
-        h = hashlib.sha256(workbench.__version__.encode())
-        for pattern in ("**/*.py", "**/*.yaml"):
-            h.update(tree_digest(root, pattern).encode())
-        _SOURCE_DIGEST = h.hexdigest()
-    return _SOURCE_DIGEST
+def source_digest(stage: ModuleType) -> str:
+    """Hash of the source a stage runs: the workbench version and the stage module's import
+    closure inside the package (:mod:`workbench.import_closure`), so an edit elsewhere in the
+    package keeps the stage cached. A stage module outside the package hashes its own file."""
+    root = Path(workbench.__file__).parent
+    h = hashlib.sha256(workbench.__version__.encode())
+    name = getattr(stage, "__name__", "")
+    if name.startswith("workbench."):
+        h.update(closure_digest(name, root).encode())
+    else:
+        f = getattr(stage, "__file__", None)
+        h.update(file_digest(Path(f)).encode() if f and Path(f).is_file() else name.encode())
+    return h.hexdigest()
 
 
 def stage_key(stage: ModuleType, pipe: Pipeline, rig_digest: str, generic_digest: str, upstream: dict[str, str]) -> str:
+    """The cache key of a stage: its source (:func:`source_digest`), its config section, the rig
+    and generic model digests and the keys of its declared upstream stages in this run."""
     payload = {
         "stage": stage.NAME,
-        "source": source_digest(),
+        "source": source_digest(stage),
         "config": pipe.section(stage.NAME).model_dump(mode="json"),
         "rig": rig_digest,
         "generic": generic_digest,
@@ -249,7 +266,8 @@ def run_pipeline(
     Parameters
     ----------
     pipe : the resolved pipeline.
-    registry : the stage modules (``NAME``, ``NEEDS``, ``Config``, ``run``, optional ``check``).
+    registry : the stage modules (``NAME``, ``NEEDS``, optional ``USES``, ``Config``, ``run``,
+        optional ``check``, ``evaluate`` and ``load``, the one reader of a stage's output).
     run_dir : the run folder (created).
     force : redo every stage even when its cache key is unchanged.
     on_stage : called as ``on_stage(stage, status, seconds)`` with status "done" or "skipped".
@@ -261,15 +279,18 @@ def run_pipeline(
     stage runs, so bad input that can be seen up front stops the run before any work.
     """
     modules = {m.NAME: m for m in registry}
+    readers = {m.NAME: m.load for m in registry if hasattr(m, "load")}
     rig = load_rig(pipe.rig)
     rig_digest = document_digest(pipe.rig)
     generic_digest = document_digest(pipe.generic)
     run_dir = Path(run_dir)
 
     def context(name: str, out: Path) -> StageContext:
-        inputs = {s: run_dir / s for s in pipe.stages[: pipe.stages.index(name)]}
+        declared = inputs_of(modules[name], pipe.stages)
+        inputs = {s: run_dir / s for s in pipe.stages[: pipe.stages.index(name)] if s in declared}
         return StageContext(out=out, inputs=inputs, rig=rig, generic_card=pipe.generic, pipeline=pipe,
-                            progress=progress or (lambda it, total=None, description="": it))
+                            progress=progress or (lambda it, total=None, description="": it),
+                            readers={s: readers[s] for s in inputs if s in readers})
 
     for name in pipe.stages:  # up-front checks: nothing is written if these fail
         check = getattr(modules[name], "check", None)
@@ -283,7 +304,8 @@ def run_pipeline(
     saved = {r: (run_dir / r).read_bytes() if (run_dir / r).is_file() else None for r in root_files}
     replaced: list[tuple[Path, Path | None]] = []  # (stage folder made by this run, its predecessor moved aside)
     try:
-        metrics = _run_stages(pipe, modules, run_dir, force, context, rig_digest, generic_digest, on_stage, replaced)
+        run = _Run(pipe, modules, run_dir, context, rig_digest, generic_digest, force, on_stage, replaced)
+        metrics = _run_stages(run, has_ground_truth=bool(getattr(rig.doc, "ground_truth", None)))
     except Exception:
         _roll_back(run_dir, replaced, saved, created_root)
         raise
@@ -328,7 +350,29 @@ def _roll_back(run_dir: Path, replaced: list[tuple[Path, Path | None]], saved: d
             os.replace(tmp, p)
 
 
-def _run_stages(pipe, modules, run_dir, force, context, rig_digest, generic_digest, on_stage, replaced) -> dict:
+@dataclass
+class _Run:
+    """The state one invocation of :func:`run_pipeline` threads through its stages."""
+
+    pipe: Pipeline
+    modules: dict[str, ModuleType]
+    run_dir: Path
+    context: Callable[[str, Path], StageContext]
+    rig_digest: str
+    generic_digest: str
+    force: bool = False
+    on_stage: Callable[[str, str, float], None] | None = None
+    replaced: list[tuple[Path, Path | None]] = field(default_factory=list)
+
+
+def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
+    """Run (or skip, when cached) every stage of ``run.pipe`` in order; returns the metrics.
+
+    A stage's figures are those of its ``run`` and, when the rig has ground truth and the
+    stage defines ``evaluate(ctx, cfg)``, those of its ``evaluate`` (called on the same context
+    after ``run``, before the folder is sealed), in one section of ``metrics.json``.
+    """
+    pipe, run_dir = run.pipe, run.run_dir
     old_metrics = {}
     if (run_dir / "metrics.json").is_file():
         try:
@@ -341,17 +385,17 @@ def _run_stages(pipe, modules, run_dir, force, context, rig_digest, generic_dige
     os.replace(run_dir / ".config.yaml.tmp", run_dir / "config.yaml")
 
     for name in pipe.stages:
-        stage = modules[name]
-        key = stage_key(stage, pipe, rig_digest, generic_digest, dict(keys))
+        stage = run.modules[name]
+        key = stage_key(stage, pipe, run.rig_digest, run.generic_digest, {s: keys[s] for s in inputs_of(stage, pipe.stages) if s in keys})
         final = run_dir / name
         manifest = _read_manifest(final)
-        if not force and manifest is not None and manifest.get("key") == key:
+        if not run.force and manifest is not None and manifest.get("key") == key:
             keys[name] = key
             prev = old_metrics.get(name, {}) if isinstance(old_metrics.get(name), dict) else {}
             metrics[name] = {"wall_s": prev.get("wall_s"), "skipped": True, **manifest["figures"]}
             log.info("%s: unchanged, skipped (use --force to redo)", name)
-            if on_stage:
-                on_stage(name, "skipped", 0.0)
+            if run.on_stage:
+                run.on_stage(name, "skipped", 0.0)
             write_json(run_dir / "metrics.json", metrics)
             continue
         tmp = run_dir / f".tmp-{name}-{os.getpid()}"
@@ -360,30 +404,44 @@ def _run_stages(pipe, modules, run_dir, force, context, rig_digest, generic_dige
         t0 = time.perf_counter()
         try:
             log.info("%s: running", name)
-            figures = stage.run(context(name, tmp), pipe.section(name)) or {}
-            figures = _clean_figures(figures)
+            figures = produce(stage, run.context(name, tmp), pipe.section(name), has_ground_truth)
             write_json(tmp / MANIFEST, _manifest(tmp, key, figures))
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
         wall = time.perf_counter() - t0
-        old = run_dir / f".old-{name}-{os.getpid()}"
-        if final.exists():
-            os.rename(final, old)
-            replaced.append((final, old))
-        else:
-            replaced.append((final, None))
-        os.rename(tmp, final)
-        for rel in getattr(stage, "PUBLISH", ()):  # files the stage also places at the run root
-            shutil.copyfile(final / rel, run_dir / f".{rel}.tmp")
-            os.replace(run_dir / f".{rel}.tmp", run_dir / rel)
+        _seal(run, stage, tmp, final)
         keys[name] = key
         metrics[name] = {"wall_s": round(wall, 3), "skipped": False, **figures}
         write_json(run_dir / "metrics.json", metrics)
         log.info("%s: done in %.2f s", name, wall)
-        if on_stage:
-            on_stage(name, "done", wall)
+        if run.on_stage:
+            run.on_stage(name, "done", wall)
     return metrics
+
+
+def produce(stage: ModuleType, ctx: StageContext, cfg: StageConfig, has_ground_truth: bool) -> dict:
+    """The stage's ``run`` and, with ground truth, its ``evaluate``: their figures, JSON-safe."""
+    figures = dict(stage.run(ctx, cfg) or {})
+    evaluate = getattr(stage, "evaluate", None)
+    if evaluate is not None and has_ground_truth:
+        figures |= evaluate(ctx, cfg) or {}
+    return _clean_figures(figures)
+
+
+def _seal(run: _Run, stage: ModuleType, tmp: Path, final: Path) -> None:
+    """Rename the finished ``tmp`` folder into place (its predecessor moved aside for a roll-back)
+    and copy the stage's ``PUBLISH`` files to the run root."""
+    old = run.run_dir / f".old-{stage.NAME}-{os.getpid()}"
+    if final.exists():
+        os.rename(final, old)
+        run.replaced.append((final, old))
+    else:
+        run.replaced.append((final, None))
+    os.rename(tmp, final)
+    for rel in getattr(stage, "PUBLISH", ()):  # files the stage also places at the run root
+        shutil.copyfile(final / rel, run.run_dir / f".{rel}.tmp")
+        os.replace(run.run_dir / f".{rel}.tmp", run.run_dir / rel)
 
 
 def stage_files(folder: Path) -> Iterator[Path]:

@@ -347,9 +347,9 @@
   expect: {file: tex.yaml, field: "texture.warp_exclude_regions"}
 - id: texture_resolution_too_large
   pipeline: tex
-  set: [texture.resolution=100000]
+  set: [texture.bake.resolution=100000]
   corrupt: []
-  expect: {file: tex.yaml, field: "texture.resolution"}
+  expect: {file: tex.yaml, field: "texture.bake.resolution"}
 - id: card_without_uv_atlas
   pipeline: tex
   corrupt: [{npz_del: {file: generic/generic_head.npz, key: uv}}]

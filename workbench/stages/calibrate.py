@@ -39,6 +39,7 @@ from workbench.rig.rigfile import RigFile, camera_entry, load_rig, write_rig
 
 NAME = "calibrate"
 NEEDS: tuple[str, ...] = ()
+USES: tuple[str, ...] = ()
 
 
 class Config(StageConfig):
@@ -49,7 +50,7 @@ class Config(StageConfig):
     use_board: bool = Field(True, description="use the board views (when the rig has them) besides the 3D object")
     min_corners: int = Field(12, ge=6, description="fewest corners accepted in an object image / per camera over the board views")
     min_board_views: int = Field(3, ge=1, description="fewest usable board views per camera for method zhang")
-    compare_opencv: bool = Field(False, description="also report what OpenCV alone gives (calibrateCamera + stereoCalibrate) on the same detections")
+    compare_opencv: bool = Field(False, description="evaluate, experiment: also report what OpenCV alone gives (calibrateCamera + stereoCalibrate) on the same detections")
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
@@ -112,16 +113,34 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         "sampson_px": verify.sampson_errors(sol.cameras, obs),
         "corners": {c.name: int(np.sum(obs.cam == i)) for i, c in enumerate(templates)},
     }
-    metrics |= truth_metrics(rig, sol.cameras, world_is_object=OBJECT in obs.frames)
-    if cfg.compare_opencv:
-        peer = opencv_route(templates, obs, n_boards)
-        metrics["opencv_alone"] = {"rms_px": peer.rms_px} | truth_metrics(rig, peer.cameras, world_is_object=OBJECT in obs.frames)
     final_dir = ctx.out.parent / NAME  # where the runner renames ctx.out to
     write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, sol.cameras, final_dir))
     verify.write_model(rec, ctx.out / "colmap")
     for name, r in sol.rms_px.items():
         ctx.log.info("calibrate: %s RMS %.3f px", name, r)
     return metrics
+
+
+def evaluate(ctx: StageContext, cfg: Config) -> dict:
+    """Errors of the calibration in ``ctx.out`` against the rig's ground truth
+    (:func:`truth_metrics`) and, opted in by ``compare_opencv``, what OpenCV alone
+    (calibrateCamera + stereoCalibrate) gives on the same detections (``opencv_alone``)."""
+    rig = ctx.rig
+    world_is_object = _world_is_object(rig)
+    metrics = truth_metrics(rig, load(ctx.out), world_is_object)
+    if cfg.compare_opencv:
+        templates = [_template(e) for e in rig.entries("capture")]
+        obs, _, n_boards = detect_all(rig, templates, cfg, ctx.log, ctx.progress)
+        peer = opencv_route(templates, obs, n_boards)
+        metrics["opencv_alone"] = {"rms_px": peer.rms_px} | truth_metrics(rig, peer.cameras, world_is_object)
+    return metrics
+
+
+def _world_is_object(rig) -> bool:
+    """The world frame is the calibration object's (it was detected: every object image must
+    yield corners), else the board's first pose."""
+    obj = rig.doc.calibration.object
+    return obj is not None and bool(obj.images)
 
 
 def load(stage_dir: Path) -> list[Camera]:

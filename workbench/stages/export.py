@@ -35,6 +35,7 @@ from workbench.pipeline import StageContext
 
 NAME = "export"
 NEEDS = ("fit",)
+USES = ("calibrate", "landmarks", "triangulate", "masks", "texture", "expressions")  # the preview shows them all
 BASENAME, MATERIAL = "head", "head"
 OBJ, MTL, PNG, PLY, GLB = (f"{BASENAME}.{ext}" for ext in ("obj", "mtl", "png", "ply", "glb"))
 PREVIEW = "preview.png"
@@ -52,13 +53,11 @@ class Config(StageConfig):
 
 def _texture(ctx: StageContext, F: np.ndarray):
     """(texture (h, w, 3) uint8, UV, FUV) of an earlier texture stage, or None."""
-    folder = ctx.inputs.get("texture")
-    if folder is None:
+    tex = ctx.input("texture")
+    if tex is None:
         return None
     from workbench.io.mesh import read_obj
-    from workbench.stages import texture as texture_stage
 
-    tex = texture_stage.load(folder)
     _, Ft, UV, FUV = read_obj(tex.obj)
     if UV is None or Ft.shape != F.shape:
         raise InputError(tex.obj, "faces", f"the textured mesh does not have the fitted mesh's {len(F)} triangles")
@@ -67,13 +66,11 @@ def _texture(ctx: StageContext, F: np.ndarray):
 
 def _targets(ctx: StageContext, nV: int) -> tuple[dict[str, np.ndarray], dict | None]:
     """Preset name -> posed vertices (#V, 3) mm, and the animation record, from an expressions stage."""
-    folder = ctx.inputs.get("expressions")
-    if folder is None:
+    info = ctx.input("expressions")
+    if info is None:
         return {}, None
     from workbench.io.mesh import read_mesh
-    from workbench.stages import expressions as expressions_stage
 
-    info = expressions_stage.load(folder)
     targets = {}
     for name, p in info["presets"].items():
         ply = next(f for f in p["files"] if f.endswith(".ply"))
@@ -98,9 +95,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     from workbench.io.gltf import split_seams, write_glb
     from workbench.io.images import write_png
     from workbench.io.mesh import write_mtl, write_obj, write_ply
-    from workbench.stages import fit as fit_stage
-
-    model = fit_stage.load(ctx.inputs["fit"])
+    model = ctx.input("fit")
     V, F = model.V, np.asarray(model.F)
     tex = _texture(ctx, F)
     UV, FUV = (tex[1], tex[2]) if tex is not None else (model.UV, model.FUV)

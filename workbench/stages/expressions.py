@@ -46,6 +46,7 @@ from workbench.pipeline import StageContext
 
 NAME = "expressions"
 NEEDS = ("fit",)
+USES = ("texture",)
 MESHES, SHEET, INFO, ANIMATION, MTL = "meshes", "contact_sheet.png", "expressions.json", "animation.json", "expression.mtl"
 
 
@@ -113,19 +114,13 @@ def _front_camera(V: np.ndarray, landmarks: dict, width: int):
 
 def _texture(ctx: StageContext, model):
     """(texture image, UV, FUV, texture path) from an earlier texture stage, or Nones."""
-    folder = ctx.inputs.get("texture")
-    if folder is None or not Path(folder).is_dir():
+    tex = ctx.input("texture")
+    if tex is None:
         return None, None, None, None
-    try:
-        from workbench.stages import texture as texture_stage
-    except ImportError:  # a texture folder without its stage module: render untextured
-        ctx.log.warning("texture stage module not available: the contact sheet is untextured")
-        return None, None, None, None
-    tex = texture_stage.load(folder)
     _, F, UV, FUV = read_obj(tex.obj)
     if UV is None or F.shape != np.asarray(model.F).shape:
         return None, None, None, None
-    return tex.texture, UV, FUV, Path(folder) / "texture.png"
+    return tex.texture, UV, FUV, tex.obj.parent / "texture.png"
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
@@ -157,9 +152,7 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.stages import fit as fit_stage
-
-    model = fit_stage.load(ctx.inputs["fit"])
+    model = ctx.input("fit")
     library = load_presets(cfg.presets_file)
     names = cfg.presets or list(library.presets)
     expressions = [library[n] for n in names]

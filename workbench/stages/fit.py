@@ -56,6 +56,7 @@ from workbench.pipeline import StageConfig, StageContext
 
 NAME = "fit"
 NEEDS = ("triangulate",)
+USES = ("landmarks", "calibrate", "masks")  # detection sigmas; cameras and masks for the silhouette rounds
 
 MODEL_CARD = "model.yaml"
 FIT_JSON = "fit.json"
@@ -101,19 +102,17 @@ class Config(StageConfig):
     silhouette_max_px: float = Field(40.0, gt=0, description="largest distance from a rim vertex's projection to the mask outline that is used, px")
 
 
-def _load_points(inputs: dict[str, Path]) -> tuple[dict[str, np.ndarray], dict[str, float], bool]:
+def _load_points(ctx: StageContext) -> tuple[dict[str, np.ndarray], dict[str, float], bool]:
     """The landmarks to fit, through the upstream stages' readers.
 
     Returns name -> (3,) mm (triangulate), name -> total sigma mm
     (:func:`~workbench.fit.model_fit.combined_sigma` of the triangulation sigma and, when the
     landmarks stage detected them, its detection sigma), and whether detection sigmas were used.
     """
-    from workbench.stages import landmarks, triangulate
-
-    pts = triangulate.load(inputs["triangulate"])
+    pts = ctx.input("triangulate")
     s_det = None
-    if "landmarks" in inputs and (inputs["landmarks"] / landmarks.FILE).is_file():
-        lv = landmarks.load(inputs["landmarks"])
+    lv = ctx.input("landmarks")
+    if lv is not None:
         if lv.sigma_mm is not None:
             by_name = dict(zip(lv.names, lv.sigma_mm))
             s_det = np.array([by_name.get(n, np.nan) for n in pts.names])
@@ -215,7 +214,7 @@ def _robust_figures(lm_fit: LandmarkFit, detected: bool, generic, points: dict[s
     return out
 
 
-def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: float) -> tuple[np.ndarray, dict]:
+def surface_errors(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: float) -> tuple[np.ndarray, dict]:
     """Surface errors of the similarity-only and the RBF fit against the true mesh.
 
     Returns (per-vertex RBF error, mm, NaN outside the sets; figures for metrics.json).
@@ -283,7 +282,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     from workbench.generic.model import load_model, save_model
     from workbench.io.mesh import write_ply
 
-    points, sigma, detected = _load_points(ctx.inputs)
+    points, sigma, detected = _load_points(ctx)
     generic = load_model(ctx.generic_card)
     subset = _subset(cfg, [k for k in generic.landmarks if k in points])
     if cfg.use_weights:
@@ -332,7 +331,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if true_mesh is None:
         ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
         return _rounded(figures)
-    d, err = evaluate(generic, fitted, lm_fit, true_mesh, cfg.inner_radius_mm)
+    d, err = surface_errors(generic, fitted, lm_fit, true_mesh, cfg.inner_radius_mm)
     figures.update(err)
     colors = error_colors(d, cfg.heatmap_vmax_mm)
     write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)

@@ -33,12 +33,13 @@ from pydantic import Field
 from workbench.errors import InputError
 from workbench.io.jsonfile import read_json, write_json
 from workbench.landmarks.io import read_landmarks
-from workbench.landmarks.scheme import NAMES
+from workbench.landmarks.scheme import IBUG68, NAMES
 from workbench.pipeline import StageConfig, StageContext
 from workbench.rig.camera import Camera
 
 NAME = "landmarks"
 NEEDS: tuple[str, ...] = ()
+USES = ("calibrate",)
 FILE = "landmarks.json"
 MIN_TRIANGULABLE = 4
 """Fewest landmarks seen in >= 2 views for a usable run (the fit's affine term needs 4)."""
@@ -74,6 +75,9 @@ class LandmarkViews:
     sigma_mm : (N,) detection uncertainty per name, mm (``detections.json`` ``sigma_mm`` of a
         ``source: detect`` run; NaN for names without one), or None when the landmarks were
         not detected (files: hand-marked or ground truth).
+    detections : camera name -> (68, 2) px, every iBUG-68 point of that view's raw detection
+        (also those the multi-view check dropped; NaN where the detector gave none), or None
+        when the landmarks were not detected.
     """
 
     cameras: list[Camera]
@@ -82,6 +86,7 @@ class LandmarkViews:
     undistorted: np.ndarray
     sources: list[str]
     sigma_mm: np.ndarray | None = None
+    detections: dict[str, np.ndarray] | None = None
 
     @property
     def detected(self) -> bool:
@@ -180,18 +185,38 @@ def load(stage_dir: Path) -> LandmarkViews:
             observed[v, col[n]] = xy
         for n, xy in view["undistorted"].items():
             undistorted[v, col[n]] = xy
-    return LandmarkViews(cameras, names, observed, undistorted, sources, _detection_sigma(Path(stage_dir), names))
+    det = _read_detections(Path(stage_dir))
+    if det is None:
+        return LandmarkViews(cameras, names, observed, undistorted, sources)
+    return LandmarkViews(cameras, names, observed, undistorted, sources, _detection_sigma(det, names), _raw_points(det))
 
 
-def _detection_sigma(stage_dir: Path, names: list[str]) -> np.ndarray | None:
-    """(N,) ``sigma_mm`` of ``detections.json`` in the order of ``names`` (NaN where absent), or None."""
+def _read_detections(stage_dir: Path) -> dict | None:
     from workbench.stages.landmarks_detect import DETECTIONS
 
     path = stage_dir / DETECTIONS
-    if not path.is_file():
-        return None
-    sig = read_json(path).get("sigma_mm")
+    return read_json(path) if path.is_file() else None
+
+
+def _detection_sigma(det: dict, names: list[str]) -> np.ndarray | None:
+    """(N,) ``sigma_mm`` of ``detections.json`` in the order of ``names`` (NaN where absent), or None."""
+    sig = det.get("sigma_mm")
     if not isinstance(sig, dict):
         return None
     return np.array([float(sig[n]) if isinstance(sig.get(n), (int, float)) else np.nan for n in names])
+
+
+def _raw_points(det: dict) -> dict[str, np.ndarray] | None:
+    """Camera name -> (68, 2) px of every iBUG-68 point the detector gave in that view (NaN
+    elsewhere), or None when the record holds no views."""
+    if not isinstance(det.get("views"), dict):
+        return None
+    out = {}
+    for cam, view in det["views"].items():
+        p = np.full((68, 2), np.nan)
+        for n, d in view["points"].items():
+            if n in IBUG68:
+                p[int(n)] = d["xy"]
+        out[cam] = p
+    return out
 

@@ -29,6 +29,7 @@ from workbench.pipeline import StageConfig, StageContext
 
 NAME = "masks"
 NEEDS: tuple[str, ...] = ()
+USES = ("landmarks",)
 FILE = "masks.json"
 
 
@@ -92,23 +93,14 @@ def load(stage_dir: Path) -> dict[str, np.ndarray]:
 
 
 def _landmarks(ctx: StageContext) -> dict[str, np.ndarray]:
-    """Per camera (68, 2) iBUG points from an upstream landmarks stage (NaN where absent)."""
-    folder = ctx.inputs.get("landmarks")
-    if folder is None or not folder.is_dir():
+    """Per camera (68, 2) iBUG points from an upstream landmarks stage (NaN where absent): its
+    raw detections when it detected them, else its observed points."""
+    lv = ctx.input("landmarks")
+    if lv is None:
         return {}
+    if lv.detections is not None:
+        return lv.detections
     out = {}
-    det = folder / "detections.json"
-    if det.is_file():
-        for cam, view in read_json(det)["views"].items():
-            p = np.full((68, 2), np.nan)
-            for n, d in view["points"].items():
-                if n in IBUG68:
-                    p[int(n)] = d["xy"]
-            out[cam] = p
-        return out
-    from workbench.stages import landmarks as landmarks_stage
-
-    lv = landmarks_stage.load(folder)
     for v, cam in enumerate(lv.cameras):
         p = np.full((68, 2), np.nan)
         for j, n in enumerate(lv.names):

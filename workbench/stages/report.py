@@ -14,12 +14,13 @@ from pathlib import Path
 
 from pydantic import Field
 
-from workbench.config import StageConfig
+from workbench.config import EVERY_STAGE, StageConfig
 from workbench.pipeline import MANIFEST, StageContext
 from workbench.report.html import Section, numeric_lists, render_html
 
 NAME = "report"
 NEEDS = ()
+USES = EVERY_STAGE  # a section for each
 PUBLISH = ("report.html",)
 
 

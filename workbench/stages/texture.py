@@ -15,11 +15,13 @@ Outputs (``runs/<run>/texture/``)::
     texture.json       views (names, palette colours), per-view figures, options
     heldout.png        true held-out image | render of the textured head | |difference| x 4
 
-Figures (``metrics.json["texture"]``): ``heldout_psnr_db``, ``heldout_ssim`` (inside the true
-held-out mask; skimage.metrics), ``bg_leak_fraction`` (see :mod:`workbench.texture.bake`) for the
-configured bake, the same three under ``warp_on`` and ``warp_off``, and under ``misfit`` the
+Figures (``metrics.json["texture"]``): :func:`run` gives ``bg_leak_fraction`` (see
+:mod:`workbench.texture.bake`) and ``sampled_fraction`` of the configured bake; :func:`evaluate`
+(the runner calls it when the rig has ground truth) adds ``heldout_psnr_db``, ``heldout_ssim``
+(inside the true held-out mask; skimage.metrics) and, opted in under ``evaluate``, the same three
+under ``warp_on`` and ``warp_off`` (``compare_warp``: one more bake) and under ``misfit`` the
 leakage with and without the warp on the fitted mesh deliberately scaled by ``misfit_scale``
-about its centroid (the warp's own test: the target is a >= 50 % cut).
+about its centroid (the warp's own test: the target is a >= 50 % cut; two more bakes).
 
 The held-out render is unlit (ambient 1): the photographs' shading is baked into the texture.
 Vertices of ``warp_exclude_regions`` (default the card's ``neck``: head masks end in a cut across
@@ -34,7 +36,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.config import StageConfig
 from workbench.errors import InputError
@@ -46,6 +48,7 @@ from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 
 NAME = "texture"
 NEEDS = ("fit",)
+USES = ("calibrate", "masks")
 
 TEXTURE_PNG, OBJ, MTL = "texture.png", "head.obj", "head.mtl"
 CONFIDENCE_PNG, SOURCE_PNG, INFO_JSON, HELDOUT_PNG = "confidence.png", "source_view.png", "texture.json", "heldout.png"
@@ -60,22 +63,22 @@ def view_colour(k: int) -> tuple[int, int, int]:
     return PALETTE[k] if k < len(PALETTE) else (k % 256, 255 - k % 256, 128 + k // 256)
 
 
-class Config(StageConfig):
-    resolution: int = Field(2048, ge=64, le=8192, description="texture size, texels per side")
-    silhouette_warp: bool = Field(True, description="the paper's modified interpolation: warp projections onto the head mask outline")
-    mode: Literal["weighted", "best_view"] = Field("weighted", description="blend all valid views by weight, or take the best view per texel")
-    mask_test: bool = Field(True, description="reject samples that fall outside the view's head mask")
-    padding: bool = Field(True, description="fill atlas gutters and holes outward from the charts (no seams in mip-mapped renders)")
-    angle_power: float = Field(2.0, ge=0, description="view weight ~ cos(viewing angle)^angle_power")
-    feather_px: float = Field(6.0, gt=0, description="weights ramp from 0 to 1 over this distance from mask edges and depth discontinuities, px")
-    depth_jump_mm: float = Field(10.0, gt=0, description="neighbouring depths differing by more than this are a depth discontinuity, mm")
-    warp_band_frac: float = Field(0.1, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
-    warp_exclude_regions: list[str] = Field(["neck"], description="card regions that are never warp sources nor counted as leakage: a head mask's neck cut is no silhouette")
-    warp_kernel: Literal["thin_plate", "linear", "cubic", "gaussian", "multiquadric"] = Field("thin_plate", description="kernel of the 2D silhouette RBF")
-    compare_warp: bool = Field(True, description="also bake with the warp switched the other way, for the warp_on / warp_off figures")
-    misfit_scale: float = Field(1.05, ge=0, description="scale of the deliberately misfit mesh for the misfit leakage figures (0 or 1: skip)")
-    misfit_resolution: int = Field(1024, ge=64, le=8192, description="texture size of the misfit evaluation bakes")
+class Evaluation(BaseModel):
+    """What the texture stage scores after baking (its ``evaluate`` section). The held-out render
+    is always scored when the rig has one; the two experiments are opt-in (each bakes again)."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
     heldout_supersample: int = Field(2, ge=1, le=4, description="anti-aliasing of the held-out render (s x s rays per pixel)")
+    compare_warp: bool = Field(False, description="experiment: also bake with the warp switched the other way, for the warp_on / warp_off figures")
+    misfit_scale: float = Field(0.0, ge=0, description="experiment: scale of a deliberately misfit mesh baked with and without the warp, for the misfit leakage figures (0 or 1: off)")
+    misfit_resolution: int = Field(1024, ge=64, le=8192, description="texture size of the misfit bakes")
+
+
+class Config(StageConfig):
+    bake: BakeOptions = Field(default_factory=BakeOptions, description="the bake (workbench.texture.bake.BakeOptions)")
+    warp_exclude_regions: list[str] = Field(["neck"], description="card regions that are never warp sources nor counted as leakage: a head mask's neck cut is no silhouette")
+    evaluate: Evaluation = Field(default_factory=Evaluation, description="scores against the held-out camera and opt-in experiments")
 
 
 @dataclass(frozen=True)
@@ -87,14 +90,6 @@ class TextureOutput:
     source_view: np.ndarray
     views: list[str]
     obj: Path
-
-
-def _options(cfg: Config, resolution: int | None = None, warp: bool | None = None) -> BakeOptions:
-    return BakeOptions(
-        resolution=resolution or cfg.resolution, mode=cfg.mode, silhouette_warp=cfg.silhouette_warp if warp is None else warp,
-        mask_test=cfg.mask_test, angle_power=cfg.angle_power, feather_px=cfg.feather_px, depth_jump_mm=cfg.depth_jump_mm,
-        warp_band_frac=cfg.warp_band_frac, warp_kernel=cfg.warp_kernel, pad=cfg.padding,
-    )
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
@@ -188,52 +183,74 @@ def _figures(b: Bake, scores) -> dict:
     return out
 
 
-def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.stages.fit import load as load_fit
-
-    model = load_fit(ctx.inputs["fit"])
+def _inputs(ctx: StageContext, cfg: Config):
+    """The fitted mesh (V, F, UV, FUV), the views and the (#V,) bool vertices excluded from the warp."""
+    model = ctx.input("fit")
     V, F, UV, FUV = model.V, model.F, model.UV, model.FUV
     if UV is None or FUV is None:
         raise InputError(ctx.generic_card, "UV", "the generic model card has no UV atlas; the texture stage needs one")
-    views = _views(ctx)
-    heldout = _heldout(ctx)
     not_sil = np.zeros(len(V), dtype=bool)
     for name in cfg.warp_exclude_regions:
         if name not in model.regions:
             raise InputError(ctx.generic_card, "regions", f"texture.warp_exclude_regions names {name!r}, not a region of the model card")
         not_sil[np.asarray(model.regions[name], dtype=np.int64)] = True
-    variants = [_options(cfg)] + ([_options(cfg, warp=not cfg.silhouette_warp)] if cfg.compare_warp else [])
-    # No coverage kept here: the bake rasterises the atlas and frees its (R, R) buffers early.
-    bakes = bake_variants(V, F, UV, FUV, views, variants, not_silhouette=not_sil)
-    main = bakes[0]
-    ctx.log.info("texture: %d chart texels at %d^2, %d views", main.stats["chart_texels"], cfg.resolution, len(views))
-    scores = heldout_scores(V, F, UV, FUV, main.texture, heldout, cfg.heldout_supersample) if heldout else None
-    figures: dict = {"resolution": cfg.resolution, "silhouette_warp": cfg.silhouette_warp, "mode": cfg.mode}
-    figures |= _figures(main, scores)
-    figures["sampled_fraction"] = round(main.stats["sampled_fraction"], 6)
-    if cfg.compare_warp:
-        other = bakes[1]
-        other_scores = heldout_scores(V, F, UV, FUV, other.texture, heldout, cfg.heldout_supersample) if heldout else None
-        pair = {cfg.silhouette_warp: _figures(main, scores), (not cfg.silhouette_warp): _figures(other, other_scores)}
-        figures["warp_on"], figures["warp_off"] = pair[True], pair[False]
-    if cfg.misfit_scale > 0 and cfg.misfit_scale != 1:
-        c = V.mean(axis=0)
-        Vm = c + cfg.misfit_scale * (V - c)
-        off, on = bake_variants(Vm, F, UV, FUV, views, [_options(cfg, cfg.misfit_resolution, w) for w in (False, True)],
-                                not_silhouette=not_sil)
-        leak = {False: off.stats["bg_leak_fraction"], True: on.stats["bg_leak_fraction"]}
-        figures["misfit"] = {
-            "scale": cfg.misfit_scale,
-            "bg_leak_fraction_warp_off": round(leak[False], 6),
-            "bg_leak_fraction_warp_on": round(leak[True], 6),
-            "leak_cut": round(1 - leak[True] / leak[False], 4) if leak[False] > 0 else None,
-        }
-    figures["views"] = main.stats["views"]
+    return (V, F, UV, FUV), _views(ctx), not_sil
 
-    _write(ctx.out, V, F, UV, FUV, main, [v.camera.name for v in views], cfg)
-    if heldout is not None:
-        write_png(ctx.out / HELDOUT_PNG, np.hstack([heldout[1], scores[2], scores[3]]))
+
+def run(ctx: StageContext, cfg: Config) -> dict:
+    mesh, views, not_sil = _inputs(ctx, cfg)
+    # No coverage kept here: the bake rasterises the atlas and frees its (R, R) buffers early.
+    main = bake_variants(*mesh, views, [cfg.bake], not_silhouette=not_sil)[0]
+    ctx.log.info("texture: %d chart texels at %d^2, %d views", main.stats["chart_texels"], cfg.bake.resolution, len(views))
+    figures: dict = {"resolution": cfg.bake.resolution, "silhouette_warp": cfg.bake.silhouette_warp, "mode": cfg.bake.mode}
+    figures["bg_leak_fraction"] = round(main.stats["bg_leak_fraction"], 6)
+    figures["sampled_fraction"] = round(main.stats["sampled_fraction"], 6)
+    figures["views"] = main.stats["views"]
+    _write(ctx.out, *mesh, main, [v.camera.name for v in views], cfg)
     return figures
+
+
+def evaluate(ctx: StageContext, cfg: Config) -> dict:
+    """Scores of the bake in ``ctx.out``: the held-out render (``heldout_psnr_db``,
+    ``heldout_ssim``, ``heldout.png``) when the rig has a held-out camera with ground truth, and
+    the opt-in experiments of ``cfg.evaluate`` (``warp_on`` / ``warp_off``, ``misfit``)."""
+    ev = cfg.evaluate
+    heldout = _heldout(ctx)
+    mesh, views, not_sil = _inputs(ctx, cfg)
+    baked = load(ctx.out)
+    leak = round(json.loads((ctx.out / INFO_JSON).read_text(encoding="utf-8"))["stats"]["bg_leak_fraction"], 6)
+    scores = heldout_scores(*mesh, baked.texture, heldout, ev.heldout_supersample) if heldout else None
+    figures: dict = {}
+    if scores is not None:
+        figures = {"heldout_psnr_db": round(scores[0], 3), "heldout_ssim": round(scores[1], 5)}
+        write_png(ctx.out / HELDOUT_PNG, np.hstack([heldout[1], scores[2], scores[3]]))
+    if ev.compare_warp:
+        flipped = cfg.bake.model_copy(update={"silhouette_warp": not cfg.bake.silhouette_warp})
+        other = bake_variants(*mesh, views, [flipped], not_silhouette=not_sil)[0]
+        other_scores = heldout_scores(*mesh, other.texture, heldout, ev.heldout_supersample) if heldout else None
+        this = dict(figures) | {"bg_leak_fraction": leak}
+        pair = {cfg.bake.silhouette_warp: this, (not cfg.bake.silhouette_warp): _figures(other, other_scores)}
+        figures["warp_on"], figures["warp_off"] = pair[True], pair[False]
+    if ev.misfit_scale > 0 and ev.misfit_scale != 1:
+        figures["misfit"] = _misfit(mesh, views, not_sil, cfg)
+    return figures
+
+
+def _misfit(mesh, views: list[View], not_sil: np.ndarray, cfg: Config) -> dict:
+    """Leakage with and without the warp on the fitted mesh scaled by ``misfit_scale`` about its centroid."""
+    V, F, UV, FUV = mesh
+    ev = cfg.evaluate
+    c = V.mean(axis=0)
+    Vm = c + ev.misfit_scale * (V - c)
+    variants = [cfg.bake.model_copy(update={"resolution": ev.misfit_resolution, "silhouette_warp": w}) for w in (False, True)]
+    off, on = bake_variants(Vm, F, UV, FUV, views, variants, not_silhouette=not_sil)
+    leak = {False: off.stats["bg_leak_fraction"], True: on.stats["bg_leak_fraction"]}
+    return {
+        "scale": ev.misfit_scale,
+        "bg_leak_fraction_warp_off": round(leak[False], 6),
+        "bg_leak_fraction_warp_on": round(leak[True], 6),
+        "leak_cut": round(1 - leak[True] / leak[False], 4) if leak[False] > 0 else None,
+    }
 
 
 def _write(out: Path, V, F, UV, FUV, b: Bake, names: list[str], cfg: Config) -> None:
@@ -245,7 +262,7 @@ def _write(out: Path, V, F, UV, FUV, b: Bake, names: list[str], cfg: Config) -> 
     write_png(out / SOURCE_PNG, pal[np.where(b.source >= 0, b.source, len(names))])
     write_json(out / INFO_JSON, {
         "views": [{"name": n, "colour": list(map(int, pal[k]))} for k, n in enumerate(names)],
-        "resolution": cfg.resolution,
+        "resolution": cfg.bake.resolution,
         "options": cfg.model_dump(mode="json"),
         "stats": b.stats,
     })

@@ -41,12 +41,12 @@ from workbench.landmarks.io import read_points3d
 from workbench.landmarks.overlay import draw_residuals
 from workbench.pipeline import StageConfig, StageContext
 from workbench.reconstruct.triangulate import Triangulation, triangulate
-from workbench.stages import landmarks as landmarks_stage
 
 NAME = "triangulate"
 AUTO_OUTLIER_PX = 4.0
 """Outlier gate for marked landmarks (``outlier_px: auto``), px."""
 NEEDS = ("landmarks",)
+USES = ("calibrate",)  # only to name the file the cameras came from
 FILE = "points3d.json"
 
 
@@ -111,7 +111,7 @@ def outlier_gate(outlier_px: float | str | None, detected: bool) -> float | None
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    lv = landmarks_stage.load(ctx.inputs["landmarks"])
+    lv = ctx.input("landmarks")
     sources = [str(ctx.rig.resolve(s)) for s in lv.sources]
     gate = outlier_gate(cfg.outlier_px, lv.detected)
     tri = triangulate(

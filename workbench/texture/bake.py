@@ -53,6 +53,9 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from pydantic import BaseModel, ConfigDict, Field
+
+from workbench.fit.rbf import KERNELS
 from workbench.render.scene import RayScene
 from workbench.texture.atlas import TexelCoverage, face_normals, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
@@ -74,23 +77,27 @@ class View:
     mask: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
-class BakeOptions:
-    """Parameters of :func:`bake` (the texture stage's config maps onto these)."""
+WarpKernel = Literal[tuple(KERNELS)]  # type: ignore[valid-type]
 
-    resolution: int = 2048
-    mode: Literal["weighted", "best_view"] = "weighted"
-    silhouette_warp: bool = True
-    mask_test: bool = True
-    angle_power: float = 2.0
-    feather_px: float = 6.0
-    depth_jump_mm: float = 10.0
-    w_min: float = 1e-3
-    leak_band_px: float = 6.0
-    occlusion_eps_mm: float = 0.05
-    warp_band_frac: float = 0.1
-    warp_kernel: str = "thin_plate"
-    pad: bool = True
+
+class BakeOptions(BaseModel):
+    """Parameters of :func:`bake`; the texture stage's config holds one as its ``bake`` section."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    resolution: int = Field(2048, ge=64, le=8192, description="texture size, texels per side")
+    mode: Literal["weighted", "best_view"] = Field("weighted", description="blend all valid views by weight, or take the best view per texel")
+    silhouette_warp: bool = Field(True, description="the paper's modified interpolation: warp projections onto the head mask outline")
+    mask_test: bool = Field(True, description="reject samples that fall outside the view's head mask")
+    angle_power: float = Field(2.0, ge=0, description="view weight ~ cos(viewing angle)^angle_power")
+    feather_px: float = Field(6.0, gt=0, description="weights ramp from 0 to 1 over this distance from mask edges and depth discontinuities, px")
+    depth_jump_mm: float = Field(10.0, gt=0, description="neighbouring depths differing by more than this are a depth discontinuity, mm")
+    w_min: float = Field(1e-3, gt=0, le=1, description="smallest edge factor of a view's weight: a texel only one view sees near an edge keeps that view")
+    leak_band_px: float = Field(6.0, gt=0, description="background leakage is counted for samples within this distance of the mesh silhouette, px")
+    occlusion_eps_mm: float = Field(0.05, gt=0, description="occlusion rays start this far off the surface, mm")
+    warp_band_frac: float = Field(0.1, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
+    warp_kernel: WarpKernel = Field("thin_plate", description="kernel of the 2D silhouette RBF (workbench.fit.rbf)")
+    pad: bool = Field(True, description="fill atlas gutters and holes outward from the charts (no seams in mip-mapped renders)")
 
 
 @dataclass
