@@ -210,7 +210,8 @@ def _fit_effect(generic, subject, names, X, sigma) -> dict:
     ``robust``: weighted + ``auto`` + the leave-one-out test of :mod:`workbench.fit.robust`
     (pipelines/detect.yaml); ``robust_plain``: the test on the interpolant, no weights.
     """
-    from workbench.fit.model_fit import fit_model
+    from workbench.fit.model_fit import RBFOptions, fit_model
+    from workbench.fit.robust import RobustOptions
     from workbench.io.mesh import write_ply
     from workbench.stages.fit import surface_errors
 
@@ -225,7 +226,7 @@ def _fit_effect(generic, subject, names, X, sigma) -> dict:
         for key, subset, s, smoothing, robust in (("interpolate", None, None, 0.0, False), ("weighted", None, sig, "auto", False),
                                                    ("drop", keep, None, 0.0, False), ("robust", None, sig, "auto", True),
                                                    ("robust_plain", None, None, 0.0, True)):
-            fitted, fit = fit_model(generic, pts, subset, s, smoothing=smoothing, robust=robust)
+            fitted, fit = fit_model(generic, pts, subset, s, RBFOptions(smoothing=smoothing), RobustOptions() if robust else None)
             e = surface_errors(generic, fitted, fit, mesh, 25.0)[1]["surface_err_mm"]
             res[key] = {"median": float(e["median"]), "p95": float(e["p95"])}
             if robust:

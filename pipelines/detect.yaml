@@ -30,7 +30,7 @@ masks:
 # median, whole-head median -0.05..-0.11 mm.
 fit:
   use_weights: true
-  smoothing: auto
+  rbf: {smoothing: auto}
   robust: true
   contour_landmarks: exclude
   silhouette_rounds: 2

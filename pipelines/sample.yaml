@@ -9,7 +9,8 @@ calibrate:
   extrinsics: from_target
   refine: true
 fit:
-  kernel: linear         # phi(r) = r, biharmonic in 3D
+  rbf:
+    kernel: linear       # phi(r) = r, biharmonic in 3D
   silhouette_rounds: 2   # our extension: pull the outline onto the head masks
 texture:
   bake:

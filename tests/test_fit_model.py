@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.fit.model_fit import correspondences, fit_landmarks, fit_model, landmark_weights
 from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
 from workbench.render.scene import RayScene
@@ -63,9 +63,9 @@ def test_correspondences_by_name_and_subset():
     names, src, dst = correspondences(lm, V, {"c": np.ones(3), "a": np.zeros(3), "z": np.ones(3)})
     assert names == ("a", "c") and np.array_equal(src, V[[0, 5]]) and np.array_equal(dst[1], np.ones(3))
     assert correspondences(lm, V, {"a": np.zeros(3), "c": np.ones(3)}, subset=["c"])[0] == ("c",)
-    with pytest.raises(InputError):
+    with pytest.raises(ParameterError):
         correspondences(lm, V, {"a": np.zeros(3)}, subset=["b"])
-    with pytest.raises(InputError):
+    with pytest.raises(ParameterError):
         correspondences(lm, V, {"q": np.zeros(3)})
 
 

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from scipy.interpolate import RBFInterpolator
 from scipy.spatial.transform import Rotation
 
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.fit.rbf import KERNELS, SCIPY_NAMES, rbf_fit
 
 
@@ -124,7 +124,7 @@ def test_degenerate_input_raises(case, field):
         kw["smoothing"] = -1.0
     elif case == "epsilon":
         kw["epsilon"] = 0.0
-    with pytest.raises(InputError) as err:
+    with pytest.raises(ParameterError) as err:
         rbf_fit(P, Q, **kw)
     assert err.value.field == field
 

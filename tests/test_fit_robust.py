@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from workbench.fit.model_fit import combined_sigma, fit_model, landmark_weights
-from workbench.fit.robust import FLOOR_MM, loo_scores, robust_fit
+from workbench.fit.robust import FLOOR_MM, RobustOptions, loo_scores, robust_fit
 
 model_mod = pytest.importorskip("workbench.generic.model", reason="the generic model is not merged yet")
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,13 +41,13 @@ def test_robust_fit_ignores_one_landmark_moved_15_mm(generic):
     clean = _local_error(generic, fit_model(generic, points)[0], truth, bad)
     points[bad] = points[bad] + 15.0 * np.array([0.6, -0.8, 0.0])
     plain = _local_error(generic, fit_model(generic, points)[0], truth, bad)
-    fitted, fit = fit_model(generic, points, robust=True)
+    fitted, fit = fit_model(generic, points, robust=RobustOptions())
     robust = _local_error(generic, fitted, truth, bad)
     assert fit.robust.dropped == (bad,) and bad not in fit.names
     assert plain > clean + 2.0  # the interpolant follows the moved point (clean ~0.3 mm, plain ~3.8 mm)
     assert robust < clean + 0.2  # the robust fit is (nearly) the clean one
     # a clean fit drops nothing (every leave-one-out error is below the floor)
-    _, fit_clean = fit_model(generic, {n: truth.V[i] for n, i in generic.landmarks.items()}, robust=True)
+    _, fit_clean = fit_model(generic, {n: truth.V[i] for n, i in generic.landmarks.items()}, robust=RobustOptions())
     assert fit_clean.robust.dropped == ()
 
 
@@ -123,7 +123,7 @@ def test_detect_pipeline_config_parses():
 
     pipe = load_pipeline(ROOT / "pipelines" / "detect.yaml", STAGES)
     cfg = pipe.section("fit")
-    assert cfg.use_weights and cfg.smoothing == "auto" and cfg.robust
+    assert cfg.use_weights and cfg.rbf.smoothing == "auto" and cfg.robust
     assert cfg.contour_landmarks == "exclude" and cfg.silhouette_rounds > 0  # detected jaw = occluding contour
     assert pipe.section("landmarks").source == "detect"
     sample = load_pipeline(ROOT / "pipelines" / "sample.yaml", STAGES).section("fit")
@@ -146,7 +146,7 @@ def test_fit_stage_reports_dropped_landmarks_and_final_weights(tmp_path, generic
     (tmp_path / "fit").mkdir()
     ctx = StageContext(out=tmp_path / "fit", inputs={"triangulate": tri}, rig=load_rig(tmp_path / "rig.yaml"),
                        generic_card=model_mod.default_card_path(), pipeline=None)
-    figs = stage.run(ctx, stage.Config(robust=True, use_weights=True, smoothing="auto", heatmap_png=False))
+    figs = stage.run(ctx, stage.Config(robust=True, use_weights=True, rbf={"smoothing": "auto"}, heatmap_png=False))
     assert figs["robust"]["dropped"] == ["6"] and figs["robust"]["residual_mm"][0] > 10.0
     assert figs["weights"]["6"] == 0.0 and figs["weights"]["0"] == pytest.approx(1.0)
     assert not figs["sigma_detection"] and figs["n_landmarks"] == len(points) - 1

@@ -75,7 +75,7 @@ def test_stage_fits_and_measures(context, generic):
 
 def test_stage_is_deterministic_and_takes_a_subset(context):
     a, b = context("a"), context("b")
-    cfg = stage.Config(landmarks="sparse20", kernel="thin_plate")
+    cfg = stage.Config(landmarks="sparse20", rbf={"kernel": "thin_plate"})
     fa, fb = stage.run(a, cfg), stage.run(b, cfg)
     assert fa == fb and fa["n_landmarks"] == 20
     full = stage.run(context("c"), stage.Config(heatmap_png=False))
@@ -96,7 +96,7 @@ def test_stage_rejects_unknown_landmarks(context):
 
 
 def test_stage_auto_smoothing_with_weights(context):
-    figs = stage.run(context(), stage.Config(smoothing="auto", use_weights=True, heatmap_png=False))
+    figs = stage.run(context(), stage.Config(rbf={"smoothing": "auto"}, use_weights=True, heatmap_png=False))
     assert figs["smoothing"] >= 0 and figs["surface_err_mm"]["median"] < 1.0
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from _tri_synth import head_points, look_at, observe, three_cameras
 
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.reconstruct.reprojection import project_jacobian
 from workbench.reconstruct.triangulate import triangulate, triangulate_linear
 from workbench.rig.camera import Camera
@@ -109,9 +109,9 @@ def test_point_behind_a_camera_is_an_input_error():
     cams = [look_at("a", (-300, 0, 600), f=300, dist=np.zeros(4)), look_at("b", (300, 0, 600), f=300, dist=np.zeros(4))]
     X = np.array([[0.0, 0.0, 0.0], [0.0, 10.0, 1400.0]])  # the second point lies behind both cameras
     obs = np.stack([c.normalized_to_pixels(c.to_camera(X)[:, :2] / c.to_camera(X)[:, 2:]) for c in cams])
-    with pytest.raises(InputError) as e:
+    with pytest.raises(ParameterError) as e:
         triangulate(cams, obs, names=["30", "8"], sources=["a.json", "b.json"])
-    assert e.value.field == "8" and e.value.source == "a.json"
+    assert e.value.field == "8" and e.value.where == "a.json"
     assert "behind" in e.value.message
 
 

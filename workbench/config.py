@@ -237,14 +237,50 @@ def path_field(description: str, default: str | None = None) -> Any:
     return Field(default, description=description, json_schema_extra={PATH_MARK: True})
 
 
+def _allowed(info: Any) -> str:
+    """The allowed values of a field as text: Literal choices and numeric bounds, or ""."""
+    import typing
+
+    import annotated_types as at
+
+    choices: list[str] = []
+
+    def walk(t: Any) -> None:
+        origin = typing.get_origin(t)
+        if origin is typing.Literal:
+            choices.extend(repr(v) if not isinstance(v, str) else v for v in typing.get_args(t))
+        elif origin is not None:
+            for a in typing.get_args(t):
+                walk(a)
+
+    walk(info.annotation)
+    bounds = []
+    for m in info.metadata:
+        for name, op in (("ge", ">="), ("gt", ">"), ("le", "<="), ("lt", "<")):
+            if isinstance(m, getattr(at, name.capitalize())):
+                bounds.append(f"{op} {getattr(m, name)}")
+    parts = ([" | ".join(choices)] if choices else []) + ([", ".join(bounds)] if bounds else [])
+    return f" [{'; '.join(parts)}]" if parts else ""
+
+
+def _describe_model(model: type[BaseModel], indent: str) -> list[str]:
+    lines = []
+    for name, info in model.model_fields.items():
+        default = info.get_default(call_default_factory=True)
+        if isinstance(default, BaseModel):
+            lines.append(f"{indent}{name}:   # {info.description or ''}")
+            lines.extend(_describe_model(type(default), indent + "  "))
+            continue
+        text = yaml.safe_dump(default, default_flow_style=True).strip().removesuffix("...").strip()
+        lines.append(f"{indent}{name}: {text}   # {info.description or ''}{_allowed(info)}")
+    return lines
+
+
 def describe(stages: tuple[ModuleType, ...]) -> str:
-    """Every stage's config fields with defaults and docs, as YAML-like text (``workbench config --doc``)."""
+    """Every stage's config fields (sub-sections nested) with defaults, docs and allowed values
+    (Literal choices, numeric bounds), as YAML-like text (``workbench config --doc``)."""
     lines = []
     for m in stages:
         lines.append(f"{m.NAME}:   # {(m.__doc__ or '').strip().splitlines()[0] if m.__doc__ else ''}")
-        for name, info in m.Config.model_fields.items():
-            default = info.get_default(call_default_factory=True)
-            if isinstance(default, BaseModel):
-                default = default.model_dump(mode="json")
-            lines.append(f"  {name}: {yaml.safe_dump(default, default_flow_style=True).strip().removesuffix('...').strip()}   # {info.description or ''}")
+        lines.extend(_describe_model(m.Config, "  "))
     return "\n".join(lines) + "\n"

@@ -31,3 +31,28 @@ class InputError(Exception):
     def __str__(self) -> str:
         where = f"{self.source}: {self.field}" if self.field else self.source
         return f"{where}: {self.message}"
+
+
+class ParameterError(ValueError):
+    """An algorithm's input is unusable, said in the algorithm's own terms.
+
+    Algorithms know arrays and parameters, not files: they raise this (a ``ValueError``), and
+    the stage that read the input maps it to an :class:`InputError` naming the file and field
+    the parameter came from.
+
+    Parameters
+    ----------
+    field : str
+        The parameter or element at fault (``"centers"``, ``"kernel"``, a landmark name).
+    message : str
+        What was expected or what is wrong, in one short sentence.
+    where : str, optional
+        The caller's own label for the input at fault, when the caller passed labels in (e.g.
+        ``triangulate``'s per-view ``sources``); None otherwise.
+    """
+
+    def __init__(self, field: str, message: str, where: str | None = None):
+        self.field = field
+        self.message = " ".join(str(message).split())
+        self.where = where
+        super().__init__(f"{field}: {self.message}" if field else self.message)

@@ -267,13 +267,13 @@
 - id: pipeline_inf_value
   pipeline: fast
   prepopulated: true
-  corrupt: [{yaml_set: {file: fast.yaml, key: fit.epsilon, value: .inf}}]
-  expect: {file: fast.yaml, field: "fit.epsilon"}
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.inner_radius_mm, value: .inf}}]
+  expect: {file: fast.yaml, field: "fit.inner_radius_mm"}
 - id: pipeline_bad_set_override
   pipeline: fast
-  set: [fit.kernel=banana]
+  set: [fit.rbf.kernel=banana]
   corrupt: []
-  expect: {file: fast.yaml, field: "fit.kernel"}
+  expect: {file: fast.yaml, field: "fit.rbf.kernel"}
 - id: pipeline_not_a_mapping
   pipeline: fast
   corrupt: [{write: {file: fast.yaml, text: "- landmarks\n- fit\n"}}]

@@ -31,14 +31,28 @@ See also: :mod:`workbench.fit.rbf`, :mod:`workbench.fit.align`, :mod:`workbench.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Annotated, Literal, Mapping
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.fit.align import Similarity, umeyama
-from workbench.fit.rbf import RBF, rbf_fit
+from workbench.fit.rbf import KERNELS, RBF, rbf_fit
 from workbench.fit.smoothing import choose_smoothing
+
+Kernel = Literal[tuple(KERNELS)]  # type: ignore[valid-type]
+
+
+class RBFOptions(BaseModel):
+    """The RBF of the landmark fit (the fit stage's ``rbf`` section); see :func:`workbench.fit.rbf.rbf_fit`."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    kernel: Kernel = Field("linear", description="RBF kernel phi (linear = -r, biharmonic in 3D)")
+    epsilon: float | None = Field(None, gt=0, description="kernel shape parameter, 1/mm (default: 1 for linear/cubic/thin_plate, 1/mean landmark spacing otherwise)")
+    smoothing: Annotated[float, Field(ge=0)] | Literal["auto"] = Field(
+        0.0, description="smoothing lambda added to the kernel diagonal (0 = exact interpolation; auto = leave-one-out choice)")
 
 
 @dataclass(frozen=True)
@@ -81,11 +95,8 @@ def fit_landmarks(
     source: np.ndarray,
     target: np.ndarray,
     names: tuple[str, ...] | None = None,
-    kernel: str = "linear",
-    epsilon: float | None = None,
-    smoothing: float | str = 0.0,
+    rbf: RBFOptions = RBFOptions(),
     weights: np.ndarray | None = None,
-    origin: str = "fit",
 ) -> LandmarkFit:
     """Fit ``f = rbf o S`` with ``f(source_i) ~= target_i``.
 
@@ -94,25 +105,30 @@ def fit_landmarks(
     source : (n, 3) generic landmark vertex positions, mm.
     target : (n, 3) triangulated landmarks, mm.
     names : n landmark names (default "0".."n-1").
-    kernel, epsilon, smoothing : see :func:`workbench.fit.rbf.rbf_fit`; ``smoothing="auto"``
+    rbf : kernel, epsilon, smoothing (see :func:`workbench.fit.rbf.rbf_fit`); ``smoothing="auto"``
         picks lambda by leave-one-out cross-validation (:func:`workbench.fit.smoothing.choose_smoothing`).
     weights : (n,) positive per-landmark weights or None.
-    origin : name used in :class:`InputError` messages.
 
     Returns
     -------
     LandmarkFit.
+
+    Raises
+    ------
+    ParameterError
+        (field ``landmarks`` or the RBF's) names and points disagree, or the RBF cannot be fitted.
     """
     source = np.asarray(source, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     names = tuple(names) if names is not None else tuple(str(i) for i in range(len(source)))
     if len(names) != len(source):
-        raise InputError(origin, "landmarks", f"{len(names)} names for {len(source)} points")
-    S = umeyama(source, target, weights, source=origin)
+        raise ParameterError("landmarks", f"{len(names)} names for {len(source)} points")
+    S = umeyama(source, target, weights)
+    smoothing = rbf.smoothing
     if smoothing == "auto":
-        smoothing, _ = choose_smoothing(S(source), target, kernel, epsilon, weights)
-    rbf = rbf_fit(S(source), target, kernel, epsilon, smoothing, weights, source=origin)
-    return LandmarkFit(names, source, target, S, rbf, None if weights is None else np.asarray(weights, dtype=np.float64))
+        smoothing, _ = choose_smoothing(S(source), target, rbf.kernel, rbf.epsilon, weights)
+    f = rbf_fit(S(source), target, rbf.kernel, rbf.epsilon, smoothing, weights)
+    return LandmarkFit(names, source, target, S, f, None if weights is None else np.asarray(weights, dtype=np.float64))
 
 
 def combined_sigma(sigma_triangulation_mm: np.ndarray, sigma_detection_mm: np.ndarray | None) -> np.ndarray:
@@ -147,7 +163,6 @@ def correspondences(
     V: np.ndarray,
     points: Mapping[str, np.ndarray],
     subset: list[str] | None = None,
-    origin: str = "fit",
 ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """Pair the model's landmark vertices with the measured 3D landmarks by name.
 
@@ -158,30 +173,33 @@ def correspondences(
     points : name -> (3,) measured landmark, mm.
     subset : restrict to these names (every one must be present in both), or None for all
         names present in both.
-    origin : name used in :class:`InputError` messages.
 
     Returns
     -------
     names (n,) in the model's order, source (n, 3), target (n, 3).
+
+    Raises
+    ------
+    ParameterError
+        (field ``landmarks``) a requested name is missing, or no name is shared.
     """
     if subset is not None:
         missing = [k for k in subset if k not in model_landmarks or k not in points]
         if missing:
-            raise InputError(origin, "landmarks", f"requested landmarks not in both the model and the data: {missing[:10]}")
+            raise ParameterError("landmarks", f"requested landmarks not in both the model and the data: {missing[:10]}")
         wanted = set(subset)
         names = tuple(k for k in model_landmarks if k in wanted)
     else:
         names = tuple(k for k in model_landmarks if k in points)
     if not names:
-        raise InputError(origin, "landmarks", "no landmark name is shared by the generic model and the data")
+        raise ParameterError("landmarks", "no landmark name is shared by the generic model and the data")
     src = np.asarray(V, dtype=np.float64)[[model_landmarks[k] for k in names]]
     dst = np.array([np.asarray(points[k], dtype=np.float64).reshape(3) for k in names])
     return names, src, dst
 
 
 def fit_model(model, points: Mapping[str, np.ndarray], subset: list[str] | None = None,
-              sigma_mm: Mapping[str, float] | None = None, kernel: str = "linear",
-              epsilon: float | None = None, smoothing: float | str = 0.0, origin: str = "fit", robust: bool = False):
+              sigma_mm: Mapping[str, float] | None = None, rbf: RBFOptions = RBFOptions(), robust=None):
     """Fit a generic model (``.V``, ``.landmarks``, ``.warp(f)``) to named 3D landmarks.
 
     Parameters
@@ -190,24 +208,30 @@ def fit_model(model, points: Mapping[str, np.ndarray], subset: list[str] | None 
     points : name -> (3,) landmark, mm.
     subset : landmark names to use (None: every shared name).
     sigma_mm : name -> uncertainty, mm; given -> per-landmark weights :func:`landmark_weights`.
-    kernel, epsilon, smoothing : see :func:`workbench.fit.rbf.rbf_fit`.
-    robust : drop the landmarks that fail the leave-one-out test (:mod:`workbench.fit.robust`).
+    rbf : :class:`RBFOptions` (kernel, epsilon, smoothing).
+    robust : a :class:`workbench.fit.robust.RobustOptions` to drop the landmarks that fail the
+        leave-one-out test, or None to keep them all.
 
     Returns
     -------
     (fitted model with every part moved by f, LandmarkFit).
+
+    Raises
+    ------
+    ParameterError
+        Degenerate correspondences (see :func:`correspondences`, :func:`fit_landmarks`).
     """
-    names, src, dst = correspondences(model.landmarks, model.V, points, subset, origin)
+    names, src, dst = correspondences(model.landmarks, model.V, points, subset)
     w = None
     if sigma_mm is not None:
         w = landmark_weights(np.array([sigma_mm[k] for k in names]))
-    if robust:
+    if robust is not None:
         from dataclasses import replace
 
         from workbench.fit.robust import robust_fit
 
-        fit, report = robust_fit(src, dst, names, kernel, epsilon, smoothing, w, origin=origin)
+        fit, report = robust_fit(src, dst, names, rbf, w, robust)
         fit = replace(fit, robust=report)
     else:
-        fit = fit_landmarks(src, dst, names, kernel, epsilon, smoothing, w, origin)
+        fit = fit_landmarks(src, dst, names, rbf, w)
     return model.warp(fit), fit

@@ -39,7 +39,7 @@ Choices the paper leaves open (documented here, tested in tests/test_fit_rbf.py)
   factorised; ``RBF.cond_saddle`` that of the full (scaled) saddle matrix ``A`` of Eq. (3),
   which is what a pseudo-inverse of ``A`` would face.  Values above ``COND_WARN`` are reported
   through ``RBF.ill_conditioned``.
-* **Degenerate input** raises :class:`~workbench.errors.InputError`: NaN/inf, fewer than
+* **Degenerate input** raises :class:`~workbench.errors.ParameterError`: NaN/inf, fewer than
   ``d + 1`` affinely independent centres (coplanar in 3D, collinear in 2D), duplicated centres
   (closer than ``1e-9`` of the point-cloud radius).
 * **Evaluation** uses exact coordinate differences (``scipy.spatial.distance.cdist``, no
@@ -58,7 +58,7 @@ import scipy.linalg as sla
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 
 COND_WARN = 1e12
 """A condition number above this is flagged as ill-conditioned."""
@@ -226,40 +226,41 @@ def default_epsilon(P: np.ndarray, kernel: str) -> float:
     return float(1.0 / np.mean(d[:, 1]))
 
 
-def check_centers(P: np.ndarray, Q: np.ndarray | None = None, source: str = "rbf") -> None:
-    """Raise :class:`InputError` for NaN/inf, duplicated or affinely dependent centres.
+def check_centers(P: np.ndarray, Q: np.ndarray | None = None) -> None:
+    """Raise :class:`~workbench.errors.ParameterError` (field ``centers`` or ``targets``) for
+    NaN/inf, duplicated or affinely dependent centres.
 
     Parameters
     ----------
-    P : (n, d) centres; Q : (n, d) targets or None; source : name used in the error.
+    P : (n, d) centres; Q : (n, d) targets or None.
     """
     P = np.asarray(P, dtype=np.float64)
     if P.ndim != 2 or P.shape[0] == 0 or P.shape[1] == 0:
-        raise InputError(source, "centers", f"expected an (n, d) array of centres, got shape {P.shape}")
+        raise ParameterError("centers", f"expected an (n, d) array of centres, got shape {P.shape}")
     n, d = P.shape
     if Q is not None:
         Q = np.asarray(Q, dtype=np.float64)
         if Q.shape != P.shape:
-            raise InputError(source, "targets", f"expected shape {P.shape} like the centres, got {Q.shape}")
+            raise ParameterError("targets", f"expected shape {P.shape} like the centres, got {Q.shape}")
         if not np.all(np.isfinite(Q)):
             rows = np.flatnonzero(~np.all(np.isfinite(Q), axis=1))
-            raise InputError(source, "targets", f"NaN or inf in target rows {rows[:10].tolist()}")
+            raise ParameterError("targets", f"NaN or inf in target rows {rows[:10].tolist()}")
     if not np.all(np.isfinite(P)):
         rows = np.flatnonzero(~np.all(np.isfinite(P), axis=1))
-        raise InputError(source, "centers", f"NaN or inf in centre rows {rows[:10].tolist()}")
+        raise ParameterError("centers", f"NaN or inf in centre rows {rows[:10].tolist()}")
     if n < d + 1:
-        raise InputError(source, "centers", f"{n} centres; the affine term in {d}D needs at least {d + 1}")
+        raise ParameterError("centers", f"{n} centres; the affine term in {d}D needs at least {d + 1}")
     C = P - P.mean(axis=0)
     radius = float(np.sqrt(np.mean(np.sum(C * C, axis=1))))
     pairs = cKDTree(P).query_pairs(max(DUPLICATE_TOL * radius, 1e-300), output_type="ndarray")
     if radius == 0 or len(pairs):
         shown = pairs[:5].tolist() if len(pairs) else [[0, 1]]
-        raise InputError(source, "centers", f"duplicated centres (index pairs {shown}); remove or merge them")
+        raise ParameterError("centers", f"duplicated centres (index pairs {shown}); remove or merge them")
     sv = np.linalg.svd(C, compute_uv=False)
     if sv[-1] <= AFFINE_TOL * sv[0]:
         what = {2: "collinear", 3: "coplanar"}.get(d, "affinely dependent")
-        raise InputError(
-            source, "centers",
+        raise ParameterError(
+            "centers",
             f"the {n} centres are {what} (singular values {sv[-1]:.3g} / {sv[0]:.3g}); "
             f"the affine term needs {d + 1} affinely independent centres",
         )
@@ -272,7 +273,6 @@ def rbf_fit(
     epsilon: float | None = None,
     smoothing: float = 0.0,
     weights: np.ndarray | None = None,
-    source: str = "rbf",
 ) -> RBF:
     """Fit the RBF with affine term of Eq. (2)-(5) mapping centres ``P`` to targets ``Q``.
 
@@ -284,7 +284,6 @@ def rbf_fit(
     epsilon : shape parameter (1/mm); None -> :func:`default_epsilon`.
     smoothing : lambda >= 0 added to the diagonal of Phi (0: exact interpolation).
     weights : (n,) positive per-centre weights or None; the diagonal becomes ``lambda / w_i``.
-    source : name for :class:`InputError` messages.
 
     Returns
     -------
@@ -292,31 +291,16 @@ def rbf_fit(
 
     Raises
     ------
-    InputError
-        Unknown kernel, bad epsilon/smoothing/weights, NaN, duplicated or affinely dependent
-        centres (see :func:`check_centers`).
+    ParameterError
+        (a ``ValueError``, ``field`` the parameter) Unknown kernel, bad epsilon/smoothing/weights,
+        NaN, duplicated or affinely dependent centres (see :func:`check_centers`).
 
     Notes
     -----
     Eq. (3)-(5) solved by the null-space method (module docstring). Cost ``O(n^3 + n^2 d)``.
     """
-    if kernel not in KERNELS:
-        raise InputError(source, "kernel", f"unknown kernel {kernel!r}; expected one of {sorted(KERNELS)}")
-    check_centers(P, Q, source)
-    P = np.ascontiguousarray(P, dtype=np.float64)
-    Q = np.asarray(Q, dtype=np.float64)
+    P, Q, eps, w = _checked(P, Q, kernel, epsilon, smoothing, weights)
     n, d = P.shape
-    if not (np.isfinite(smoothing) and smoothing >= 0):
-        raise InputError(source, "smoothing", f"expected a finite value >= 0, got {smoothing}")
-    eps = default_epsilon(P, kernel) if epsilon is None else float(epsilon)
-    if not (np.isfinite(eps) and eps > 0):
-        raise InputError(source, "epsilon", f"expected a finite value > 0, got {epsilon}")
-    w = None
-    if weights is not None:
-        w = np.asarray(weights, dtype=np.float64).reshape(-1)
-        if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
-            raise InputError(source, "weights", f"expected {n} finite positive weights")
-
     # Polynomial block in centred, unit-RMS coordinates (same column space as [p 1]).
     mean = P.mean(axis=0)
     scale = float(np.sqrt(np.mean(np.sum((P - mean) ** 2, axis=1))))
@@ -326,7 +310,53 @@ def rbf_fit(
         Phi[np.diag_indices(n)] += smoothing / w if w is not None else smoothing
     kscale = float(np.max(np.abs(Phi))) or 1.0
     Phi /= kscale
+    c, a, cond, solver = _null_space_solve(Phi, P1, Q)
 
+    A = np.block([[Phi, P1], [P1.T, np.zeros((d + 1, d + 1))]])
+    ev = np.abs(np.linalg.eigvalsh(A))  # A is symmetric: |eigenvalues| are its singular values
+    cond_saddle = float(ev.max() / ev.min()) if ev.min() > 0 else np.inf
+
+    # Back to input units: f(x) = phi(x) @ (c / kscale) + a0 + ((x - mean) / scale) @ a1.
+    a0, a1 = a[0], a[1:]
+    M = (a1 / scale).T
+    t = a0 - mean @ (a1 / scale)
+    return RBF(
+        centers=P, coeffs=c / kscale, M=M, t=t, kernel=kernel, epsilon=eps, smoothing=float(smoothing),
+        weights=w, cond=cond, cond_saddle=cond_saddle, solver=solver,
+    )
+
+
+def _checked(P, Q, kernel: str, epsilon: float | None, smoothing: float, weights):
+    """Validated (P (n, d) float64 C-contiguous, Q (n, d) float64, epsilon, weights (n,) or None)
+    of :func:`rbf_fit`; raises :class:`~workbench.errors.ParameterError`."""
+    if kernel not in KERNELS:
+        raise ParameterError("kernel", f"unknown kernel {kernel!r}; expected one of {sorted(KERNELS)}")
+    check_centers(P, Q)
+    P = np.ascontiguousarray(P, dtype=np.float64)
+    Q = np.asarray(Q, dtype=np.float64)
+    n = len(P)
+    if not (np.isfinite(smoothing) and smoothing >= 0):
+        raise ParameterError("smoothing", f"expected a finite value >= 0, got {smoothing}")
+    eps = default_epsilon(P, kernel) if epsilon is None else float(epsilon)
+    if not (np.isfinite(eps) and eps > 0):
+        raise ParameterError("epsilon", f"expected a finite value > 0, got {epsilon}")
+    w = None
+    if weights is not None:
+        w = np.asarray(weights, dtype=np.float64).reshape(-1)
+        if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+            raise ParameterError("weights", f"expected {n} finite positive weights")
+    return P, Q, eps, w
+
+
+def _null_space_solve(Phi: np.ndarray, P1: np.ndarray, Q: np.ndarray):
+    """Solve the saddle system of Eq. (3) by the null-space method.
+
+    ``Phi`` (n, n) scaled kernel matrix, ``P1`` (n, d + 1) polynomial block, ``Q`` (n, d)
+    targets. Returns kernel weights c (n, d), affine coefficients a (d + 1, d), the condition
+    number of the projected matrix and the solver used (``"cholesky"``, or ``"lstsq"`` when
+    the projected matrix is not positive definite).
+    """
+    d = P1.shape[1] - 1
     Qf, R = np.linalg.qr(P1, mode="complete")
     Q1, Q2, R = Qf[:, : d + 1], Qf[:, d + 1 :], R[: d + 1]
     G = Q2.T @ Phi @ Q2
@@ -344,16 +374,4 @@ def rbf_fit(
         cond, z = 1.0, np.zeros((0, d))
     c = Q2 @ z
     a = np.linalg.solve(R, Q1.T @ (Q - Phi @ c))  # (d+1)x(d+1) upper triangular
-
-    A = np.block([[Phi, P1], [P1.T, np.zeros((d + 1, d + 1))]])
-    ev = np.abs(np.linalg.eigvalsh(A))  # A is symmetric: |eigenvalues| are its singular values
-    cond_saddle = float(ev.max() / ev.min()) if ev.min() > 0 else np.inf
-
-    # Back to input units: f(x) = phi(x) @ (c / kscale) + a0 + ((x - mean) / scale) @ a1.
-    a0, a1 = a[0], a[1:]
-    M = (a1 / scale).T
-    t = a0 - mean @ (a1 / scale)
-    return RBF(
-        centers=P, coeffs=c / kscale, M=M, t=t, kernel=kernel, epsilon=eps, smoothing=float(smoothing),
-        weights=w, cond=cond, cond_saddle=cond_saddle, solver=solver,
-    )
+    return c, a, cond, solver

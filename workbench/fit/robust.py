@@ -40,6 +40,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.fit.smoothing import loo_residuals
 
@@ -54,6 +55,16 @@ MAX_DROP_FRACTION = 0.10
 
 MIN_KEPT = 8
 """Never keep fewer landmarks than this (the affine term needs 4; the LOO test needs slack)."""
+
+
+class RobustOptions(BaseModel):
+    """The gates of the leave-one-out test (module docstring)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    k: float = Field(K_LOO, gt=0, description="gate on the LOO residual relative to its median over the landmarks")
+    floor_mm: float = Field(FLOOR_MM, ge=0, description="a landmark is only dropped when the others mispredict it by more than this, mm")
+    max_drop_fraction: float = Field(MAX_DROP_FRACTION, ge=0, le=1, description="at most this fraction of the landmarks is dropped (rounded down)")
 
 
 @dataclass(frozen=True)
@@ -89,38 +100,38 @@ def loo_scores(fit) -> tuple[np.ndarray, np.ndarray]:
     return (e / med if med > 0 else np.zeros_like(e)), e
 
 
-def robust_fit(source: np.ndarray, target: np.ndarray, names: tuple[str, ...], kernel: str = "linear",
-               epsilon: float | None = None, smoothing: float | str = 0.0, weights: np.ndarray | None = None,
-               k: float = K_LOO, floor_mm: float = FLOOR_MM, max_drop_fraction: float = MAX_DROP_FRACTION, origin: str = "fit"):
+def robust_fit(source: np.ndarray, target: np.ndarray, names: tuple[str, ...], rbf=None,
+               weights: np.ndarray | None = None, options: RobustOptions = RobustOptions()):
     """Fit ``f = rbf o S`` dropping landmarks that fail the leave-one-out test (module docstring).
 
     Parameters
     ----------
     source, target : (n, 3) generic landmark vertices and measured landmarks, mm.
-    names : n landmark names; kernel, epsilon, smoothing, weights, origin : as
-        :func:`workbench.fit.model_fit.fit_landmarks`.
-    k : gate :data:`K_LOO`; floor_mm : :data:`FLOOR_MM`; max_drop_fraction : :data:`MAX_DROP_FRACTION`.
+    names : n landmark names; rbf (:class:`~workbench.fit.model_fit.RBFOptions`, None: its
+        defaults), weights : as :func:`workbench.fit.model_fit.fit_landmarks`.
+    options : the gates (:class:`RobustOptions`).
 
     Returns
     -------
     (LandmarkFit on the kept landmarks, RobustReport).
     """
-    from workbench.fit.model_fit import fit_landmarks
+    from workbench.fit.model_fit import RBFOptions, fit_landmarks
 
+    rbf = rbf if rbf is not None else RBFOptions()
     source = np.asarray(source, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     w_all = None if weights is None else np.asarray(weights, dtype=np.float64)
     keep = np.ones(len(source), dtype=bool)
-    max_drop = min(int(max_drop_fraction * len(source)), max(len(source) - MIN_KEPT, 0))
+    max_drop = min(int(options.max_drop_fraction * len(source)), max(len(source) - MIN_KEPT, 0))
     dropped, zs, es = [], [], []
     while True:
         idx = np.flatnonzero(keep)
         w = None if w_all is None else w_all[idx]
-        fit = fit_landmarks(source[idx], target[idx], tuple(names[i] for i in idx), kernel, epsilon, smoothing, w, origin)
+        fit = fit_landmarks(source[idx], target[idx], tuple(names[i] for i in idx), rbf, w)
         if len(dropped) >= max_drop:
             break
         z, e = loo_scores(fit)
-        fails = (z > k) & (e > floor_mm)
+        fails = (z > options.k) & (e > options.floor_mm)
         if not fails.any():
             break
         j = int(np.argmax(np.where(fails, z, -np.inf)))

@@ -191,7 +191,7 @@ def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.nd
     fitted model, the final LandmarkFit (landmarks first, then ``"silhouette:<vertex>"`` rows),
     info dict ``{"rounds": [{"targets": k, "median_offset_px": ..., "per_camera": {...}}]}``.
     """
-    from workbench.fit.model_fit import fit_landmarks
+    from workbench.fit.model_fit import RBFOptions, fit_landmarks
 
     allowed = np.zeros(len(model.V), dtype=bool)
     for name in SILHOUETTE_REGIONS:
@@ -214,8 +214,8 @@ def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.nd
             break
         current = fit_landmarks(
             np.vstack([fit.source, model.V[vid]]), np.vstack([fit.target, st.targets[keep]]),
-            fit.names + tuple(f"silhouette:{k}" for k in vid.tolist()), fit.rbf.kernel, fit.rbf.epsilon,
-            smoothing, np.concatenate([w_lm, np.ones(len(vid))]),
+            fit.names + tuple(f"silhouette:{k}" for k in vid.tolist()),
+            RBFOptions(kernel=fit.rbf.kernel, epsilon=fit.rbf.epsilon, smoothing=smoothing), np.concatenate([w_lm, np.ones(len(vid))]),
         )
         fitted = model.warp(current)
     return fitted, current, info

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.fit.rbf import kernel_matrix, rbf_fit
 
 RELATIVE_GRID = np.concatenate([[0.0], np.logspace(-8, 0, 33)])
@@ -55,7 +55,7 @@ def _loo(P: np.ndarray, Q: np.ndarray, kernel: str, eps: float, smoothing: float
     P1 = np.hstack([np.ones((n, 1)), (P - mean) / np.sqrt(np.mean(np.sum((P - mean) ** 2, axis=1)))])
     Q2 = np.linalg.qr(P1, mode="complete")[0][:, d + 1 :]
     if Q2.shape[1] == 0:
-        raise InputError("rbf", "centers", f"leave-one-out needs more than {d + 1} centres")
+        raise ParameterError("centers", f"leave-one-out needs more than {d + 1} centres")
     G = Q2.T @ Phi @ Q2
     C = Q2 @ sla.cho_solve(sla.cho_factor(0.5 * (G + G.T), lower=True), Q2.T)
     return (C @ Q) / np.diag(C)[:, None]
@@ -82,7 +82,7 @@ def choose_smoothing(P: np.ndarray, Q: np.ndarray, kernel: str = "linear", epsil
         grid = RELATIVE_GRID * float(np.max(np.abs(kernel_matrix(P, P, kernel, eps))))
     grid = np.asarray(grid, dtype=np.float64)
     if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid < 0):
-        raise InputError("rbf", "smoothing", "the lambda grid must be finite values >= 0")
+        raise ParameterError("smoothing", "the lambda grid must be finite values >= 0")
     rms = []
     for lam in grid:
         try:

@@ -28,7 +28,8 @@ views and N points; NaN marks an observation a view does not have):
 5. **Triangulation angle**: the largest angle, over pairs of used views, between the rays from
    the camera centres to the point (degrees).
 
-A point with non-positive depth in a view it is seen in raises :class:`InputError`.
+A point with non-positive depth in a view it is seen in raises
+:class:`~workbench.errors.ParameterError` (its ``where`` the view's source label).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.reconstruct.reprojection import project_jacobian
 from workbench.rig.camera import Camera
 
@@ -241,8 +242,9 @@ def triangulate(
 
     Raises
     ------
-    InputError
-        A point lies behind (or on the plane of) a camera that sees it.
+    ParameterError
+        A point lies behind (or on the plane of) a camera that sees it: ``field`` the point's
+        name (or the camera's field of ``camera_sources``), ``where`` the view's source label.
     """
     obs = np.asarray(obs, dtype=np.float64)
     V, N, _ = obs.shape
@@ -354,16 +356,15 @@ def _check_cheirality(cameras, X, used, names, sources, camera_sources=None):
         bad = np.flatnonzero(used[v] & (z <= 0))
         if camera_sources is not None and bad.size and 2 * bad.size > used[v].sum():
             src, field = camera_sources[v]
-            raise InputError(
-                src, field,
+            raise ParameterError(
+                field,
                 f"{bad.size} of the {int(used[v].sum())} landmarks seen by camera {cam.name!r} triangulate behind it: "
-                "its calibration (R, t) is wrong or it does not look at the head",
+                "its calibration (R, t) is wrong or it does not look at the head", where=src,
             )
         if bad.size:
             n = int(bad[0])
-            raise InputError(
-                sources[v],
+            raise ParameterError(
                 names[n],
                 f"landmark triangulates behind camera {cam.name!r} (depth {z[n]:.1f} mm): "
-                "the views disagree about this point or the calibration is wrong",
+                "the views disagree about this point or the calibration is wrong", where=sources[v],
             )

@@ -41,14 +41,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
-from workbench.errors import InputError
-from workbench.fit.model_fit import LandmarkFit, combined_sigma, fit_model
-from workbench.fit.rbf import KERNELS
+from workbench.errors import InputError, ParameterError
+from workbench.fit.model_fit import LandmarkFit, RBFOptions, combined_sigma, fit_model
+from workbench.fit.robust import RobustOptions
 from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
 from workbench.io.jsonfile import write_json
 from workbench.landmarks.scheme import GROUPS, IBUG68
@@ -72,8 +72,6 @@ FACE_LANDMARKS = IBUG68
 CONTOUR_LANDMARKS = GROUPS["jaw"]
 """iBUG 0-16: on the occluding contour when detected (view-dependent); ``contour_landmarks: exclude``."""
 
-Kernel = Literal[tuple(KERNELS)]  # type: ignore[valid-type]
-
 PRESETS = {
     "sparse20": ["0", "4", "8", "12", "16", "19", "24", "27", "30", "31", "33", "35",
                  "36", "39", "42", "45", "48", "51", "54", "57"],
@@ -84,12 +82,10 @@ texture stage's silhouette warp is tested on it)."""
 
 
 class Config(StageConfig):
-    kernel: Kernel = Field("linear", description="RBF kernel phi (linear = -r, biharmonic in 3D)")
-    epsilon: float | None = Field(None, gt=0, description="kernel shape parameter, 1/mm (default: 1 for linear/cubic/thin_plate, 1/mean landmark spacing otherwise)")
-    smoothing: Annotated[float, Field(ge=0)] | Literal["auto"] = Field(
-        0.0, description="smoothing lambda added to the kernel diagonal (0 = exact interpolation; auto = leave-one-out choice)")
+    rbf: RBFOptions = Field(default_factory=RBFOptions, description="the RBF of the landmark fit (workbench.fit.model_fit.RBFOptions)")
     use_weights: bool = Field(False, description="weight landmarks by 1/sigma^2, sigma = triangulation (+ detection, when detected) uncertainty (similarity and smoothing)")
     robust: bool = Field(False, description="drop landmarks the others contradict (leave-one-out test, workbench.fit.robust); dropped names and final weights go to metrics")
+    robust_test: RobustOptions = Field(default_factory=RobustOptions, description="robust: the gates of the leave-one-out test (workbench.fit.robust.RobustOptions)")
     landmarks: list[str] | Literal[tuple(PRESETS)] | None = Field(  # type: ignore[valid-type]
         None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
     contour_landmarks: Literal["keep", "exclude"] = Field(
@@ -292,14 +288,15 @@ def run(ctx: StageContext, cfg: Config) -> dict:
             raise InputError(ctx.inputs["triangulate"] / "points3d.json", missing[0], "use_weights needs sigma_mm for every landmark")
     try:
         fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
-                                cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit", robust=cfg.robust)
-    except InputError as e:  # degenerate correspondences: name the file the user can change
-        if e.source != "fit":
-            raise
+                                cfg.rbf, cfg.robust_test if cfg.robust else None)
+    except (ValueError, InputError) as e:  # degenerate correspondences: name the file the user can change
+        # ParameterError (correspondences, RBF) names its parameter; the similarity (umeyama) raises
+        # a plain ValueError, or an InputError naming no file of ours: both are about the points.
+        field, message = (e.field, e.message) if isinstance(e, (ParameterError, InputError)) else ("points", str(e))
         if subset is not None:
             source = getattr(getattr(ctx, "pipeline", None), "source", "pipeline")
-            raise InputError(source, "fit.landmarks", f"{e.field}: {e.message}") from None
-        raise InputError(ctx.inputs["triangulate"] / "points3d.json", e.field, e.message) from None
+            raise InputError(source, "fit.landmarks", f"{field}: {message}") from None
+        raise InputError(ctx.inputs["triangulate"] / "points3d.json", field, message) from None
     lm_fit, silhouette = fit, None
     if cfg.silhouette_rounds:
         from workbench.fit.silhouette_fit import refine_with_silhouettes

@@ -34,6 +34,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator
 
+from workbench.errors import InputError, ParameterError
 from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import read_json, write_json
 from workbench.io.mesh import write_ply
@@ -114,16 +115,19 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     lv = ctx.input("landmarks")
     sources = [str(ctx.rig.resolve(s)) for s in lv.sources]
     gate = outlier_gate(cfg.outlier_px, lv.detected)
-    tri = triangulate(
-        lv.cameras,
-        lv.observed,
-        lv.undistorted,
-        pixel_sigma=cfg.pixel_sigma_px,
-        outlier_px=gate,
-        names=lv.names,
-        sources=sources,
-        camera_sources=[_camera_source(ctx, c.name) for c in lv.cameras],
-    )
+    try:
+        tri = triangulate(
+            lv.cameras,
+            lv.observed,
+            lv.undistorted,
+            pixel_sigma=cfg.pixel_sigma_px,
+            outlier_px=gate,
+            names=lv.names,
+            sources=sources,
+            camera_sources=[_camera_source(ctx, c.name) for c in lv.cameras],
+        )
+    except ParameterError as e:  # a point behind a camera: the landmark file or camera it names
+        raise InputError(e.where or ctx.inputs["landmarks"], e.field, e.message) from None
     cams = [c.name for c in lv.cameras]
     for n, v, r in tri.dropped:
         ctx.log.warning("landmark %s: view %s dropped as an outlier (residual %.1f px)", lv.names[n], cams[v], r)

@@ -164,7 +164,7 @@ def fit_silhouette_warp(
     shift[over] *= (cap / length[over])[:, None]
     dst = src + shift
     ref = reference_grid(poly, band)
-    rbf = rbf_fit(np.vstack([src, ref]), np.vstack([dst, ref]), kernel=kernel, smoothing=smoothing, source="silhouette warp")
+    rbf = rbf_fit(np.vstack([src, ref]), np.vstack([dst, ref]), kernel=kernel, smoothing=smoothing)
     return SilhouetteWarp(src, dst, ref, float(band), int(over.sum()), rbf)
 
 
