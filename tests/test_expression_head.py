@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 import pytest
 
 from workbench.expression.jaw import jaw_displacement
 from workbench.expression.muscles import angular_falloff, linear_muscle_displacement
-from workbench.expression.pose import ExpressionRig, inverted_triangles
+from workbench.expression.pose import ExpressionRig, RigOptions, inverted_triangles
 from workbench.expression.presets import Expression, load_presets
 
 
@@ -61,8 +60,8 @@ def test_muscles_move_with_the_fit_warp(model):
     s, t = 1.1, np.array([3.0, -2.0, 5.0])
     warped = model.warp(lambda X: s * X + t)
     acts = {"zygomatic_major": 0.7, "frontalis_inner": 0.5, "orbicularis_oris": 0.6}
-    a = ExpressionRig(model, form="paper").muscle_displacement(Expression("e", acts))[0]
-    b = ExpressionRig(warped, form="paper").muscle_displacement(Expression("e", acts))[0]
+    a = ExpressionRig(model, options=RigOptions(form="paper")).muscle_displacement(Expression("e", acts))[0]
+    b = ExpressionRig(warped, options=RigOptions(form="paper")).muscle_displacement(Expression("e", acts))[0]
     # the paper's form is scale-equivariant: the warped head moves by s times as much
     np.testing.assert_allclose(b, s * a, atol=1e-6)
     c = ExpressionRig(model).muscle_displacement(Expression("e", acts))[0]
@@ -168,6 +167,6 @@ def test_springs_leave_the_upper_face_where_the_jaw_put_it(rig):
     assert np.all(moved[d >= r1] == 0.0)
     assert moved[d < r0].max() > 1.0  # the corners do relax
     assert moved[lm["51"]] == 0.0 and moved[lm["33"]] == 0.0
-    everywhere = ExpressionRig(rig.model, springs=dataclasses.replace(rig.springs, corner_reach_mm=None, max_steps=150))
+    everywhere = ExpressionRig(rig.model, options=RigOptions(springs=rig.springs.model_copy(update={"corner_reach_mm": None, "max_steps": 150})))
     p = everywhere.pose(jaw)
     assert np.linalg.norm(p.X - p.driven, axis=1)[d >= r1].max() > 5.0  # untapered, they drag the face (150 steps show it)

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from expression_heads import ict_head
-from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
+from workbench.expression.pose import ExpressionRig, RigOptions, SpringSettings, inverted_triangles
 from workbench.expression.presets import Expression
 
 
 def test_springs_cut_lip_corner_strain_on_the_ict_face():
     # ICT's lip corners are a crease of sliver triangles: relaxed, some of them turn over, and the
     # fold guard then holds the corner back. The springs alone are measured with the guard off.
-    rig = ExpressionRig(ict_head(hard=False), springs=SpringSettings(fold_guard=False, ke_tol=1e-4))
+    rig = ExpressionRig(ict_head(hard=False), options=RigOptions(springs=SpringSettings(fold_guard=False, ke_tol=1e-4)))
     jaw = Expression("jaw20", {}, 20.0)
     without = np.percentile(rig.lip_corner_strain(rig.pose(jaw, springs=False).X), 95)
     posed = rig.pose(jaw)

@@ -110,7 +110,7 @@ def test_stage_check_rejects_bad_config_up_front():
         stage.check(ctx, stage.Config(presets=["smile", "smirk"]))
     with pytest.raises(InputError, match=r"expressions\.timeline"):
         stage.check(ctx, stage.Config(timeline=[(0, "neutral"), (1, "grin")]))
-    with pytest.raises(InputError, match=r"expressions\.pinned_regions"):
-        stage.check(ctx, stage.Config(pinned_regions=["skull", "tail"]))
-    with pytest.raises(InputError, match=r"expressions\.dt.*stability bound"):
-        stage.check(ctx, stage.Config(dt=0.05))
+    with pytest.raises(InputError, match=r"expressions\.rig\.springs\.pinned_regions"):
+        stage.check(ctx, stage.Config(rig={"springs": {"pinned_regions": ["skull", "tail"]}}))
+    with pytest.raises(InputError, match=r"expressions\.rig\.springs\.dt.*stability bound"):
+        stage.check(ctx, stage.Config(rig={"springs": {"dt": 0.05}}))

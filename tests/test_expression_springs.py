@@ -8,9 +8,14 @@ import numpy as np
 import pytest
 
 from workbench.expression.jaw import jaw_axis_direction, jaw_displacement, rotate_about_axis
-from workbench.expression.springs import edge_lengths, max_stable_dt, relax, spring_edges, spring_forces
+from workbench.expression.springs import SpringOptions, edge_lengths, max_stable_dt, relax, spring_edges, spring_forces
 
 C, M, G = 10.0, 1e-3, 0.05
+
+
+def opts(**kw) -> SpringOptions:
+    """These tests' relaxation: c, m, gamma = C, M, G, every spring active, run to 1e-6 kinetic energy."""
+    return SpringOptions(**({"stiffness": C, "mass": M, "damping": G, "ke_tol": 1e-6, "max_steps": 5000, "tension_only": False} | kw))
 
 
 def chain(n=52, spacing=10.0):
@@ -52,7 +57,7 @@ def test_springs_at_rest_stay_at_rest():
     E = spring_edges(F)
     pinned = np.zeros(len(X), bool)
     pinned[:12] = True
-    res = relax(X, E, edge_lengths(X, E), pinned, C, M, G)
+    res = relax(X, E, edge_lengths(X, E), pinned, opts(stiffness=C, mass=M, damping=G))
     assert res.converged and res.steps == 1
     np.testing.assert_allclose(res.X, X, rtol=0, atol=1e-12)
 
@@ -61,7 +66,7 @@ def test_relaxation_reaches_the_equilibrium():
     # three masses in a line under tension, the middle one displaced: it returns to the midpoint
     X = np.array([[0.0, 0, 0], [3.0, 2.0, 0], [10.0, 0, 0]])
     E = np.array([[0, 1], [1, 2]])
-    res = relax(X, E, np.array([4.0, 4.0]), np.array([True, False, True]), C, M, G, ke_tol=1e-14, max_steps=20000)
+    res = relax(X, E, np.array([4.0, 4.0]), np.array([True, False, True]), opts(stiffness=C, mass=M, damping=G, ke_tol=1e-14, max_steps=20000))
     assert res.converged
     np.testing.assert_allclose(res.X[1], [5.0, 0, 0], atol=1e-4)
     np.testing.assert_array_equal(res.X[[0, 2]], X[[0, 2]])
@@ -74,9 +79,9 @@ def test_stability_bound_is_sharp(damping):
     X0[1:-1, 0] += np.random.default_rng(0).normal(0, 0.5, len(X) - 2)
     bound = max_stable_dt(E, len(X), C, M, damping, ~pinned)
     assert bound == pytest.approx((np.sqrt((damping / M) ** 2 + 16 * C / M) - damping / M) / (4 * C / M))
-    above = relax(X0, E, rest, pinned, C, M, damping, dt=1.02 * bound, ke_tol=0, max_steps=3000, on_unstable="ignore")
+    above = relax(X0, E, rest, pinned, opts(stiffness=C, mass=M, damping=damping, dt=1.02 * bound, ke_tol=0, max_steps=3000, on_unstable="ignore"))
     assert not above.converged and np.abs(above.X - X).max() > 5.0  # blew up from 0.5 mm
-    below = relax(X0, E, rest, pinned, C, M, damping, dt=0.98 * bound, ke_tol=0, max_steps=3000)
+    below = relax(X0, E, rest, pinned, opts(stiffness=C, mass=M, damping=damping, dt=0.98 * bound, ke_tol=0, max_steps=3000))
     assert np.abs(below.X - X).max() < 0.05  # settled from 0.5 mm
 
 
@@ -84,10 +89,10 @@ def test_dt_beyond_bound_is_an_error_or_clamped():
     X, E, rest, pinned = chain(10)
     bound = max_stable_dt(E, len(X), C, M, G, ~pinned)
     with pytest.raises(ValueError, match="stability bound"):
-        relax(X, E, rest, pinned, C, M, G, dt=1.5 * bound)
+        relax(X, E, rest, pinned, opts(stiffness=C, mass=M, damping=G, dt=1.5 * bound))
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
-        res = relax(X, E, rest, pinned, C, M, G, dt=1.5 * bound, on_unstable="clamp", safety=0.8)
+        res = relax(X, E, rest, pinned, opts(stiffness=C, mass=M, damping=G, dt=1.5 * bound, on_unstable="clamp", safety=0.8))
     assert any("stability bound" in str(x.message) for x in w)
     assert res.dt == pytest.approx(0.8 * bound)
 
@@ -175,7 +180,7 @@ def test_relaxation_with_triangles_never_turns_one_over():
     X0[3] = [0.5, -10.0, 0.0]  # the far end is dragged away: the spring pulls vertex 2 down
     pinned = np.array([True, True, False, True])
     N0 = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    free = relax(X0, E, rest, pinned, tension_only=True, max_steps=3000)
+    free = relax(X0, E, rest, pinned, opts(tension_only=True, max_steps=3000))
     assert free.X[2, 1] < 0  # without the triangles it crosses the edge 0-1: the triangle folds
-    held = relax(X0, E, rest, pinned, tension_only=True, max_steps=3000, F=F, N0=N0)
+    held = relax(X0, E, rest, pinned, opts(tension_only=True, max_steps=3000), F=F, N0=N0)
     assert 0 < held.X[2, 1] < 0.5 and held.converged  # with them it stops short of the edge

@@ -21,7 +21,7 @@ from workbench.expression.muscles import (
     linear_muscle_displacement,
     sphincter_displacement,
 )
-from workbench.expression.springs import edge_lengths, relax, spring_edges
+from workbench.expression.springs import SpringOptions, edge_lengths, relax, spring_edges
 from workbench.fit.rbf import KERNELS, rbf_fit
 from workbench.reconstruct.triangulate import triangulate
 from workbench.rig.camera import Camera
@@ -177,6 +177,7 @@ def test_spring_network_at_rest_stays_at_rest(seed, n, stiffness, damping, pinne
     X, F = _sheet(rng, n)
     E = spring_edges(F)
     pinned = rng.random(len(X)) < pinned_frac
-    res = relax(X, E, edge_lengths(X, E), pinned, stiffness=stiffness, damping=damping, tension_only=tension_only)
+    res = relax(X, E, edge_lengths(X, E), pinned,
+                SpringOptions(stiffness=stiffness, damping=damping, tension_only=tension_only, ke_tol=1e-6, max_steps=5000))
     assert res.converged
     np.testing.assert_allclose(res.X, X, rtol=0, atol=1e-9)

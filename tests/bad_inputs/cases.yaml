@@ -307,14 +307,14 @@
   expect: {file: presets.yaml, field: "line 2"}
 - id: expressions_time_step_unstable
   pipeline: expr
-  set: [expressions.dt=1.0]
+  set: [expressions.rig.springs.dt=1.0]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.dt"}
+  expect: {file: expr.yaml, field: "expressions.rig.springs.dt"}
 - id: expressions_unknown_region
   pipeline: expr
-  set: ["expressions.pinned_regions=[skull, scalp]"]
+  set: ["expressions.rig.springs.pinned_regions=[skull, scalp]"]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.pinned_regions"}
+  expect: {file: expr.yaml, field: "expressions.rig.springs.pinned_regions"}
 
 # ------------------------------------------------------------------ masks stage
 - id: masks_file_truncated

@@ -52,7 +52,12 @@ def vertex_adjacency(F: np.ndarray, n: int) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(len(i), dtype=bool), (i, j)), shape=(n, n))
 
 
-def sliver_hinges(V0: np.ndarray, F: np.ndarray, min_quality: float = 0.05) -> tuple[np.ndarray, ...]:
+SLIVER_QUALITY = 0.13
+"""Triangles of quality ``2 sqrt(3) |n| / sum l^2`` below this are slivers the fold guard hinges
+(:func:`sliver_hinges`; the expression rig's default, ``RigOptions.sliver_quality``)."""
+
+
+def sliver_hinges(V0: np.ndarray, F: np.ndarray, min_quality: float = SLIVER_QUALITY) -> tuple[np.ndarray, ...]:
     """Slivers of a mesh as hinges: each one's middle vertex and the long edge it lies along.
 
     Parameters

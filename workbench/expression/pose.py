@@ -85,46 +85,58 @@ Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an e
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import scipy.sparse as sp
+from pydantic import BaseModel, ConfigDict, Field
 from scipy.spatial import cKDTree
 
-from workbench.expression.guard import fold_guard, sliver_hinges, vertex_adjacency
+from workbench.expression.guard import SLIVER_QUALITY, fold_guard, sliver_hinges, vertex_adjacency
 from workbench.expression.jaw import jaw_displacement
 from workbench.expression.lids import lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
-from workbench.expression.springs import Relaxation, edge_lengths, relax, spring_edges
+from workbench.expression.springs import Relaxation, SpringOptions, edge_lengths, relax, spring_edges
 
 MOUTH_CORNERS = ("48", "54")
 LID_MUSCLE = "orbicularis_oculi"
 
 
-@dataclass(frozen=True)
-class SpringSettings:
-    """Mass-spring parameters (see ``springs.py`` for units and the stability bound)."""
+class SpringSettings(SpringOptions):
+    """The skin springs of an :class:`ExpressionRig`: the relaxation's own options
+    (:class:`~workbench.expression.springs.SpringOptions`) and which vertices take part."""
 
-    enabled: bool = True
-    stiffness: float = 10.0
-    mass: float = 1e-3
-    damping: float = 0.02
-    dt: float | None = None
-    safety: float = 0.9
-    ke_tol: float = 2e-6
-    max_steps: int = 4000
-    on_unstable: str = "error"
-    pinned_regions: tuple[str, ...] = ("skull", "eyeballs")
-    pin_jaw_weight: float = 1.0
-    pin_muscle_driven: bool = True
-    free_radius_mm: float = 25.0
-    free_strain: float = 0.02
-    tension_only: bool = True
-    fold_guard: bool = True
-    corner_reach_mm: tuple[float, float] | None = (10.0, 25.0)
-    reach_margin_mm: float = 10.0
-    fold_free_steps: bool = True
-    unwatched_regions: tuple[str, ...] = ("mouth_cavity",)
+    enabled: bool = Field(True, description="relax the skin with the mass-spring network after muscles and jaw")
+    pinned_regions: tuple[str, ...] = Field(("skull", "eyeballs"), description="regions held in the relaxation")
+    pin_jaw_weight: float = Field(1.0, ge=0, le=1, description="vertices with a jaw weight >= this are held (carried rigidly by the jaw)")
+    pin_muscle_driven: bool = Field(True, description="hold the vertices a muscle moved")
+    free_radius_mm: float = Field(25.0, gt=0, description="only vertices within this of an over-stretched spring relax, mm")
+    free_strain: float = Field(0.02, ge=0, description="a spring stretched by more than this fraction loads the relaxation")
+    fold_guard: bool = Field(True, description="scale the muscle field and the relaxation down locally where they would turn a triangle over")
+    corner_reach_mm: tuple[float, float] | None = Field(
+        (10.0, 25.0), description="the relaxation acts in full within r0 mm of the mouth corners, tapering to 0 at r1 mm (null: everywhere)")
+    reach_margin_mm: float = Field(10.0, ge=0, description="vertices farther than r1 + this from both mouth corners are held in the relaxation, mm")
+    fold_free_steps: bool = Field(True, description="keep every relaxation step fold-free (false: relax freely, then guard the result)")
+    unwatched_regions: tuple[str, ...] = Field(
+        ("mouth_cavity",), description="regions whose triangles the fold-free steps leave free to fold (the final fold guard mends them)")
+
+
+class RigOptions(BaseModel):
+    """How an :class:`ExpressionRig` poses a model (the expressions stage's ``rig`` section)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    form: Literal["waters", "paper"] = Field(DEFAULT_FORM, description="linear muscle: Waters' unit direction (K in mm) or the paper's unnormalised V1 - P")
+    excluded_regions: tuple[str, ...] = Field(("eyeballs",), description="model regions the muscles never move")
+    sphincter_depth_mm: float | None = Field(None, gt=0, description="how far off its plane a sphincter reaches, mm (default: its smaller semi-axis)")
+    springs: SpringSettings = Field(default_factory=SpringSettings, description="the skin springs")
+    corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
+    lids: bool = Field(True, description="the orbicularis oculi's activation also turns the lids closed (lids.py)")
+    cavity_fade_mm: tuple[float, float] | None = Field(
+        (1.0, 4.0), description="the muscle field fades out in the mouth cavity between these depths behind the lips' parting line, mm (null: full field)")
+    sliver_quality: float | None = Field(
+        SLIVER_QUALITY, ge=0, le=1, description="triangles below this quality (1 equilateral, 0 collinear) are hinged in the fold guard (null: none)")
 
 
 @dataclass(frozen=True)
@@ -161,21 +173,17 @@ class ExpressionRig:
     ----------
     model : the (fitted) generic model.
     gains : K per activation (default: the shipped presets' gains).
-    form : linear-muscle form, ``"waters"`` (default) or ``"paper"`` (see ``muscles.py``).
-    excluded_regions : regions muscles never move.
-    sphincter_depth_mm : slab half-thickness of the sphincters (None: their minor semi-axis).
-    springs : :class:`SpringSettings`.
-    corner_radius_mm : radius around the mouth corners of the lip-corner strain metric.
-    lids : the orbicularis oculi's activation also turns the lids closed (``lids.py``).
-    cavity_fade_mm : the muscle field fades out in the mouth cavity between these depths behind
-        the lips' parting line (None: the cavity takes the full field).
-    sliver_quality : triangles below this quality are hinged in the fold guard (None: none).
+    options : :class:`RigOptions`: the linear-muscle form (``muscles.py``), the regions muscles
+        never move, the sphincters' slab half-thickness, the springs (:class:`SpringSettings`),
+        the lip-corner strain radius, the lids (``lids.py``), the mouth cavity's fade and the
+        sliver quality below which triangles are hinged in the fold guard (``guard.py``).
     """
 
-    def __init__(self, model, gains: Gains | None = None, form: str = DEFAULT_FORM,
-                 excluded_regions: tuple[str, ...] = ("eyeballs",), sphincter_depth_mm: float | None = None,
-                 springs: SpringSettings = SpringSettings(), corner_radius_mm: float = 8.0, lids: bool = True,
-                 cavity_fade_mm: tuple[float, float] | None = (1.0, 4.0), sliver_quality: float | None = 0.13):
+    def __init__(self, model, gains: Gains | None = None, options: RigOptions = RigOptions()):
+        o = options
+        form, excluded_regions, sphincter_depth_mm, springs = o.form, o.excluded_regions, o.sphincter_depth_mm, o.springs
+        corner_radius_mm, lids, cavity_fade_mm, sliver_quality = o.corner_radius_mm, o.lids, o.cavity_fade_mm, o.sliver_quality
+        self.options = o
         self.model = model
         self.V = np.asarray(model.V, dtype=np.float64)
         self.F = np.asarray(model.F, dtype=np.int64)
@@ -362,8 +370,7 @@ class ExpressionRig:
         if pinned.all():
             return Posed(X, X, None, missing)
         folds = (self.F[self.watched], self.N0[self.watched]) if self.fold_guard and s.fold_free_steps else (None, None)
-        res = relax(X, self.E, self.rest, pinned, s.stiffness, s.mass, s.damping, s.dt, s.safety,
-                    s.ke_tol, s.max_steps, s.on_unstable, s.tension_only, *folds)
+        res = relax(X, self.E, self.rest, pinned, s, *folds)
         dR = res.X - X
         if self.spring_weight is not None:  # the jaw's stretch is relaxed around the lip corners only
             w = self.spring_weight if muscle_near is None else np.maximum(self.spring_weight, muscle_near)

@@ -61,9 +61,12 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
+from typing import Literal
+
 import igl
 import numpy as np
 import scipy.sparse as sp
+from pydantic import BaseModel, ConfigDict, Field
 
 
 def spring_edges(F: np.ndarray) -> np.ndarray:
@@ -134,20 +137,31 @@ class Relaxation:
     dt_max: float
 
 
+class SpringOptions(BaseModel):
+    """Parameters of one relaxation (:func:`relax`): the mass-spring constants, the explicit
+    Euler time step and the stopping rule. The expressions stage's ``rig.springs`` section holds
+    them (with the rig's own spring settings, :class:`workbench.expression.pose.SpringSettings`)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    stiffness: float = Field(10.0, gt=0, description="spring stiffness c, N/m")
+    mass: float = Field(1e-3, gt=0, description="mass per vertex m, kg")
+    damping: float = Field(0.02, ge=0, description="damping gamma, kg/s")
+    dt: float | None = Field(None, gt=0, description="Euler time step, s (default: safety x the stability bound)")
+    safety: float = Field(0.9, gt=0, le=1, description="fraction of the stability bound used when dt is unset or clamped")
+    on_unstable: Literal["error", "clamp", "ignore"] = Field(
+        "error", description="a dt beyond the stability bound is an error, or clamped with a warning (ignore: run it anyway, to demonstrate the bound)")
+    ke_tol: float = Field(2e-6, ge=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
+    max_steps: int = Field(4000, ge=1, description="step limit of one relaxation")
+    tension_only: bool = Field(True, description="compressed springs are slack (no crumpling); false = Eq. (13) as printed")
+
+
 def relax(
     X0: np.ndarray,
     E: np.ndarray,
     rest: np.ndarray,
     pinned: np.ndarray,
-    stiffness: float = 10.0,
-    mass: float = 1e-3,
-    damping: float = 0.05,
-    dt: float | None = None,
-    safety: float = 0.9,
-    ke_tol: float = 1e-6,
-    max_steps: int = 5000,
-    on_unstable: str = "error",
-    tension_only: bool = False,
+    options: SpringOptions = SpringOptions(),
     F: np.ndarray | None = None,
     N0: np.ndarray | None = None,
 ) -> Relaxation:
@@ -158,46 +172,83 @@ def relax(
     X0 : (#V, 3) start positions (the neutral mesh moved by muscles and jaw), mm.
     E : (#E, 2) springs (:func:`spring_edges`); rest : (#E,) rest lengths l_j, mm (neutral mesh).
     pinned : (#V,) bool, vertices held at X0.
-    stiffness, mass, damping : c (N/m), m (kg per vertex), gamma (kg/s).
-    dt : time step (s), or None for ``safety * max_stable_dt``.
-    safety : fraction of the bound used when dt is None or clamped, in (0, 1].
-    ke_tol : stop when the mean kinetic energy per free vertex is below this (kg mm^2/s^2).
-    max_steps : step limit.
-    on_unstable : ``"error"`` (ValueError) or ``"clamp"`` (warning) when dt exceeds the bound;
-        ``"ignore"`` runs it anyway (for demonstrating the bound, never in a stage).
-    tension_only : springs shorter than their rest length exert no force (see module doc).
+    options : :class:`SpringOptions` (constants, time step, stopping rule; ``tension_only``:
+        springs shorter than their rest length exert no force, see module doc).
     F, N0 : optional (#F, 3) triangles and (#F, 3) their reference (neutral) normals: then no
         step may turn a triangle over that was not turned at X0 (see "Folds" in the module doc).
 
     Returns
     -------
     :class:`Relaxation`.
+
+    Raises
+    ------
+    ValueError
+        ``options.dt`` beyond the stability bound with ``on_unstable="error"``.
     """
+    o = options
     X = np.array(X0, dtype=np.float64)
-    pinned = np.asarray(pinned, dtype=bool)
-    free = ~pinned
-    dt_max = max_stable_dt(E, len(X), stiffness, mass, damping, free)
-    if not 0 < safety <= 1:
-        raise ValueError(f"safety must be in (0, 1], got {safety}")
-    if dt is None:
-        dt = safety * dt_max
-    elif dt >= dt_max:
-        if on_unstable == "clamp":
-            warnings.warn(f"spring time step {dt:g} s is beyond the stability bound {dt_max:g} s; "
-                          f"clamped to {safety * dt_max:g} s", stacklevel=2)
-            dt = safety * dt_max
-        elif on_unstable != "ignore":
-            raise ValueError(f"time step {dt:g} s is beyond the stability bound {dt_max:g} s "
-                             f"(c={stiffness:g}, m={mass:g}, gamma={damping:g})")
+    free = ~np.asarray(pinned, dtype=bool)
+    dt_max = max_stable_dt(E, len(X), o.stiffness, o.mass, o.damping, free)
+    dt = _time_step(o, dt_max)
     fidx = np.flatnonzero(free)
     if fidx.size == 0:
         return Relaxation(X, 0, True, 0.0, float(dt), dt_max)
+    a, b, la, B, row = _free_incidence(E, rest, free, fidx)
+    watch = _watch(F, N0, X, free, row, fidx.size) if F is not None else None
+    v = np.zeros((fidx.size, 3))
+    decay = 1.0 - dt * o.damping / o.mass
+    kick = dt * o.stiffness / o.mass
+    steps, ke, converged = 0, 0.0, False
+    while steps < o.max_steps:
+        r = X[a] - X[b]
+        L = np.sqrt(np.einsum("ij,ij->i", r, r))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            k = np.where(L > 0, (L - la) / L, 0.0)
+        if o.tension_only:
+            np.maximum(k, 0.0, out=k)
+        g = B @ (k[:, None] * r)
+        v *= decay
+        v -= kick * g
+        if watch is None:
+            X[fidx] += dt * v
+        else:
+            _fold_free_step(X, fidx, dt * v, v, watch)
+        steps += 1
+        ke = 0.5 * o.mass * float(np.einsum("ij,ij->", v, v)) / fidx.size
+        if not np.isfinite(ke):
+            raise FloatingPointError("spring relaxation diverged")
+        if ke < o.ke_tol:
+            converged = True
+            break
+    return Relaxation(X, steps, converged, ke, float(dt), dt_max)
 
-    # Springs touching a free vertex, and the signed incidence of the free vertices on them:
-    # g_free = B @ s, with B[i, e] = +1 where i = E[e, 0] and -1 where i = E[e, 1].
+
+def _time_step(o: SpringOptions, dt_max: float) -> float:
+    """The Euler step (s): ``o.dt``, or ``o.safety * dt_max`` when unset (or clamped)."""
+    if o.dt is None:
+        return o.safety * dt_max
+    if o.dt >= dt_max:
+        if o.on_unstable == "clamp":
+            warnings.warn(f"spring time step {o.dt:g} s is beyond the stability bound {dt_max:g} s; "
+                          f"clamped to {o.safety * dt_max:g} s", stacklevel=3)
+            return o.safety * dt_max
+        if o.on_unstable != "ignore":
+            raise ValueError(f"time step {o.dt:g} s is beyond the stability bound {dt_max:g} s "
+                             f"(c={o.stiffness:g}, m={o.mass:g}, gamma={o.damping:g})")
+    return o.dt
+
+
+def _free_incidence(E: np.ndarray, rest: np.ndarray, free: np.ndarray, fidx: np.ndarray):
+    """The springs touching a free vertex and the signed incidence of the free vertices on them.
+
+    Returns their end vertices a, b (#Ea,), rest lengths (#Ea,), the sparse (#free, #Ea) B with
+    ``g_free = B @ s`` (B[i, e] = +1 where i = E[e, 0], -1 where i = E[e, 1]) and row (#V,) the
+    local free index of each vertex (-1 pinned).
+    """
     active = free[E[:, 0]] | free[E[:, 1]]
     Ea, la = E[active], np.asarray(rest, dtype=np.float64)[active]
-    row = np.full(len(X), -1, dtype=np.int64)
+    row = np.full(len(free), -1, dtype=np.int64)
     row[fidx] = np.arange(fidx.size)
     r0, r1 = row[Ea[:, 0]], row[Ea[:, 1]]
     cols = np.arange(len(Ea))
@@ -207,42 +258,32 @@ def relax(
          (np.concatenate([r0[keep0], r1[keep1]]), np.concatenate([cols[keep0], cols[keep1]]))),
         shape=(fidx.size, len(Ea)),
     )
-    a, b = Ea[:, 0], Ea[:, 1]
-    v = np.zeros((fidx.size, 3))
-    if F is not None:
-        F = np.asarray(F, dtype=np.int64)
-        watch = free[F].any(axis=1)
-        Fw, Nw = F[watch], np.asarray(N0, dtype=np.float64)[watch]
-        Fw_free = row[Fw]  # local free index of each corner, -1 for pinned corners
-        Fw, Nw, Fw_free = Fw[~_turned(Nw, X, Fw)], Nw[~_turned(Nw, X, Fw)], Fw_free[~_turned(Nw, X, Fw)]
-        corner = Fw_free >= 0  # free vertex -> its watched triangles
-        tri_of = sp.csr_matrix((np.ones(int(corner.sum())), (Fw_free[corner], np.nonzero(corner)[0])),
-                               shape=(fidx.size, len(Fw)))
-    decay = 1.0 - dt * damping / mass
-    kick = dt * stiffness / mass
-    steps, ke, converged = 0, 0.0, False
-    while steps < max_steps:
-        r = X[a] - X[b]
-        L = np.sqrt(np.einsum("ij,ij->i", r, r))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            k = np.where(L > 0, (L - la) / L, 0.0)
-        if tension_only:
-            np.maximum(k, 0.0, out=k)
-        g = B @ (k[:, None] * r)
-        v *= decay
-        v -= kick * g
-        if F is None:
-            X[fidx] += dt * v
-        else:
-            _fold_free_step(X, fidx, dt * v, v, Fw, Nw, Fw_free, tri_of)
-        steps += 1
-        ke = 0.5 * mass * float(np.einsum("ij,ij->", v, v)) / fidx.size
-        if not np.isfinite(ke):
-            raise FloatingPointError("spring relaxation diverged")
-        if ke < ke_tol:
-            converged = True
-            break
-    return Relaxation(X, steps, converged, ke, float(dt), dt_max)
+    return Ea[:, 0], Ea[:, 1], la, B, row
+
+
+@dataclass(frozen=True)
+class _Watch:
+    """The triangles a fold-free relaxation keeps from turning over: F (#W, 3), their reference
+    normals N (#W, 3), the local free index of each corner (#W, 3) (-1 pinned) and the sparse
+    (#free, #W) incidence of the free vertices on them."""
+
+    F: np.ndarray
+    N: np.ndarray
+    corner_free: np.ndarray
+    tri_of: sp.csr_matrix
+
+
+def _watch(F, N0, X, free, row, n_free) -> _Watch:
+    """The triangles with a free corner that are not turned over at X (the start positions)."""
+    F = np.asarray(F, dtype=np.int64)
+    watch = free[F].any(axis=1)
+    Fw, Nw = F[watch], np.asarray(N0, dtype=np.float64)[watch]
+    Fw_free = row[Fw]
+    ok = ~_turned(Nw, X, Fw)
+    Fw, Nw, Fw_free = Fw[ok], Nw[ok], Fw_free[ok]
+    corner = Fw_free >= 0
+    tri_of = sp.csr_matrix((np.ones(int(corner.sum())), (Fw_free[corner], np.nonzero(corner)[0])), shape=(n_free, len(Fw)))
+    return _Watch(Fw, Nw, Fw_free, tri_of)
 
 
 def _turned(N0: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -250,11 +291,12 @@ def _turned(N0: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->i", N0, n) < 0
 
 
-def _fold_free_step(X, fidx, step, v, Fw, Nw, Fw_free, tri_of, halvings: int = 8) -> None:
+def _fold_free_step(X, fidx, step, v, watch: _Watch, halvings: int = 8) -> None:
     """Move the free vertices by ``step``; a vertex whose step would turn a watched triangle
     over takes half of it (and half its velocity), again and again, and after ``halvings``
     halvings stays where it was (velocity 0). At worst every vertex stays, and the previous
     positions were fold-free, so the result is too."""
+    Fw, Nw, Fw_free, tri_of = watch.F, watch.N, watch.corner_free, watch.tri_of
     prev = X[fidx].copy()
     X[fidx] += step
     bad = _turned(Nw, X, Fw)

@@ -37,7 +37,7 @@ from workbench.config import StageConfig, path_field
 from workbench.errors import InputError
 from workbench.expression.jaw import jaw_fold_counts
 from workbench.expression.measure import lid_gaps, lip_protrusion
-from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
+from workbench.expression.pose import ExpressionRig, RigOptions, inverted_triangles
 from workbench.expression.presets import Expression, animate, load_presets
 from workbench.io.images import write_png
 from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
@@ -53,48 +53,12 @@ MESHES, SHEET, INFO, ANIMATION, MTL = "meshes", "contact_sheet.png", "expression
 class Config(StageConfig):
     presets_file: str | None = path_field("presets YAML replacing the shipped ones (workbench/expression/presets.yaml)")
     presets: list[str] | None = Field(None, description="presets to pose and write (default: all in the file)")
-    form: Literal["waters", "paper"] = Field("waters", description="linear muscle: Waters' unit direction (K in mm) or the paper's unnormalised V1 - P")
-    sphincter_depth_mm: float | None = Field(None, gt=0, description="how far off its plane a sphincter reaches, mm (default: its smaller semi-axis)")
-    excluded_regions: list[str] = Field(["eyeballs"], description="model regions the muscles never move")
-    springs: bool = Field(True, description="relax the skin with the mass-spring network after muscles and jaw")
-    stiffness: float = Field(10.0, gt=0, description="spring stiffness c, N/m")
-    mass: float = Field(1e-3, gt=0, description="mass per vertex m, kg")
-    damping: float = Field(0.02, ge=0, description="damping gamma, kg/s")
-    dt: float | None = Field(None, gt=0, description="Euler time step, s (default: dt_safety x the stability bound)")
-    dt_safety: float = Field(0.9, gt=0, le=1, description="fraction of the stability bound used")
-    on_unstable_dt: Literal["error", "clamp"] = Field("error", description="a dt beyond the stability bound is an error, or clamped with a warning")
-    ke_tol: float = Field(2e-6, gt=0, description="stop when the mean kinetic energy per free vertex is below this, kg mm^2/s^2")
-    max_steps: int = Field(4000, ge=1, description="step limit of one relaxation")
-    tension_only: bool = Field(True, description="compressed springs are slack (no crumpling); false = Eq. (13) as printed")
-    fold_guard: bool = Field(True, description="scale the muscle field and the relaxation down locally where they would turn a triangle over")
-    pinned_regions: list[str] = Field(["skull", "eyeballs"], description="regions held in the relaxation")
-    pin_jaw_weight: float = Field(1.0, ge=0, le=1, description="vertices with a jaw weight >= this are held (carried rigidly by the jaw)")
-    pin_muscle_driven: bool = Field(True, description="hold the vertices a muscle moved")
-    free_radius_mm: float = Field(25.0, gt=0, description="only vertices within this of an over-stretched spring relax, mm")
-    free_strain: float = Field(0.02, ge=0, description="a spring stretched by more than this fraction loads the relaxation")
-    corner_reach_mm: tuple[float, float] | None = Field((10.0, 25.0), description="the relaxation acts in full within r0 mm of the mouth corners, tapering to 0 at r1 mm (null: everywhere)")
-    reach_margin_mm: float = Field(10.0, ge=0, description="vertices farther than r1 + this from both mouth corners are held in the relaxation, mm")
-    fold_free_steps: bool = Field(True, description="keep every relaxation step fold-free (false: relax freely, then guard the result)")
-    unwatched_regions: list[str] = Field(["mouth_cavity"], description="regions whose triangles the fold-free steps leave free to fold (the final fold guard mends them)")
-    corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
+    rig: RigOptions = Field(default_factory=RigOptions, description="how the rig poses the model: muscles, springs, lids (workbench.expression.pose.RigOptions)")
     strain_jaw_deg: float = Field(20.0, gt=0, le=40, description="jaw opening of the lip-corner strain metric, degrees")
     sheet: bool = Field(True, description="render the contact sheet")
     sheet_px: int = Field(400, ge=64, le=2048, description="rendered width of one preset, px (height 7/6 of it)")
     timeline: list[tuple[float, str]] | None = Field(None, description="keyframes [[t_s, preset], ...] for animation.json")
     fps: float = Field(25.0, gt=0, description="animation frame rate")
-
-
-def _settings(cfg: Config) -> SpringSettings:
-    return SpringSettings(
-        enabled=cfg.springs, stiffness=cfg.stiffness, mass=cfg.mass, damping=cfg.damping, dt=cfg.dt,
-        safety=cfg.dt_safety, ke_tol=cfg.ke_tol, max_steps=cfg.max_steps, on_unstable=cfg.on_unstable_dt,
-        pinned_regions=tuple(cfg.pinned_regions), pin_jaw_weight=cfg.pin_jaw_weight,
-        pin_muscle_driven=cfg.pin_muscle_driven, free_radius_mm=cfg.free_radius_mm, free_strain=cfg.free_strain,
-        tension_only=cfg.tension_only, fold_guard=cfg.fold_guard,
-        corner_reach_mm=None if cfg.corner_reach_mm is None else tuple(cfg.corner_reach_mm),
-        reach_margin_mm=cfg.reach_margin_mm, fold_free_steps=cfg.fold_free_steps,
-        unwatched_regions=tuple(cfg.unwatched_regions),
-    )
 
 
 def _front_camera(V: np.ndarray, landmarks: dict, width: int):
@@ -137,18 +101,19 @@ def check(ctx: StageContext, cfg: Config) -> None:
     if cfg.timeline and any(t1 <= t0 for (t0, _), (t1, _) in zip(cfg.timeline, cfg.timeline[1:])):
         raise InputError(source, "expressions.timeline", "keyframe times must increase strictly")
     generic = load_model(ctx.generic_card)
-    for field, regions in (("excluded_regions", cfg.excluded_regions), ("pinned_regions", cfg.pinned_regions),
-                            ("unwatched_regions", cfg.unwatched_regions)):
+    springs = cfg.rig.springs
+    for field, regions in (("rig.excluded_regions", cfg.rig.excluded_regions), ("rig.springs.pinned_regions", springs.pinned_regions),
+                            ("rig.springs.unwatched_regions", springs.unwatched_regions)):
         missing = [r for r in regions if r not in generic.regions]
         if missing:
             raise InputError(source, f"expressions.{field}", f"regions {missing} are not in the generic model {ctx.generic_card}")
-    if cfg.springs and cfg.dt is not None and cfg.on_unstable_dt == "error":
+    if springs.enabled and springs.dt is not None and springs.on_unstable == "error":
         from workbench.expression.springs import max_stable_dt, spring_edges
 
-        bound = max_stable_dt(spring_edges(generic.F), len(generic.V), cfg.stiffness, cfg.mass, cfg.damping)
-        if cfg.dt >= bound:
-            raise InputError(source, "expressions.dt", f"{cfg.dt:g} s is beyond the explicit Euler stability bound "
-                             f"{bound:.4g} s for stiffness {cfg.stiffness:g}, mass {cfg.mass:g}, damping {cfg.damping:g}")
+        bound = max_stable_dt(spring_edges(generic.F), len(generic.V), springs.stiffness, springs.mass, springs.damping)
+        if springs.dt >= bound:
+            raise InputError(source, "expressions.rig.springs.dt", f"{springs.dt:g} s is beyond the explicit Euler stability bound "
+                             f"{bound:.4g} s for stiffness {springs.stiffness:g}, mass {springs.mass:g}, damping {springs.damping:g}")
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
@@ -157,8 +122,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     names = cfg.presets or list(library.presets)
     expressions = [library[n] for n in names]
     try:
-        rig = ExpressionRig(model, library.gains, cfg.form, tuple(cfg.excluded_regions), cfg.sphincter_depth_mm,
-                            _settings(cfg), cfg.corner_radius_mm)
+        rig = ExpressionRig(model, library.gains, cfg.rig)
     except KeyError as e:
         raise InputError(ctx.inputs["fit"], "regions", str(e.args[0])) from None
     if rig.corner_edges.size == 0:
@@ -209,7 +173,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
         write_png(ctx.out / SHEET, contact_sheet(images, names, cols=min(4, len(images)), tile=cfg.sheet_px))
 
-    figures = {"form": cfg.form, "presets": len(names), "textured": texture is not None,
+    figures = {"form": cfg.rig.form, "presets": len(names), "textured": texture is not None,
                "lip_corner_strain": corner,
                "inverted_triangles": inverted, "inverted_triangles_max": max(inverted.values()),
                "relaxation": {"all_converged": all(v["converged"] for v in relaxation.values()),
@@ -217,12 +181,13 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                "jaw_folds_by_deg": jaw_fold_counts(rig.V, rig.F, model.jaw_weights, model.jaw_axis),
                "missing_muscles": sorted(missing),
                "lid_gap_mm": lid_gap, "lip_protrusion_mm": protrusion}
-    if cfg.springs:
+    springs = cfg.rig.springs
+    if springs.enabled:
         from workbench.expression.springs import max_stable_dt
 
-        bound = max_stable_dt(rig.E, len(rig.V), cfg.stiffness, cfg.mass, cfg.damping)
+        bound = max_stable_dt(rig.E, len(rig.V), springs.stiffness, springs.mass, springs.damping)
         figures["dt_bound_s"] = _round(bound)
-    write_json(ctx.out / INFO, {"form": cfg.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle), "bulge": dict(library.gains.bulge)},
+    write_json(ctx.out / INFO, {"form": cfg.rig.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle), "bulge": dict(library.gains.bulge)},
                                 "presets": info})
     if cfg.timeline:
         write_json(ctx.out / ANIMATION, _animation(cfg, library, names))
@@ -249,7 +214,7 @@ def _pose(rig: ExpressionRig, expr: Expression, cfg: Config, cache: dict):
         try:
             cache[key] = rig.pose(expr)
         except ValueError as e:  # a configured dt beyond the stability bound
-            raise InputError("<pipeline>", "expressions.dt", str(e)) from None
+            raise InputError("<pipeline>", "expressions.rig.springs.dt", str(e)) from None
     return cache[key]
 
 
@@ -260,7 +225,7 @@ def _corner_strain(rig: ExpressionRig, cfg: Config, cache: dict) -> dict:
     without = rig.lip_corner_strain(rig.pose(jaw, springs=False).X)
     out = {"jaw_deg": cfg.strain_jaw_deg, "edges": int(rig.corner_edges.size),
            "no_springs": {"max": _round(without.max()), "p95": _round(np.percentile(without, 95))}}
-    if cfg.springs:
+    if cfg.rig.springs.enabled:
         posed = _pose(rig, jaw, cfg, cache)
         with_ = rig.lip_corner_strain(posed.X)
         p95 = np.percentile(with_, 95)
