@@ -19,7 +19,7 @@ from timing import best_of
 
 def run() -> list[dict]:
     from workbench.generic.model import default_card_path, load_model
-    from workbench.io.gltf import write_glb
+    from workbench.io.gltf import GlbMesh, write_glb
     from workbench.render.layers import Layer, MeshItem, jaw_axis_item, muscle_items, spring_item
     from workbench.render.snapshot import draw_lines, framing_camera, snapshot
 
@@ -40,7 +40,7 @@ def run() -> list[dict]:
     anim = (np.linspace(0, 2, 51), rng.uniform(0, 1, (51, 12)))
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "head.glb"
-        t_glb, _ = best_of(lambda: write_glb(out, m.V, m.F, m.UV, m.FUV, png, targets, anim), repeat=2)
+        t_glb, _ = best_of(lambda: write_glb(out, GlbMesh(m.V, m.F, m.UV, m.FUV, png, targets, anim)), repeat=2)
         mb = out.stat().st_size / 1e6
     return [
         {"figure": "snapshot 800^2 s=2: head + muscles + jaw axis + springs", "unit": "s", "ours": t_snap,

@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pytest
 
-from workbench.io.gltf import read_glb_json, split_seams, write_glb
+from workbench.io.gltf import GlbMesh, read_glb_json, split_seams, write_glb
 
 REPO = Path(__file__).resolve().parents[1]
 VALIDATOR = REPO / ".venv" / "npm" / "node_modules" / "gltf-validator"
@@ -56,7 +56,7 @@ def test_glb_validates_and_reads_back(tmp_path):
     times = np.array([0.0, 0.5, 1.0])
     weights = np.array([[0, 0], [1, 0.5], [0, 1.0]])
     out = tmp_path / "head.glb"
-    write_glb(out, V, F, UV, FUV, png.tobytes(), {"smile": smile, "jaw_open": jaw}, (times, weights))
+    write_glb(out, GlbMesh(V, F, UV, FUV, png.tobytes(), {"smile": smile, "jaw_open": jaw}, (times, weights)))
     doc = read_glb_json(out)
     assert doc["meshes"][0]["extras"]["targetNames"] == ["smile", "jaw_open"]
     assert doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]]["count"] == 36
@@ -77,7 +77,7 @@ def test_glb_validates_and_reads_back(tmp_path):
 def test_validator_catches_a_broken_file(tmp_path):
     V, F, UV, FUV = cube()
     out = tmp_path / "bad.glb"
-    write_glb(out, V, F)
+    write_glb(out, GlbMesh(V, F))
     data = bytearray(out.read_bytes())
     data[-8:] = struct.pack("<ff", np.nan, np.nan)  # corrupt the last index bytes
     out.write_bytes(bytes(data))
@@ -86,6 +86,6 @@ def test_validator_catches_a_broken_file(tmp_path):
 
 def test_deterministic(tmp_path):
     V, F, UV, FUV = cube()
-    write_glb(tmp_path / "a.glb", V, F, UV, FUV)
-    write_glb(tmp_path / "b.glb", V, F, UV, FUV)
+    write_glb(tmp_path / "a.glb", GlbMesh(V, F, UV, FUV))
+    write_glb(tmp_path / "b.glb", GlbMesh(V, F, UV, FUV))
     assert (tmp_path / "a.glb").read_bytes() == (tmp_path / "b.glb").read_bytes()

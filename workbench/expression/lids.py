@@ -40,6 +40,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.expression.jaw import rotate_about_axis
 from workbench.generic.rigging import ramp
@@ -48,6 +49,23 @@ from workbench.render.scene import RayScene
 LIDS = {"r": (("36", "37", "38", "39"), ("36", "41", "40", "39")),
         "l": (("42", "43", "44", "45"), ("42", "47", "46", "45"))}
 AXIS = np.array([1.0, 0.0, 0.0])
+
+
+class LidOptions(BaseModel):
+    """How the lids close (module docstring); the expression rig's ``eyelids`` section."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    meet: float = Field(0.3, ge=0, le=1, description="closed, the margins meet this fraction of the opening above the lower one")
+    closure: float = Field(0.995, gt=0, lt=1, description="fraction of the opening the margins close (a seam keeps the socket lining apart)")
+    span_up_deg: float = Field(50.0, gt=0, description="above the upper margin the turn fades to 0 over this angle, degrees")
+    span_low_deg: float = Field(30.0, gt=0, description="below the lower margin the turn fades to 0 over this angle, degrees")
+    r0: float = Field(6.0, ge=0, description="the turn fades out from this distance beyond the eyeball radius, mm")
+    r1: float = Field(14.0, gt=0, description="... to 0 at this distance beyond the eyeball radius, mm")
+    corner_rate_deg_mm: float = Field(4.0, gt=0, description="the margins close by at most this towards an eye corner, degrees per mm")
+    ray_step_mm: float = Field(0.1, gt=0, description="margin search: spacing of the frontal rays along y, mm")
+    column_mm: float = Field(0.5, gt=0, description="margin search: spacing of the columns across the eye, mm")
+    box_margin_mm: float = Field(2.0, ge=0, description="margin search: the eye's landmark box grown by this, mm")
 
 
 @dataclass(frozen=True)
@@ -61,9 +79,8 @@ class LidRig:
     turn: np.ndarray
 
 
-def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmarks: dict[str, int], meet: float = 0.3,
-             closure: float = 0.995, span_up_deg: float = 50.0, span_low_deg: float = 30.0,
-             r0: float = 6.0, r1: float = 14.0, corner_rate_deg_mm: float = 4.0) -> list[LidRig]:
+def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmarks: dict[str, int],
+             options: LidOptions = LidOptions()) -> list[LidRig]:
     """The lid rigs of both eyes of a head (see the module docstring); an eye whose landmarks or
     eyeball are missing is left out.
 
@@ -71,7 +88,10 @@ def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmar
     ----------
     V : (#V, 3) neutral positions, mm. F : (#F, 3) triangles. eyeball_vertices : the ``eyeballs`` region's indices.
     landmarks : iBUG name -> vertex index.
+    options : :class:`LidOptions`.
     """
+    o = options
+    meet, closure, r0, r1 = o.meet, o.closure, o.r0, o.r1
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     eye = np.zeros(len(V), bool)
@@ -88,15 +108,15 @@ def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmar
         radius = float(np.linalg.norm(V[ball] - c, axis=1).max())
         phi = np.arctan2(V[:, 1] - c[1], V[:, 2] - c[2])
 
-        xu, au, al = _margins(V, F, eye, c, V[[landmarks[n] for n in up + low]], radius + r0, corner_rate_deg_mm)
+        xu, au, al = _margins(V, F, eye, c, V[[landmarks[n] for n in up + low]], radius + r0, o)
         x = V[:, 0]
         phi_u = np.interp(x, xu, au)
         phi_l = np.interp(x, xu, al)
         # the margins' turns: the upper one down (< 0), the lower one up (> 0), 0 beyond the corners
         du = np.interp(x, xu, -closure * (1 - meet) * (au - al), left=0.0, right=0.0)
         dl = np.interp(x, xu, closure * meet * (au - al), left=0.0, right=0.0)
-        t_up = ramp(1.0 - (phi - phi_u) / np.deg2rad(span_up_deg))
-        t_low = ramp(1.0 - (phi_l - phi) / np.deg2rad(span_low_deg))
+        t_up = ramp(1.0 - (phi - phi_u) / np.deg2rad(o.span_up_deg))
+        t_low = ramp(1.0 - (phi_l - phi) / np.deg2rad(o.span_low_deg))
         with np.errstate(invalid="ignore", divide="ignore"):
             u = np.clip((phi - phi_l) / (phi_u - phi_l), 0.0, 1.0)
         turn = np.where(phi >= phi_u, du * t_up, np.where(phi <= phi_l, dl * t_low, (1 - u) * dl + u * du))
@@ -110,17 +130,18 @@ def lid_rigs(V: np.ndarray, F: np.ndarray, eyeball_vertices: np.ndarray, landmar
     return out
 
 
-def _margins(V, F, eye, c, P, reach, corner_rate: float, step: float = 0.1, col: float = 0.5, margin: float = 2.0):
-    """The lid margins as seen from the front: per column x (every ``col`` mm across the eye's
-    landmark box P (N, 3)), the skin just above and just below the eyeball showing between the
-    lids (rays along -z every ``step`` mm). Returns x (K,) sorted, and the angles about the eye
+def _margins(V, F, eye, c, P, reach, o: LidOptions):
+    """The lid margins as seen from the front: per column x (every ``o.column_mm`` across the
+    eye's landmark box P (N, 3), grown by ``o.box_margin_mm``), the skin just above and just
+    below the eyeball showing between the lids (rays along -z every ``o.ray_step_mm``). Returns x (K,) sorted, and the angles about the eye
     centre c of the upper and lower margin points (K,), radians; the columns at either end where
     no eyeball shows are replaced by the eye corners (the first and last of the upper margin's
     landmarks in P), where the margins meet. A column whose skin above or below lies
     farther than ``reach`` mm from c is dropped; a lower margin more than 1.2 times the median
     opening below the upper one is raised to it (the ray slipped past the lid into the socket).
-    A corner closer to the last column than its opening (deg) / ``corner_rate`` mm is moved out
-    to that distance, along x."""
+    A corner closer to the last column than its opening (deg) / ``o.corner_rate_deg_mm`` mm is
+    moved out to that distance, along x."""
+    step, col, margin, corner_rate = o.ray_step_mm, o.column_mm, o.box_margin_mm, o.corner_rate_deg_mm
     lo, hi = P.min(axis=0) - margin, P.max(axis=0) + margin
     xs = np.arange(lo[0], hi[0] + col / 2, col)
     ys = np.arange(lo[1] - 4 * margin, hi[1] + 4 * margin + step / 2, step)

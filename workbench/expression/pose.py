@@ -94,7 +94,7 @@ from scipy.spatial import cKDTree
 
 from workbench.expression.guard import SLIVER_QUALITY, fold_guard, sliver_hinges, vertex_adjacency
 from workbench.expression.jaw import jaw_displacement
-from workbench.expression.lids import lid_displacement, lid_rigs
+from workbench.expression.lids import LidOptions, lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
 from workbench.expression.springs import Relaxation, SpringOptions, edge_lengths, relax, spring_edges
@@ -133,6 +133,7 @@ class RigOptions(BaseModel):
     springs: SpringSettings = Field(default_factory=SpringSettings, description="the skin springs")
     corner_radius_mm: float = Field(8.0, gt=0, description="lip-corner strain metric: edges within this of landmarks 48/54, mm")
     lids: bool = Field(True, description="the orbicularis oculi's activation also turns the lids closed (lids.py)")
+    eyelids: LidOptions = Field(default_factory=LidOptions, description="how the lids close (workbench.expression.lids.LidOptions)")
     cavity_fade_mm: tuple[float, float] | None = Field(
         (1.0, 4.0), description="the muscle field fades out in the mouth cavity between these depths behind the lips' parting line, mm (null: full field)")
     sliver_quality: float | None = Field(
@@ -218,7 +219,7 @@ class ExpressionRig:
         self.spring_weight, self.reach_pinned = self._spring_weight(springs.corner_reach_mm, springs.reach_margin_mm)
         regions = getattr(model, "regions", {}) or {}
         self.muscle_share = self._cavity_fade(regions, cavity_fade_mm)
-        self.lids = (lid_rigs(self.V, self.F, regions["eyeballs"], getattr(model, "landmarks", {}) or {})
+        self.lids = (lid_rigs(self.V, self.F, regions["eyeballs"], getattr(model, "landmarks", {}) or {}, o.eyelids)
                      if lids and "eyeballs" in regions else [])
 
     def _cavity_fade(self, regions: dict, fade: tuple[float, float] | None) -> np.ndarray | None:

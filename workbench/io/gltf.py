@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import struct
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -42,115 +43,141 @@ def split_seams(F: np.ndarray, FUV: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return uniq[:, 0], uniq[:, 1], inverse.reshape(-1, 3).astype(np.int32)
 
 
-def write_glb(
-    path: str | Path,
-    V: np.ndarray,
-    F: np.ndarray,
-    UV: np.ndarray | None = None,
-    FUV: np.ndarray | None = None,
-    texture_png: bytes | None = None,
-    morph_targets: dict[str, np.ndarray] | None = None,
-    animation: tuple[np.ndarray, np.ndarray] | None = None,
-    name: str = "head",
-    scale: float = 0.001,
-) -> None:
-    """Write a .glb file.
+@dataclass(frozen=True)
+class GlbMesh:
+    """What :func:`write_glb` writes.
 
-    Parameters
+    Attributes
     ----------
     V : (#V, 3) positions in mm, F : (#F, 3) triangles.
     UV : (#T, 2) in [0, 1] (v up), FUV : (#F, 3); both or neither.
     texture_png : PNG bytes of the base-colour texture (needs UVs).
     morph_targets : name -> (#V, 3) target POSITIONS (absolute, mm); stored as deltas from V.
     animation : (times (K,) seconds ascending, weights (K, #targets)) keyframes.
-    scale : node scale (glTF's unit is the metre: 0.001 turns mm into m).
     """
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
-    if UV is not None:
-        vi, ti, G = split_seams(F, FUV if FUV is not None else F)
-        uv = np.asarray(UV, dtype=np.float64)[ti]
-        uv = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])
-    else:
-        vi, G, uv = np.arange(len(V)), F.astype(np.int32), None
-    P = V[vi]
-    targets = list((morph_targets or {}).items())
 
-    blob = bytearray()
-    views, accessors = [], []
+    V: np.ndarray
+    F: np.ndarray
+    UV: np.ndarray | None = None
+    FUV: np.ndarray | None = None
+    texture_png: bytes | None = None
+    morph_targets: dict[str, np.ndarray] | None = None
+    animation: tuple[np.ndarray, np.ndarray] | None = None
 
-    def add_view(data: bytes, target: int | None) -> int:
-        while len(blob) % 4:
-            blob.append(0)
-        view = {"buffer": 0, "byteOffset": len(blob), "byteLength": len(data)}
+
+class _Buffer:
+    """The binary chunk being built, with its buffer views and accessors."""
+
+    def __init__(self) -> None:
+        self.blob = bytearray()
+        self.views: list[dict] = []
+        self.accessors: list[dict] = []
+
+    def view(self, data: bytes, target: int | None) -> int:
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        view = {"buffer": 0, "byteOffset": len(self.blob), "byteLength": len(data)}
         if target is not None:
             view["target"] = target
-        blob.extend(data)
-        views.append(view)
-        return len(views) - 1
+        self.blob.extend(data)
+        self.views.append(view)
+        return len(self.views) - 1
 
-    def add_accessor(arr: np.ndarray, kind: str, ctype: int, target: int | None, minmax: bool = False) -> int:
+    def accessor(self, arr: np.ndarray, kind: str, ctype: int, target: int | None, minmax: bool = False) -> int:
         data = np.ascontiguousarray(arr, dtype="<f4" if ctype == _FLOAT else "<u4")
-        acc = {"bufferView": add_view(data.tobytes(), target), "componentType": ctype,
+        acc = {"bufferView": self.view(data.tobytes(), target), "componentType": ctype,
                "count": int(len(data)), "type": kind}
         if minmax:
             flat = data.reshape(len(data), -1)
             acc["min"] = [float(x) for x in flat.min(axis=0)]
             acc["max"] = [float(x) for x in flat.max(axis=0)]
-        accessors.append(acc)
-        return len(accessors) - 1
+        self.accessors.append(acc)
+        return len(self.accessors) - 1
 
-    attributes = {"POSITION": add_accessor(P, "VEC3", _FLOAT, _ARRAY_BUFFER, minmax=True),
-                  "NORMAL": add_accessor(_vertex_normals(P, G), "VEC3", _FLOAT, _ARRAY_BUFFER)}
+
+def write_glb(path: str | Path, mesh: GlbMesh, name: str = "head", scale: float = 0.001) -> None:
+    """Write ``mesh`` as a .glb file.
+
+    Parameters
+    ----------
+    path : the file written. mesh : :class:`GlbMesh`. name : the node's and mesh's name.
+    scale : node scale (glTF's unit is the metre: 0.001 turns mm into m).
+    """
+    V = np.asarray(mesh.V, dtype=np.float64)
+    F = np.asarray(mesh.F, dtype=np.int64)
+    if mesh.UV is not None:
+        vi, ti, G = split_seams(F, mesh.FUV if mesh.FUV is not None else F)
+        uv = np.asarray(mesh.UV, dtype=np.float64)[ti]
+        uv = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])
+    else:
+        vi, G, uv = np.arange(len(V)), F.astype(np.int32), None
+    P = V[vi]
+    targets = list((mesh.morph_targets or {}).items())
+    buf = _Buffer()
+    attributes = {"POSITION": buf.accessor(P, "VEC3", _FLOAT, _ARRAY_BUFFER, minmax=True),
+                  "NORMAL": buf.accessor(_vertex_normals(P, G), "VEC3", _FLOAT, _ARRAY_BUFFER)}
     if uv is not None:
-        attributes["TEXCOORD_0"] = add_accessor(uv, "VEC2", _FLOAT, _ARRAY_BUFFER)
-    primitive: dict = {"attributes": attributes, "indices": add_accessor(G.ravel(), "SCALAR", _UINT, _ELEMENT_ARRAY_BUFFER, minmax=True), "mode": 4}
+        attributes["TEXCOORD_0"] = buf.accessor(uv, "VEC2", _FLOAT, _ARRAY_BUFFER)
+    primitive: dict = {"attributes": attributes, "indices": buf.accessor(G.ravel(), "SCALAR", _UINT, _ELEMENT_ARRAY_BUFFER, minmax=True), "mode": 4}
     if targets:
         primitive["targets"] = [
-            {"POSITION": add_accessor(np.asarray(T, dtype=np.float64)[vi] - P, "VEC3", _FLOAT, _ARRAY_BUFFER, minmax=True)}
+            {"POSITION": buf.accessor(np.asarray(T, dtype=np.float64)[vi] - P, "VEC3", _FLOAT, _ARRAY_BUFFER, minmax=True)}
             for _, T in targets
         ]
-    mesh: dict = {"name": name, "primitives": [primitive]}
+    gmesh: dict = {"name": name, "primitives": [primitive]}
     if targets:
-        mesh["weights"] = [0.0] * len(targets)
-        mesh["extras"] = {"targetNames": [n for n, _ in targets]}
-
+        gmesh["weights"] = [0.0] * len(targets)
+        gmesh["extras"] = {"targetNames": [n for n, _ in targets]}
     doc: dict = {
         "asset": {"version": "2.0", "generator": "Face Rig Workbench"},
         "scene": 0,
         "scenes": [{"nodes": [0]}],
         "nodes": [{"name": name, "mesh": 0, "scale": [scale] * 3}],
-        "meshes": [mesh],
+        "meshes": [gmesh],
     }
-    if texture_png is not None:
+    if mesh.texture_png is not None:
         if uv is None:
             raise ValueError("a texture needs UVs")
-        doc["images"] = [{"bufferView": add_view(bytes(texture_png), None), "mimeType": "image/png"}]
-        doc["samplers"] = [{"magFilter": 9729, "minFilter": 9987, "wrapS": 33071, "wrapT": 33071}]
-        doc["textures"] = [{"sampler": 0, "source": 0}]
-        doc["materials"] = [{"name": "skin", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
-                             "metallicFactor": 0.0, "roughnessFactor": 1.0}}]
-        primitive["material"] = 0
-    if animation is not None and targets:
-        times, weights = np.asarray(animation[0], dtype=np.float64), np.asarray(animation[1], dtype=np.float64)
-        if weights.shape != (len(times), len(targets)):
-            raise ValueError(f"animation weights must be (#keys, #targets) = ({len(times)}, {len(targets)})")
-        sampler = {"input": add_accessor(times, "SCALAR", _FLOAT, None, minmax=True),
-                   "output": add_accessor(weights.ravel(), "SCALAR", _FLOAT, None), "interpolation": "LINEAR"}
-        doc["animations"] = [{"name": "expressions", "samplers": [sampler],
-                              "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}]
-    while len(blob) % 4:
-        blob.append(0)
-    doc["buffers"] = [{"byteLength": len(blob)}]
-    doc["bufferViews"], doc["accessors"] = views, accessors
+        _add_texture(doc, primitive, buf, mesh.texture_png)
+    if mesh.animation is not None and targets:
+        _add_animation(doc, buf, mesh.animation, len(targets))
+    _pack(path, doc, buf)
 
+
+def _add_texture(doc: dict, primitive: dict, buf: _Buffer, png: bytes) -> None:
+    """The PNG as the base-colour texture of one unlit-looking material (metallic 0, roughness 1)."""
+    doc["images"] = [{"bufferView": buf.view(bytes(png), None), "mimeType": "image/png"}]
+    doc["samplers"] = [{"magFilter": 9729, "minFilter": 9987, "wrapS": 33071, "wrapT": 33071}]
+    doc["textures"] = [{"sampler": 0, "source": 0}]
+    doc["materials"] = [{"name": "skin", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+                         "metallicFactor": 0.0, "roughnessFactor": 1.0}}]
+    primitive["material"] = 0
+
+
+def _add_animation(doc: dict, buf: _Buffer, animation: tuple[np.ndarray, np.ndarray], n_targets: int) -> None:
+    """One animation keying the morph weights of node 0 (LINEAR interpolation)."""
+    times, weights = np.asarray(animation[0], dtype=np.float64), np.asarray(animation[1], dtype=np.float64)
+    if weights.shape != (len(times), n_targets):
+        raise ValueError(f"animation weights must be (#keys, #targets) = ({len(times)}, {n_targets})")
+    sampler = {"input": buf.accessor(times, "SCALAR", _FLOAT, None, minmax=True),
+               "output": buf.accessor(weights.ravel(), "SCALAR", _FLOAT, None), "interpolation": "LINEAR"}
+    doc["animations"] = [{"name": "expressions", "samplers": [sampler],
+                          "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}]
+
+
+def _pack(path: str | Path, doc: dict, buf: _Buffer) -> None:
+    """Write the GLB container: header, JSON chunk (space-padded), BIN chunk (zero-padded)."""
+    while len(buf.blob) % 4:
+        buf.blob.append(0)
+    doc["buffers"] = [{"byteLength": len(buf.blob)}]
+    doc["bufferViews"], doc["accessors"] = buf.views, buf.accessors
     js = json.dumps(doc, separators=(",", ":")).encode()
     js += b" " * (-len(js) % 4)
-    total = 12 + 8 + len(js) + 8 + len(blob)
+    total = 12 + 8 + len(js) + 8 + len(buf.blob)
     with open(path, "wb") as f:
         f.write(struct.pack("<III", 0x46546C67, 2, total))
         f.write(struct.pack("<II", len(js), 0x4E4F534A) + js)
-        f.write(struct.pack("<II", len(blob), 0x004E4942) + bytes(blob))
+        f.write(struct.pack("<II", len(buf.blob), 0x004E4942) + bytes(buf.blob))
 
 
 def _vertex_normals(P: np.ndarray, G: np.ndarray) -> np.ndarray:

@@ -92,7 +92,7 @@ def animation_arrays(animation: dict, names: list[str]) -> tuple[np.ndarray, np.
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.io.gltf import split_seams, write_glb
+    from workbench.io.gltf import GlbMesh, split_seams, write_glb
     from workbench.io.images import write_png
     from workbench.io.mesh import write_mtl, write_obj, write_ply
     model = ctx.input("fit")
@@ -113,7 +113,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         targets, animation = _targets(ctx, len(V)) if cfg.morph_targets else ({}, None)
         anim = animation_arrays(animation, list(targets)) if (cfg.animation and animation and targets) else None
         png = (ctx.out / PNG).read_bytes() if tex is not None else None
-        write_glb(ctx.out / GLB, V, F, UV, FUV, png, targets or None, anim, name=BASENAME)
+        write_glb(ctx.out / GLB, GlbMesh(V, F, UV, FUV, png, targets or None, anim), name=BASENAME)
         figures.update(glb_vertices=len(split_seams(F, FUV)[0]), morph_targets=len(targets),
                        animation_keys=0 if anim is None else len(anim[0]))
     if not tex and cfg.obj:
