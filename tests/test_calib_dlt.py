@@ -6,7 +6,7 @@ from calib_synthdata import object_points, rig
 from scipy.spatial.transform import Rotation
 
 from workbench.calib.dlt import decompose_projection, dlt_projection, normalize_points, rq3
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 
 
 def test_dlt_recovers_camera_exactly_from_noise_free_points():
@@ -53,12 +53,12 @@ def test_coplanar_points_raise_input_error():
     g = np.stack(np.meshgrid(np.arange(6.0), np.arange(5.0)), -1).reshape(-1, 2) * 30
     X = np.column_stack([g, np.zeros(len(g))]) @ Rotation.from_euler("xy", [20, 30], degrees=True).as_matrix().T
     uv, _ = rig("PINHOLE")[0].project(X)
-    with pytest.raises(InputError, match="coplanar"):
-        dlt_projection(X, uv, "calib/object_left.png", "calibration.object")
+    with pytest.raises(ParameterError, match="coplanar"):
+        dlt_projection(X, uv, "calibration.object")
 
 
 def test_too_few_points_raise_input_error():
     X = object_points()[:5]
     uv, _ = rig("PINHOLE")[0].project(X)
-    with pytest.raises(InputError, match="at least 6"):
+    with pytest.raises(ParameterError, match="at least 6"):
         dlt_projection(X, uv)

@@ -18,7 +18,7 @@ from workbench.calib.epipolar import (
 )
 from workbench.calib.poses import epipolar_tree
 from workbench.calib.solve import calibrate
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 
 
 def _pairs(noise=0.0, seed=0):
@@ -87,7 +87,7 @@ def test_metric_scale_recovers_the_baseline():
 
 def test_too_few_correspondences_raise_input_error():
     _, _, _, x1, x2 = _pairs()
-    with pytest.raises(InputError, match="at least 8"):
+    with pytest.raises(ParameterError, match="at least 8"):
         fundamental_8point(x1[:7], x2[:7])
 
 
@@ -113,5 +113,5 @@ def test_epipolar_route_chains_a_camera_that_never_sees_a_view_with_the_referenc
 
 def test_epipolar_route_names_a_camera_it_cannot_chain():
     truth, _, obs = _chained_observations(link=False)
-    with pytest.raises(InputError, match="'cam2' shares fewer than 8"):
+    with pytest.raises(ParameterError, match="'cam2' shares fewer than 8"):
         epipolar_tree(obs, [c.name for c in truth])

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 
 MIN_POINTS = 6
 
@@ -49,24 +49,25 @@ def normalize_points(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return (x - c) * s, T
 
 
-def check_non_coplanar(X: np.ndarray, source: str = "<points>", field: str = "") -> None:
-    """Raise :class:`InputError` when the 3D points (N, 3) are too few or (nearly) coplanar."""
+def check_non_coplanar(X: np.ndarray, field: str = "points") -> None:
+    """Raise :class:`~workbench.errors.ParameterError` (its ``field`` the one given) when the 3D
+    points (N, 3) are too few or (nearly) coplanar."""
     X = np.asarray(X, dtype=np.float64)
     if len(X) < MIN_POINTS:
-        raise InputError(source, field, f"DLT needs at least {MIN_POINTS} 3D-2D correspondences, got {len(X)}")
+        raise ParameterError(field, f"DLT needs at least {MIN_POINTS} 3D-2D correspondences, got {len(X)}")
     sv = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
     if sv[0] == 0 or sv[2] < 1e-4 * sv[0]:
-        raise InputError(source, field, "the 3D points are coplanar (or collinear); DLT needs a non-planar calibration object")
+        raise ParameterError(field, "the 3D points are coplanar (or collinear); DLT needs a non-planar calibration object")
 
 
-def dlt_projection(X: np.ndarray, uv: np.ndarray, source: str = "<points>", field: str = "") -> np.ndarray:
+def dlt_projection(X: np.ndarray, uv: np.ndarray, field: str = "points") -> np.ndarray:
     """Projection matrix from 3D-2D correspondences by the normalized DLT.
 
     Parameters
     ----------
     X : (N, 3) world points, mm (N >= 6, not coplanar).
     uv : (N, 2) their pixels (undistorted; OpenCV convention).
-    source, field : named in the :class:`InputError` of degenerate input.
+    field : named in the :class:`~workbench.errors.ParameterError` of degenerate input.
 
     Returns
     -------
@@ -74,13 +75,13 @@ def dlt_projection(X: np.ndarray, uv: np.ndarray, source: str = "<points>", fiel
 
     Raises
     ------
-    InputError : fewer than 6 points, or coplanar points.
+    ParameterError : fewer than 6 points, or coplanar points.
     """
     X = np.asarray(X, dtype=np.float64)
     uv = np.asarray(uv, dtype=np.float64)
     if X.shape != (len(uv), 3) or uv.shape[1:] != (2,):
         raise ValueError(f"expected X (N, 3) and uv (N, 2), got {X.shape} and {uv.shape}")
-    check_non_coplanar(X, source, field)
+    check_non_coplanar(X, field)
     Xn, T3 = normalize_points(X)
     xn, T2 = normalize_points(uv)
     n = len(X)

@@ -22,12 +22,12 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.calib.dlt import normalize_points
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.reconstruct.triangulate import triangulate_linear
 from workbench.rig.camera import Camera
 
 
-def fundamental_8point(x1: np.ndarray, x2: np.ndarray, source: str = "<points>", field: str = "") -> np.ndarray:
+def fundamental_8point(x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
     """Fundamental matrix by the normalized 8-point algorithm.
 
     Parameters
@@ -40,14 +40,14 @@ def fundamental_8point(x1: np.ndarray, x2: np.ndarray, source: str = "<points>",
 
     Raises
     ------
-    InputError : fewer than 8 correspondences.
+    ParameterError : (field ``points``) fewer than 8 correspondences.
     """
     x1 = np.asarray(x1, dtype=np.float64)
     x2 = np.asarray(x2, dtype=np.float64)
     if len(x1) != len(x2):
         raise ValueError(f"x1 and x2 differ in length: {len(x1)} vs {len(x2)}")
     if len(x1) < 8:
-        raise InputError(source, field, f"the 8-point algorithm needs at least 8 correspondences, got {len(x1)}")
+        raise ParameterError("points", f"the 8-point algorithm needs at least 8 correspondences, got {len(x1)}")
     n1, T1 = normalize_points(x1)
     n2, T2 = normalize_points(x2)
     A = np.column_stack(

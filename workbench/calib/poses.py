@@ -27,7 +27,7 @@ import numpy as np
 
 from workbench.calib.epipolar import essential_from_fundamental, fundamental_8point, metric_scale, pose_from_essential, triangulate_pair
 from workbench.calib.observations import OBJECT, Observations
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.rig.camera import Camera
 
 
@@ -77,7 +77,7 @@ def chain_poses(cams: list[Camera], cam_from_frame: dict[tuple[int, int], np.nda
 
     Raises
     ------
-    InputError : a camera not connected to the anchor by shared target views.
+    ParameterError : a camera not connected to the anchor by shared target views.
     """
     world_from = {anchor: np.eye(4)}
     cam_T: dict[int, np.ndarray] = {}
@@ -97,7 +97,7 @@ def chain_poses(cams: list[Camera], cam_from_frame: dict[tuple[int, int], np.nda
     out = []
     for ci, cam in enumerate(cams):
         if ci not in cam_T:
-            raise InputError("<rig>", "calibration", f"camera {cam.name!r} shares no target view with the others; it cannot be placed in the world frame")
+            raise ParameterError("calibration", f"camera {cam.name!r} shares no target view with the others; it cannot be placed in the world frame")
         T = cam_T[ci]
         out.append(Camera(cam.name, cam.width, cam.height, cam.K, T[:3, :3], T[:3, 3], cam.dist, cam.model))
     boards = np.stack([world_from.get(k, np.eye(4)) for k in range(n_boards)]) if n_boards else np.zeros((0, 4, 4))
@@ -114,7 +114,7 @@ def relative_pose_epipolar(c1: Camera, c2: Camera, obs: Observations, i1: int, i
     uv1, uv2, X, frame = obs.common(i1, i2)
     where = f"cameras {c1.name!r} and {c2.name!r}"
     if len(uv1) < 8:
-        raise InputError("<rig>", "calibration", f"{where} share {len(uv1)} target corners; the 8-point algorithm needs at least 8")
+        raise ParameterError("calibration", f"{where} share {len(uv1)} target corners; the 8-point algorithm needs at least 8")
     p1, p2 = c1.undistort_pixels(uv1), c2.undistort_pixels(uv2)
     F = fundamental_8point(p1, p2)
     E = essential_from_fundamental(F, c1.K, c2.K)
@@ -141,7 +141,7 @@ def epipolar_tree(obs: Observations, names: list[str], min_shared: int = 8) -> l
 
     Raises
     ------
-    InputError : a camera that shares >= ``min_shared`` corners with no placed camera.
+    ParameterError : a camera that shares >= ``min_shared`` corners with no placed camera.
     """
     n_cams = len(names)
     shared = np.zeros((n_cams, n_cams), dtype=int)
@@ -154,7 +154,7 @@ def epipolar_tree(obs: Observations, names: list[str], min_shared: int = 8) -> l
         w, i, j = max((shared[i, j], -i, -j) for i in placed for j in rest)
         i, j = -i, -j
         if w < min_shared:
-            raise InputError("<rig>", "calibration", f"camera {names[rest[0]]!r} shares fewer than {min_shared} target corners with every placed camera; the epipolar route cannot place it")
+            raise ParameterError("calibration", f"camera {names[rest[0]]!r} shares fewer than {min_shared} target corners with every placed camera; the epipolar route cannot place it")
         edges.append((i, j))
         placed.append(j)
     return edges

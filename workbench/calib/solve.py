@@ -27,7 +27,7 @@ from workbench.calib.distortion import adjust_distortion_model
 from workbench.calib.refine import bundle_adjust, project_observations
 from workbench.calib.weights import view_sigmas
 from workbench.calib.zhang import calibrate_camera, stereo_calibrate
-from workbench.errors import InputError
+from workbench.errors import ParameterError
 from workbench.rig.camera import Camera
 
 
@@ -50,9 +50,10 @@ def per_camera_rms(cams: list[Camera], world_from_board: np.ndarray, obs: Observ
     return out
 
 
-def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, source: str = "<rig>", field: str = "", distortion: str = "auto") -> Camera:
-    """One camera from its view of the 3D object: normalized DLT, RQ, then its own reprojection refinement."""
-    K, R, t = decompose_projection(dlt_projection(X, uv, source, field))
+def dlt_camera(template: Camera, X: np.ndarray, uv: np.ndarray, field: str = "points", distortion: str = "auto") -> Camera:
+    """One camera from its view of the 3D object: normalized DLT, RQ, then its own reprojection
+    refinement (degenerate points: :class:`~workbench.errors.ParameterError` naming ``field``)."""
+    K, R, t = decompose_projection(dlt_projection(X, uv, field))
     dist = np.zeros(4) if template.model == "OPENCV" else np.zeros(0)
     c = Camera(template.name, template.width, template.height, zero_skew(K), R, t, dist, template.model)
     one = Observations.of(0, OBJECT, np.arange(len(X)), X, uv)
@@ -89,7 +90,7 @@ def calibrate(
         cams = []
         for i, t in enumerate(templates):
             o = obs.view(i, OBJECT)
-            cams.append(dlt_camera(t, o.X, o.uv, f"camera {t.name}", "calibration.object", distortion))
+            cams.append(dlt_camera(t, o.X, o.uv, "calibration.object", distortion))
         cam_from_frame = None
     elif method == "zhang":
         cams, cam_from_frame = [], {}
@@ -137,7 +138,7 @@ def opencv_route(templates: list[Camera], obs: Observations, n_boards: int) -> S
     if anchor == OBJECT:
         o = obs.view(0, OBJECT)
         if len(o) < 6:
-            raise InputError("<rig>", "calibration.object", f"camera {templates[0].name!r} does not see the object")
+            raise ParameterError("calibration.object", f"camera {templates[0].name!r} does not see the object")
         T0 = poses.solve_pnp(cams[0], o.X, o.uv)
     else:
         T0 = views[(0, anchor)]

@@ -30,7 +30,7 @@ from workbench.calib import targets, verify
 from workbench.calib.dlt import check_non_coplanar
 from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.solve import calibrate, opencv_route
-from workbench.errors import InputError
+from workbench.errors import InputError, ParameterError
 from workbench.io.images import read_gray
 from workbench.io.yamlfile import parse, read_yaml
 from workbench.pipeline import StageConfig, StageContext
@@ -97,10 +97,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     obs, names, n_boards = detect_all(rig, templates, cfg, ctx.log, ctx.progress)
     try:
         sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine, cfg.distortion)
-    except InputError as e:  # the algorithms name no file; the rig file is the input at fault
-        if e.source.startswith("<"):
-            raise InputError(rig.path, e.field, e.message) from None
-        raise
+    except ParameterError as e:  # the algorithms name no file; the rig file is the input at fault
+        raise InputError(rig.path, e.field, e.message) from None
     rec = verify.build_reconstruction(sol.cameras, obs, sol.world_from_board, names)
     reproj = verify.reprojection_errors(rec, sol.cameras)
     metrics: dict = {
@@ -194,7 +192,10 @@ def detect_all(rig, templates: list[Camera], cfg: Config, log, progress=None) ->
             if len(d) < cfg.min_corners:
                 raise InputError(path, field, f"camera {t.name!r}: {len(d)} corners of the calibration object detected, need at least {cfg.min_corners}")
             if cfg.method == "dlt":
-                check_non_coplanar(X_obj[d.ids], path, f"{field} (camera {t.name!r} sees only one plane of the object)")
+                try:
+                    check_non_coplanar(X_obj[d.ids], field)
+                except ParameterError as e:
+                    raise InputError(path, f"{field} (camera {t.name!r} sees only one plane of the object)", e.message) from None
             parts.append(Observations.of(i, OBJECT, d.ids, X_obj[d.ids], d.uv))
         else:
             board_files[i].append(str(path))
