@@ -10,7 +10,7 @@ calibrate:
   refine: true
 fit:
   rbf:
-    kernel: linear       # phi(r) = r, biharmonic in 3D
+    kernel: linear       # phi(r) = -r, biharmonic in 3D (docs/method.md#rbf-warp)
   silhouette_rounds: 2   # our extension: pull the outline onto the head masks
 texture:
   bake:

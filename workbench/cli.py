@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 # The workbench's linear algebra is many small solves: OpenBLAS threads only add overhead on
-# them (10-20x slower measured on 2 cores). Set before NumPy is imported; a user's value wins.
+# them (many times slower on few cores). Set before NumPy is imported; a user's value wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from workbench.errors import EXIT_BAD_INPUT, InputError
@@ -29,7 +29,7 @@ from workbench.progress import console, progress_for, setup_logging
 log = logging.getLogger("workbench")
 
 # Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
-PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli", "workbench.render.view_cli")
+PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli", "workbench.render.view_cli", "workbench.capture.cli")
 
 
 def _common(top: bool = False) -> argparse.ArgumentParser:
@@ -63,13 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_config)
 
     for modname in PLUGINS:
-        try:
-            mod = importlib.import_module(modname)
-        except ModuleNotFoundError as e:
-            if e.name and modname.startswith(e.name):
-                continue  # that subpackage has not landed
-            raise
-        p = mod.add_parser(sub)
+        p = importlib.import_module(modname).add_parser(sub)
         for a in common._actions:
             if a.dest in ("verbose", "quiet") and not any(x.dest == a.dest for x in p._actions):
                 p._add_action(a)

@@ -48,7 +48,6 @@ import numpy as np
 
 import workbench
 from workbench.config import Pipeline, StageConfig, inputs_of
-from workbench.errors import InputError
 from workbench.import_closure import closure_digest
 from workbench.io.jsonfile import dumps_json, write_json
 from workbench.rig.camera import Camera
@@ -442,12 +441,3 @@ def _seal(run: _Run, stage: ModuleType, tmp: Path, final: Path) -> None:
     for rel in getattr(stage, "PUBLISH", ()):  # files the stage also places at the run root
         shutil.copyfile(final / rel, run.run_dir / f".{rel}.tmp")
         os.replace(run.run_dir / f".{rel}.tmp", run.run_dir / rel)
-
-
-def stage_files(folder: Path) -> Iterator[Path]:
-    """Files a finished stage wrote (from its manifest)."""
-    m = _read_manifest(folder)
-    if m is None:
-        raise InputError(folder, MANIFEST, "not a finished stage folder")
-    for rel in m["files"]:
-        yield folder / rel

@@ -5,7 +5,7 @@ Algorithm: :func:`workbench.reconstruct.triangulate.triangulate` (normalized DLT
 of the distorted-pixel reprojection error, leave-one-view-out outlier removal, covariance from
 the Jacobian). Cross-check (``colmap_check``): pycolmap triangulates the same observations,
 pycolmap bundle adjustment refines them with every camera held fixed, and the largest distance
-to our points is ``colmap_max_diff_mm`` (same objective: ~1e-9 mm expected).
+to our points is ``colmap_max_diff_mm`` (same objective: they agree to rounding).
 
 Outputs:
 - ``points3d.json``: ``{"sigma_px", "points": {name: {"xyz", "sigma_mm", "sigma_xyz_mm",
@@ -81,9 +81,6 @@ class Points3D:
     sigma_mm: np.ndarray
     cov: np.ndarray
 
-    def as_dict(self) -> dict[str, np.ndarray]:
-        return {n: x for n, x in zip(self.names, self.X)}
-
 
 def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: with overlays on, every capture camera's image decodes at the rig's size."""
@@ -104,8 +101,8 @@ def _camera_source(ctx: StageContext, name: str) -> tuple[str, str]:
 def outlier_gate(outlier_px: float | str | None, detected: bool) -> float | None:
     """The outlier test's residual (px) or None (off): ``"auto"`` is 4 px for marked landmarks and off
     for detected ones, which the landmarks stage tested once already (one test per chain, with the
-    detector's own gate: a second 4 px test dropped views again, so the fit got other points than
-    the ones the convention offsets were derived for)."""
+    detector's own gate: a second test would drop views the convention offsets were applied with,
+    so the fit would get other points than the ones those offsets were derived for)."""
     if outlier_px == "auto":
         return None if detected else AUTO_OUTLIER_PX
     return outlier_px

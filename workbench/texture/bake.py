@@ -57,6 +57,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.fit.rbf import KERNELS
 from workbench.render.scene import RayScene
+from workbench.rig.camera import Camera
 from workbench.texture.atlas import TexelCoverage, face_normals, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
 from workbench.texture.viewmaps import depth_map, discontinuity_distance, projected_box, sample_bilinear, signed_mask_distance
