@@ -24,7 +24,7 @@ masks:
 # benchmarks/bench_detect_chain.py measures the chain; CHANGELOG.md has the figures behind these choices.
 fit:
   use_weights: true
-  smoothing: auto
+  rbf: {smoothing: auto}
   robust: true
   contour_landmarks: exclude
   silhouette_rounds: 2

@@ -72,7 +72,7 @@ def _digest(p: Path) -> str:
 @pytest.mark.slow
 def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
     from workbench.io.mesh import read_obj
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
 
     model = load_model(default_card_path())
     fit = tmp_path / "fit"
@@ -101,7 +101,7 @@ def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
 
 
 def test_stage_check_rejects_bad_config_up_front():
-    from workbench.pipeline import StageContext
+    from workbench.stages import context as StageContext
 
     ctx = StageContext(out=Path("."), inputs={}, rig=None, generic_card=default_card_path(), pipeline=None)
     stage.check(ctx, stage.Config())
@@ -109,7 +109,7 @@ def test_stage_check_rejects_bad_config_up_front():
         stage.check(ctx, stage.Config(presets=["smile", "smirk"]))
     with pytest.raises(InputError, match=r"expressions\.timeline"):
         stage.check(ctx, stage.Config(timeline=[(0, "neutral"), (1, "grin")]))
-    with pytest.raises(InputError, match=r"expressions\.pinned_regions"):
-        stage.check(ctx, stage.Config(pinned_regions=["skull", "tail"]))
-    with pytest.raises(InputError, match=r"expressions\.dt.*stability bound"):
-        stage.check(ctx, stage.Config(dt=0.05))
+    with pytest.raises(InputError, match=r"expressions\.rig\.springs\.pinned_regions"):
+        stage.check(ctx, stage.Config(rig={"springs": {"pinned_regions": ["skull", "tail"]}}))
+    with pytest.raises(InputError, match=r"expressions\.rig\.springs\.dt.*stability bound"):
+        stage.check(ctx, stage.Config(rig={"springs": {"dt": 0.05}}))

@@ -267,13 +267,13 @@
 - id: pipeline_inf_value
   pipeline: fast
   prepopulated: true
-  corrupt: [{yaml_set: {file: fast.yaml, key: fit.epsilon, value: .inf}}]
-  expect: {file: fast.yaml, field: "fit.epsilon"}
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.inner_radius_mm, value: .inf}}]
+  expect: {file: fast.yaml, field: "fit.inner_radius_mm"}
 - id: pipeline_bad_set_override
   pipeline: fast
-  set: [fit.kernel=banana]
+  set: [fit.rbf.kernel=banana]
   corrupt: []
-  expect: {file: fast.yaml, field: "fit.kernel"}
+  expect: {file: fast.yaml, field: "fit.rbf.kernel"}
 - id: pipeline_not_a_mapping
   pipeline: fast
   corrupt: [{write: {file: fast.yaml, text: "- landmarks\n- fit\n"}}]
@@ -307,14 +307,14 @@
   expect: {file: presets.yaml, field: "line 2"}
 - id: expressions_time_step_unstable
   pipeline: expr
-  set: [expressions.dt=1.0]
+  set: [expressions.rig.springs.dt=1.0]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.dt"}
+  expect: {file: expr.yaml, field: "expressions.rig.springs.dt"}
 - id: expressions_unknown_region
   pipeline: expr
-  set: ["expressions.pinned_regions=[skull, scalp]"]
+  set: ["expressions.rig.springs.pinned_regions=[skull, scalp]"]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.pinned_regions"}
+  expect: {file: expr.yaml, field: "expressions.rig.springs.pinned_regions"}
 
 # ------------------------------------------------------------------ masks stage
 - id: masks_file_truncated
@@ -347,9 +347,9 @@
   expect: {file: tex.yaml, field: "texture.warp_exclude_regions"}
 - id: texture_resolution_too_large
   pipeline: tex
-  set: [texture.resolution=100000]
+  set: [texture.bake.resolution=100000]
   corrupt: []
-  expect: {file: tex.yaml, field: "texture.resolution"}
+  expect: {file: tex.yaml, field: "texture.bake.resolution"}
 - id: card_without_uv_atlas
   pipeline: tex
   corrupt: [{npz_del: {file: generic/generic_head.npz, key: uv}}]

@@ -38,7 +38,12 @@ import scipy.sparse as sp
 from workbench.core.mesh import face_cross, flipped, triangle_quality, vertex_adjacency
 
 
-def sliver_hinges(V0: np.ndarray, F: np.ndarray, min_quality: float = 0.05) -> tuple[np.ndarray, ...]:
+SLIVER_QUALITY = 0.13
+"""Triangles of quality ``2 sqrt(3) |n| / sum l^2`` below this are slivers the fold guard hinges
+(:func:`sliver_hinges`; the expression rig's default, ``RigOptions.sliver_quality``)."""
+
+
+def sliver_hinges(V0: np.ndarray, F: np.ndarray, min_quality: float = SLIVER_QUALITY) -> tuple[np.ndarray, ...]:
     """Slivers of a mesh as hinges: each one's middle vertex and the long edge it lies along.
 
     Parameters

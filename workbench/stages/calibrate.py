@@ -32,6 +32,7 @@ from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.solve import calibrate, opencv_route
 from workbench.core.camera import Camera
 from workbench.core.colmap import write_model
+from workbench.core.errors import FieldError
 from workbench.errors import InputError
 from workbench.io.images import read_gray
 from workbench.io.yamlfile import parse, read_yaml
@@ -40,6 +41,7 @@ from workbench.rig.rigfile import RigFile, camera_entry, camera_from_entry, load
 
 NAME = "calibrate"
 NEEDS: tuple[str, ...] = ()
+USES: tuple[str, ...] = ()
 
 
 class Config(StageConfig):
@@ -50,7 +52,7 @@ class Config(StageConfig):
     use_board: bool = Field(True, description="use the board views (when the rig has them) besides the 3D object")
     min_corners: int = Field(12, ge=6, description="fewest corners accepted in an object image / per camera over the board views")
     min_board_views: int = Field(3, ge=1, description="fewest usable board views per camera for method zhang")
-    compare_opencv: bool = Field(False, description="also report what OpenCV alone gives (calibrateCamera + stereoCalibrate) on the same detections")
+    compare_opencv: bool = Field(False, description="evaluate, experiment: also report what OpenCV alone gives (calibrateCamera + stereoCalibrate) on the same detections")
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
@@ -97,10 +99,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     obs, names, n_boards = detect_all(rig, templates, cfg, ctx.log, ctx.progress)
     try:
         sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine, cfg.distortion)
-    except InputError as e:  # the algorithms name no file; the rig file is the input at fault
-        if e.source.startswith("<"):
-            raise InputError(rig.path, e.field, e.message) from None
-        raise
+    except FieldError as e:  # the algorithms name no file; the rig file is the input at fault
+        raise InputError(rig.path, e.field, e.message) from None
     rec = verify.calibration_model(sol.cameras, obs, sol.world_from_board, names)
     reproj = verify.reprojection_errors(rec, sol.cameras)
     metrics: dict = {
@@ -113,16 +113,34 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         "sampson_px": verify.sampson_errors(sol.cameras, obs),
         "corners": {c.name: int(np.sum(obs.cam == i)) for i, c in enumerate(templates)},
     }
-    metrics |= truth_metrics(rig, sol.cameras, world_is_object=OBJECT in obs.frames)
-    if cfg.compare_opencv:
-        peer = opencv_route(templates, obs, n_boards)
-        metrics["opencv_alone"] = {"rms_px": peer.rms_px} | truth_metrics(rig, peer.cameras, world_is_object=OBJECT in obs.frames)
     final_dir = ctx.out.parent / NAME  # where the runner renames ctx.out to
     write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, sol.cameras, final_dir))
     write_model(rec, ctx.out / "colmap" / "bin", ctx.out / "colmap" / "text")
     for name, r in sol.rms_px.items():
         ctx.log.info("calibrate: %s RMS %.3f px", name, r)
     return metrics
+
+
+def evaluate(ctx: StageContext, cfg: Config) -> dict:
+    """Errors of the calibration in ``ctx.out`` against the rig's ground truth
+    (:func:`truth_metrics`) and, opted in by ``compare_opencv``, what OpenCV alone
+    (calibrateCamera + stereoCalibrate) gives on the same detections (``opencv_alone``)."""
+    rig = ctx.rig
+    world_is_object = _world_is_object(rig)
+    metrics = truth_metrics(rig, load(ctx.out), world_is_object)
+    if cfg.compare_opencv:
+        templates = [_template(e) for e in rig.entries("capture")]
+        obs, _, n_boards = detect_all(rig, templates, cfg, ctx.log, ctx.progress)
+        peer = opencv_route(templates, obs, n_boards)
+        metrics["opencv_alone"] = {"rms_px": peer.rms_px} | truth_metrics(rig, peer.cameras, world_is_object)
+    return metrics
+
+
+def _world_is_object(rig) -> bool:
+    """The world frame is the calibration object's (it was detected: every object image must
+    yield corners), else the board's first pose."""
+    obj = rig.doc.calibration.object
+    return obj is not None and bool(obj.images)
 
 
 def load(stage_dir: Path) -> list[Camera]:
@@ -177,7 +195,10 @@ def detect_all(rig, templates: list[Camera], cfg: Config, log, progress=None) ->
             if len(d) < cfg.min_corners:
                 raise InputError(path, field, f"camera {t.name!r}: {len(d)} corners of the calibration object detected, need at least {cfg.min_corners}")
             if cfg.method == "dlt":
-                check_non_coplanar(X_obj[d.ids], path, f"{field} (camera {t.name!r} sees only one plane of the object)")
+                try:
+                    check_non_coplanar(X_obj[d.ids], field)
+                except FieldError as e:
+                    raise InputError(path, f"{field} (camera {t.name!r} sees only one plane of the object)", e.message) from None
             parts.append(Observations.of(i, OBJECT, d.ids, X_obj[d.ids], d.uv))
         else:
             board_files[i].append(str(path))

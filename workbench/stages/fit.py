@@ -41,15 +41,16 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
 from workbench.core.figures import json_figures, summary
+from workbench.core.errors import FieldError
 from workbench.errors import InputError
-from workbench.fit.model_fit import LandmarkFit, combined_sigma, fit_model
-from workbench.fit.rbf import KERNELS
+from workbench.fit.model_fit import LandmarkFit, RBFOptions, combined_sigma, fit_model
+from workbench.fit.robust import RobustOptions
 from workbench.fit.surface_error import error_colors, error_report
 from workbench.generic.skin import inner_face, skin_mask
 from workbench.io.jsonfile import write_json
@@ -58,6 +59,7 @@ from workbench.pipeline import StageConfig, StageContext
 
 NAME = "fit"
 NEEDS = ("triangulate",)
+USES = ("landmarks", "calibrate", "masks")  # detection sigmas; cameras and masks for the silhouette rounds
 
 MODEL_CARD = "model.yaml"
 FIT_JSON = "fit.json"
@@ -66,8 +68,6 @@ HEATMAP_PNG = "error_heatmap.png"
 
 CONTOUR_LANDMARKS = GROUPS["jaw"]
 """iBUG 0-16: on the occluding contour when detected (view-dependent); ``contour_landmarks: exclude``."""
-
-Kernel = Literal[tuple(KERNELS)]  # type: ignore[valid-type]
 
 PRESETS = {
     "sparse20": ["0", "4", "8", "12", "16", "19", "24", "27", "30", "31", "33", "35",
@@ -79,12 +79,10 @@ texture stage's silhouette warp is tested on it)."""
 
 
 class Config(StageConfig):
-    kernel: Kernel = Field("linear", description="RBF kernel phi (linear = -r, biharmonic in 3D)")
-    epsilon: float | None = Field(None, gt=0, description="kernel shape parameter, 1/mm (default: 1 for linear/cubic/thin_plate, 1/mean landmark spacing otherwise)")
-    smoothing: Annotated[float, Field(ge=0)] | Literal["auto"] = Field(
-        0.0, description="smoothing lambda added to the kernel diagonal (0 = exact interpolation; auto = leave-one-out choice)")
+    rbf: RBFOptions = Field(default_factory=RBFOptions, description="the RBF of the landmark fit (workbench.fit.model_fit.RBFOptions)")
     use_weights: bool = Field(False, description="weight landmarks by 1/sigma^2, sigma = triangulation (+ detection, when detected) uncertainty (similarity and smoothing)")
     robust: bool = Field(False, description="drop landmarks the others contradict (leave-one-out test, workbench.fit.robust); dropped names and final weights go to metrics")
+    robust_test: RobustOptions = Field(default_factory=RobustOptions, description="robust: the gates of the leave-one-out test (workbench.fit.robust.RobustOptions)")
     landmarks: list[str] | Literal[tuple(PRESETS)] | None = Field(  # type: ignore[valid-type]
         None, description="landmark names to fit, or a preset name (sparse20); default: every name in both the model and the data")
     contour_landmarks: Literal["keep", "exclude"] = Field(
@@ -97,19 +95,17 @@ class Config(StageConfig):
     silhouette_max_px: float = Field(40.0, gt=0, description="largest distance from a rim vertex's projection to the mask outline that is used, px")
 
 
-def _load_points(inputs: dict[str, Path]) -> tuple[dict[str, np.ndarray], dict[str, float], bool]:
+def _load_points(ctx: StageContext) -> tuple[dict[str, np.ndarray], dict[str, float], bool]:
     """The landmarks to fit, through the upstream stages' readers.
 
     Returns name -> (3,) mm (triangulate), name -> total sigma mm
     (:func:`~workbench.fit.model_fit.combined_sigma` of the triangulation sigma and, when the
     landmarks stage detected them, its detection sigma), and whether detection sigmas were used.
     """
-    from workbench.stages import landmarks, triangulate
-
-    pts = triangulate.load(inputs["triangulate"])
+    pts = ctx.input("triangulate")
     s_det = None
-    if "landmarks" in inputs and (inputs["landmarks"] / landmarks.FILE).is_file():
-        lv = landmarks.load(inputs["landmarks"])
+    lv = ctx.input("landmarks")
+    if lv is not None:
         if lv.sigma_mm is not None:
             by_name = dict(zip(lv.names, lv.sigma_mm))
             s_det = np.array([by_name.get(n, np.nan) for n in pts.names])
@@ -185,7 +181,7 @@ def _robust_figures(lm_fit: LandmarkFit, detected: bool, generic, points: dict[s
     return out
 
 
-def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: float) -> tuple[np.ndarray, dict]:
+def surface_errors(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: float) -> tuple[np.ndarray, dict]:
     """Surface errors of the similarity-only and the RBF fit against the true mesh.
 
     Returns (per-vertex RBF error, mm, NaN outside the sets; figures for metrics.json).
@@ -251,7 +247,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     from workbench.generic.model import load_model, save_model
     from workbench.io.mesh import write_ply
 
-    points, sigma, detected = _load_points(ctx.inputs)
+    points, sigma, detected = _load_points(ctx)
     generic = load_model(ctx.generic_card)
     subset = _subset(cfg, [k for k in generic.landmarks if k in points])
     if cfg.use_weights:
@@ -261,14 +257,15 @@ def run(ctx: StageContext, cfg: Config) -> dict:
             raise InputError(ctx.inputs["triangulate"] / "points3d.json", missing[0], "use_weights needs sigma_mm for every landmark")
     try:
         fitted, fit = fit_model(generic, points, subset, sigma if cfg.use_weights else None,
-                                cfg.kernel, cfg.epsilon, cfg.smoothing, origin="fit", robust=cfg.robust)
-    except InputError as e:  # degenerate correspondences: name the file the user can change
-        if e.source != "fit":
-            raise
+                                cfg.rbf, cfg.robust_test if cfg.robust else None)
+    except (ValueError, InputError) as e:  # degenerate correspondences: name the file the user can change
+        # FieldError (correspondences, RBF) names its parameter; the similarity (umeyama) raises
+        # a plain ValueError, or an InputError naming no file of ours: both are about the points.
+        field, message = (e.field, e.message) if isinstance(e, (FieldError, InputError)) else ("points", str(e))
         if subset is not None:
             source = getattr(getattr(ctx, "pipeline", None), "source", "pipeline")
-            raise InputError(source, "fit.landmarks", f"{e.field}: {e.message}") from None
-        raise InputError(ctx.inputs["triangulate"] / "points3d.json", e.field, e.message) from None
+            raise InputError(source, "fit.landmarks", f"{field}: {message}") from None
+        raise InputError(ctx.inputs["triangulate"] / "points3d.json", field, message) from None
     lm_fit, silhouette = fit, None
     if cfg.silhouette_rounds:
         from workbench.fit.silhouette_fit import refine_with_silhouettes
@@ -300,7 +297,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if true_mesh is None:
         ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
         return json_figures(figures, SIGNIFICANT)
-    d, err = evaluate(generic, fitted, lm_fit, true_mesh, cfg.inner_radius_mm)
+    d, err = surface_errors(generic, fitted, lm_fit, true_mesh, cfg.inner_radius_mm)
     figures.update(err)
     colors = error_colors(d, cfg.heatmap_vmax_mm)
     write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)

@@ -34,6 +34,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator
 
+from workbench.core.errors import FieldError
+from workbench.errors import InputError
 from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import read_json, write_json
 from workbench.io.mesh import write_ply
@@ -41,12 +43,12 @@ from workbench.landmarks.io import read_points3d
 from workbench.landmarks.overlay import draw_residuals
 from workbench.pipeline import StageConfig, StageContext
 from workbench.reconstruct.triangulate import Triangulation, triangulate
-from workbench.stages import landmarks as landmarks_stage
 
 NAME = "triangulate"
 AUTO_OUTLIER_PX = 4.0
 """Outlier gate for marked landmarks (``outlier_px: auto``), px."""
 NEEDS = ("landmarks",)
+USES = ("calibrate",)  # only to name the file the cameras came from
 FILE = "points3d.json"
 
 
@@ -108,19 +110,22 @@ def outlier_gate(outlier_px: float | str | None, detected: bool) -> float | None
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    lv = landmarks_stage.load(ctx.inputs["landmarks"])
+    lv = ctx.input("landmarks")
     sources = [str(ctx.rig.resolve(s)) for s in lv.sources]
     gate = outlier_gate(cfg.outlier_px, lv.detected)
-    tri = triangulate(
-        lv.cameras,
-        lv.observed,
-        lv.undistorted,
-        pixel_sigma=cfg.pixel_sigma_px,
-        outlier_px=gate,
-        names=lv.names,
-        sources=sources,
-        camera_sources=[_camera_source(ctx, c.name) for c in lv.cameras],
-    )
+    try:
+        tri = triangulate(
+            lv.cameras,
+            lv.observed,
+            lv.undistorted,
+            pixel_sigma=cfg.pixel_sigma_px,
+            outlier_px=gate,
+            names=lv.names,
+            sources=sources,
+            camera_sources=[_camera_source(ctx, c.name) for c in lv.cameras],
+        )
+    except FieldError as e:  # a point behind a camera: the landmark file or camera it names
+        raise InputError(e.where or ctx.inputs["landmarks"], e.field, e.message) from None
     cams = [c.name for c in lv.cameras]
     for n, v, r in tri.dropped:
         ctx.log.warning("landmark %s: view %s dropped as an outlier (residual %.1f px)", lv.names[n], cams[v], r)
