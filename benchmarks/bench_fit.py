@@ -70,10 +70,10 @@ def ict_rows() -> list[dict]:
     """Inner-face error of the ICT neutral fitted to ICT identities 1-4 (68 exact landmarks)."""
     if not (ICT / "generic_neutral_mesh.obj").is_file():
         return []
+    from workbench.core.rayscene import RayScene
     from workbench.fit.model_fit import fit_landmarks
     from workbench.fit.surface_error import error_report, near_landmarks
     from workbench.io.mesh import read_mesh
-    from workbench.render.scene import RayScene
 
     V0, F0 = read_mesh(ICT / "generic_neutral_mesh.obj")
     V0, F = 10.0 * V0[:ICT_SKIN], F0[np.all(F0 < ICT_SKIN, axis=1)]  # cm -> mm, skin only

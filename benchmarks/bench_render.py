@@ -15,9 +15,9 @@ import numpy as np
 import open3d as o3d
 
 from timing import best_of
-from workbench.render import rays as ray_dirs
+from workbench.core import rayscene as ray_dirs
+from workbench.core.rayscene import camera_directions
 from workbench.render.raycast import Scene, Surface
-from workbench.render.rays import camera_directions
 from workbench.render.views import look_at
 from workbench.rig.camera import Camera
 

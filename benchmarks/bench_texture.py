@@ -60,7 +60,7 @@ def _photo(scene, cam):
 
 
 def _views(V, F):
-    from workbench.render.scene import RayScene
+    from workbench.core.rayscene import RayScene
     from workbench.texture.bake import View
 
     scene = RayScene(V, F)

@@ -29,11 +29,11 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
+from workbench.core.rayscene import RayScene
 from workbench.generic import features, shape
 from workbench.generic.anthropometry import eye_proportions, inner_face, landmark_map
 from workbench.generic.model import default_card_path, load_model
 from workbench.landmarks.scheme import IBUG68
-from workbench.render.scene import RayScene
 
 from bench_generic_anthropometry import ICT, ICT_68, ict_head  # the same heads, found and loaded the same way
 

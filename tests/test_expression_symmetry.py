@@ -24,7 +24,7 @@ def rig():
 def _mirrored_field(V, F, d, points):
     """The displacement field d (#V, 3) interpolated (barycentric, on the closest surface point)
     at the mirror images of ``points``, mirrored back: what a mirror-symmetric head would show."""
-    from workbench.render.scene import RayScene
+    from workbench.core.rayscene import RayScene
 
     skin = F
     q, prim, _ = RayScene(V, skin).closest(points * FLIP)

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from workbench.core.rayscene import RayScene
 from workbench.errors import InputError
 from workbench.fit.model_fit import correspondences, fit_landmarks, fit_model, landmark_weights
 from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
-from workbench.render.scene import RayScene
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
 ICT_LANDMARKS = list(ICT_FACEKIT_IBUG68)  # ICT-FaceKit README: Multi-PIE 68-point vertex indices (see assets SOURCE.md)

@@ -3,8 +3,8 @@
 import numpy as np
 import open3d as o3d
 
+from workbench.core.rayscene import RayScene
 from workbench.fit.silhouette_fit import rim_vertices, silhouette_targets, thin
-from workbench.render.scene import RayScene
 from workbench.rig.camera import Camera
 
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from workbench.core.rayscene import RayScene
 from workbench.generic.builder import build_head
 from workbench.generic.shape import HeadParams, random_subject
 from workbench.landmarks.scheme import NAMES
-from workbench.render.scene import RayScene
 
 
 def test_random_subjects_are_seeded_and_varied():

@@ -8,10 +8,10 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial.transform import Rotation
 
+from workbench.core.rayscene import RayScene
 from workbench.generic.meshing import components, self_intersecting_faces, signed_volume
 from workbench.generic.model import default_card_path, load_model
 from workbench.landmarks.scheme import MIRROR
-from workbench.render.scene import RayScene
 
 
 @pytest.fixture(scope="module")

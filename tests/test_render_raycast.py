@@ -5,8 +5,8 @@ import open3d as o3d
 import pytest
 
 from workbench.render import Scene, Surface, contact_sheet, render, sample_bilinear
-from workbench.rig.camera import Camera
 from workbench.render.views import look_at
+from workbench.rig.camera import Camera
 
 SIZE = 200
 
@@ -131,7 +131,7 @@ def test_contact_sheet_layout():
 
 
 def test_camera_directions_of_a_box_are_that_part_of_the_image_and_unit():
-    from workbench.render.rays import camera_directions
+    from workbench.core.rayscene import camera_directions
 
     cam = Camera("c", 64, 48, np.array([[80.0, 0, 31.5], [0, 80.0, 23.5], [0, 0, 1]]), np.eye(3), np.zeros(3),
                  np.array([-0.2, 0.05, 0.001, -0.002]), "OPENCV")

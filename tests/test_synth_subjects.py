@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from conftest import ASSETS
 
+from workbench.core.rayscene import RayScene
 from workbench.errors import InputError
-from workbench.render.scene import RayScene
 from workbench.synth.capture import bake_albedo
 from workbench.synth.subject import mesh_subject, read_landmarks, toy_subject
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from texture_scenes import albedo, ict_with_atlas, look_at, photograph, psnr, sphere_with_atlas
+from workbench.core.rayscene import camera_directions
 from workbench.texture.atlas import rasterize, surface_samples
 from workbench.texture.bake import BakeOptions, View, bake, bake_variants, pad
-from workbench.render.rays import camera_directions
 from workbench.texture.viewmaps import RAY_STEP
 
 R = 256

@@ -3,7 +3,7 @@
 import numpy as np
 
 from texture_scenes import look_at
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 from workbench.texture.visibility import backfacing, in_mask, occluded, visible
 
 

@@ -7,12 +7,12 @@ import pytest
 from viz_run import PRESETS, sample_run
 
 from workbench.cli import main as cli_main
+from workbench.core.rayscene import RayScene
 from workbench.errors import InputError
 from workbench.generic.model import LinearMuscle, SheetMuscle
 from workbench.io.images import read_image, read_mask
 from workbench.render.layers import COLORS
 from workbench.render.runfolder import RunFolder, available, build_layers
-from workbench.render.scene import RayScene
 from workbench.render.snapshot import BACKGROUND, framing_camera, snapshot
 
 

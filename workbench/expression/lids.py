@@ -41,9 +41,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.core.rayscene import RayScene
 from workbench.expression.jaw import rotate_about_axis
 from workbench.generic.rigging import ramp
-from workbench.render.scene import RayScene
 
 LIDS = {"r": (("36", "37", "38", "39"), ("36", "41", "40", "39")),
         "l": (("42", "43", "44", "45"), ("42", "47", "46", "45"))}

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 EYES = {"r": [str(i) for i in range(36, 42)], "l": [str(i) for i in range(42, 48)]}
 LIP_MIDLINE = ("51", "57")

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 from workbench.rig.camera import Camera
 
 SILHOUETTE_REGIONS = ("face", "skull", "ears")

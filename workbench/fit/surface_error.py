@@ -1,7 +1,7 @@
 """Accuracy of a fitted mesh against a true surface: point-to-surface distances and a heat map.
 
 The fitted mesh's vertices are measured against the true subject surface with Open3D's
-RaycastingScene distance query (:meth:`workbench.render.scene.RayScene.distance`): for every
+RaycastingScene distance query (:meth:`workbench.core.rayscene.RayScene.distance`): for every
 vertex the unsigned distance to the closest point of the true triangle mesh, mm.
 
 Choices (the paper has no quantitative evaluation)
@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 
 def near_landmarks(V: np.ndarray, L: np.ndarray, radius_mm: float = 25.0) -> np.ndarray:

@@ -117,7 +117,7 @@ def inner_face(model: GenericModel, radius_mm: float = 25.0, names=IBUG68) -> np
 def inner_face_distances(model: GenericModel, target_V: np.ndarray, target_F: np.ndarray, target_landmarks: np.ndarray,
                          radius_mm: float = 25.0) -> np.ndarray:
     """(k,) distances (mm) of the fitted inner-face vertices to the target surface."""
-    from workbench.render.scene import RayScene
+    from workbench.core.rayscene import RayScene
 
     f = landmark_fit(model, target_landmarks)
     ids = inner_face(model, radius_mm)

@@ -107,7 +107,7 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
     repair : check for self-intersections (exact test, ~5-20 s) and smooth them away; the
     shipped generic head is built with it, synthetic subjects may skip it.
     """
-    from workbench.render.scene import RayScene
+    from workbench.core.rayscene import RayScene
 
     params = params or HeadParams()
     a = anatomy(params)

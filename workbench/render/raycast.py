@@ -1,8 +1,8 @@
 """Ray-cast rendering of triangle meshes through the project's camera model.
 
 Every pixel is a ray from the camera centre through the (distorted) pixel, undistorted by
-:func:`~workbench.render.rays.camera_directions` (exactly, :meth:`Camera.rays`) and cast with
-:class:`~workbench.render.scene.RayScene` (Open3D / Embree),
+:func:`~workbench.core.rayscene.camera_directions` (exactly, :meth:`Camera.rays`) and cast with
+:class:`~workbench.core.rayscene.RayScene` (Open3D / Embree),
 so a rendered image obeys exactly the projection every other stage uses: a 3D point projected
 with :meth:`Camera.project` lands on the pixel that shows it.
 
@@ -28,8 +28,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from workbench.render.rays import camera_directions
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene, camera_directions
 from workbench.rig.camera import Camera
 
 AlbedoFn = Callable[[np.ndarray], np.ndarray]

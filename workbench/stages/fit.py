@@ -220,8 +220,8 @@ def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: floa
 
     Returns (per-vertex RBF error, mm, NaN outside the sets; figures for metrics.json).
     """
+    from workbench.core.rayscene import RayScene
     from workbench.io.mesh import read_mesh
-    from workbench.render.scene import RayScene
 
     Vt, Ft = read_mesh(true_mesh)
     scene = RayScene(Vt, Ft)

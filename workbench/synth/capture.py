@@ -14,8 +14,8 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from workbench.render.raycast import Render, camera_directions
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene, camera_directions
+from workbench.render.raycast import Render
 from workbench.rig.camera import Camera
 
 

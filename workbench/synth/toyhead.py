@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 RADII = np.array([75.0, 100.0, 92.0])
 """Semi-axes of the skull ellipsoid (x, y, z), mm."""

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 
 @dataclass(frozen=True)

@@ -53,7 +53,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 from workbench.texture.atlas import TexelCoverage, face_normals, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
 from workbench.texture.viewmaps import depth_map, discontinuity_distance, projected_box, sample_bilinear, signed_mask_distance

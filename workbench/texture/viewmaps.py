@@ -2,8 +2,8 @@
 depth discontinuities, signed distance to the head mask's outline, and bilinear image sampling.
 
 All maps are (H, W) arrays in the camera's pixel grid ((0, 0) = centre of the top-left pixel).
-The depth map is ray cast through :class:`~workbench.render.scene.RayScene` with
-:func:`~workbench.render.rays.camera_directions` at ``step = RAY_STEP`` (undistortion on a node
+The depth map is ray cast through :class:`~workbench.core.rayscene.RayScene` with
+:func:`~workbench.core.rayscene.camera_directions` at ``step = RAY_STEP`` (undistortion on a node
 grid, interpolated: the bake needs one map per view per bake, and the exact per-pixel
 Gauss-Newton undistortion would dominate its time).
 
@@ -15,8 +15,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from workbench.render.rays import camera_directions
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene, camera_directions
 from workbench.rig.camera import Camera
 
 RAY_STEP = 4

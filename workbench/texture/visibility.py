@@ -6,7 +6,7 @@ occluded parts do not get a second, wrong texture. Here both run per texel surfa
 - Back faces, Eq. (6): with ``N`` the face normal and ``V`` the vector from the camera centre to
   the point, the point is on a back face when ``N . V > 0``.
 - Hidden surfaces: a ray from the surface point towards the camera centre is cast in
-  :class:`~workbench.render.scene.RayScene` (Embree); anything on it before the camera hides the
+  :class:`~workbench.core.rayscene.RayScene` (Embree); anything on it before the camera hides the
   point. The ray starts ``eps_mm`` off the surface (along the ray) so that the point's own
   triangle does not hide it.
 - Inside the image (the camera's pixel bounds) and inside the head mask (nearest mask pixel).
@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 from workbench.rig.camera import Camera
 
 
