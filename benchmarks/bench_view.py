@@ -20,8 +20,9 @@ from timing import best_of
 def run() -> list[dict]:
     from workbench.generic.model import default_card_path, load_model
     from workbench.io.gltf import write_glb
-    from workbench.render.layers import Layer, MeshItem, jaw_axis_item, muscle_items, spring_item
+    from workbench.render.layers import Layer, MeshItem, jaw_axis_item
     from workbench.render.snapshot import draw_lines, framing_camera, snapshot
+    from workbench.stages.runfolder import muscle_items, spring_item
 
     m = load_model(default_card_path())
     springs = spring_item(m.V, m.F)

@@ -7,8 +7,8 @@ from _tri_synth import FakeContext, head_points, three_cameras, write_rig_folder
 pytest.importorskip("pycolmap")
 
 from workbench.cli import main as cli_main  # noqa: E402
+from workbench.commands.check_colmap import check_colmap  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
-from workbench.reconstruct.check_colmap_cli import check_colmap  # noqa: E402
 from workbench.reconstruct.colmap import read_model  # noqa: E402
 from workbench.rig.rigfile import load_rig  # noqa: E402
 from workbench.stages import landmarks, triangulate  # noqa: E402

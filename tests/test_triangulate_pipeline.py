@@ -7,11 +7,11 @@ from _tri_synth import head_points, three_cameras, write_rig_folder
 
 pytest.importorskip("workbench.pipeline")
 
+from workbench.commands.check_colmap import check_colmap  # noqa: E402
 from workbench.config import load_pipeline  # noqa: E402
 from workbench.errors import InputError  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
 from workbench.pipeline import run_pipeline  # noqa: E402
-from workbench.reconstruct.check_colmap_cli import check_colmap  # noqa: E402
 from workbench.stages import landmarks, triangulate  # noqa: E402
 
 STAGES = (landmarks, triangulate)

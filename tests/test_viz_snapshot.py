@@ -12,8 +12,8 @@ from workbench.errors import InputError
 from workbench.generic.model import LinearMuscle, SheetMuscle
 from workbench.io.images import read_image, read_mask
 from workbench.render.layers import COLORS
-from workbench.render.runfolder import RunFolder, available, build_layers
 from workbench.render.snapshot import BACKGROUND, framing_camera, snapshot
+from workbench.stages.runfolder import RunFolder, available, build_layers
 
 
 @pytest.fixture(scope="module")
@@ -157,7 +157,7 @@ def test_view_without_a_display_says_so_in_one_line(run, monkeypatch, capsys):
 
 
 def test_viewer_geometries_are_named_and_grouped(run):
-    from workbench.render.viewer import display_available, draw_list
+    from workbench.viewer import display_available, draw_list
 
     items = draw_list(build_layers(run, ["cameras", "landmarks", "textured", "presets"]))
     names = [d["name"] for d in items]
@@ -172,7 +172,7 @@ def test_viewer_geometries_are_named_and_grouped(run):
 def test_viewer_opens_with_every_layer_and_the_defaults_shown(run, monkeypatch):
     import open3d as o3d
 
-    from workbench.render.viewer import show
+    from workbench.viewer import show
 
     seen = {}
     monkeypatch.setattr(o3d.visualization, "draw", lambda geoms, **kw: seen.update(geoms=geoms, **kw))

@@ -28,8 +28,9 @@ from workbench.progress import console, progress_for, setup_logging
 
 log = logging.getLogger("workbench")
 
-# Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
-PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli", "workbench.render.view_cli")
+# Subcommands beside the pipeline's own (run, config): module with add_parser(sub) and main(args).
+# workbench.commands holds those that read run folders; synth's lives with its subpackage.
+PLUGINS = ("workbench.synth.cli", "workbench.commands.check_colmap", "workbench.commands.view")
 
 
 def _common(top: bool = False) -> argparse.ArgumentParser:

@@ -3,8 +3,9 @@
 A :class:`Layer` is a named list of items, each a :class:`MeshItem` (triangles with a
 material), :class:`LineItem` (segments) or :class:`PointItem` (dots), all in world mm. The
 builders below are pure functions of arrays;
-:func:`workbench.render.runfolder.build_layers` reads a run folder through each stage module's
-own ``load`` function and builds the layers the run has data for.
+:func:`workbench.stages.runfolder.build_layers` reads a run folder through each stage module's
+own ``load`` function and builds the layers the run has data for (the muscle and spring items
+with it: they read the generic model's muscle types and the expressions' springs).
 
 Layers (:data:`LAYERS`, in drawing order):
 
@@ -151,51 +152,8 @@ def landmark_rays(cameras: Sequence[Camera], observed: np.ndarray, X: np.ndarray
     return LineItem(np.vstack(P), np.vstack(E), COLORS["rays"])
 
 
-def ellipse(center: np.ndarray, axes: np.ndarray, semi_axes: Sequence[float], n: int = 48) -> tuple[np.ndarray, np.ndarray]:
-    """A closed polyline of ``n`` points ``C + l_M cos(s) a_M + l_m sin(s) a_m``: (n, 3) points, (n, 2) edges."""
-    s = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
-    P = center + np.cos(s)[:, None] * (semi_axes[0] * axes[0]) + np.sin(s)[:, None] * (semi_axes[1] * axes[1])
-    k = np.arange(n)
-    return P, np.column_stack([k, (k + 1) % n])
-
-
-def muscle_items(muscles: Sequence) -> list[LineItem]:
-    """Linear muscles as V1 -> V2 segments and sheet muscles as their rectangles (one item, the
-    linear colour), sphincters as ellipses (another)."""
-    from workbench.generic.model import LinearMuscle, SheetMuscle
-
-    lin = [m for m in muscles if isinstance(m, LinearMuscle)]
-    sheets = [m for m in muscles if isinstance(m, SheetMuscle)]
-    sph = [m for m in muscles if not isinstance(m, (LinearMuscle, SheetMuscle))]
-    items = []
-    if lin or sheets:
-        segs = [np.stack([m.attachment, m.insertion]) for m in lin]
-        for m in sheets:  # the rectangle's four sides: bony edge, skin edge and the two fibre sides
-            h = 0.5 * m.width_mm * np.asarray(m.width_axis)
-            a, b = np.asarray(m.attachment), np.asarray(m.insertion)
-            segs += [np.stack([a - h, a + h]), np.stack([b - h, b + h]), np.stack([a - h, b - h]), np.stack([a + h, b + h])]
-        P = np.vstack(segs)
-        items.append(LineItem(P, np.arange(len(P)).reshape(-1, 2), COLORS["linear_muscle"], MUSCLE_XRAY_MM))
-    if sph:
-        Ps, Es, base = [], [], 0
-        for m in sph:
-            P, E = ellipse(m.center, m.axes, m.semi_axes_mm)
-            Ps.append(P)
-            Es.append(E + base)
-            base += len(P)
-        items.append(LineItem(np.vstack(Ps), np.vstack(Es), COLORS["sphincter"], MUSCLE_XRAY_MM))
-    return items
-
-
 def jaw_axis_item(jaw_axis: np.ndarray, extend: float = 0.2) -> LineItem:
     """The jaw's rotation axis through the two joints ``jaw_axis (2, 3)``, extended by ``extend`` each side."""
     a, b = np.asarray(jaw_axis, dtype=np.float64)
     P = np.stack([a - extend * (b - a), b + extend * (b - a)])
     return LineItem(P, np.array([[0, 1]]), COLORS["jaw_axis"], np.inf)
-
-
-def spring_item(V: np.ndarray, F: np.ndarray) -> LineItem:
-    """The mass-spring network: every unique mesh edge (the expressions' own ``spring_edges``, libigl ``edges``)."""
-    from workbench.expression.springs import spring_edges
-
-    return LineItem(np.asarray(V, dtype=np.float64), spring_edges(F), COLORS["springs"])

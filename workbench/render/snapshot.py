@@ -149,30 +149,3 @@ def _splat(img: np.ndarray, px: np.ndarray, color: Sequence[float], width_px: in
             u, v = px[:, 0] + dx, px[:, 1] + dy
             k = (u >= 0) & (u < W) & (v >= 0) & (v < H)
             img[v[k], u[k]] = c
-
-
-OVERVIEW = (
-    ("head and landmarks", ("textured", "landmarks"), 20.0, 10.0),
-    ("muscles and jaw axis", ("fitted", "muscles", "jaw_axis"), 0.0, 0.0),
-    ("cameras and landmark rays", ("cameras", "rays", "landmarks", "fitted"), 0.0, 40.0),
-)
-"""The overview sheet's views: caption, layers (those a run has), azimuth and elevation (degrees)."""
-
-
-def overview(run, size_px: int = 400, supersample: int = 1) -> np.ndarray:
-    """(h, w, 3) uint8 contact sheet of the :data:`OVERVIEW` views of a run (``RunFolder``)."""
-    from workbench.render.runfolder import available, build_layers
-    from workbench.render.sheet import contact_sheet
-
-    have = available(run)
-    images, labels = [], []
-    for caption, names, az, el in OVERVIEW:
-        names = [n for n in names if n in have] or [n for n in ("fitted", "generic") if n in have][:1]
-        if "textured" in names and "fitted" in names:
-            names.remove("fitted")
-        if "textured" not in have and "fitted" not in names and "fitted" in have and caption.startswith("head"):
-            names.insert(0, "fitted")
-        layers = build_layers(run, names)
-        images.append(snapshot(layers, framing_camera(layers, (size_px, size_px), az, el), supersample=supersample))
-        labels.append(caption)
-    return contact_sheet(images, labels, cols=len(images), tile=size_px)

@@ -11,7 +11,7 @@ presets and animation (each through its stage's ``load``). Writes (``runs/<run>/
                                    preset (POSITION deltas, named), the animation's keyframed
                                    morph weights (LINEAR); metres (node scale 0.001)
     preview.png                    the run's debug layers from three views
-                                   (:func:`workbench.render.snapshot.overview`; the report shows it)
+                                   (:func:`workbench.stages.runfolder.overview`; the report shows it)
 
 Choices: the UVs are the texture stage's (the OBJ it wrote) when there is one, else the model
 card's atlas; every preset becomes a target, ``neutral`` included (a zero target keeps the
@@ -124,8 +124,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if not tex and cfg.obj:
         ctx.log.info("export: no texture stage in the pipeline; %s has the model's UVs and no material", OBJ)
     if cfg.preview:
-        from workbench.render.runfolder import RunFolder
-        from workbench.render.snapshot import overview
+        from workbench.stages.runfolder import RunFolder, overview
 
         write_png(ctx.out / PREVIEW, overview(RunFolder.from_context(ctx), cfg.preview_px))
     figures["bytes"] = {p.name: p.stat().st_size for p in sorted(ctx.out.iterdir()) if p.is_file()}

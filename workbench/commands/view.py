@@ -5,7 +5,7 @@
 
 Layers: cameras, landmarks, rays, generic, fitted, textured, heatmap, muscles, jaw_axis, springs,
 presets (or preset:NAME). Without ``--layers`` the viewer loads every layer the run has and shows
-:data:`~workbench.render.runfolder.DEFAULT_SHOWN` at first (the rest is ticked on in the scene
+:data:`~workbench.stages.runfolder.DEFAULT_SHOWN` at first (the rest is ticked on in the scene
 panel; presets form a group), and the snapshot draws the same minus the cameras. ``--preset NAME``
 shows that posed preset (in a snapshot instead of the neutral head). Without a display the viewer
 says so in one line and exits with code 2. A snapshot draws every layer it is given.
@@ -51,7 +51,8 @@ def _size(text: str | None) -> tuple[int, int] | None:
 
 def _names(args, run, snapshot: bool) -> tuple[list[str] | None, list[str] | None]:
     """(layer names to build, names shown at first) from --layers and --preset."""
-    from workbench.render.runfolder import available, default_shown
+    # Imported when the command runs: the CLI imports every command module to build its parser.
+    from workbench.stages.runfolder import available, default_shown
 
     names = [n.strip() for n in args.layers.split(",") if n.strip()] if args.layers else None
     if names is None and snapshot:
@@ -69,12 +70,13 @@ def _names(args, run, snapshot: bool) -> tuple[list[str] | None, list[str] | Non
 
 
 def main(args: argparse.Namespace) -> int:
-    from workbench.render.runfolder import RunFolder, build_layers
+    # Imported when the command runs: the CLI imports every command module to build its parser.
+    from workbench.stages.runfolder import RunFolder, build_layers
 
     if args.snapshot is None and (args.camera or args.size):
         raise InputError("workbench view", "--camera/--size", "only with --snapshot OUT.png")
     if args.snapshot is None:
-        from workbench.render.viewer import display_available
+        from workbench.viewer import display_available
 
         if not display_available():
             print("error: no display (DISPLAY / WAYLAND_DISPLAY unset); use --snapshot OUT.png for a headless picture",
@@ -84,7 +86,7 @@ def main(args: argparse.Namespace) -> int:
     names, shown = _names(args, run, args.snapshot is not None)
     layers = build_layers(run, names, shown)
     if args.snapshot is None:
-        from workbench.render.viewer import show
+        from workbench.viewer import show
 
         show(layers, title=f"workbench view {args.run_dir}")
         return 0

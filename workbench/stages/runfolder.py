@@ -1,8 +1,12 @@
-"""A run folder read for its debug layers: :class:`RunFolder` and :func:`build_layers`.
+"""A run folder read for its debug layers: :class:`RunFolder`, :func:`build_layers` and the
+export stage's :func:`overview` sheet.
 
 Every stage output is read through its stage module's own ``load`` function (never parsed a
-second time here); the layers themselves are built by the pure functions of
-:mod:`workbench.render.layers` (see there for what each layer shows).
+second time here), so this reader sits beside the stages it reads: the export stage draws its
+preview from it, and the viewer and ``workbench view`` (above the stages) show it. The items
+are built by the pure functions of :mod:`workbench.render.layers` (see there for what each
+layer shows) and by :func:`muscle_items` and :func:`spring_item` here, which read the generic
+model's muscle types and the expressions' spring network.
 """
 
 from __future__ import annotations
@@ -12,12 +16,22 @@ from functools import cached_property
 from pathlib import Path
 from typing import Sequence
 
+import cv2
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.render.layers import (COLORS, LAYERS, Item, Layer, MeshItem, PointItem, frustum, jaw_axis_item,
-                                     landmark_rays, muscle_items, spring_item)
+from workbench.expression.springs import spring_edges
+from workbench.generic.model import LinearMuscle, SheetMuscle, load_model
+from workbench.io.images import read_image
+from workbench.io.mesh import read_mesh, read_obj
+from workbench.io.yamlfile import read_yaml
+from workbench.render.layers import (COLORS, LAYERS, MUSCLE_XRAY_MM, Item, Layer, LineItem, MeshItem, PointItem, frustum,
+                                     jaw_axis_item, landmark_rays)
+from workbench.render.sheet import contact_sheet
+from workbench.render.snapshot import framing_camera, snapshot
 from workbench.rig.camera import Camera
+from workbench.rig.rigfile import load_rig
+from workbench.stages import calibrate, expressions, fit, landmarks, texture, triangulate
 
 
 @dataclass
@@ -57,22 +71,16 @@ class RunFolder:
 
     @cached_property
     def config(self) -> dict:
-        from workbench.io.yamlfile import read_yaml
-
         return read_yaml(self.root / "config.yaml")
 
     @cached_property
     def rig(self):
-        from workbench.rig.rigfile import load_rig
-
         return load_rig(self.rig_path or self.config["rig"])
 
     @cached_property
     def cameras(self) -> list[Camera]:
         """The calibrated capture cameras (calibrate stage), else the rig file's priors."""
         if self.has("calibrate"):
-            from workbench.stages import calibrate
-
             return calibrate.load(self.folder("calibrate"))
         return self.rig.cameras()
 
@@ -86,21 +94,15 @@ class RunFolder:
         raise InputError(self.root, "--camera", f"no camera named {name!r} (cameras: {', '.join(entries)})")
 
     def image(self, name: str) -> np.ndarray | None:
-        from workbench.io.images import read_image
-
         e = self.rig.entry(name)
         return None if e.image is None else read_image(self.rig.resolve(e.image))
 
     @cached_property
     def generic(self):
-        from workbench.generic.model import load_model
-
         return load_model(self.generic_path or self.config["generic"])
 
     @cached_property
     def fitted(self):
-        from workbench.stages import fit
-
         return fit.load(self.folder("fit")) if self.has("fit") else None
 
     @property
@@ -110,14 +112,10 @@ class RunFolder:
 
     @cached_property
     def points(self):
-        from workbench.stages import triangulate
-
         return triangulate.load(self.folder("triangulate")) if self.has("triangulate") else None
 
     @cached_property
     def marks(self):
-        from workbench.stages import landmarks
-
         return landmarks.load(self.folder("landmarks")) if self.has("landmarks") else None
 
     @cached_property
@@ -125,31 +123,22 @@ class RunFolder:
         """(texture image, UV, FUV) of the texture stage, or None."""
         if not self.has("texture"):
             return None
-        from workbench.io.mesh import read_obj
-        from workbench.stages import texture
-
         tex = texture.load(self.folder("texture"))
         _, _, UV, FUV = read_obj(tex.obj)
         return None if UV is None else (tex.texture, UV, FUV)
 
     @cached_property
     def heatmap(self):
-        from workbench.stages import fit
-
         return fit.load_heatmap(self.folder("fit")) if self.has("fit") else None
 
     @cached_property
     def expressions(self) -> dict | None:
         if not self.has("expressions"):
             return None
-        from workbench.stages import expressions
-
         return expressions.load(self.folder("expressions"))
 
     def preset_mesh(self, name: str) -> np.ndarray:
         """(#V, 3) posed vertices of one expression preset (its PLY, mm)."""
-        from workbench.io.mesh import read_mesh
-
         info = self.expressions["presets"][name]
         ply = next(f for f in info["files"] if f.endswith(".ply"))
         return read_mesh(ply)[0]
@@ -225,8 +214,6 @@ def _preset_layer(run: RunFolder, name: str, visible: bool) -> Layer:
 
 
 def _cameras(run: RunFolder) -> list[Item]:
-    import cv2
-
     centre = run.head.V.mean(axis=0)
     items: list[Item] = []
     for cam in run.cameras:
@@ -280,6 +267,69 @@ def _has_cameras(run: RunFolder) -> bool:
 
 
 def _has_heatmap(run: RunFolder) -> bool:
-    from workbench.stages import fit
-
     return run.has("fit") and (run.folder("fit") / fit.HEATMAP_PLY).is_file()
+
+
+# --------------------------------------------------------------------------- items from the model
+def ellipse(center: np.ndarray, axes: np.ndarray, semi_axes: Sequence[float], n: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """A closed polyline of ``n`` points ``C + l_M cos(s) a_M + l_m sin(s) a_m``: (n, 3) points, (n, 2) edges."""
+    s = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    P = center + np.cos(s)[:, None] * (semi_axes[0] * axes[0]) + np.sin(s)[:, None] * (semi_axes[1] * axes[1])
+    k = np.arange(n)
+    return P, np.column_stack([k, (k + 1) % n])
+
+
+def muscle_items(muscles: Sequence) -> list[LineItem]:
+    """Linear muscles as V1 -> V2 segments and sheet muscles as their rectangles (one item, the
+    linear colour), sphincters as ellipses (another)."""
+    lin = [m for m in muscles if isinstance(m, LinearMuscle)]
+    sheets = [m for m in muscles if isinstance(m, SheetMuscle)]
+    sph = [m for m in muscles if not isinstance(m, (LinearMuscle, SheetMuscle))]
+    items = []
+    if lin or sheets:
+        segs = [np.stack([m.attachment, m.insertion]) for m in lin]
+        for m in sheets:  # the rectangle's four sides: bony edge, skin edge and the two fibre sides
+            h = 0.5 * m.width_mm * np.asarray(m.width_axis)
+            a, b = np.asarray(m.attachment), np.asarray(m.insertion)
+            segs += [np.stack([a - h, a + h]), np.stack([b - h, b + h]), np.stack([a - h, b - h]), np.stack([a + h, b + h])]
+        P = np.vstack(segs)
+        items.append(LineItem(P, np.arange(len(P)).reshape(-1, 2), COLORS["linear_muscle"], MUSCLE_XRAY_MM))
+    if sph:
+        Ps, Es, base = [], [], 0
+        for m in sph:
+            P, E = ellipse(m.center, m.axes, m.semi_axes_mm)
+            Ps.append(P)
+            Es.append(E + base)
+            base += len(P)
+        items.append(LineItem(np.vstack(Ps), np.vstack(Es), COLORS["sphincter"], MUSCLE_XRAY_MM))
+    return items
+
+
+def spring_item(V: np.ndarray, F: np.ndarray) -> LineItem:
+    """The mass-spring network: every unique mesh edge (the expressions' own ``spring_edges``, libigl ``edges``)."""
+    return LineItem(np.asarray(V, dtype=np.float64), spring_edges(F), COLORS["springs"])
+
+
+# --------------------------------------------------------------------------- the export stage's preview
+OVERVIEW = (
+    ("head and landmarks", ("textured", "landmarks"), 20.0, 10.0),
+    ("muscles and jaw axis", ("fitted", "muscles", "jaw_axis"), 0.0, 0.0),
+    ("cameras and landmark rays", ("cameras", "rays", "landmarks", "fitted"), 0.0, 40.0),
+)
+"""The overview sheet's views: caption, layers (those a run has), azimuth and elevation (degrees)."""
+
+
+def overview(run, size_px: int = 400, supersample: int = 1) -> np.ndarray:
+    """(h, w, 3) uint8 contact sheet of the :data:`OVERVIEW` views of a run (``RunFolder``)."""
+    have = available(run)
+    images, labels = [], []
+    for caption, names, az, el in OVERVIEW:
+        names = [n for n in names if n in have] or [n for n in ("fitted", "generic") if n in have][:1]
+        if "textured" in names and "fitted" in names:
+            names.remove("fitted")
+        if "textured" not in have and "fitted" not in names and "fitted" in have and caption.startswith("head"):
+            names.insert(0, "fitted")
+        layers = build_layers(run, names)
+        images.append(snapshot(layers, framing_camera(layers, (size_px, size_px), az, el), supersample=supersample))
+        labels.append(caption)
+    return contact_sheet(images, labels, cols=len(images), tile=size_px)

@@ -51,6 +51,8 @@ class ColmapCheck:
 
 def check_colmap(run_dir: str | Path) -> ColmapCheck:
     """Export, read back, re-triangulate and bundle-adjust a run's landmarks with pycolmap."""
+    # Imported when the command runs: the CLI imports every command module to build its parser
+    # (pycolmap and the stages are heavy).
     from workbench.reconstruct import colmap
     from workbench.stages import landmarks as landmarks_stage
 
@@ -108,7 +110,7 @@ def _image_names(run_dir: Path, cams: list[str]) -> list[str]:
     if not cfg.is_file():
         return names
     try:
-        from workbench.rig.rigfile import load_rig
+        from workbench.rig.rigfile import load_rig  # as check_colmap: only when the command runs
 
         rig = load_rig(Path(read_yaml(cfg)["rig"]))
         return [Path(rig.entry(c).image).name if rig.entry(c).image else n for c, n in zip(cams, names)]
@@ -129,6 +131,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
+    # Imported when the command runs, like check_colmap's.
     from rich.console import Console
     from rich.table import Table
 

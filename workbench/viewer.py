@@ -19,6 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from workbench.render.layers import Layer, LineItem, MeshItem, PointItem
+from workbench.render.snapshot import framing_camera, framing_sphere
 
 
 def display_available(environ: dict | None = None, platform: str | None = None) -> bool:
@@ -32,6 +33,7 @@ def display_available(environ: dict | None = None, platform: str | None = None) 
 
 def o3d_geometry(item):
     """One Open3D legacy geometry and its MaterialRecord for a layer item."""
+    # Open3D's visualization (GUI) module loads only when the viewer builds its scene.
     import open3d as o3d
     from open3d.visualization import rendering
 
@@ -84,9 +86,7 @@ def show(layers: Sequence[Layer], title: str = "workbench view") -> None:
     The first view is the snapshot's framing camera (in front of the face, a little to its left
     and above), looking at the centre of the shown meshes.
     """
-    import open3d as o3d
-
-    from workbench.render.snapshot import framing_camera, framing_sphere
+    import open3d as o3d  # the GUI part of Open3D loads only when a window opens
 
     shown = [L for L in layers if L.visible] or list(layers)
     cam = framing_camera(shown)
