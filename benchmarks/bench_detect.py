@@ -1,7 +1,7 @@
 """Automatic landmarks and head masks: speed and accuracy on rendered heads with ground truth.
 
 Heads, each rendered as ``workbench synth`` renders them (procedural skin, the synthetic rig's
-three capture cameras at 1024 x 1024, supersample 2; :func:`workbench.landmarks.convention.render_subject`):
+three capture cameras at 1024 x 1024, supersample 2; :func:`workbench.synth.convention.render_subject`):
 
 - the four ICT-FaceKit identities in ``../shared/assets`` (third party), loaded by the same code
   as ``workbench synth --subject-mesh ict_identity_seedN.obj --subject-landmarks <ICT's iBUG-68
@@ -70,11 +70,12 @@ def ict_subject(seed: int):
 def measure(label: str, subject, conv, generic, camera_seed: int = 0) -> dict:
     """Every figure of one head (see the module docstring)."""
     from workbench.landmarks.autodetect import detect_views, grouped_stats
-    from workbench.landmarks.convention import alignment_weights, detector_reference, landmark_sigma, render_subject, to_scheme
+    from workbench.landmarks.convention import alignment_weights, detector_reference, landmark_sigma, to_scheme
     from workbench.landmarks.detect import detect
     from workbench.landmarks.headmask import MaskParams, below_neck, head_mask, iou
     from workbench.landmarks.scheme import IBUG68
     from workbench.render.raycast import Scene
+    from workbench.synth.convention import render_subject
 
     names = list(IBUG68)
     cams, renders = render_subject(subject, camera_seed)
@@ -154,8 +155,8 @@ def mediapipe_ibug_map(points: np.ndarray, truth_px: np.ndarray) -> np.ndarray:
 def peer_figures(heads: list[dict]) -> dict | None:
     """MediaPipe on the same renders: {"det_s", "load_s", label: {"px": median px per view, "mm": (N,) errors}}."""
     from workbench.landmarks.consistency import check_views, view_thresholds
-    from workbench.landmarks.convention import render_subject
     from workbench.landmarks.scheme import IBUG68
+    from workbench.synth.convention import render_subject
     from workbench.synth.subject import generic_subject
 
     if mediapipe_python() is None:

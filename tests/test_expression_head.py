@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from workbench.expression.jaw import jaw_displacement
 from workbench.expression.muscles import angular_falloff, linear_muscle_displacement
 from workbench.expression.pose import ExpressionRig, inverted_triangles
 from workbench.expression.presets import Expression, load_presets
+from workbench.generic.jaw import jaw_displacement
 
 
 @pytest.fixture(scope="module")

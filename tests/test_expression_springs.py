@@ -7,8 +7,8 @@ import warnings
 import numpy as np
 import pytest
 
-from workbench.expression.jaw import jaw_axis_direction, jaw_displacement, rotate_about_axis
 from workbench.expression.springs import edge_lengths, max_stable_dt, relax, spring_edges, spring_forces
+from workbench.generic.jaw import jaw_axis_direction, jaw_displacement, rotate_about_axis
 
 C, M, G = 10.0, 1e-3, 0.05
 
@@ -153,7 +153,7 @@ def test_sliver_hinge_keeps_a_collinear_triangle_and_the_pull():
 
 
 def test_jaw_fold_counts_see_a_steep_weight_step():
-    from workbench.expression.jaw import jaw_fold_counts
+    from workbench.generic.jaw import jaw_fold_counts
 
     X, F = grid(12)
     X = X[:, [2, 1, 0]] + [0.0, -60.0, 40.0]  # a sheet in front of and below the axis, facing +x

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.expression.jaw import jaw_displacement, jaw_fold_counts
+from workbench.generic.jaw import jaw_displacement, jaw_fold_counts
 from workbench.generic.model import default_card_path, load_model
 from workbench.generic.rigging import even_out_folds, jaw_opening_angle, jaw_weights, mouth_line_depth, mouth_line_height
 

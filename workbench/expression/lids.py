@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.core.rayscene import RayScene
-from workbench.expression.jaw import rotate_about_axis
+from workbench.generic.jaw import rotate_about_axis
 from workbench.generic.rigging import ramp
 
 LIDS = {"r": (("36", "37", "38", "39"), ("36", "41", "40", "39")),

@@ -91,11 +91,11 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from workbench.expression.guard import fold_guard, sliver_hinges, vertex_adjacency
-from workbench.expression.jaw import jaw_displacement
 from workbench.expression.lids import lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
 from workbench.expression.springs import Relaxation, edge_lengths, relax, spring_edges
+from workbench.generic.jaw import jaw_displacement
 
 MOUTH_CORNERS = ("48", "54")
 LID_MUSCLE = "orbicularis_oculi"

@@ -14,7 +14,7 @@ Choices the paper leaves open (Sec. 3, 3.2):
   back), and a fade down the neck. The parting line is the landmark lip line (iBUG 48, 60,
   61-67 pairs, 64, 54), level in depth like the slit; behind the slit (the mouth cavity) the
   step widens upwards too. Fold counts of the weighted rotation alone on the generic head:
-  0 at 5-25 degrees (:func:`workbench.expression.jaw.jaw_fold_counts`).
+  0 at 5-25 degrees (:func:`workbench.generic.jaw.jaw_fold_counts`).
 - Muscles: the standard Waters set (zygomatic major, levator labii superioris, depressor
   anguli oris, frontalis inner/outer, corrugator, risorius, mentalis, left and right;
   orbicularis oris and oculi sphincters) and the platysma as a sheet muscle (parallel fibres
@@ -102,7 +102,7 @@ def even_out_folds(V: np.ndarray, F: np.ndarray, w: np.ndarray, jaw_axis: np.nda
 
     A sliver (a nearly flat triangle) turns over under any weight difference across its
     short side. Each round gives the corners of every triangle the weighted rotation
-    (:func:`~workbench.expression.jaw.jaw_displacement`) turns over at one of ``angles_deg``
+    (:func:`~workbench.generic.jaw.jaw_displacement`) turns over at one of ``angles_deg``
     the mean of their weights (a vertex shared by several gets the mean over them), until
     none does or ``max_rounds`` rounds have passed.
 
@@ -114,7 +114,7 @@ def even_out_folds(V: np.ndarray, F: np.ndarray, w: np.ndarray, jaw_axis: np.nda
     -------
     (#V,) weights (only vertices of folding triangles change).
     """
-    from workbench.expression.jaw import jaw_displacement
+    from workbench.generic.jaw import jaw_displacement
 
     F = np.asarray(F, dtype=np.int64)
     w = np.asarray(w, dtype=np.float64).copy()
@@ -156,7 +156,7 @@ def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, F
     - below_joints: nothing above the joints moves.
 
     The weighted rotation folds no triangle at angles up to about ``0.8 * trail_deg``, see
-    :func:`workbench.expression.jaw.jaw_fold_counts`.
+    :func:`workbench.generic.jaw.jaw_fold_counts`.
 
     Parameters
     ----------

@@ -8,7 +8,7 @@ the face's silhouette, which a frontal-ish camera sees in front of the true jaw 
 that is the same on every head, so it is removed as a fixed offset per landmark (issue 10, item
 2: "derive and document the mapping").
 
-Derivation (:func:`derive_offsets`, ``python -m workbench.landmarks.convention``), on the
+Derivation (:func:`workbench.synth.convention.derive_offsets`, ``python -m workbench.synth.convention``), on the
 PROJECT'S OWN heads only: the shipped generic head and built subjects 2-9 of the generic-head
 builder (``workbench synth --subject-seed N``; seed 1, the sample rig, is held out), each
 rendered with the procedural skin by the synthetic rig's three cameras (three camera draws per
@@ -158,59 +158,3 @@ def save(conv: Convention, path: str | Path) -> None:
            "reference_mm": {n: r(c) for n, c in zip(conv.names, conv.reference)}}
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(json.dumps(doc, indent=1) + "\n")
-
-
-# ------------------------------------------------------------------------------ derivation
-def render_subject(subject, seed: int, supersample: int = 2):
-    """The synthetic rig's 3 capture cameras (camera draw ``seed``; 0 = the sample rig's) and their
-    :class:`~workbench.render.raycast.Render` of ``subject`` (``.rgb``, ``.mask``), as ``workbench synth`` renders them."""
-    from workbench.render.raycast import Scene
-    from workbench.synth.cameras import rig_cameras
-    from workbench.synth.rig import HEAD_BACKGROUND, head_target
-
-    cams, _ = rig_cameras(3, head_target(subject), np.random.default_rng([seed, 1]))
-    scene = Scene([subject.surface()])
-    return cams, [scene.render(c, supersample=supersample, background=HEAD_BACKGROUND) for c in cams]
-
-
-def derive_offsets(seeds=DERIVATION_SEEDS, camera_seeds=CAMERA_DRAWS, detector: str = "dlib", log=print) -> Convention:
-    """Derive the convention on the generic head and built subjects ``seeds`` (see the module docstring)."""
-    from workbench.generic.model import default_card_path, load_model
-    from workbench.landmarks.autodetect import detect_views
-    from workbench.landmarks.scheme import IBUG68
-    from workbench.synth.subject import built_subject, generic_subject
-
-    names = list(IBUG68)
-    _, C = load_model(default_card_path()).landmark_positions(names)
-    prior = detector_reference(None, C)  # the card alone: the derivation does not depend on its own result
-    subjects = [("generic", lambda: generic_subject(0))] + [(f"subject_{s}", lambda s=s: built_subject(s)) for s in seeds]
-    per_head = []
-    for label, make in subjects:
-        subj = make()
-        L = np.array([subj.landmarks[n] for n in names])
-        for cs in camera_seeds:
-            cams, renders = render_subject(subj, cs)
-            chk = detect_views([r.rgb for r in renders], cams, detector, reference=prior).check
-            X = chk.X
-            per_head.append(head_offsets(X, L, C, alignment_weights(chk.confidence)))
-            e = np.linalg.norm(X - L, axis=1)
-            log(f"{label} cameras {cs}: {int(np.isfinite(e).sum())} points, median error {np.nanmedian(e):.2f} mm")
-    o, spread = combine(np.array(per_head))
-    meta = {"detector": detector, "reference": "generic head card landmarks (workbench/data/generic_head)",
-            "derived_on": ["generic head"] + [f"built subject {s}" for s in seeds],
-            "camera_draws": list(camera_seeds), "views": 3, "image_size": 1024,
-            "command": "python -m workbench.landmarks.convention",
-            "not_derived_on": "ICT-FaceKit heads (held-out test) and built subject 1 (the sample rig)"}
-    return Convention(names, o, spread, C, meta)
-
-
-if __name__ == "__main__":
-    import argparse
-
-    ap = argparse.ArgumentParser(description="Derive the detector-to-card landmark offsets on the project's own heads.")
-    ap.add_argument("--detector", default="dlib")
-    ap.add_argument("--out", type=Path, default=None)
-    a = ap.parse_args()
-    c = derive_offsets(detector=a.detector)
-    save(c, a.out or DATA_DIR / f"{a.detector}.json")
-    print(f"median |offset| {np.median(np.linalg.norm(c.offsets, axis=1)):.2f} mm, median spread {np.median(c.spread):.2f} mm")

@@ -35,13 +35,13 @@ from pydantic import Field
 
 from workbench.config import StageConfig, path_field
 from workbench.errors import InputError
-from workbench.expression.jaw import jaw_fold_counts
 from workbench.expression.measure import lid_gaps, lip_protrusion
 from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
 from workbench.expression.presets import Expression, animate, load_presets
+from workbench.generic.jaw import jaw_fold_counts
 from workbench.io.images import write_png
-from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
 from workbench.io.jsonfile import write_json
+from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
 
 NAME = "expressions"
