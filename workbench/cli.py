@@ -78,12 +78,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def registry():
+    # The stages (Open3D, OpenCV, pycolmap) load only for the commands that run them, not for every
+    # parser build (`workbench --help`, the plugins).
     from workbench.stages import STAGES
 
     return STAGES
 
 
 def cmd_config(args: argparse.Namespace) -> int:
+    # Loaded when the command runs, like registry()'s stages.
     from workbench.config import describe, load_pipeline
 
     if args.doc:
@@ -96,6 +99,7 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    # Loaded when the command runs, like registry()'s stages.
     from workbench.config import load_pipeline
     from workbench.pipeline import run_pipeline
 

@@ -17,6 +17,7 @@ and wrong types are rejected. Relative paths resolve against the pipeline file's
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -26,6 +27,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
 from workbench.errors import InputError
+from workbench.generic.model import default_card_path
 from workbench.io.yamlfile import dump_yaml, parse, read_yaml
 
 
@@ -99,8 +101,6 @@ def parse_overrides(items: list[str]) -> list[tuple[list[str], Any]]:
 
 def apply_overrides(doc: dict, overrides: list[tuple[list[str], Any]]) -> dict:
     """Return a copy of ``doc`` with each override set (intermediate sections created)."""
-    import copy
-
     doc = copy.deepcopy(doc)
     for path, value in overrides:
         node = doc
@@ -145,10 +145,6 @@ def load_pipeline(path: str | Path, stages: tuple[ModuleType, ...], overrides: l
     if not rig.is_file():
         raise InputError(path, "rig", f"file not found: {rig}")
     if cfg.generic is None:
-        try:
-            from workbench.generic.model import default_card_path
-        except ModuleNotFoundError:
-            raise InputError(path, "generic", "no default generic model is installed; name a model card") from None
         generic = default_card_path()
     else:
         generic = (base / cfg.generic).resolve()

@@ -96,6 +96,7 @@ from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, musc
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
 from workbench.expression.springs import Relaxation, edge_lengths, relax, spring_edges
 from workbench.generic.jaw import jaw_displacement
+from workbench.generic.rigging import mouth_line_depth
 
 MOUTH_CORNERS = ("48", "54")
 LID_MUSCLE = "orbicularis_oculi"
@@ -217,8 +218,6 @@ class ExpressionRig:
         """(#V,) share of the muscle field each vertex takes: 1 outside the mouth cavity, inside it
         a smoothstep from 1 at ``fade[0]`` mm behind the lips' parting line to 0 at ``fade[1]``
         (``rigging.mouth_line_depth``); None without a cavity, the lip landmarks or ``fade``."""
-        from workbench.generic.rigging import mouth_line_depth
-
         lm = getattr(self.model, "landmarks", {}) or {}
         need = ["48", "54"] + [str(i) for i in range(60, 68)]
         if fade is None or "mouth_cavity" not in regions or not all(k in lm for k in need):

@@ -30,7 +30,7 @@ See also: :mod:`workbench.fit.rbf`, :mod:`workbench.fit.align`, :mod:`workbench.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping
 
 import numpy as np
@@ -202,9 +202,7 @@ def fit_model(model, points: Mapping[str, np.ndarray], subset: list[str] | None 
     if sigma_mm is not None:
         w = landmark_weights(np.array([sigma_mm[k] for k in names]))
     if robust:
-        from dataclasses import replace
-
-        from workbench.fit.robust import robust_fit
+        from workbench.fit.robust import robust_fit  # robust refits with fit_landmarks: a module-level import would be circular
 
         fit, report = robust_fit(src, dst, names, kernel, epsilon, smoothing, w, origin=origin)
         fit = replace(fit, robust=report)

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.fit.model_fit import fit_landmarks
 from workbench.fit.smoothing import loo_residuals
 
 K_LOO = 4.0
@@ -105,8 +106,6 @@ def robust_fit(source: np.ndarray, target: np.ndarray, names: tuple[str, ...], k
     -------
     (LandmarkFit on the kept landmarks, RobustReport).
     """
-    from workbench.fit.model_fit import fit_landmarks
-
     source = np.asarray(source, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     w_all = None if weights is None else np.asarray(weights, dtype=np.float64)

@@ -29,8 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from workbench.core.rayscene import RayScene
+from workbench.fit.model_fit import fit_landmarks
 from workbench.rig.camera import Camera
 
 SILHOUETTE_REGIONS = ("face", "skull", "ears")
@@ -158,8 +160,6 @@ def thin(V: np.ndarray, idx: np.ndarray, landmark_idx: np.ndarray, spacing_mm: f
     """(len(idx),) bool: keep at most one of the vertices ``idx`` per ``spacing_mm`` voxel of
     ``V`` (the lowest index) and none within ``spacing_mm`` of a landmark vertex, so the RBF
     centres stay well separated."""
-    from scipy.spatial import cKDTree
-
     V = np.asarray(V, dtype=np.float64)
     keep = np.zeros(len(idx), dtype=bool)
     if len(idx) == 0:
@@ -191,8 +191,6 @@ def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.nd
     fitted model, the final LandmarkFit (landmarks first, then ``"silhouette:<vertex>"`` rows),
     info dict ``{"rounds": [{"targets": k, "median_offset_px": ..., "per_camera": {...}}]}``.
     """
-    from workbench.fit.model_fit import fit_landmarks
-
     allowed = np.zeros(len(model.V), dtype=bool)
     for name in SILHOUETTE_REGIONS:
         if name in model.regions:

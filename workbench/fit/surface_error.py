@@ -46,7 +46,7 @@ def summarize(d: np.ndarray) -> dict[str, float]:
 
 def error_colors(d: np.ndarray, vmax_mm: float = 5.0, cmap: str = "inferno") -> np.ndarray:
     """(m, 3) uint8 heat-map colours of distances ``d`` (mm) over ``[0, vmax_mm]``; NaN -> grey."""
-    from matplotlib import colormaps
+    from matplotlib import colormaps  # matplotlib (about a second to import) only where a heat map is coloured
 
     d = np.asarray(d, dtype=np.float64)
     x = np.clip(np.nan_to_num(d, nan=0.0) / vmax_mm, 0.0, 1.0)

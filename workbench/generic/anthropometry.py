@@ -18,7 +18,10 @@ Anthropometry of the Head and Face, 1994): intercanthal en-en about 32 mm, biocu
 from __future__ import annotations
 
 import numpy as np
+from scipy.interpolate import RBFInterpolator
+from scipy.spatial import cKDTree
 
+from workbench.core.rayscene import RayScene
 from workbench.generic.model import GenericModel
 from workbench.landmarks.scheme import IBUG68
 
@@ -88,8 +91,6 @@ def landmark_fit(model: GenericModel, target_landmarks: np.ndarray, names=IBUG68
 
 def landmark_map(P: np.ndarray, target_landmarks: np.ndarray):
     """The similarity + RBF map (a function of (N, 3) points, mm) taking landmarks ``P`` (n, 3) onto ``target_landmarks``."""
-    from scipy.interpolate import RBFInterpolator
-
     s, R, t = similarity(P, target_landmarks)
     Ps = s * P @ R.T + t
     rbf = RBFInterpolator(Ps, target_landmarks - Ps, kernel="linear", degree=1)
@@ -103,8 +104,6 @@ def landmark_map(P: np.ndarray, target_landmarks: np.ndarray):
 
 def inner_face(model: GenericModel, radius_mm: float = 25.0, names=IBUG68) -> np.ndarray:
     """Vertex ids of the outer skin within ``radius_mm`` of any of the landmarks ``names``."""
-    from scipy.spatial import cKDTree
-
     P = model.V[[model.landmarks[n] for n in names]]
     near = np.isfinite(cKDTree(P).query(model.V, distance_upper_bound=radius_mm)[0])
     hidden = np.zeros(len(model.V), dtype=bool)
@@ -117,8 +116,6 @@ def inner_face(model: GenericModel, radius_mm: float = 25.0, names=IBUG68) -> np
 def inner_face_distances(model: GenericModel, target_V: np.ndarray, target_F: np.ndarray, target_landmarks: np.ndarray,
                          radius_mm: float = 25.0) -> np.ndarray:
     """(k,) distances (mm) of the fitted inner-face vertices to the target surface."""
-    from workbench.core.rayscene import RayScene
-
     f = landmark_fit(model, target_landmarks)
     ids = inner_face(model, radius_mm)
     return RayScene(target_V, target_F).distance(f(model.V[ids]))

@@ -26,7 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import xatlas
 
+from workbench.core.rayscene import RayScene
 from workbench.generic import features, meshing, rigging, shape
 from workbench.generic.model import GenericModel, Muscle, save_model
 from workbench.generic.shape import HeadParams, anatomy, random_subject  # noqa: F401  (re-exported)
@@ -107,8 +109,6 @@ def build_head(params: HeadParams | None = None, resolution_mm: float = GENERIC_
     repair : check for self-intersections (exact test, ~5-20 s) and smooth them away; the
     shipped generic head is built with it, synthetic subjects may skip it.
     """
-    from workbench.core.rayscene import RayScene
-
     params = params or HeadParams()
     a = anatomy(params)
     eye_lat, eye_lon = (16, 24) if resolution_mm <= 1.1 else (14, 22)
@@ -165,8 +165,6 @@ def build_subject(seed: int, repair: bool = False) -> BuiltHead:
 
 def uv_atlas(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """xatlas UV atlas of a mesh: UV (#T, 2) in [0, 1], FUV (#F, 3) int32 (seconds: compute once)."""
-    import xatlas
-
     _, indices, uvs = xatlas.parametrize(V.astype(np.float32), F.astype(np.uint32))
     return uvs.astype(np.float32).astype(np.float64), indices.astype(np.int32)
 

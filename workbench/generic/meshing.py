@@ -11,8 +11,12 @@ from __future__ import annotations
 
 from typing import Callable
 
+import igl
 import numpy as np
+import open3d as o3d
 from scipy import sparse
+from scipy.sparse.csgraph import connected_components
+from skimage.measure import marching_cubes
 
 SDF = Callable[[np.ndarray], np.ndarray]
 
@@ -53,8 +57,6 @@ def polygonise(f: SDF, lo, hi, h: float) -> tuple[np.ndarray, np.ndarray]:
     -------
     V : (#V, 3) float64 mm, F : (#F, 3) int32.
     """
-    from skimage.measure import marching_cubes
-
     D, origin = sample_narrow_band(f, lo, hi, h)
     V, F, _, _ = marching_cubes(D, level=0.0, spacing=(h, h, h), allow_degenerate=False, method="lewiner")
     V = V.astype(np.float64) + origin
@@ -72,8 +74,6 @@ def signed_volume(V: np.ndarray, F: np.ndarray) -> float:
 
 def components(F: np.ndarray, n: int) -> np.ndarray:
     """(n,) label of the connected component of every vertex (unreferenced vertices get their own)."""
-    from scipy.sparse.csgraph import connected_components
-
     F = np.asarray(F, dtype=np.int64)
     r = np.concatenate([F[:, 0], F[:, 1], F[:, 2]])
     c = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
@@ -98,8 +98,6 @@ def decimate(V: np.ndarray, F: np.ndarray, n_vertices: int) -> tuple[np.ndarray,
 
     Returns the decimated (V, F) with unreferenced vertices dropped.
     """
-    import open3d as o3d
-
     m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(V), o3d.utility.Vector3iVector(np.asarray(F, dtype=np.int32)))
     target = int(round(len(F) * n_vertices / max(len(V), 1)))
     m = m.simplify_quadric_decimation(target_number_of_triangles=target)
@@ -110,8 +108,6 @@ def decimate(V: np.ndarray, F: np.ndarray, n_vertices: int) -> tuple[np.ndarray,
 
 def self_intersecting_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """(k,) sorted ids of faces that intersect a non-adjacent face (Open3D's exact test)."""
-    import open3d as o3d
-
     m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(V), o3d.utility.Vector3iVector(np.asarray(F, dtype=np.int32)))
     pairs = np.asarray(m.get_self_intersecting_triangles()).reshape(-1, 2)
     return np.unique(pairs)
@@ -124,8 +120,6 @@ def relax_self_intersections(V: np.ndarray, F: np.ndarray, rounds: int = 6, keep
 
     Returns the new (#V, 3) positions; raises RuntimeError if intersections remain.
     """
-    import igl
-
     V = np.array(V, dtype=np.float64, copy=True)
     adj = igl.adjacency_list(np.asarray(F, dtype=np.int64))
     for _ in range(rounds):

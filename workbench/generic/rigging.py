@@ -29,7 +29,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.generic.jaw import jaw_displacement
 from workbench.generic.model import LinearMuscle, SheetMuscle, Sphincter
+from workbench.landmarks.scheme import MIRROR
 
 
 def _smoothstep(t: np.ndarray) -> np.ndarray:
@@ -114,8 +116,6 @@ def even_out_folds(V: np.ndarray, F: np.ndarray, w: np.ndarray, jaw_axis: np.nda
     -------
     (#V,) weights (only vertices of folding triangles change).
     """
-    from workbench.generic.jaw import jaw_displacement
-
     F = np.asarray(F, dtype=np.int64)
     w = np.asarray(w, dtype=np.float64).copy()
     n0 = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
@@ -261,8 +261,6 @@ def mirror_muscle(m: LinearMuscle | Sphincter, name: str) -> LinearMuscle | Sphi
 
 def symmetric_landmarks(L: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Landmarks averaged with their mirror images (x -> -x, iBUG left <-> right): a mirror-symmetric set."""
-    from workbench.landmarks.scheme import MIRROR
-
     flip = np.array([-1.0, 1.0, 1.0])
     P = {k: np.asarray(v, dtype=np.float64) for k, v in L.items()}
     return {k: 0.5 * (v + P[MIRROR[k]] * flip) if MIRROR.get(k) in P else v for k, v in P.items()}

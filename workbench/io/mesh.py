@@ -6,6 +6,9 @@ Writers format numbers deterministically, so the same arrays give byte-identical
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -54,11 +57,7 @@ def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
 def _read_ply_quietly(path: Path):
     """Open3D's PLY reader with its C-level stderr messages (RPly's) captured: (mesh, first message)."""
-    import os
-    import sys
-    import tempfile
-
-    import open3d as o3d
+    import open3d as o3d  # Open3D (seconds to import) only for PLY: OBJ files and the writers do without it
 
     sys.stderr.flush()
     saved = os.dup(2)

@@ -23,9 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.fit.align import umeyama
 from workbench.landmarks.consistency import ViewCheck, check_views, view_thresholds
 from workbench.landmarks.detect import Detection, detect
-from workbench.landmarks.scheme import IBUG68
+from workbench.landmarks.scheme import GROUPS, IBUG68
 from workbench.rig.camera import Camera
 
 
@@ -99,8 +100,6 @@ def detect_views(
 
 def shape_prior(chk: ViewCheck, reference: np.ndarray) -> np.ndarray | None:
     """(N, 3) the reference landmarks moved onto the reliably triangulated points, or None (fewer than 6)."""
-    from workbench.fit.align import umeyama
-
     ref = np.asarray(reference, dtype=np.float64)
     ok = np.all(np.isfinite(ref), axis=1) & chk.valid
     every = ok & (chk.inlier.sum(axis=0) == chk.observed.sum(axis=0)) & (chk.observed.sum(axis=0) >= 3)
@@ -192,8 +191,6 @@ def grouped_stats(e: np.ndarray, names: list[str]) -> dict:
 
     Groups: :data:`workbench.landmarks.scheme.GROUPS` (jaw, brows, nose, eyes, lips) that have a name in ``names``.
     """
-    from workbench.landmarks.scheme import GROUPS
-
     e = np.asarray(e, dtype=np.float64)
     groups = {}
     for g, members in GROUPS.items():

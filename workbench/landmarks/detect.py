@@ -73,6 +73,7 @@ def detect(image: np.ndarray, backend: str = "dlib", detect_px: int = 640) -> De
     if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
         raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {img.dtype} {img.shape}")
     if backend == "dlib":
+        # The backend module imports this one's Detection types (a module-level import would be circular).
         from workbench.landmarks import detect_dlib
 
         return detect_dlib.detect(img, detect_px=detect_px)
@@ -106,7 +107,7 @@ def available(backend: str = "dlib") -> bool:
     """The backend's packages import (the ``detect`` extra is installed)."""
     try:
         if backend == "dlib":
-            from workbench.landmarks import detect_dlib
+            from workbench.landmarks import detect_dlib  # as in detect(): circular at module level
 
             detect_dlib._models()
             return True

@@ -20,7 +20,9 @@ Choices (dlib leaves them to the caller):
 from __future__ import annotations
 
 from functools import lru_cache
+from importlib.metadata import version
 
+import cv2
 import numpy as np
 
 from workbench.landmarks.detect import Detection, DetectorUnavailable
@@ -28,7 +30,7 @@ from workbench.landmarks.detect import Detection, DetectorUnavailable
 
 @lru_cache(maxsize=1)
 def _models():
-    try:
+    try:  # the optional 'detect' extra: imported on first use, so the package works without it
         import dlib
         import face_recognition_models
     except ImportError as e:
@@ -40,8 +42,6 @@ def _models():
 
 def model_info() -> dict[str, str]:
     """Versions of the backend's packages (for run records)."""
-    from importlib.metadata import version
-
     return {"backend": "dlib", "dlib": version("dlib-bin"), "face_recognition_models": version("face_recognition_models")}
 
 
@@ -75,8 +75,6 @@ def detect(image: np.ndarray, detect_px: int = 640) -> Detection | None:
 
 def _find(dlib, detector, img, scale, upsample):
     if scale < 1.0:
-        import cv2
-
         small = cv2.resize(img, (max(1, round(img.shape[1] * scale)), max(1, round(img.shape[0] * scale))), interpolation=cv2.INTER_AREA)
     else:
         small = img

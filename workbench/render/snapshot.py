@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import cv2
 import numpy as np
 
 from workbench.render.layers import Layer, LineItem, MeshItem, PointItem
@@ -130,8 +131,6 @@ def draw_lines(img: np.ndarray, depth: np.ndarray, camera: Camera, P: np.ndarray
 def draw_points(img: np.ndarray, depth: np.ndarray, camera: Camera, P: np.ndarray, color: Sequence[float],
                 size_px: int, tol_mm: float) -> None:
     """Draw discs ``size_px`` across at the visible projections of ``P (N, 3)`` (in place)."""
-    import cv2
-
     if len(P) == 0:
         return
     px, ok = visible(camera, depth, np.asarray(P, dtype=np.float64), tol_mm)

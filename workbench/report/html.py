@@ -45,6 +45,7 @@ def png_data_uri(img: np.ndarray, max_px: int = 1024) -> str:
 
 def histogram_png(values: list[float], title: str) -> np.ndarray:
     """A histogram of ``values`` as an RGB image (matplotlib, Agg backend, fixed size)."""
+    # Here, not at module level: the Agg backend must be chosen before pyplot loads, and only when drawing.
     import matplotlib
 
     matplotlib.use("Agg")

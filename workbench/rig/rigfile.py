@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.errors import InputError
@@ -160,8 +161,6 @@ def load_rig(path: str | Path) -> Rig:
 
 def _check_plane(plane: TargetPlane, path: Path, where: str) -> None:
     """A target plane's axes must be finite, unit and orthogonal (else the object's corners are wrong)."""
-    import numpy as np
-
     x, y, o = (np.asarray(v, dtype=np.float64) for v in (plane.x_axis, plane.y_axis, plane.origin))
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)) and np.all(np.isfinite(o))):
         raise InputError(path, where, "origin and axes must be finite")

@@ -31,7 +31,12 @@ from pydantic import Field
 
 from workbench.config import StageConfig
 from workbench.errors import InputError
+from workbench.io.gltf import split_seams, write_glb
+from workbench.io.images import write_png
+from workbench.io.mesh import read_mesh, read_obj, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
+from workbench.stages import expressions as expressions_stage, fit as fit_stage, texture as texture_stage
+from workbench.stages.runfolder import RunFolder, overview
 
 NAME = "export"
 NEEDS = ("fit",)
@@ -55,8 +60,6 @@ def _texture(ctx: StageContext, F: np.ndarray):
     folder = ctx.inputs.get("texture")
     if folder is None:
         return None
-    from workbench.io.mesh import read_obj
-    from workbench.stages import texture as texture_stage
 
     tex = texture_stage.load(folder)
     _, Ft, UV, FUV = read_obj(tex.obj)
@@ -70,8 +73,6 @@ def _targets(ctx: StageContext, nV: int) -> tuple[dict[str, np.ndarray], dict | 
     folder = ctx.inputs.get("expressions")
     if folder is None:
         return {}, None
-    from workbench.io.mesh import read_mesh
-    from workbench.stages import expressions as expressions_stage
 
     info = expressions_stage.load(folder)
     targets = {}
@@ -95,11 +96,6 @@ def animation_arrays(animation: dict, names: list[str]) -> tuple[np.ndarray, np.
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.io.gltf import split_seams, write_glb
-    from workbench.io.images import write_png
-    from workbench.io.mesh import write_mtl, write_obj, write_ply
-    from workbench.stages import fit as fit_stage
-
     model = fit_stage.load(ctx.inputs["fit"])
     V, F = model.V, np.asarray(model.F)
     tex = _texture(ctx, F)
@@ -124,8 +120,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if not tex and cfg.obj:
         ctx.log.info("export: no texture stage in the pipeline; %s has the model's UVs and no material", OBJ)
     if cfg.preview:
-        from workbench.stages.runfolder import RunFolder, overview
-
         write_png(ctx.out / PREVIEW, overview(RunFolder.from_context(ctx), cfg.preview_px))
     figures["bytes"] = {p.name: p.stat().st_size for p in sorted(ctx.out.iterdir()) if p.is_file()}
     return figures

@@ -37,12 +37,17 @@ from workbench.config import StageConfig, path_field
 from workbench.errors import InputError
 from workbench.expression.measure import lid_gaps, lip_protrusion
 from workbench.expression.pose import ExpressionRig, SpringSettings, inverted_triangles
-from workbench.expression.presets import Expression, animate, load_presets
+from workbench.expression.presets import Expression, activations_for, animate, contractions, load_presets, smoothstep
+from workbench.expression.springs import max_stable_dt, spring_edges
 from workbench.generic.jaw import jaw_fold_counts
+from workbench.generic.model import load_model
 from workbench.io.images import write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
+from workbench.render import contact_sheet, render
+from workbench.render.views import look_at_camera
+from workbench.stages import fit as fit_stage, texture as texture_stage
 
 NAME = "expressions"
 NEEDS = ("fit",)
@@ -98,8 +103,6 @@ def _settings(cfg: Config) -> SpringSettings:
 
 def _front_camera(V: np.ndarray, landmarks: dict, width: int):
     """A pinhole camera in front of the face (+z) framing the landmarks (the face), or the whole mesh."""
-    from workbench.render.views import look_at_camera
-
     height = int(round(width * 7 / 6))
     pts = np.array([V[i] for i in landmarks.values()]) if landmarks else V
     lo, hi = pts.min(axis=0), pts.max(axis=0)
@@ -116,11 +119,7 @@ def _texture(ctx: StageContext, model):
     folder = ctx.inputs.get("texture")
     if folder is None or not Path(folder).is_dir():
         return None, None, None, None
-    try:
-        from workbench.stages import texture as texture_stage
-    except ImportError:  # a texture folder without its stage module: render untextured
-        ctx.log.warning("texture stage module not available: the contact sheet is untextured")
-        return None, None, None, None
+
     tex = texture_stage.load(folder)
     _, F, UV, FUV = read_obj(tex.obj)
     if UV is None or F.shape != np.asarray(model.F).shape:
@@ -131,8 +130,6 @@ def _texture(ctx: StageContext, model):
 def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: the presets file loads, every requested and keyframed preset exists,
     the generic card has the regions this stage pins and excludes, and a configured dt is stable."""
-    from workbench.generic.model import load_model
-
     source = getattr(ctx.pipeline, "source", "pipeline")
     library = load_presets(cfg.presets_file)
     for field, names in (("presets", cfg.presets or []), ("timeline", [p for _, p in cfg.timeline or []])):
@@ -148,8 +145,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
         if missing:
             raise InputError(source, f"expressions.{field}", f"regions {missing} are not in the generic model {ctx.generic_card}")
     if cfg.springs and cfg.dt is not None and cfg.on_unstable_dt == "error":
-        from workbench.expression.springs import max_stable_dt, spring_edges
-
         bound = max_stable_dt(spring_edges(generic.F), len(generic.V), cfg.stiffness, cfg.mass, cfg.damping)
         if cfg.dt >= bound:
             raise InputError(source, "expressions.dt", f"{cfg.dt:g} s is beyond the explicit Euler stability bound "
@@ -157,8 +152,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.stages import fit as fit_stage
-
     model = fit_stage.load(ctx.inputs["fit"])
     library = load_presets(cfg.presets_file)
     names = cfg.presets or list(library.presets)
@@ -212,8 +205,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if missing:
         ctx.log.warning("presets name muscles the model lacks: %s", ", ".join(sorted(missing)))
     if images:
-        from workbench.render import contact_sheet
-
         write_png(ctx.out / SHEET, contact_sheet(images, names, cols=min(4, len(images)), tile=cfg.sheet_px))
 
     figures = {"form": cfg.form, "presets": len(names), "textured": texture is not None,
@@ -225,8 +216,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                "missing_muscles": sorted(missing),
                "lid_gap_mm": lid_gap, "lip_protrusion_mm": protrusion}
     if cfg.springs:
-        from workbench.expression.springs import max_stable_dt
-
         bound = max_stable_dt(rig.E, len(rig.V), cfg.stiffness, cfg.mass, cfg.damping)
         figures["dt_bound_s"] = _round(bound)
     write_json(ctx.out / INFO, {"form": cfg.form, "gains": vars(library.gains) | {"muscle": dict(library.gains.muscle), "bulge": dict(library.gains.bulge)},
@@ -237,14 +226,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
 
 def _activations(rig: ExpressionRig, expr: Expression):
-    from workbench.expression.presets import activations_for
-
     return activations_for(expr, [m.name for m in rig.model.muscles])
 
 
 def rig_contractions(rig: ExpressionRig, expr: Expression) -> dict[str, float]:
-    from workbench.expression.presets import contractions
-
     acts, _ = _activations(rig, expr)
     return contractions(acts, rig.model.muscles, rig.gains, rig.form)
 
@@ -287,7 +272,6 @@ def _animation(cfg: Config, library, names: list[str]) -> dict:
     weights: dict[str, list[float]] = {n: [] for n in names}
     key_t = [t for t, _ in cfg.timeline]
     key_p = [p for _, p in cfg.timeline]
-    from workbench.expression.presets import smoothstep
 
     for t, _ in frames:
         w = dict.fromkeys(names, 0.0)
@@ -305,8 +289,6 @@ def _animation(cfg: Config, library, names: list[str]) -> dict:
 
 
 def _render(X, F, cam, texture, UV, FUV) -> np.ndarray:
-    from workbench.render import render
-
     if texture is not None:
         return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=1).rgb
     return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=1).rgb

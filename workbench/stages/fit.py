@@ -44,15 +44,23 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
+import open3d as o3d
 from pydantic import Field
 
+from workbench.core.rayscene import RayScene
 from workbench.errors import InputError
+from workbench.fit.heatmap import heatmap_views
 from workbench.fit.model_fit import LandmarkFit, combined_sigma, fit_model
 from workbench.fit.rbf import KERNELS
+from workbench.fit.silhouette_fit import refine_with_silhouettes
 from workbench.fit.surface_error import error_colors, error_report, near_landmarks, summarize
+from workbench.generic.model import load_model, save_model
+from workbench.io.images import write_png
 from workbench.io.jsonfile import write_json
+from workbench.io.mesh import read_mesh, write_ply
 from workbench.landmarks.scheme import GROUPS, IBUG68
 from workbench.pipeline import StageConfig, StageContext
+from workbench.stages import landmarks, triangulate
 
 NAME = "fit"
 NEEDS = ("triangulate",)
@@ -108,8 +116,6 @@ def _load_points(inputs: dict[str, Path]) -> tuple[dict[str, np.ndarray], dict[s
     (:func:`~workbench.fit.model_fit.combined_sigma` of the triangulation sigma and, when the
     landmarks stage detected them, its detection sigma), and whether detection sigmas were used.
     """
-    from workbench.stages import landmarks, triangulate
-
     pts = triangulate.load(inputs["triangulate"])
     s_det = None
     if "landmarks" in inputs and (inputs["landmarks"] / landmarks.FILE).is_file():
@@ -220,9 +226,6 @@ def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: floa
 
     Returns (per-vertex RBF error, mm, NaN outside the sets; figures for metrics.json).
     """
-    from workbench.core.rayscene import RayScene
-    from workbench.io.mesh import read_mesh
-
     Vt, Ft = read_mesh(true_mesh)
     scene = RayScene(Vt, Ft)
     skin = _skin_mask(generic)
@@ -241,13 +244,7 @@ def evaluate(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: floa
 
 
 def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path, vmax_mm: float) -> bool:
-    """Render the heat-map mesh from the front and both sides into one PNG; False without a renderer."""
-    try:
-        from workbench.fit.heatmap import heatmap_views
-    except ImportError:
-        return False
-    from workbench.io.images import write_png
-
+    """Render the heat-map mesh from the front and both sides into one PNG (True: written)."""
     write_png(out, heatmap_views(V, F, colors, caption=f"| error 0-{vmax_mm:g} mm (inferno)"))
     return True
 
@@ -266,8 +263,6 @@ def _subset(cfg: Config, available: list[str] | None = None) -> list[str] | None
 
 def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: the generic card loads and knows every requested landmark."""
-    from workbench.generic.model import load_model
-
     generic = load_model(ctx.generic_card)
     subset = _subset(cfg)
     if subset is not None:
@@ -280,9 +275,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.generic.model import load_model, save_model
-    from workbench.io.mesh import write_ply
-
     points, sigma, detected = _load_points(ctx.inputs)
     generic = load_model(ctx.generic_card)
     subset = _subset(cfg, [k for k in generic.landmarks if k in points])
@@ -303,8 +295,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         raise InputError(ctx.inputs["triangulate"] / "points3d.json", e.field, e.message) from None
     lm_fit, silhouette = fit, None
     if cfg.silhouette_rounds:
-        from workbench.fit.silhouette_fit import refine_with_silhouettes
-
         cams, masks = _masks(ctx)
         fitted, fit, silhouette = refine_with_silhouettes(generic, lm_fit, cams, masks, cfg.silhouette_rounds,
                                                           cfg.silhouette_smoothing, cfg.silhouette_max_px)
@@ -343,8 +333,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
 def load(stage_dir: Path):
     """The fitted :class:`~workbench.generic.model.GenericModel` of a finished fit stage."""
-    from workbench.generic.model import load_model
-
     return load_model(Path(stage_dir) / MODEL_CARD)
 
 
@@ -359,7 +347,6 @@ def load_heatmap(stage_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray] |
     path = Path(stage_dir) / HEATMAP_PLY
     if not path.is_file():
         return None
-    import open3d as o3d
 
     m = o3d.io.read_triangle_mesh(str(path))
     colors = np.clip(np.rint(np.asarray(m.vertex_colors) * 255.0), 0, 255).astype(np.uint8)

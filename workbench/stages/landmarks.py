@@ -36,6 +36,8 @@ from workbench.landmarks.io import read_landmarks
 from workbench.landmarks.scheme import NAMES
 from workbench.pipeline import StageConfig, StageContext
 from workbench.rig.camera import Camera
+from workbench.stages import landmarks_detect
+from workbench.stages.landmarks_detect import DETECTIONS
 
 NAME = "landmarks"
 NEEDS: tuple[str, ...] = ()
@@ -93,8 +95,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: every capture camera's landmark file parses and lies inside its image,
     and at least :data:`MIN_TRIANGULABLE` landmarks are marked in two or more views."""
     if cfg.source == "detect":
-        from workbench.stages import landmarks_detect
-
         return landmarks_detect.check(ctx, cfg)
     seen: dict[str, int] = {}
     for i, entry in enumerate(ctx.rig.doc.cameras):
@@ -114,8 +114,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 def run(ctx: StageContext, cfg: Config) -> dict:
     if cfg.source == "detect":
-        from workbench.stages import landmarks_detect
-
         return landmarks_detect.run(ctx, cfg)
     rig = ctx.rig
     cameras = {c.name: c for c in ctx.cameras()}
@@ -185,8 +183,6 @@ def load(stage_dir: Path) -> LandmarkViews:
 
 def _detection_sigma(stage_dir: Path, names: list[str]) -> np.ndarray | None:
     """(N,) ``sigma_mm`` of ``detections.json`` in the order of ``names`` (NaN where absent), or None."""
-    from workbench.stages.landmarks_detect import DETECTIONS
-
     path = stage_dir / DETECTIONS
     if not path.is_file():
         return None

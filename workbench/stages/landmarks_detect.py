@@ -35,8 +35,10 @@ from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import write_json
 from workbench.landmarks import autodetect, convention
 from workbench.landmarks.detect import DetectorUnavailable, available
+from workbench.landmarks.io import read_points3d
 from workbench.landmarks.overlay import draw_residuals
 from workbench.pipeline import StageContext
+from workbench.rig.rigfile import load_rig
 
 DETECTIONS = "detections.json"
 
@@ -51,7 +53,7 @@ def check(ctx: StageContext, cfg) -> None:
 
 
 def run(ctx: StageContext, cfg) -> dict:
-    from workbench.stages.landmarks import FILE
+    from workbench.stages.landmarks import FILE  # stages.landmarks dispatches to this module: circular at module level
 
     check(ctx, cfg)
     rig = ctx.rig
@@ -125,8 +127,6 @@ def _ground_truth_errors(ctx: StageContext, dv, cameras, X_out) -> dict | None:
     """Errors against a synthetic rig's ground truth (true cameras and 3D landmarks), if it has one."""
     if ctx.rig.doc.ground_truth is None:
         return None
-    from workbench.landmarks.io import read_points3d
-    from workbench.rig.rigfile import load_rig
 
     root = ctx.rig.resolve(ctx.rig.doc.ground_truth)
     if not (root / "landmarks.json").is_file() or not (root / "rig.yaml").is_file():

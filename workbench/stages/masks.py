@@ -23,9 +23,11 @@ from pydantic import Field
 from workbench.errors import InputError
 from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.jsonfile import read_json, write_json
+from workbench.landmarks.detect import DetectorUnavailable, detect
 from workbench.landmarks.headmask import MaskParams, head_mask, iou
 from workbench.landmarks.scheme import IBUG68
 from workbench.pipeline import StageConfig, StageContext
+from workbench.stages import landmarks as landmarks_stage
 
 NAME = "masks"
 NEEDS: tuple[str, ...] = ()
@@ -106,7 +108,6 @@ def _landmarks(ctx: StageContext) -> dict[str, np.ndarray]:
                     p[int(n)] = d["xy"]
             out[cam] = p
         return out
-    from workbench.stages import landmarks as landmarks_stage
 
     lv = landmarks_stage.load(folder)
     for v, cam in enumerate(lv.cameras):
@@ -119,8 +120,6 @@ def _landmarks(ctx: StageContext) -> dict[str, np.ndarray]:
 
 
 def _detect(img: np.ndarray, rig_path: Path, i: int, name: str) -> np.ndarray:
-    from workbench.landmarks.detect import DetectorUnavailable, detect
-
     try:
         d = detect(img)
     except DetectorUnavailable as e:

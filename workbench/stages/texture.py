@@ -35,13 +35,18 @@ from typing import Literal
 
 import numpy as np
 from pydantic import Field
+from skimage.metrics import structural_similarity
 
 from workbench.config import StageConfig
 from workbench.errors import InputError
+from workbench.generic.model import load_model
 from workbench.io.images import read_image, read_mask, write_png
-from workbench.io.mesh import write_mtl, write_obj
 from workbench.io.jsonfile import write_json
+from workbench.io.mesh import write_mtl, write_obj
 from workbench.pipeline import StageContext
+from workbench.render import render
+from workbench.rig.rigfile import load_rig
+from workbench.stages import fit as fit_stage
 from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 
 NAME = "texture"
@@ -108,7 +113,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
             raise InputError(ctx.rig.path, f"cameras[{i}].image", "the texture stage needs an image for every capture camera")
         if e.role == "capture":  # decodes at the rig's size: a bad image stops the run before any work
             read_image(ctx.rig.resolve(e.image), (e.width, e.height), f"cameras[{i}].image")
-    from workbench.generic.model import load_model
 
     regions = load_model(ctx.generic_card).regions
     unknown = [r for r in cfg.warp_exclude_regions if r not in regions]
@@ -140,8 +144,6 @@ def _views(ctx: StageContext) -> list[View]:
 
 def _heldout(ctx: StageContext):
     """(camera with its TRUE calibration, true image, true mask) of the rig's held-out camera, or None."""
-    from workbench.rig.rigfile import load_rig
-
     entries = ctx.rig.entries("heldout")
     gt = ctx.rig.doc.ground_truth
     if not entries or gt is None or entries[0].image is None:
@@ -164,10 +166,6 @@ def heldout_scores(V, F, UV, FUV, texture, heldout, supersample: int = 2):
     """Render the textured mesh from the held-out camera; PSNR (dB) and mean SSIM inside the true
     mask (the whole image when there is none). Returns (psnr, ssim, render rgb, |difference| x 4
     inside the union of the true and rendered head masks)."""
-    from skimage.metrics import structural_similarity
-
-    from workbench.render import render
-
     cam, true_img, mask = heldout
     r = render(V, F, cam, texture=texture, UV=UV, FUV=FUV, ambient=1.0, supersample=supersample)
     rgb = r.rgb
@@ -189,9 +187,7 @@ def _figures(b: Bake, scores) -> dict:
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.stages.fit import load as load_fit
-
-    model = load_fit(ctx.inputs["fit"])
+    model = fit_stage.load(ctx.inputs["fit"])
     V, F, UV, FUV = model.V, model.F, model.UV, model.FUV
     if UV is None or FUV is None:
         raise InputError(ctx.generic_card, "UV", "the generic model card has no UV atlas; the texture stage needs one")

@@ -40,6 +40,7 @@ from workbench.io.mesh import write_ply
 from workbench.landmarks.io import read_points3d
 from workbench.landmarks.overlay import draw_residuals
 from workbench.pipeline import StageConfig, StageContext
+from workbench.reconstruct.colmap import build_reconstruction, colmap_bundle_adjust, colmap_triangulate, points_of
 from workbench.reconstruct.triangulate import Triangulation, triangulate
 from workbench.stages import landmarks as landmarks_stage
 
@@ -236,8 +237,6 @@ def _truth_metrics(names: list[str], tri: Triangulation, gt: dict[str, np.ndarra
 
 
 def _colmap_metrics(lv, tri: Triangulation) -> dict:
-    from workbench.reconstruct.colmap import build_reconstruction, colmap_bundle_adjust, colmap_triangulate, points_of
-
     Xc = colmap_triangulate(lv.cameras, lv.observed, tri.used)
     rec, ids = build_reconstruction(lv.cameras, lv.observed, tri.used, Xc)
     colmap_bundle_adjust(rec)

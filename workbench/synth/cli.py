@@ -44,6 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``workbench synth`` with parsed arguments; bad input raises :class:`InputError`."""
+    # Imported when the command runs: the CLI imports every command module to build its parser.
     from workbench.synth.rig import SynthOptions, synthesize_rig
 
     if args.cameras < 1:
@@ -64,7 +65,7 @@ def main(args: argparse.Namespace) -> int:
     print(f"synth: wrote {args.rig_dir} ({len(summary['cameras'])} cameras, visible landmarks {summary['visible_landmarks']}, "
           f"{summary['board_poses']} board poses)")
     if args.preview:
-        from workbench.synth.preview import write_preview
+        from workbench.synth.preview import write_preview  # as the imports above
 
         path = write_preview(args.rig_dir, subject)
         print(f"synth: preview {path}")
@@ -85,7 +86,7 @@ def command_line(args: argparse.Namespace) -> str:
 
 def build_subject(args: argparse.Namespace):
     """The subject the flags ask for: a mesh file, the toy head, or a built identity."""
-    from workbench.synth import subject as subj
+    from workbench.synth import subject as subj  # as in main(): only when the command runs
 
     if args.subject_mesh is not None:
         if args.subject_landmarks is None:

@@ -9,18 +9,17 @@ import numpy as np
 from workbench.io.images import read_image, write_png
 from workbench.render.raycast import Scene
 from workbench.render.sheet import contact_sheet
+from workbench.render.views import look_at
 from workbench.rig.camera import Camera
 from workbench.rig.rigfile import load_rig
-from workbench.render.views import look_at
-from workbench.synth.subject import Subject
+from workbench.synth.rig import HEAD_BACKGROUND, head_target
+from workbench.synth.subject import Subject, built_subject, generic_subject
 
 VIEWS = (("front", 0.0), ("3/4", 40.0), ("side", 90.0))
 
 
 def turntable(subject: Subject, size: int = 512, distance_mm: float = 1000.0) -> list[tuple[str, np.ndarray]]:
     """Front, three-quarter (40 degrees) and side views of a subject (pinhole, toward its left)."""
-    from workbench.synth.rig import HEAD_BACKGROUND, head_target
-
     target = head_target(subject)
     f = 2.4 * size
     K = np.array([[f, 0, (size - 1) / 2], [0, f, (size - 1) / 2], [0, 0, 1.0]])
@@ -43,8 +42,6 @@ def write_preview(rig_dir: str | Path, subject: Subject, others: list[Subject] |
     others : the heads to show besides ``subject`` (default: the generic head and built subject
         ``skin.seed + 1``).
     """
-    from workbench.synth.subject import built_subject, generic_subject
-
     rig_dir = Path(rig_dir)
     heads = [generic_subject(), subject, built_subject(subject.skin.seed + 1)] if others is None else [subject, *others]
     tiles = [t for h in heads for t in turntable(h)]

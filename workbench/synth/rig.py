@@ -37,7 +37,7 @@ from workbench.io.jsonfile import write_json
 from workbench.io.mesh import write_mtl, write_obj, write_ply
 from workbench.io.yamlfile import write_yaml
 from workbench.landmarks.scheme import NAMES
-from workbench.render.raycast import Render, Scene
+from workbench.render.raycast import Render, Scene, sample_bilinear
 from workbench.rig.camera import Camera
 from workbench.rig.rigfile import camera_entry, write_rig
 from workbench.synth.cameras import rig_cameras
@@ -227,8 +227,6 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
 def _write_subject(gt: Path, subject: Subject, texture_size: int) -> None:
     V, F = subject.V, subject.F
     if subject.texture is not None:
-        from workbench.render.raycast import sample_bilinear
-
         colors = _vertex_albedo_from_texture(subject, sample_bilinear)
         tex = subject.texture
     else:

@@ -16,11 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.generic.builder import SUBJECT_TESSELLATION, build_head, random_subject
+from workbench.generic.model import default_card_path, load_model
 from workbench.io.images import read_image
 from workbench.io.mesh import read_obj, read_mesh
 from workbench.io.yamlfile import read_yaml
 from workbench.render.raycast import Surface
 from workbench.synth.albedo import SkinParams, random_skin, skin_albedo
+from workbench.synth.toyhead import toy_head
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,8 +66,6 @@ class Subject:
 
 def toy_subject(seed: int = 0) -> Subject:
     """The toy ellipsoid head (:mod:`workbench.synth.toyhead`) with a seeded skin."""
-    from workbench.synth.toyhead import toy_head
-
     V, F, L = toy_head()
     return Subject("toy", V, F, L, skin=random_skin(seed))
 
@@ -174,8 +175,6 @@ def _unit_uv(UV: np.ndarray, FUV: np.ndarray, rescale: bool = True) -> tuple[np.
 def built_subject(seed: int) -> Subject:
     """Identity ``seed`` of the generic-head builder, at the subject tessellation (its topology
     differs from the generic model's), with a skin drawn from the same seed."""
-    from workbench.generic.builder import SUBJECT_TESSELLATION, build_head, random_subject
-
     h = build_head(random_subject(seed), **SUBJECT_TESSELLATION)
     return Subject(f"subject_{seed}", h.V, h.F, {k: np.asarray(v, dtype=np.float64) for k, v in h.landmark_points.items()},
                    skin=random_skin(seed))
@@ -183,8 +182,6 @@ def built_subject(seed: int) -> Subject:
 
 def generic_subject(seed: int = 0) -> Subject:
     """The shipped generic head (its card's mesh, UVs and landmark vertices) with a seeded skin."""
-    from workbench.generic.model import default_card_path, load_model
-
     m = load_model(default_card_path())
     names, X = m.landmark_positions()
     return Subject("generic", m.V, m.F, dict(zip(names, X)), UV=m.UV, FUV=m.FUV, skin=random_skin(seed))

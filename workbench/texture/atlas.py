@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import igl
 import numpy as np
 
 from workbench.core.rayscene import RayScene
@@ -115,8 +116,6 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, resolution: int) -> TexelCoverage
 
 def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """(#V, 3) unit area-weighted vertex normals (libigl)."""
-    import igl
-
     N = igl.per_vertex_normals(np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64), igl.PerVertexNormalsWeightingType.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA)
     return np.nan_to_num(np.asarray(N, dtype=np.float64))
 
