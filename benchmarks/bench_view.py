@@ -22,6 +22,7 @@ def run() -> list[dict]:
     from workbench.io.gltf import GlbMesh, write_glb
     from workbench.render.layers import Layer, MeshItem, jaw_axis_item, muscle_items, spring_item
     from workbench.render.snapshot import draw_lines, framing_camera, snapshot
+    from workbench.stages.runfolder import muscle_items, spring_item
 
     m = load_model(default_card_path())
     springs = spring_item(m.V, m.F)

@@ -134,11 +134,13 @@ def test_shipped_convention_samples_regenerate(tmp_path):
     two landmarks of 68 may be kept or dropped otherwise by the multi-view check, a threshold that a
     point on its edge may cross on another CPU), and
     the shipped offsets are their median (above), so a change to the generic-head builder, the
-    synthetic renderer or the detector that forgets ``python -m workbench.landmarks.convention``
+    synthetic renderer or the detector that forgets ``python -m workbench.synth.convention``
     fails here."""
     pytest.importorskip("dlib", reason="the 'detect' extra is not installed (pip install '.[detect]')")
     labels, samples = convention.load_samples(convention.DATA_DIR / "dlib.json")
-    new_labels, new = convention.derive_samples(("generic", "subject_2"), camera_seeds=(0,), log=lambda *_: None)
+    from workbench.synth.convention import derive_samples  # needs dlib
+
+    new_labels, new = derive_samples(("generic", "subject_2"), camera_seeds=(0,), log=lambda *_: None)
     for label, row in zip(new_labels, new):
         old = samples[labels.index(label)]
         both = np.isfinite(row).all(axis=1) & np.isfinite(old).all(axis=1)

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.expression.jaw import jaw_displacement
 from workbench.expression.muscles import angular_falloff, linear_muscle_displacement
 from workbench.expression.pose import ExpressionRig, RigOptions, inverted_triangles
 from workbench.expression.presets import Expression, load_presets
 from workbench.generic.model import default_card_path, load_model
+from workbench.generic.jaw import jaw_displacement
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from workbench.expression.jaw import jaw_axis_direction, jaw_displacement, rotate_about_axis
+from workbench.generic.jaw import jaw_axis_direction, jaw_displacement, rotate_about_axis
 from workbench.core.mesh import edge_lengths, edges, flipped
 from workbench.expression.springs import SpringOptions, max_stable_dt, relax, spring_forces
 
@@ -159,7 +159,7 @@ def test_sliver_hinge_keeps_a_collinear_triangle_and_the_pull():
 
 
 def test_jaw_fold_counts_see_a_steep_weight_step():
-    from workbench.expression.jaw import jaw_fold_counts
+    from workbench.generic.jaw import jaw_fold_counts
 
     X, F = grid(12)
     X = X[:, [2, 1, 0]] + [0.0, -60.0, 40.0]  # a sheet in front of and below the axis, facing +x

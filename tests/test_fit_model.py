@@ -10,7 +10,7 @@ from workbench.core.errors import FieldError
 from workbench.fit.model_fit import correspondences, fit_landmarks, fit_model, landmark_weights
 from workbench.fit.surface_error import error_colors, error_report
 from workbench.generic.skin import near_landmarks
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
 ICT_LANDMARKS = list(ICT_FACEKIT_IBUG68)  # ICT-FaceKit README: Multi-PIE 68-point vertex indices (see assets SOURCE.md)

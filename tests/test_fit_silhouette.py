@@ -5,7 +5,7 @@ import open3d as o3d
 
 from workbench.core.camera import Camera
 from workbench.fit.silhouette_fit import rim_vertices, silhouette_targets, thin
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 
 def _sphere(r):

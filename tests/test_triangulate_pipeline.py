@@ -9,8 +9,8 @@ from workbench.config import load_pipeline  # noqa: E402
 from workbench.errors import InputError  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
 from workbench.pipeline import run_pipeline  # noqa: E402
-from workbench.reconstruct.check_colmap_cli import check_colmap  # noqa: E402
 from workbench.stages import landmarks, triangulate  # noqa: E402
+from workbench.commands.check_colmap import check_colmap
 
 STAGES = (landmarks, triangulate)
 

@@ -29,7 +29,7 @@ from workbench.progress import console, progress_for, setup_logging
 log = logging.getLogger("workbench")
 
 # Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
-PLUGINS = ("workbench.synth.cli", "workbench.reconstruct.check_colmap_cli", "workbench.render.view_cli", "workbench.capture.cli")
+PLUGINS = ("workbench.synth.cli", "workbench.commands.check_colmap", "workbench.commands.view", "workbench.capture.cli")
 
 
 def _common(top: bool = False) -> argparse.ArgumentParser:
@@ -71,12 +71,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def registry():
+    # The stages (Open3D, OpenCV, pycolmap) load only for the commands that run them, not for every
+    # parser build (`workbench --help`, the plugins).
     from workbench.stages import STAGES
 
     return STAGES
 
 
 def cmd_config(args: argparse.Namespace) -> int:
+    # Loaded when the command runs, like registry()'s stages.
     from workbench.config import describe, load_pipeline
 
     if args.doc:
@@ -89,6 +92,7 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    # Loaded when the command runs, like registry()'s stages.
     from workbench.config import load_pipeline
     from workbench.pipeline import run_pipeline
 

@@ -29,10 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from workbench.core.camera import Camera
 from workbench.core.mesh import face_cross
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 SILHOUETTE_REGIONS = ("face", "skull", "ears")
 """Card regions whose vertices may take silhouette targets."""
@@ -159,8 +160,6 @@ def thin(V: np.ndarray, idx: np.ndarray, landmark_idx: np.ndarray, spacing_mm: f
     """(len(idx),) bool: keep at most one of the vertices ``idx`` per ``spacing_mm`` voxel of
     ``V`` (the lowest index) and none within ``spacing_mm`` of a landmark vertex, so the RBF
     centres stay well separated."""
-    from scipy.spatial import cKDTree
-
     V = np.asarray(V, dtype=np.float64)
     keep = np.zeros(len(idx), dtype=bool)
     if len(idx) == 0:

@@ -1,7 +1,7 @@
 """Accuracy of a fitted mesh against a true surface: point-to-surface distances and a heat map.
 
 The fitted mesh's vertices are measured against the true subject surface with Open3D's
-RaycastingScene distance query (:meth:`workbench.render.scene.RayScene.distance`): for every
+RaycastingScene distance query (:meth:`workbench.core.rayscene.RayScene.distance`): for every
 vertex the unsigned distance to the closest point of the true triangle mesh, mm.
 
 Choices (the paper has no quantitative evaluation)
@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.core.figures import summary
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 
 def surface_distances(points: np.ndarray, scene: RayScene) -> np.ndarray:
@@ -32,7 +32,7 @@ def surface_distances(points: np.ndarray, scene: RayScene) -> np.ndarray:
 
 def error_colors(d: np.ndarray, vmax_mm: float = 5.0, cmap: str = "inferno") -> np.ndarray:
     """(m, 3) uint8 heat-map colours of distances ``d`` (mm) over ``[0, vmax_mm]``; NaN -> grey."""
-    from matplotlib import colormaps
+    from matplotlib import colormaps  # matplotlib (about a second to import) only where a heat map is coloured
 
     d = np.asarray(d, dtype=np.float64)
     x = np.clip(np.nan_to_num(d, nan=0.0) / vmax_mm, 0.0, 1.0)

@@ -18,11 +18,13 @@ Anthropometry of the Head and Face, 1994): intercanthal en-en about 32 mm, biocu
 from __future__ import annotations
 
 import numpy as np
+from scipy.interpolate import RBFInterpolator
 
 from workbench.core.similarity import umeyama
 from workbench.generic.model import GenericModel
 from workbench.generic.skin import inner_face
 from workbench.landmarks.scheme import IBUG68
+from workbench.core.rayscene import RayScene
 
 ICT_FACEKIT_IBUG68 = (
     1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,
@@ -79,7 +81,6 @@ def landmark_fit(model: GenericModel, target_landmarks: np.ndarray, names=IBUG68
 
 def landmark_map(P: np.ndarray, target_landmarks: np.ndarray):
     """The similarity + RBF map (a function of (N, 3) points, mm) taking landmarks ``P`` (n, 3) onto ``target_landmarks``."""
-    from scipy.interpolate import RBFInterpolator
 
     S = umeyama(P, target_landmarks)
     Ps = S(P)
@@ -95,8 +96,6 @@ def landmark_map(P: np.ndarray, target_landmarks: np.ndarray):
 def inner_face_distances(model: GenericModel, target_V: np.ndarray, target_F: np.ndarray, target_landmarks: np.ndarray,
                          radius_mm: float = 25.0) -> np.ndarray:
     """(k,) distances (mm) of the fitted inner-face vertices to the target surface."""
-    from workbench.render.scene import RayScene
-
     f = landmark_fit(model, target_landmarks)
     ids = np.flatnonzero(inner_face(model, radius_mm))
     return RayScene(target_V, target_F).distance(f(model.V[ids]))

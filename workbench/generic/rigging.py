@@ -14,7 +14,7 @@ Choices the paper leaves open (Sec. 3, 3.2):
   back), and a fade down the neck. The parting line is the landmark lip line (iBUG 48, 60,
   61-67 pairs, 64, 54), level in depth like the slit; behind the slit (the mouth cavity) the
   step widens upwards too. The expressions stage reports the fold counts of the weighted
-  rotation alone (:func:`workbench.expression.jaw.jaw_fold_counts`, ``jaw_folds_by_deg``).
+  rotation alone (:func:`workbench.generic.jaw.jaw_fold_counts`, ``jaw_folds_by_deg``).
 - Muscles: the standard Waters set (zygomatic major, levator labii superioris, depressor
   anguli oris, frontalis inner/outer, corrugator, risorius, mentalis, left and right;
   orbicularis oris and oculi sphincters) and the platysma as a sheet muscle (parallel fibres
@@ -31,6 +31,8 @@ import numpy as np
 
 from workbench.core.mesh import face_cross, flipped
 from workbench.generic.model import LinearMuscle, SheetMuscle, Sphincter
+from workbench.landmarks.scheme import MIRROR
+from workbench.generic.jaw import jaw_displacement
 
 
 def _smoothstep(t: np.ndarray) -> np.ndarray:
@@ -103,7 +105,7 @@ def even_out_folds(V: np.ndarray, F: np.ndarray, w: np.ndarray, jaw_axis: np.nda
 
     A sliver (a nearly flat triangle) turns over under any weight difference across its
     short side. Each round gives the corners of every triangle the weighted rotation
-    (:func:`~workbench.expression.jaw.jaw_displacement`) turns over at one of ``angles_deg``
+    (:func:`~workbench.generic.jaw.jaw_displacement`) turns over at one of ``angles_deg``
     the mean of their weights (a vertex shared by several gets the mean over them), until
     none does or ``max_rounds`` rounds have passed.
 
@@ -115,8 +117,6 @@ def even_out_folds(V: np.ndarray, F: np.ndarray, w: np.ndarray, jaw_axis: np.nda
     -------
     (#V,) weights (only vertices of folding triangles change).
     """
-    from workbench.expression.jaw import jaw_displacement
-
     F = np.asarray(F, dtype=np.int64)
     w = np.asarray(w, dtype=np.float64).copy()
     n0 = face_cross(V, F)
@@ -157,7 +157,7 @@ def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, F
     - below_joints: nothing above the joints moves.
 
     The weighted rotation folds no triangle at angles up to about ``0.8 * trail_deg``, see
-    :func:`workbench.expression.jaw.jaw_fold_counts`.
+    :func:`workbench.generic.jaw.jaw_fold_counts`.
 
     Parameters
     ----------
@@ -262,8 +262,6 @@ def mirror_muscle(m: LinearMuscle | Sphincter, name: str) -> LinearMuscle | Sphi
 
 def symmetric_landmarks(L: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Landmarks averaged with their mirror images (x -> -x, iBUG left <-> right): a mirror-symmetric set."""
-    from workbench.landmarks.scheme import MIRROR
-
     flip = np.array([-1.0, 1.0, 1.0])
     P = {k: np.asarray(v, dtype=np.float64) for k, v in L.items()}
     return {k: 0.5 * (v + P[MIRROR[k]] * flip) if MIRROR.get(k) in P else v for k, v in P.items()}

@@ -31,6 +31,7 @@ from workbench.errors import InputError
 from workbench.landmarks.consistency import ViewCheck, check_views, view_thresholds
 from workbench.landmarks.detect import Detection, detect
 from workbench.landmarks.scheme import IBUG68
+from workbench.landmarks.scheme import GROUPS
 
 
 @dataclass
@@ -198,8 +199,6 @@ def grouped_stats(e: np.ndarray, names: list[str]) -> dict:
 
     Groups: :data:`workbench.landmarks.scheme.GROUPS` (jaw, brows, nose, eyes, lips) that have a name in ``names``.
     """
-    from workbench.landmarks.scheme import GROUPS
-
     e = np.asarray(e, dtype=np.float64)
     groups = {}
     for g, members in GROUPS.items():

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import cv2
 import numpy as np
 
 from workbench.landmarks.detect import Detection, DetectorUnavailable
@@ -28,7 +29,7 @@ from workbench.landmarks.detect import Detection, DetectorUnavailable
 
 @lru_cache(maxsize=1)
 def _models():
-    try:
+    try:  # the optional 'detect' extra: imported on first use, so the package works without it
         import dlib
         import face_recognition_models
     except ImportError as e:
@@ -68,8 +69,6 @@ def detect(image: np.ndarray, detect_px: int = 640) -> Detection | None:
 
 def _find(dlib, detector, img, scale, upsample):
     if scale < 1.0:
-        import cv2
-
         small = cv2.resize(img, (max(1, round(img.shape[1] * scale)), max(1, round(img.shape[0] * scale))), interpolation=cv2.INTER_AREA)
     else:
         small = img

@@ -1,8 +1,8 @@
 """Ray-cast rendering of triangle meshes through the project's camera model.
 
 Every pixel is a ray from the camera centre through the (distorted) pixel, undistorted by
-:func:`~workbench.render.rays.camera_directions` (exactly, :meth:`Camera.rays`) and cast with
-:class:`~workbench.render.scene.RayScene` (Open3D / Embree),
+:func:`~workbench.core.rayscene.camera_directions` (exactly, :meth:`Camera.rays`) and cast with
+:class:`~workbench.core.rayscene.RayScene` (Open3D / Embree),
 so a rendered image obeys exactly the projection every other stage uses: a 3D point projected
 with :meth:`Camera.project` lands on the pixel that shows it.
 
@@ -30,8 +30,8 @@ import numpy as np
 
 from workbench.core.camera import Camera
 from workbench.core.mesh import vertex_normals
-from workbench.render.rays import camera_directions
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import camera_directions
+from workbench.core.rayscene import RayScene
 
 AlbedoFn = Callable[[np.ndarray], np.ndarray]
 """Solid texture: world points (N, 3) mm -> RGB albedo (N, 3) float in [0, 1]."""

@@ -11,7 +11,7 @@ presets and animation (each through its stage's ``load``). Writes (``runs/<run>/
                                    preset (POSITION deltas, named), the animation's keyframed
                                    morph weights (LINEAR); metres (node scale 0.001)
     preview.png                    the run's debug layers from three views
-                                   (:func:`workbench.render.snapshot.overview`; the report shows it)
+                                   (:func:`workbench.stages.runfolder.overview`; the report shows it)
 
 Choices: the UVs are the texture stage's (the OBJ it wrote) when there is one, else the model
 card's atlas; every preset becomes a target, ``neutral`` included (a zero target keeps the
@@ -31,7 +31,11 @@ from pydantic import Field
 
 from workbench.config import StageConfig
 from workbench.errors import InputError
+from workbench.io.gltf import split_seams, write_glb
+from workbench.io.images import write_png
+from workbench.io.mesh import read_mesh, read_obj, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
+from workbench.stages.runfolder import RunFolder, overview
 
 NAME = "export"
 NEEDS = ("fit",)
@@ -56,7 +60,6 @@ def _texture(ctx: StageContext, F: np.ndarray):
     tex = ctx.input("texture")
     if tex is None:
         return None
-    from workbench.io.mesh import read_obj
 
     _, Ft, UV, FUV = read_obj(tex.obj)
     if UV is None or Ft.shape != F.shape:
@@ -69,7 +72,6 @@ def _targets(ctx: StageContext, nV: int) -> tuple[dict[str, np.ndarray], dict | 
     info = ctx.input("expressions")
     if info is None:
         return {}, None
-    from workbench.io.mesh import read_mesh
 
     targets = {}
     for name, p in info["presets"].items():
@@ -92,9 +94,7 @@ def animation_arrays(animation: dict, names: list[str]) -> tuple[np.ndarray, np.
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.io.gltf import GlbMesh, split_seams, write_glb
-    from workbench.io.images import write_png
-    from workbench.io.mesh import write_mtl, write_obj, write_ply
+    from workbench.io.gltf import GlbMesh
     model = ctx.input("fit")
     V, F = model.V, np.asarray(model.F)
     tex = _texture(ctx, F)
@@ -119,9 +119,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if not tex and cfg.obj:
         ctx.log.info("export: no texture stage in the pipeline; %s has the model's UVs and no material", OBJ)
     if cfg.preview:
-        from workbench.render.runfolder import RunFolder
-        from workbench.render.snapshot import overview
-
         write_png(ctx.out / PREVIEW, overview(RunFolder.from_context(ctx), cfg.preview_px))
     figures["bytes"] = {p.name: p.stat().st_size for p in sorted(ctx.out.iterdir()) if p.is_file()}
     return figures

@@ -35,14 +35,18 @@ from pydantic import Field
 from workbench.config import StageConfig, path_field
 from workbench.core.figures import round_figure
 from workbench.errors import InputError
-from workbench.expression.jaw import jaw_fold_counts
 from workbench.expression.measure import lid_gaps, lip_protrusion
 from workbench.expression.pose import ExpressionRig, RigOptions, inverted_triangles
 from workbench.expression.presets import Expression, animate, load_presets
 from workbench.io.images import write_png
-from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
 from workbench.io.jsonfile import write_json
+from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
+from workbench.render import contact_sheet, render
+from workbench.render.views import look_at_camera
+from workbench.expression.presets import activations_for, contractions, smoothstep
+from workbench.generic.jaw import jaw_fold_counts
+from workbench.generic.model import load_model
 
 NAME = "expressions"
 NEEDS = ("fit",)
@@ -63,8 +67,6 @@ class Config(StageConfig):
 
 def _front_camera(V: np.ndarray, landmarks: dict, width: int):
     """A pinhole camera in front of the face (+z) framing the landmarks (the face), or the whole mesh."""
-    from workbench.render.views import look_at_camera
-
     height = int(round(width * 7 / 6))
     pts = np.array([V[i] for i in landmarks.values()]) if landmarks else V
     lo, hi = pts.min(axis=0), pts.max(axis=0)
@@ -90,8 +92,6 @@ def _texture(ctx: StageContext, model):
 def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: the presets file loads, every requested and keyframed preset exists,
     the generic card has the regions this stage pins and excludes, and a configured dt is stable."""
-    from workbench.generic.model import load_model
-
     source = getattr(ctx.pipeline, "source", "pipeline")
     library = load_presets(cfg.presets_file)
     for field, names in (("presets", cfg.presets or []), ("timeline", [p for _, p in cfg.timeline or []])):
@@ -170,8 +170,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if missing:
         ctx.log.warning("presets name muscles the model lacks: %s", ", ".join(sorted(missing)))
     if images:
-        from workbench.render import contact_sheet
-
         write_png(ctx.out / SHEET, contact_sheet(images, names, cols=min(4, len(images)), tile=cfg.sheet_px))
 
     figures = {"form": cfg.rig.form, "presets": len(names), "textured": texture is not None,
@@ -196,14 +194,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
 
 def _activations(rig: ExpressionRig, expr: Expression):
-    from workbench.expression.presets import activations_for
-
     return activations_for(expr, [m.name for m in rig.model.muscles])
 
 
 def rig_contractions(rig: ExpressionRig, expr: Expression) -> dict[str, float]:
-    from workbench.expression.presets import contractions
-
     acts, _ = _activations(rig, expr)
     return contractions(acts, rig.model.muscles, rig.gains, rig.form)
 
@@ -246,7 +240,6 @@ def _animation(cfg: Config, library, names: list[str]) -> dict:
     weights: dict[str, list[float]] = {n: [] for n in names}
     key_t = [t for t, _ in cfg.timeline]
     key_p = [p for _, p in cfg.timeline]
-    from workbench.expression.presets import smoothstep
 
     for t, _ in frames:
         w = dict.fromkeys(names, 0.0)
@@ -264,8 +257,6 @@ def _animation(cfg: Config, library, names: list[str]) -> dict:
 
 
 def _render(X, F, cam, texture, UV, FUV) -> np.ndarray:
-    from workbench.render import render
-
     if texture is not None:
         return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=1).rgb
     return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=1).rgb

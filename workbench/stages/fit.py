@@ -44,6 +44,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+import open3d as o3d
 from pydantic import Field
 
 from workbench.core.figures import json_figures, summary
@@ -56,6 +57,12 @@ from workbench.generic.skin import inner_face, skin_mask
 from workbench.io.jsonfile import write_json
 from workbench.landmarks.scheme import GROUPS
 from workbench.pipeline import StageConfig, StageContext
+from workbench.core.rayscene import RayScene
+from workbench.fit.heatmap import heatmap_views
+from workbench.fit.silhouette_fit import refine_with_silhouettes
+from workbench.generic.model import load_model
+from workbench.io.images import write_png
+from workbench.io.mesh import read_mesh
 
 NAME = "fit"
 NEEDS = ("triangulate",)
@@ -186,9 +193,6 @@ def surface_errors(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm
 
     Returns (per-vertex RBF error, mm, NaN outside the sets; figures for metrics.json).
     """
-    from workbench.io.mesh import read_mesh
-    from workbench.render.scene import RayScene
-
     Vt, Ft = read_mesh(true_mesh)
     scene = RayScene(Vt, Ft)
     skin = skin_mask(generic)
@@ -205,13 +209,7 @@ def surface_errors(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm
 
 
 def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path, vmax_mm: float) -> bool:
-    """Render the heat-map mesh from the front and both sides into one PNG; False without a renderer."""
-    try:
-        from workbench.fit.heatmap import heatmap_views
-    except ImportError:
-        return False
-    from workbench.io.images import write_png
-
+    """Render the heat-map mesh from the front and both sides into one PNG (True: written)."""
     write_png(out, heatmap_views(V, F, colors, caption=f"| error 0-{vmax_mm:g} mm (inferno)"))
     return True
 
@@ -230,8 +228,6 @@ def _subset(cfg: Config, available: list[str] | None = None) -> list[str] | None
 
 def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: the generic card loads and knows every requested landmark."""
-    from workbench.generic.model import load_model
-
     generic = load_model(ctx.generic_card)
     subset = _subset(cfg)
     if subset is not None:
@@ -268,8 +264,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         raise InputError(ctx.inputs["triangulate"] / "points3d.json", field, message) from None
     lm_fit, silhouette = fit, None
     if cfg.silhouette_rounds:
-        from workbench.fit.silhouette_fit import refine_with_silhouettes
-
         cams, masks = _masks(ctx)
         fitted, fit, silhouette = refine_with_silhouettes(generic, lm_fit, cams, masks, cfg.silhouette_rounds,
                                                           cfg.silhouette_smoothing, cfg.silhouette_max_px)
@@ -308,8 +302,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
 
 def load(stage_dir: Path):
     """The fitted :class:`~workbench.generic.model.GenericModel` of a finished fit stage."""
-    from workbench.generic.model import load_model
-
     return load_model(Path(stage_dir) / MODEL_CARD)
 
 
@@ -324,7 +316,6 @@ def load_heatmap(stage_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray] |
     path = Path(stage_dir) / HEATMAP_PLY
     if not path.is_file():
         return None
-    import open3d as o3d
 
     m = o3d.io.read_triangle_mesh(str(path))
     colors = np.clip(np.rint(np.asarray(m.vertex_colors) * 255.0), 0, 255).astype(np.uint8)

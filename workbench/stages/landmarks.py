@@ -37,6 +37,7 @@ from workbench.landmarks.io import read_landmarks
 from workbench.landmarks.scheme import IBUG68, NAMES
 from workbench.pipeline import StageConfig, StageContext
 from workbench.rig.rigfile import camera_from_entry
+from workbench.stages import landmarks_detect
 
 NAME = "landmarks"
 NEEDS: tuple[str, ...] = ()
@@ -99,8 +100,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation: every capture camera's landmark file parses and lies inside its image,
     and at least :data:`MIN_TRIANGULABLE` landmarks are marked in two or more views."""
     if cfg.source == "detect":
-        from workbench.stages import landmarks_detect
-
         return landmarks_detect.check(ctx, cfg)
     seen: dict[str, int] = {}
     for i, entry in enumerate(ctx.rig.doc.cameras):
@@ -120,8 +119,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 def run(ctx: StageContext, cfg: Config) -> dict:
     if cfg.source == "detect":
-        from workbench.stages import landmarks_detect
-
         return landmarks_detect.run(ctx, cfg)
     rig = ctx.rig
     cameras = {c.name: c for c in ctx.cameras()}

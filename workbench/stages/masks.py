@@ -24,6 +24,7 @@ from workbench.core.figures import round_figure
 from workbench.errors import InputError
 from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.jsonfile import read_json, write_json
+from workbench.landmarks.detect import DetectorUnavailable, detect
 from workbench.landmarks.headmask import MaskParams, head_mask, iou
 from workbench.landmarks.scheme import IBUG68
 from workbench.pipeline import StageConfig, StageContext
@@ -112,8 +113,6 @@ def _landmarks(ctx: StageContext) -> dict[str, np.ndarray]:
 
 
 def _detect(img: np.ndarray, rig_path: Path, i: int, name: str) -> np.ndarray:
-    from workbench.landmarks.detect import DetectorUnavailable, detect
-
     try:
         d = detect(img)
     except DetectorUnavailable as e:

@@ -16,7 +16,7 @@ import numpy as np
 
 from workbench.core.camera import Camera
 from workbench.render.raycast import Render, camera_directions
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 
 def hit_points(render: Render, camera: Camera) -> np.ndarray:

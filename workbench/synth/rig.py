@@ -43,6 +43,7 @@ from workbench.synth.cameras import rig_cameras
 from workbench.synth.capture import bake_albedo, head_mask, visible_landmarks
 from workbench.synth.subject import Subject
 from workbench.synth.targets import Board, board_poses, plane_surfaces, posed_board_surface, ridge_object
+from workbench.render.raycast import sample_bilinear
 
 HEAD_BACKGROUND = (72, 84, 98)
 CALIB_BACKGROUND = (118, 118, 118)
@@ -225,8 +226,6 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
 def _write_subject(gt: Path, subject: Subject, texture_size: int) -> None:
     V, F = subject.V, subject.F
     if subject.texture is not None:
-        from workbench.render.raycast import sample_bilinear
-
         colors = _vertex_albedo_from_texture(subject, sample_bilinear)
         tex = subject.texture
     else:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.core.mesh import vertex_normals
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 
 
 @dataclass(frozen=True)

@@ -59,7 +59,7 @@ from workbench.core.camera import Camera
 from workbench.core.figures import round_figure
 from workbench.core.mesh import face_normals
 from workbench.fit.rbf import KERNELS
-from workbench.render.scene import RayScene
+from workbench.core.rayscene import RayScene
 from workbench.texture.atlas import TexelCoverage, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
 from workbench.texture.viewmaps import depth_map, discontinuity_distance, projected_box, sample_bilinear, signed_mask_distance

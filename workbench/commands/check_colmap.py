@@ -109,7 +109,7 @@ def _image_names(run_dir: Path, cams: list[str]) -> list[str]:
     if not cfg.is_file():
         return names
     try:
-        from workbench.rig.rigfile import load_rig
+        from workbench.rig.rigfile import load_rig  # as check_colmap: only when the command runs
 
         rig = load_rig(Path(read_yaml(cfg)["rig"]))
         return [Path(rig.entry(c).image).name if rig.entry(c).image else n for c, n in zip(cams, names)]
@@ -130,6 +130,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
+    # Imported when the command runs, like check_colmap's.
     from rich.console import Console
     from rich.table import Table
 
