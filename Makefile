@@ -57,7 +57,7 @@ test: setup $(GLTF_VALIDATOR) browser
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest
 
 bench: setup
-	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/run.py
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.run
 
 # Benchmark-only peer: MediaPipe in its own venv (it replaces the headless OpenCV, so never in .venv);
 # benchmarks/bench_detect.py finds it there.

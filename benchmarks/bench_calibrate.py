@@ -1,8 +1,8 @@
 """Calibration accuracy and speed: every method vs the OpenCV-alone route, on the same detections.
 
-Rig: ``sample_rigs/synthetic_3cam`` when present, else a synthetic rig rendered into a temporary
-folder (tests/calib_synthdata.py). Also: the OpenCV stereo sample photos (real photographs),
-our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python benchmarks/bench_calibrate.py [RIG_YAML]``.
+Rig: ``sample_rigs/synthetic_3cam`` when present, else a toy-head rig rendered into a temporary
+folder by :func:`workbench.synth.rig.synthesize_rig` (640 px, 12 board poses). Also: the OpenCV
+stereo sample photos (real photographs), our joint stereo RMS beside ``cv2.stereoCalibrate``'s. Run alone: ``python -m benchmarks.bench_calibrate [RIG_YAML]``.
 
 Note on the sample rig (f ~ 2900 px on 1024 px images, ~20 degrees of field): the principal
 point, the rotation and tangential distortion are nearly interchangeable there (see
@@ -31,8 +31,6 @@ import types
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 
 SAMPLE = ROOT / "sample_rigs" / "synthetic_3cam" / "rig.yaml"
 ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets"))
@@ -46,11 +44,11 @@ def _rig_path(tmp: Path) -> tuple[Path, str]:
         return Path(sys.argv[1]), Path(sys.argv[1]).parent.name
     if SAMPLE.is_file():
         return SAMPLE, "sample_rigs/synthetic_3cam"
-    sys.path.insert(0, str(ROOT / "tests"))
-    from calib_synthdata import write_image_rig
+    from workbench.synth.rig import SynthOptions, synthesize_rig
+    from workbench.synth.subject import toy_subject
 
-    write_image_rig(tmp / "rig", n_boards=12)
-    return tmp / "rig" / "rig.yaml", "rendered test rig (640x480, 12 boards)"
+    synthesize_rig(tmp / "rig", toy_subject(), SynthOptions(image_size=640, board_poses=12))
+    return tmp / "rig" / "rig.yaml", "synthetic toy rig (640 px, 12 board poses)"
 
 
 def _truth_errors(rig, cams) -> dict:
@@ -152,7 +150,7 @@ DRAW_KEYS = (("pp_err_px", "px", "<= 0.5"), ("center_err_mm", "mm", "<= 0.2"), (
 
 def draw_rows() -> list[dict]:
     """Joint vs OpenCV alone over seeded noise draws (module notes)."""
-    import _calib_draws as cd
+    from benchmarks import _calib_draws as cd
 
     from workbench.rig.rigfile import load_rig
 

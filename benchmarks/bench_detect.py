@@ -27,7 +27,7 @@ builds ``.venv-mediapipe``, or set ``WORKBENCH_MEDIAPIPE_PYTHON``). Its 478 poin
 iBUG-68 by the nearest point to each true landmark in the generic head's frontal view (the
 project's own head, so every measured head is held out). Without the interpreter: no peer column.
 
-    python benchmarks/bench_detect.py [--ict 1 2 3 4] [--no-sample]
+    python -m benchmarks.bench_detect [--ict 1 2 3 4] [--no-sample]
 """
 
 from __future__ import annotations
@@ -42,7 +42,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", ROOT.parent / "shared" / "assets"))
 ICT = ASSETS / "ict_facekit"

@@ -20,7 +20,7 @@ Figures from each run's ``metrics.json``: ``landmarks.gt_err_mm`` (detect only) 
 ``fit.surface_err_mm`` / ``surface_err_mm_head`` (median, p95; inner face = generic vertices
 within 25 mm of a landmark).
 
-    python benchmarks/bench_detect_chain.py [--ict 1 2] [--no-sample]   # ~3 min per head on 2 cores
+    python -m benchmarks.bench_detect_chain [--ict 1 2] [--no-sample]   # ~3 min per head on 2 cores
 """
 
 from __future__ import annotations
@@ -35,9 +35,7 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
-from bench_detect import ICT, ICT_KEEP, write_ict_landmarks  # noqa: E402  (the same heads, loaded the same way)
+from benchmarks.bench_detect import ICT, ICT_KEEP, write_ict_landmarks  # the same heads, loaded the same way
 
 STAGES = ["calibrate", "landmarks", "triangulate", "masks", "fit"]
 

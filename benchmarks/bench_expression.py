@@ -20,7 +20,7 @@ import math
 import time
 
 import numpy as np
-from timing import best_of
+from benchmarks.timing import best_of
 
 from workbench.expression.muscles import expression_displacement
 from workbench.expression.pose import ExpressionRig

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import RBFInterpolator
 
-from timing import best_of
+from benchmarks.timing import best_of
 from workbench.fit.rbf import SCIPY_NAMES, rbf_fit
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
@@ -93,6 +93,6 @@ def ict_rows() -> list[dict]:
 
 
 if __name__ == "__main__":
-    from run import table
+    from benchmarks.run import table
 
     print(table([{"bench": "fit", **r} for r in run()]))

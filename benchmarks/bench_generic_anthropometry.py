@@ -6,7 +6,7 @@ inner-face vertices (outer skin within 25 mm of a landmark) to the true surface.
 proportions (:func:`~workbench.generic.anthropometry.eye_proportions`) of the generic card are
 compared with the ICT-FaceKit identities' (issue 10: they decide whether a detector trained on
 real faces can find the card's eye landmarks).
-Run alone: ``python benchmarks/bench_generic_anthropometry.py``.
+Run alone: ``python -m benchmarks.bench_generic_anthropometry``.
 """
 
 from __future__ import annotations
@@ -68,6 +68,6 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    from run import table
+    from benchmarks.run import table
 
     print(table([{"bench": "generic_anthropometry", **r} for r in run()]))

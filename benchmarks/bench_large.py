@@ -12,7 +12,7 @@ Each stage runs in its own ``python -m workbench run`` process (earlier stages c
 cache), so the peak RSS of that process (``os.wait4``) is the stage's peak; time is the stage's
 ``wall_s`` from metrics.json.
 
-    python benchmarks/bench_large.py [--vertices N]
+    python -m benchmarks.bench_large [--vertices N]
 """
 
 from __future__ import annotations
@@ -31,7 +31,6 @@ import numpy as np
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
 
 TARGET_VERTICES = 500_000
 ATLAS_PX = 4096
@@ -179,7 +178,7 @@ def main() -> None:
     ap.add_argument("--stages", help="comma-separated subset of texture,expressions (landmarks..fit always run)")
     args = ap.parse_args()
     rows = run(args.vertices, args.stages.split(",") if args.stages else None)
-    from run import table
+    from benchmarks.run import table
 
     print(table([{"bench": "large", **r} for r in rows]))
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 
-from timing import best_of
+from benchmarks.timing import best_of
 from workbench.render import rays as ray_dirs
 from workbench.render.raycast import Scene, Surface
 from workbench.render.rays import camera_directions
@@ -71,6 +71,6 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    from run import table
+    from benchmarks.run import table
 
     print(table([{"bench": "render", **r} for r in run()]))

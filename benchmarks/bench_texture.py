@@ -8,7 +8,7 @@ fresh process that bakes the texture stage's two variants (warp on and off) at 2
 4096^2 as the stage does (atlas rasterisation included), and how much of it the bake adds over
 the process before it.
 
-Run alone: ``PYTHONPATH=. python benchmarks/bench_texture.py`` (``--memory R``: one such
+Run alone: ``python -m benchmarks.bench_texture`` (``--memory R``: one such
 process, printing its figures and the bakes' SHA-256 as JSON). The load average is printed
 beside the figures: on a shared machine wall times scale with it (the CPU time less so).
 """
@@ -30,7 +30,6 @@ RES = 2048
 MEMORY_RES = (2048, 4096)
 MEMORY_LIMIT_MB = 4096
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # the --memory child runs this file as a script
 
 
 def _head():
@@ -101,7 +100,7 @@ def memory_child(res: int) -> dict:
 
 def memory(res: int) -> dict:
     """The figures of :func:`memory_child` run in a fresh process (so its peak RSS is the bake's)."""
-    p = subprocess.run([sys.executable, __file__, "--memory", str(res)], capture_output=True, text=True)
+    p = subprocess.run([sys.executable, "-m", "benchmarks.bench_texture", "--memory", str(res)], capture_output=True, text=True, cwd=ROOT)
     if p.returncode:
         raise RuntimeError(f"bake at {res}^2 failed: {p.stderr.strip()[-500:]}")
     return json.loads(p.stdout.strip().splitlines()[-1])
@@ -190,6 +189,6 @@ if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] == "--memory":
         print(json.dumps(memory_child(int(sys.argv[2]))))
         sys.exit(0)
-    from run import table
+    from benchmarks.run import table
 
     print(table([{"bench": "texture", **r} for r in run()]))

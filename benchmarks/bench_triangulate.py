@@ -7,7 +7,7 @@ covariance, angles, outlier test); pycolmap's peer is ``estimate_triangulation``
 (its LO-RANSAC multi-view triangulation, angular error) and, for the refinement, its bundle
 adjustment with all cameras fixed (the same objective as ours).
 
-    python benchmarks/bench_triangulate.py
+    python -m benchmarks.bench_triangulate
 """
 
 from __future__ import annotations
@@ -19,20 +19,17 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))
 
-from timing import best_of  # noqa: E402  (this folder is first on sys.path)
+from benchmarks.timing import best_of
 
 N_POINTS = 10_000
 NOISE_PX = 0.5
 
 
 def run() -> list[dict]:
-    from _tri_synth import head_points, observe, three_cameras
-
     from workbench.reconstruct.colmap import build_reconstruction, colmap_bundle_adjust, colmap_triangulate, points_of
     from workbench.reconstruct.triangulate import refine_points, triangulate
+    from workbench.synth.three_views import head_points, observe, three_cameras
 
     cams = three_cameras()
     X = head_points(N_POINTS, seed=0)
@@ -70,7 +67,6 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from run import table
+    from benchmarks.run import table
 
     print(table([{"bench": "triangulate", **r} for r in run()]))

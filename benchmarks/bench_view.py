@@ -14,7 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from timing import best_of
+from benchmarks.timing import best_of
 
 
 def run() -> list[dict]:
@@ -54,6 +54,6 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    from run import table
+    from benchmarks.run import table
 
     print(table([{"bench": "view", **r} for r in run()]))

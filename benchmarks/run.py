@@ -4,13 +4,13 @@ Each ``bench_<topic>.py`` exposes ``run() -> list[dict]`` with rows
 ``{"figure", "unit", "ours", "peer", "peer_name", "target"}`` (peer fields may be None).
 The peer library's figure is measured in the same run, so the ratio compares like with like.
 
-    python benchmarks/run.py [TOPIC ...] [--json benchmarks/results/latest.json]
+    python -m benchmarks.run [TOPIC ...] [--json benchmarks/results/latest.json]
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
 import json
 import platform
 import sys
@@ -19,7 +19,6 @@ import traceback
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
 
 
 def discover(topics: list[str]) -> list[Path]:
@@ -30,10 +29,8 @@ def discover(topics: list[str]) -> list[Path]:
 
 
 def load(script: Path):
-    spec = importlib.util.spec_from_file_location(script.stem, script)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    """The benchmark module of ``script`` (``benchmarks.bench_<topic>``), imported as part of the package."""
+    return importlib.import_module(f"{__package__ or 'benchmarks'}.{script.stem}")
 
 
 def fmt(x) -> str:
@@ -60,7 +57,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("topics", nargs="*", help="only these benchmarks (bench_<topic>.py)")
     ap.add_argument("--json", type=Path, default=HERE / "results" / "latest.json")
+    ap.add_argument("--list", action="store_true", help="import every selected benchmark module and list it; run none")
     args = ap.parse_args(argv)
+    if args.list:
+        for script in discover(args.topics):
+            mod = load(script)
+            print(f"{script.stem.removeprefix('bench_'):<24} {(mod.__doc__ or '').strip().splitlines()[0]}")
+        return 0
     rows, failed = [], []
     for script in discover(args.topics):
         t0 = time.perf_counter()

@@ -1,7 +1,7 @@
 """The benchmarks' one timing helper: the best wall time of a few runs.
 
-Imported as ``from timing import best_of``: ``python benchmarks/run.py`` and
-``python benchmarks/bench_<topic>.py`` both put this folder first on ``sys.path``.
+Imported as ``from benchmarks.timing import best_of`` (the benchmarks are a package, run from
+the repository root: ``python -m benchmarks.run`` or ``python -m benchmarks.bench_<topic>``).
 """
 
 from __future__ import annotations

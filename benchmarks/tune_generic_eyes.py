@@ -17,7 +17,7 @@ read from ``../shared/assets``, nothing of them stored). Identities 1 and 2 are 
 anthropometric check and ``bench_detect_chain.py`` measure the tuned card on them.
 (The rest of ``DESIGN`` was tuned once before, on all five heads.)
 
-    python benchmarks/tune_generic_eyes.py [--evals 20]      (~10 min)
+    python -m benchmarks.tune_generic_eyes [--evals 20]      (~10 min)
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from workbench.generic.model import default_card_path, load_model
 from workbench.landmarks.scheme import IBUG68
 from workbench.render.scene import RayScene
 
-from bench_generic_anthropometry import ICT, ICT_68, ict_head  # the same heads, found and loaded the same way
+from benchmarks.bench_generic_anthropometry import ICT, ICT_68, ict_head  # the same heads, found and loaded the same way
 
 REFERENCE = ("generic_neutral_mesh.obj", "identities/ict_identity_seed3.obj", "identities/ict_identity_seed4.obj")
 MASSES = ("orbit", "cheek", "brow", "cheek_low", "face_mid")

@@ -1,22 +1,17 @@
-"""Shared test fixtures: the third-party assets folder and small rigs/pipelines on disk."""
+"""Shared test fixtures: the third-party assets folder (helpers live in ``tests/support/``).
+
+Every test folder is a package (``__init__.py``), so pytest imports the modules as
+``tests.<package>.test_<topic>`` with the repository root on ``sys.path``: test files with the
+same name in two folders do not clash, and helpers are imported as ``tests.support.<module>``.
+"""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", REPO.parent / "shared" / "assets"))
-
-
-def asset(*parts: str) -> Path:
-    """Path of a third-party asset under ../shared/assets; skips the test when it is absent."""
-    p = ASSETS.joinpath(*parts)
-    if not p.exists():
-        pytest.skip(f"third-party asset {p} is absent (../shared/assets is not beside this clone)")
-    return p
+from tests.support.paths import ASSETS
 
 
 @pytest.fixture

@@ -1,0 +1,63 @@
+"""The lid turn (lids.py) and the lid-gap / protrusion measures on the shipped generic head."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.expression.lids import lid_displacement, lid_rigs
+from workbench.expression.measure import lid_gaps, lip_protrusion
+
+
+@pytest.fixture(scope="module")
+def model():
+    gm = pytest.importorskip("workbench.generic.model")
+    try:
+        return gm.load_model(gm.default_card_path())
+    except Exception as e:
+        pytest.skip(f"the shipped generic head does not load: {e}")
+
+
+def test_neutral_eyes_are_open_and_equal(model):
+    g = lid_gaps(model.V, model.F, model.regions["eyeballs"], model.landmarks)
+    assert 6.0 < g["l"] < 12.0 and abs(g["l"] - g["r"]) <= 0.2
+
+
+def test_lid_turn_narrows_both_eyes_alike_and_keeps_the_eyeballs(model):
+    rigs = lid_rigs(model.V, model.F, model.regions["eyeballs"], model.landmarks)
+    assert {r.side for r in rigs} == {"l", "r"}
+    dV = lid_displacement(model.V, rigs, {"l": 1.0, "r": 1.0})
+    np.testing.assert_array_equal(dV[model.regions["eyeballs"]], 0.0)
+    g0 = lid_gaps(model.V, model.F, model.regions["eyeballs"], model.landmarks)
+    g = lid_gaps(model.V + dV, model.F, model.regions["eyeballs"], model.landmarks, V_ref=model.V)
+    assert g["l"] < 0.2 * g0["l"] and g["r"] < 0.2 * g0["r"]
+    # mirror symmetry of the turn: the rigs' full-closure angles match side to side
+    l, r = (next(x for x in rigs if x.side == s) for s in "lr")
+    assert abs(l.turn.max() - r.turn.max()) < np.deg2rad(2.0)
+    # one side alone moves only that side
+    dl = lid_displacement(model.V, rigs, {"l": 1.0})
+    assert np.all(model.V[np.any(dl != 0, axis=1), 0] > 0)
+
+
+def test_lip_protrusion_is_the_forward_shift_of_the_midline():
+    V = np.zeros((3, 3))
+    X = V + [0.0, 0.0, 2.0]
+    X[2] = 0.0
+    assert lip_protrusion(V, X, {"51": 0, "57": 1}) == 2.0
+    assert lip_protrusion(V, X, {}) == 0.0
+
+
+def test_blink_closes_on_the_sample_fit():
+    """The lids of a fitted head (the sample rig's, RBF-warped from the card) close as the card's
+    do: the corner reach and the sliver hinges keep the fold guard from holding them open."""
+    from tests.support.sample_run import sample_run
+
+    from workbench.expression.pose import ExpressionRig
+    from workbench.expression.presets import load_presets
+    from workbench.stages import fit as fit_stage
+
+    model = fit_stage.load(sample_run() / "fit")
+    rig = ExpressionRig(model)
+    X = rig.pose(load_presets()["blink"]).X
+    g = lid_gaps(X, rig.F, model.regions["eyeballs"], model.landmarks, V_ref=rig.V)
+    assert max(g.values()) < 0.5, g

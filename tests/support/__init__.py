@@ -1,0 +1,1 @@
+"""Helpers shared by test folders: paths, synthetic scenes, the test StageContext, a sample run."""

@@ -1,0 +1,47 @@
+"""The one test :class:`~workbench.pipeline.StageContext` factory: run a stage alone, no runner.
+
+A stage function gets a context (output folder, upstream folders, rig, generic card); the tests
+build it here and nowhere else, so a change of the context's fields touches one function.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from workbench.pipeline import StageContext
+
+
+def stage_context(out: Path, rig=None, inputs: dict[str, Path] | None = None, *, generic_card: Path | None = None,
+                  pipeline=None, cameras: list | None = None) -> StageContext:
+    """A context writing into ``out`` (created), with ``inputs`` (stage name -> finished folder).
+
+    Parameters
+    ----------
+    out : the stage's output folder; created if missing.
+    rig : a loaded :class:`~workbench.rig.rigfile.Rig` (None for stages that use none).
+    inputs : upstream stage folders by stage name (default none).
+    generic_card : the generic model card (default: the shipped card).
+    pipeline : the resolved pipeline, for stages that read another stage's settings (default None).
+    cameras : if given, ``ctx.cameras()`` returns these instead of the rig's (e.g. the true cameras).
+    """
+    from workbench.generic.model import default_card_path
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ctx = StageContext(out=out, inputs=dict(inputs or {}), rig=rig,
+                       generic_card=default_card_path() if generic_card is None else Path(generic_card), pipeline=pipeline)
+    if cameras is not None:
+        ctx.cameras = lambda role="capture": list(cameras)
+    return ctx
+
+
+def run_calibrate(rig_path: Path, out: Path, **cfg):
+    """Run the calibrate stage on a rig file into ``out``; returns (metrics, cameras loaded back)."""
+    from workbench.rig.rigfile import load_rig
+    from workbench.stages import calibrate
+
+    ctx = stage_context(out, load_rig(rig_path))
+    c = calibrate.Config(**cfg)
+    calibrate.check(ctx, c)
+    metrics = calibrate.run(ctx, c)
+    return metrics, calibrate.load(out)
