@@ -19,3 +19,14 @@ def assets() -> Path:
     if not ASSETS.is_dir():
         pytest.skip(f"third-party assets folder {ASSETS} is absent")
     return ASSETS
+
+
+@pytest.fixture(scope="session")
+def generic_model():
+    """The shipped generic head (:func:`workbench.generic.model.load_model` of the default card), loaded once.
+
+    Shared by every test that reads it: tests must not modify its arrays in place.
+    """
+    from workbench.generic.model import default_card_path, load_model
+
+    return load_model(default_card_path())

@@ -14,17 +14,8 @@ from workbench.expression.presets import Expression, load_presets
 
 
 @pytest.fixture(scope="module")
-def model():
-    gm = pytest.importorskip("workbench.generic.model")
-    try:
-        return gm.load_model(gm.default_card_path())
-    except Exception as e:  # the shipped head is generated data; absent in a partial checkout
-        pytest.skip(f"the shipped generic head does not load: {e}")
-
-
-@pytest.fixture(scope="module")
-def rig(model):
-    return ExpressionRig(model)
+def rig(generic_model):
+    return ExpressionRig(generic_model)
 
 
 def test_springs_cut_lip_corner_strain_by_half_at_20_degrees(rig):
@@ -45,9 +36,9 @@ def test_neutral_moves_nothing(rig):
     np.testing.assert_array_equal(rig.pose(zero).X, rig.V)
 
 
-def test_nothing_outside_a_muscle_zone_moves(model):
-    m = model.muscle("zygomatic_major_l")
-    V = model.V
+def test_nothing_outside_a_muscle_zone_moves(generic_model):
+    m = generic_model.muscle("zygomatic_major_l")
+    V = generic_model.V
     d = linear_muscle_displacement(V, m, 10.0)
     D = np.linalg.norm(V - m.attachment, axis=1)
     A = angular_falloff(V, m.attachment, m.insertion, m.zone_deg)
@@ -57,21 +48,21 @@ def test_nothing_outside_a_muscle_zone_moves(model):
     assert np.all(np.linalg.norm(d[~outside & (D < m.rf_mm - 1)], axis=1) > 0)
 
 
-def test_muscles_move_with_the_fit_warp(model):
+def test_muscles_move_with_the_fit_warp(generic_model):
     s, t = 1.1, np.array([3.0, -2.0, 5.0])
-    warped = model.warp(lambda X: s * X + t)
+    warped = generic_model.warp(lambda X: s * X + t)
     acts = {"zygomatic_major": 0.7, "frontalis_inner": 0.5, "orbicularis_oris": 0.6}
-    a = ExpressionRig(model, form="paper").muscle_displacement(Expression("e", acts))[0]
+    a = ExpressionRig(generic_model, form="paper").muscle_displacement(Expression("e", acts))[0]
     b = ExpressionRig(warped, form="paper").muscle_displacement(Expression("e", acts))[0]
     # the paper's form is scale-equivariant: the warped head moves by s times as much
     np.testing.assert_allclose(b, s * a, atol=1e-6)
-    c = ExpressionRig(model).muscle_displacement(Expression("e", acts))[0]
+    c = ExpressionRig(generic_model).muscle_displacement(Expression("e", acts))[0]
     d = ExpressionRig(warped).muscle_displacement(Expression("e", acts))[0]
     lin = np.linalg.norm(c, axis=1) > 0
     assert lin.sum() > 100
     # Waters' form pulls by K mm: the linear part keeps its size (sphincter part scales)
     only_lin = {k: v for k, v in acts.items() if k != "orbicularis_oris"}
-    c = ExpressionRig(model).muscle_displacement(Expression("e", only_lin))[0]
+    c = ExpressionRig(generic_model).muscle_displacement(Expression("e", only_lin))[0]
     d = ExpressionRig(warped).muscle_displacement(Expression("e", only_lin))[0]
     np.testing.assert_allclose(d, c, atol=1e-6)
 
@@ -140,16 +131,16 @@ def test_guard_without_the_jaw_misses_the_combined_folds(rig):
     assert missed > 0
 
 
-def test_cached_basis_equals_the_pure_muscle_sum(model, rig):
+def test_cached_basis_equals_the_pure_muscle_sum(generic_model, rig):
     from workbench.expression.muscles import expression_displacement
     from workbench.expression.presets import activations_for, contractions
 
     for name in ("broad_smile", "anger", "blink", "pucker"):
         e = load_presets()[name]
-        acts, _ = activations_for(e, [m.name for m in model.muscles])
-        K = contractions(acts, model.muscles, rig.gains, rig.form)
-        bulge = {m.name: rig.gains.bulge_of(m.name) for m in model.muscles}
-        pure = expression_displacement(model.V, model.muscles, K, rig.form, rig.movable, bulge=bulge)
+        acts, _ = activations_for(e, [m.name for m in generic_model.muscles])
+        K = contractions(acts, generic_model.muscles, rig.gains, rig.form)
+        bulge = {m.name: rig.gains.bulge_of(m.name) for m in generic_model.muscles}
+        pure = expression_displacement(generic_model.V, generic_model.muscles, K, rig.form, rig.movable, bulge=bulge)
         np.testing.assert_allclose(rig.muscle_displacement(e)[0], pure, rtol=0, atol=1e-12)
         assert np.abs(pure).max() > 1.0
         np.testing.assert_array_equal(pure[~rig.movable], 0.0)  # the eyeballs stay rigid

@@ -9,34 +9,25 @@ from workbench.expression.lids import lid_displacement, lid_rigs
 from workbench.expression.measure import lid_gaps, lip_protrusion
 
 
-@pytest.fixture(scope="module")
-def model():
-    gm = pytest.importorskip("workbench.generic.model")
-    try:
-        return gm.load_model(gm.default_card_path())
-    except Exception as e:
-        pytest.skip(f"the shipped generic head does not load: {e}")
-
-
-def test_neutral_eyes_are_open_and_equal(model):
-    g = lid_gaps(model.V, model.F, model.regions["eyeballs"], model.landmarks)
+def test_neutral_eyes_are_open_and_equal(generic_model):
+    g = lid_gaps(generic_model.V, generic_model.F, generic_model.regions["eyeballs"], generic_model.landmarks)
     assert 6.0 < g["l"] < 12.0 and abs(g["l"] - g["r"]) <= 0.2
 
 
-def test_lid_turn_narrows_both_eyes_alike_and_keeps_the_eyeballs(model):
-    rigs = lid_rigs(model.V, model.F, model.regions["eyeballs"], model.landmarks)
+def test_lid_turn_narrows_both_eyes_alike_and_keeps_the_eyeballs(generic_model):
+    rigs = lid_rigs(generic_model.V, generic_model.F, generic_model.regions["eyeballs"], generic_model.landmarks)
     assert {r.side for r in rigs} == {"l", "r"}
-    dV = lid_displacement(model.V, rigs, {"l": 1.0, "r": 1.0})
-    np.testing.assert_array_equal(dV[model.regions["eyeballs"]], 0.0)
-    g0 = lid_gaps(model.V, model.F, model.regions["eyeballs"], model.landmarks)
-    g = lid_gaps(model.V + dV, model.F, model.regions["eyeballs"], model.landmarks, V_ref=model.V)
+    dV = lid_displacement(generic_model.V, rigs, {"l": 1.0, "r": 1.0})
+    np.testing.assert_array_equal(dV[generic_model.regions["eyeballs"]], 0.0)
+    g0 = lid_gaps(generic_model.V, generic_model.F, generic_model.regions["eyeballs"], generic_model.landmarks)
+    g = lid_gaps(generic_model.V + dV, generic_model.F, generic_model.regions["eyeballs"], generic_model.landmarks, V_ref=generic_model.V)
     assert g["l"] < 0.2 * g0["l"] and g["r"] < 0.2 * g0["r"]
     # mirror symmetry of the turn: the rigs' full-closure angles match side to side
     l, r = (next(x for x in rigs if x.side == s) for s in "lr")
     assert abs(l.turn.max() - r.turn.max()) < np.deg2rad(2.0)
     # one side alone moves only that side
-    dl = lid_displacement(model.V, rigs, {"l": 1.0})
-    assert np.all(model.V[np.any(dl != 0, axis=1), 0] > 0)
+    dl = lid_displacement(generic_model.V, rigs, {"l": 1.0})
+    assert np.all(generic_model.V[np.any(dl != 0, axis=1), 0] > 0)
 
 
 def test_lip_protrusion_is_the_forward_shift_of_the_midline():

@@ -23,31 +23,26 @@ def _bend(X: np.ndarray) -> np.ndarray:
     return c + 1.04 * d + np.stack([2.0 * np.sin(d[:, 1] / 40.0), 1.5 * np.cos(d[:, 0] / 50.0), 0.002 * d[:, 0] ** 2], axis=1)
 
 
-@pytest.fixture(scope="module")
-def generic():
-    return model_mod.load_model(model_mod.default_card_path())
-
-
-def _local_error(generic, fitted, truth, name: str) -> float:
+def _local_error(generic_model, fitted, truth, name: str) -> float:
     """Median vertex distance to the truth over the generic vertices within 30 mm of landmark ``name``, mm."""
-    near = np.linalg.norm(generic.V - generic.V[generic.landmarks[name]], axis=1) < 30.0
+    near = np.linalg.norm(generic_model.V - generic_model.V[generic_model.landmarks[name]], axis=1) < 30.0
     return float(np.median(np.linalg.norm(fitted.V[near] - truth.V[near], axis=1)))
 
 
-def test_robust_fit_ignores_one_landmark_moved_15_mm(generic):
-    truth = generic.warp(_bend)
-    points = {n: truth.V[i].copy() for n, i in generic.landmarks.items()}
+def test_robust_fit_ignores_one_landmark_moved_15_mm(generic_model):
+    truth = generic_model.warp(_bend)
+    points = {n: truth.V[i].copy() for n, i in generic_model.landmarks.items()}
     bad = "6"  # a jaw point, as the detector gets them wrong
-    clean = _local_error(generic, fit_model(generic, points)[0], truth, bad)
+    clean = _local_error(generic_model, fit_model(generic_model, points)[0], truth, bad)
     points[bad] = points[bad] + 15.0 * np.array([0.6, -0.8, 0.0])
-    plain = _local_error(generic, fit_model(generic, points)[0], truth, bad)
-    fitted, fit = fit_model(generic, points, robust=True)
-    robust = _local_error(generic, fitted, truth, bad)
+    plain = _local_error(generic_model, fit_model(generic_model, points)[0], truth, bad)
+    fitted, fit = fit_model(generic_model, points, robust=True)
+    robust = _local_error(generic_model, fitted, truth, bad)
     assert fit.robust.dropped == (bad,) and bad not in fit.names
     assert plain > clean + 2.0  # the interpolant follows the moved point (clean ~0.3 mm, plain ~3.8 mm)
     assert robust < clean + 0.2  # the robust fit is (nearly) the clean one
     # a clean fit drops nothing (every leave-one-out error is below the floor)
-    _, fit_clean = fit_model(generic, {n: truth.V[i] for n, i in generic.landmarks.items()}, robust=True)
+    _, fit_clean = fit_model(generic_model, {n: truth.V[i] for n, i in generic_model.landmarks.items()}, robust=True)
     assert fit_clean.robust.dropped == ()
 
 
@@ -130,13 +125,13 @@ def test_detect_pipeline_config_parses():
     assert not sample.robust and sample.contour_landmarks == "keep"  # true jaw points are surface points
 
 
-def test_fit_stage_reports_dropped_landmarks_and_final_weights(tmp_path, generic):
+def test_fit_stage_reports_dropped_landmarks_and_final_weights(tmp_path, generic_model):
     from workbench.pipeline import StageContext
     from workbench.rig.rigfile import load_rig
     from workbench.stages import fit as stage
 
-    truth = generic.warp(_bend)
-    points = {n: truth.V[i].copy() for n, i in generic.landmarks.items()}
+    truth = generic_model.warp(_bend)
+    points = {n: truth.V[i].copy() for n, i in generic_model.landmarks.items()}
     points["6"] += [9.0, -12.0, 0.0]  # 15 mm
     tri = tmp_path / "triangulate"
     tri.mkdir()

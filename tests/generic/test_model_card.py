@@ -16,38 +16,33 @@ MUSCLE_BASES = ("zygomatic_major", "levator_labii_superioris", "depressor_anguli
                 "frontalis_outer", "corrugator", "risorius", "mentalis")
 
 
-@pytest.fixture(scope="module")
-def model():
-    return load_model(default_card_path())
-
-
-def test_default_card_loads_with_the_contract_fields(model):
-    nV = len(model.V)
+def test_default_card_loads_with_the_contract_fields(generic_model):
+    nV = len(generic_model.V)
     assert 10_000 <= nV <= 40_000
-    assert model.F.dtype == np.int32 and model.F.max() < nV
-    assert model.FUV.shape == model.F.shape and model.UV.shape[1] == 2
-    assert np.all((model.UV >= 0) & (model.UV <= 1))
-    assert model.jaw_weights.shape == (nV,) and model.jaw_axis.shape == (2, 3)
+    assert generic_model.F.dtype == np.int32 and generic_model.F.max() < nV
+    assert generic_model.FUV.shape == generic_model.F.shape and generic_model.UV.shape[1] == 2
+    assert np.all((generic_model.UV >= 0) & (generic_model.UV <= 1))
+    assert generic_model.jaw_weights.shape == (nV,) and generic_model.jaw_axis.shape == (2, 3)
     for r in ("skull", "eyeballs", "mouth_cavity", "face"):
-        assert len(model.regions[r]) > 0
-    names = {m.name for m in model.muscles}
+        assert len(generic_model.regions[r]) > 0
+    names = {m.name for m in generic_model.muscles}
     for base in MUSCLE_BASES:
         assert {f"{base}_l", f"{base}_r"} <= names
     assert {"orbicularis_oris", "orbicularis_oculi_l", "orbicularis_oculi_r"} <= names
-    assert len(model.landmarks) == 74
+    assert len(generic_model.landmarks) == 74
 
 
-def test_round_trip_is_exact_and_byte_stable(model, tmp_path):
+def test_round_trip_is_exact_and_byte_stable(generic_model, tmp_path):
     card = tmp_path / "copy" / "head.yaml"
-    save_model(model, card)
+    save_model(generic_model, card)
     back = load_model(card)
     for attr in ("V", "F", "UV", "FUV", "jaw_weights", "jaw_axis"):
-        np.testing.assert_array_equal(getattr(back, attr), getattr(model, attr), err_msg=attr)
-    assert back.landmarks == model.landmarks
-    assert set(back.regions) == set(model.regions)
-    for k in model.regions:
-        np.testing.assert_array_equal(back.regions[k], model.regions[k])
-    for a, b in zip(model.muscles, back.muscles):
+        np.testing.assert_array_equal(getattr(back, attr), getattr(generic_model, attr), err_msg=attr)
+    assert back.landmarks == generic_model.landmarks
+    assert set(back.regions) == set(generic_model.regions)
+    for k in generic_model.regions:
+        np.testing.assert_array_equal(back.regions[k], generic_model.regions[k])
+    for a, b in zip(generic_model.muscles, back.muscles):
         assert type(a) is type(b) and a.name == b.name
         if isinstance(a, (LinearMuscle, SheetMuscle)):
             np.testing.assert_allclose(a.attachment, b.attachment, atol=1e-5)
@@ -63,8 +58,8 @@ def test_round_trip_is_exact_and_byte_stable(model, tmp_path):
         assert card.with_suffix(suffix).read_bytes() == card2.with_suffix(suffix).read_bytes(), suffix
 
 
-def test_muscles_come_in_mirrored_pairs(model):
-    by_name = {m.name: m for m in model.muscles}
+def test_muscles_come_in_mirrored_pairs(generic_model):
+    by_name = {m.name: m for m in generic_model.muscles}
     flip = np.array([-1.0, 1.0, 1.0])
     for name, m in by_name.items():
         r = by_name.get(name[:-2] + "_r")
@@ -140,13 +135,13 @@ def test_bad_arrays_are_reported(tmp_path):
         load_model(card)
 
 
-def test_warp_moves_every_geometric_part(model):
+def test_warp_moves_every_geometric_part(generic_model):
     A = np.diag([1.1, 0.9, 1.0])
     t = np.array([5.0, -3.0, 2.0])
-    w = model.warp(lambda P: P @ A.T + t)
-    np.testing.assert_allclose(w.V, model.V @ A.T + t)
-    np.testing.assert_allclose(w.jaw_axis, model.jaw_axis @ A.T + t)
-    for a, b in zip(model.muscles, w.muscles):
+    w = generic_model.warp(lambda P: P @ A.T + t)
+    np.testing.assert_allclose(w.V, generic_model.V @ A.T + t)
+    np.testing.assert_allclose(w.jaw_axis, generic_model.jaw_axis @ A.T + t)
+    for a, b in zip(generic_model.muscles, w.muscles):
         if isinstance(a, LinearMuscle):
             np.testing.assert_allclose(b.attachment, A @ a.attachment + t)
             s = np.linalg.norm(b.insertion - b.attachment) / np.linalg.norm(a.insertion - a.attachment)
@@ -163,4 +158,4 @@ def test_warp_moves_every_geometric_part(model):
             np.testing.assert_allclose(b.center, A @ a.center + t)
             np.testing.assert_allclose(b.axes @ b.axes.T, np.eye(3), atol=1e-9)
             np.testing.assert_allclose(b.semi_axes_mm[0], np.linalg.norm(A @ a.axes[0]) * a.semi_axes_mm[0], rtol=1e-9)
-    assert w.landmarks == model.landmarks and w.F is model.F
+    assert w.landmarks == generic_model.landmarks and w.F is generic_model.F

@@ -9,14 +9,8 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial.transform import Rotation
 
 from workbench.generic.meshing import components, self_intersecting_faces, signed_volume
-from workbench.generic.model import default_card_path, load_model
 from workbench.landmarks.scheme import MIRROR
 from workbench.render.scene import RayScene
-
-
-@pytest.fixture(scope="module")
-def model():
-    return load_model(default_card_path())
 
 
 def _edges(F):
@@ -24,8 +18,8 @@ def _edges(F):
     return E
 
 
-def test_every_shell_is_closed_manifold_and_outward(model):
-    V, F = model.V, model.F
+def test_every_shell_is_closed_manifold_and_outward(generic_model):
+    V, F = generic_model.V, generic_model.F
     E = _edges(F)
     _, counts = np.unique(E, axis=0, return_counts=True)
     assert np.all(counts == 2), "every edge must have exactly two faces (closed, edge-manifold)"
@@ -43,14 +37,14 @@ def test_every_shell_is_closed_manifold_and_outward(model):
     assert np.all(h.hit) and np.all(np.sum(h.normal * dirs, axis=1) < 0)
 
 
-def test_no_self_intersections(model):
-    assert len(self_intersecting_faces(model.V, model.F)) == 0
+def test_no_self_intersections(generic_model):
+    assert len(self_intersecting_faces(generic_model.V, generic_model.F)) == 0
 
 
-def test_eyeballs_sit_inside_the_skin_without_touching_it(model):
-    eyes = model.regions["eyeballs"]
-    skin_faces = model.F[~np.isin(model.F, eyes).any(axis=1)]
-    d = RayScene(model.V, skin_faces).distance(model.V[eyes])
+def test_eyeballs_sit_inside_the_skin_without_touching_it(generic_model):
+    eyes = generic_model.regions["eyeballs"]
+    skin_faces = generic_model.F[~np.isin(generic_model.F, eyes).any(axis=1)]
+    d = RayScene(generic_model.V, skin_faces).distance(generic_model.V[eyes])
     assert d.min() > 0.5
 
 
@@ -61,9 +55,9 @@ def _graph_distance(V, F, a, b):
     return dijkstra(G, indices=[a])[0, b]
 
 
-def test_lips_are_separate_along_the_mouth_line(model):
-    L = model.landmarks
-    V, F = model.V, model.F
+def test_lips_are_separate_along_the_mouth_line(generic_model):
+    L = generic_model.landmarks
+    V, F = generic_model.V, generic_model.F
     for up, low in (("61", "67"), ("62", "66"), ("63", "65")):
         assert L[up] != L[low]
         straight = np.linalg.norm(V[L[up]] - V[L[low]])
@@ -72,11 +66,11 @@ def test_lips_are_separate_along_the_mouth_line(model):
         assert _graph_distance(V, F, L[up], L[low]) > 15.0
 
 
-def test_jaw_rotation_opens_the_mouth(model):
-    L, V, w = model.landmarks, model.V, model.jaw_weights
+def test_jaw_rotation_opens_the_mouth(generic_model):
+    L, V, w = generic_model.landmarks, generic_model.V, generic_model.jaw_weights
     assert w[L["62"]] == 0.0 and w[L["66"]] == 1.0 and w[L["8"]] == 1.0
     assert w[L["30"]] == 0.0 and w[L["27"]] == 0.0
-    a0, a1 = model.jaw_axis
+    a0, a1 = generic_model.jaw_axis
     R = Rotation.from_rotvec(np.radians(12.0) * (a1 - a0) / np.linalg.norm(a1 - a0)).as_matrix()
     Vr = a0 + (V - a0) @ R.T
     if Vr[L["8"], 1] > V[L["8"], 1]:  # pick the direction that lowers the chin
@@ -88,14 +82,14 @@ def test_jaw_rotation_opens_the_mouth(model):
     assert gap1 > gap0 + 10.0
 
 
-def test_landmarks_are_distinct_skin_vertices(model):
-    idx = list(model.landmarks.values())
+def test_landmarks_are_distinct_skin_vertices(generic_model):
+    idx = list(generic_model.landmarks.values())
     assert len(set(idx)) == len(idx)
-    assert not np.isin(idx, model.regions["eyeballs"]).any()
+    assert not np.isin(idx, generic_model.regions["eyeballs"]).any()
 
 
-def test_landmarks_are_mirror_symmetric(model):
-    P = {k: model.V[i] for k, i in model.landmarks.items()}
+def test_landmarks_are_mirror_symmetric(generic_model):
+    P = {k: generic_model.V[i] for k, i in generic_model.landmarks.items()}
     for k, p in P.items():
         q = P[MIRROR[k]]
         assert abs(p[0] + q[0]) < 1.5 and abs(p[1] - q[1]) < 1.5 and abs(p[2] - q[2]) < 1.5, k
@@ -103,12 +97,12 @@ def test_landmarks_are_mirror_symmetric(model):
     assert P["ear_r_tragus"][0] < -60 and P["ear_l_tragus"][0] > 60
 
 
-def test_regions_are_plausible(model):
-    V, R = model.V, model.regions
-    assert np.all(V[R["mouth_cavity"], 2] < V[model.landmarks["62"], 2])
+def test_regions_are_plausible(generic_model):
+    V, R = generic_model.V, generic_model.regions
+    assert np.all(V[R["mouth_cavity"], 2] < V[generic_model.landmarks["62"], 2])
     assert set(R["eyeballs"]).isdisjoint(R["face"]) and set(R["skull"]).isdisjoint(R["face"])
-    lm = np.array(list(model.landmarks.values()))
-    face_lm = [model.landmarks[str(i)] for i in range(17, 68)]
+    lm = np.array(list(generic_model.landmarks.values()))
+    face_lm = [generic_model.landmarks[str(i)] for i in range(17, 68)]
     assert np.isin(face_lm, R["face"]).mean() > 0.8
     assert not np.isin(lm, R["eyeballs"]).any()
     assert np.argmax(V[:, 1]) in set(R["skull"])  # the top of the head is pinned

@@ -31,23 +31,18 @@ def _write_points(folder, points):
     (folder / "points3d.json").write_text(json.dumps(doc))
 
 
-@pytest.fixture(scope="module")
-def generic():
-    return model_mod.load_model(model_mod.default_card_path())
-
-
 @pytest.fixture
-def context(tmp_path, generic):
-    truth = generic.warp(_bend)
+def context(tmp_path, generic_model):
+    truth = generic_model.warp(_bend)
     (tmp_path / "rig" / "ground_truth").mkdir(parents=True)
-    skin = np.ones(len(generic.V), bool)
+    skin = np.ones(len(generic_model.V), bool)
     for r in stage.INTERIOR_REGIONS:
-        if r in generic.regions:
-            skin[np.asarray(generic.regions[r])] = False
-    F = generic.F[np.all(skin[generic.F], axis=1)]
+        if r in generic_model.regions:
+            skin[np.asarray(generic_model.regions[r])] = False
+    F = generic_model.F[np.all(skin[generic_model.F], axis=1)]
     write_ply(tmp_path / "rig" / "ground_truth" / "subject.ply", truth.V, F)
     (tmp_path / "rig" / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48}\nground_truth: ground_truth\n")
-    _write_points(tmp_path / "triangulate", {n: truth.V[i] for n, i in generic.landmarks.items()})
+    _write_points(tmp_path / "triangulate", {n: truth.V[i] for n, i in generic_model.landmarks.items()})
 
     def make(out="fit"):
         (tmp_path / out).mkdir()
@@ -57,19 +52,19 @@ def context(tmp_path, generic):
     return make
 
 
-def test_stage_fits_and_measures(context, generic):
+def test_stage_fits_and_measures(context, generic_model):
     ctx = context()
     figs = stage.run(ctx, stage.Config())
     fitted = stage.load(ctx.out)
-    assert fitted.V.shape == generic.V.shape and np.array_equal(fitted.F, generic.F)
-    assert figs["n_landmarks"] == len(generic.landmarks)
+    assert fitted.V.shape == generic_model.V.shape and np.array_equal(fitted.F, generic_model.F)
+    assert figs["n_landmarks"] == len(generic_model.landmarks)
     assert figs["landmark_residual_mm"]["rbf"]["max"] < 1e-6
     rbf, sim = figs["surface_err_mm"], figs["similarity_surface_err_mm"]
     assert rbf["median"] < 0.5 * sim["median"] and rbf["median"] < 1.0
     assert figs["surface_err_mm_head"]["median"] < figs["similarity_surface_err_mm_head"]["median"]
     assert (ctx.out / stage.HEATMAP_PLY).is_file() and (ctx.out / stage.HEATMAP_PNG).is_file()
     rec = stage.load_fit(ctx.out)
-    assert set(rec["landmarks"]) == set(generic.landmarks) and rec["rbf"]["solver"] == "cholesky"
+    assert set(rec["landmarks"]) == set(generic_model.landmarks) and rec["rbf"]["solver"] == "cholesky"
     json.dumps(figs, allow_nan=False)
 
 
@@ -100,15 +95,15 @@ def test_stage_auto_smoothing_with_weights(context):
     assert figs["smoothing"] >= 0 and figs["surface_err_mm"]["median"] < 1.0
 
 
-def test_contour_landmarks_exclude_drops_the_view_dependent_jaw(tmp_path, context, generic):
+def test_contour_landmarks_exclude_drops_the_view_dependent_jaw(tmp_path, context, generic_model):
     """Jaw points triangulated from occluding contours land off the true jaw (here: 8 mm in
     varying directions, as outlines seen from different cameras do); excluding them fits the
     inner face better (the whole head is not asserted: without the jaw the bend's lower head is
     extrapolated, which the silhouette rounds constrain in a real run)."""
     ctx = context()
-    truth = generic.warp(_bend)
+    truth = generic_model.warp(_bend)
     rng = np.random.default_rng(3)
-    points = {n: truth.V[i] for n, i in generic.landmarks.items()}
+    points = {n: truth.V[i] for n, i in generic_model.landmarks.items()}
     for n in stage.CONTOUR_LANDMARKS:
         u = rng.normal(size=3)
         points[n] = points[n] + 8.0 * u / np.linalg.norm(u)
@@ -117,8 +112,8 @@ def test_contour_landmarks_exclude_drops_the_view_dependent_jaw(tmp_path, contex
     _write_points(tmp_path / "triangulate", points)
     keep = stage.run(ctx, stage.Config(heatmap_png=False))
     excl = stage.run(context("excl"), stage.Config(contour_landmarks="exclude", heatmap_png=False))
-    assert keep["n_landmarks"] == len(generic.landmarks)
-    assert excl["n_landmarks"] == len(generic.landmarks) - len(stage.CONTOUR_LANDMARKS)
+    assert keep["n_landmarks"] == len(generic_model.landmarks)
+    assert excl["n_landmarks"] == len(generic_model.landmarks) - len(stage.CONTOUR_LANDMARKS)
     assert set(stage.load_fit(tmp_path / "excl")["landmarks"]).isdisjoint(stage.CONTOUR_LANDMARKS)
     assert excl["surface_err_mm"]["p95"] < 0.7 * keep["surface_err_mm"]["p95"]
     assert excl["surface_err_mm"]["median"] < keep["surface_err_mm"]["median"]
