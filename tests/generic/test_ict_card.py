@@ -8,7 +8,7 @@ import pytest
 from tests.support.paths import ASSETS
 
 from workbench.generic.anthropometry import inner_face_distances
-from workbench.generic.model import LinearMuscle, default_card_path, load_model, write_card
+from workbench.generic.model import CardContents, LinearMuscle, load_model, write_card
 from workbench.generic.rigging import estimate_jaw_axis, jaw_weights, place_muscles
 from workbench.io.mesh import read_obj
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
@@ -36,8 +36,8 @@ def ict_card(tmp_path_factory):
                "eye_sockets": np.arange(13294, 14062), "eyeballs": np.arange(21451, 24591)}
     centre = V[:SKIN].mean(axis=0)
     card = tmp_path_factory.mktemp("ict") / "ict_generic.yaml"
-    write_card(card, mesh.resolve(), mesh_units="cm", landmarks={str(i): k for i, k in enumerate(ICT_68)},
-               jaw_weights=w, jaw_axis=axis, regions=regions, muscles=place_muscles(L, centre))
+    write_card(card, mesh.resolve(), CardContents(landmarks={str(i): k for i, k in enumerate(ICT_68)},
+               jaw_weights=w, jaw_axis=axis, regions=regions, muscles=place_muscles(L, centre)), mesh_units="cm")
     return card
 
 
@@ -63,17 +63,12 @@ def _heads():
         yield p.stem, p
 
 
-@pytest.fixture(scope="module")
-def generic():
-    return load_model(default_card_path())
-
-
 @pytest.mark.parametrize("name, path", list(_heads()), ids=[n for n, _ in _heads()])
-def test_anthropometric_check(generic, name, path):
+def test_anthropometric_check(generic_model, name, path):
     V, F, _, _ = read_obj(path)
     V = V * 10.0
     skin_F = F[np.all(F < SKIN, axis=1)]
-    d = inner_face_distances(generic, V, skin_F, V[ICT_68])
+    d = inner_face_distances(generic_model, V, skin_F, V[ICT_68])
     med, p95 = float(np.median(d)), float(np.percentile(d, 95))
     print(f"{name}: inner-face distance median {med:.2f} mm, p95 {p95:.2f} mm over {len(d)} vertices")
     assert len(d) > 5000

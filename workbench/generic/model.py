@@ -265,6 +265,21 @@ def load_model(card_path: str | Path) -> GenericModel:
     """
     card_path = Path(card_path)
     c = parse(_Card, read_yaml(card_path), card_path)
+    V, F, UVm, FUVm = _read_card_mesh(card_path, c)
+    nV = len(V)
+    arrays = _read_card_arrays(card_path, c)
+    UV, FUV = _card_atlas(card_path, c, arrays, UVm, FUVm, F)
+    landmarks = _card_landmarks(card_path, c, nV)
+    w, jaw_axis = _card_jaw(card_path, c, arrays, nV)
+    regions = _card_regions(card_path, arrays, nV)
+    muscles = [_parse_muscle(card_path, i, m) for i, m in enumerate(c.muscles)]
+    _check_muscle_names(card_path, muscles)
+    return GenericModel(V=V, F=F, UV=UV, FUV=FUV.astype(np.int32), landmarks=landmarks, jaw_weights=w,
+                        jaw_axis=jaw_axis, regions=regions, muscles=muscles)
+
+
+def _read_card_mesh(card_path: Path, c: _Card):
+    """(V (#V, 3) mm, F (#F, 3), UV or None, FUV or None) of the card's mesh file (UVs from OBJ only)."""
     mesh_path = _resolve(card_path, c.mesh)
     if not mesh_path.is_file():
         raise InputError(card_path, "mesh", f"mesh file {mesh_path} not found")
@@ -273,19 +288,23 @@ def load_model(card_path: str | Path) -> GenericModel:
         V, F, UVm, FUVm = read_obj(mesh_path)
     else:
         V, F = read_mesh(mesh_path)
-    V = V * UNITS_TO_MM[c.mesh_units]
-    nV = len(V)
+    return V * UNITS_TO_MM[c.mesh_units], F, UVm, FUVm
 
+
+def _read_card_arrays(card_path: Path, c: _Card) -> dict[str, np.ndarray]:
+    """The card's ``.npz`` arrays by name."""
     arr_path = _resolve(card_path, c.arrays)
     if not arr_path.is_file():
         raise InputError(card_path, "arrays", f"arrays file {arr_path} not found")
     try:
         with np.load(arr_path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
+            return {k: z[k] for k in z.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:  # a truncated .npz is a BadZipFile
         raise InputError(card_path, "arrays", f"cannot read {arr_path} as .npz ({e})") from None
 
-    # UV atlas
+
+def _card_atlas(card_path: Path, c: _Card, arrays: dict, UVm, FUVm, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The UV atlas (UV (#T, 2), FUV (#F, 3)): the mesh file's with ``uv_from_mesh``, else the arrays'."""
     if c.uv_from_mesh:
         if UVm is None:
             raise InputError(card_path, "uv_from_mesh", "the mesh file has no texture coordinates on every face")
@@ -299,8 +318,11 @@ def load_model(card_path: str | Path) -> GenericModel:
         raise InputError(card_path, "arrays.uv", f"expected finite (#T, 2) texture coordinates, got shape {UV.shape}")
     if FUV.shape != F.shape or not np.issubdtype(FUV.dtype, np.integer) or FUV.min() < 0 or FUV.max() >= len(UV):
         raise InputError(card_path, "arrays.fuv", f"expected (#F, 3) = {F.shape} indices into the {len(UV)} texture coordinates")
+    return UV, FUV
 
-    # landmarks
+
+def _card_landmarks(card_path: Path, c: _Card, nV: int) -> dict[str, int]:
+    """Landmark name -> vertex index, names from the landmark scheme, indices in range."""
     landmarks: dict[str, int] = {}
     for name, idx in c.landmarks.items():
         if name not in NAMES:
@@ -308,8 +330,11 @@ def load_model(card_path: str | Path) -> GenericModel:
         if not 0 <= idx < nV:
             raise InputError(card_path, f"landmarks.{name}", f"vertex index {idx} out of range 0..{nV - 1}")
         landmarks[name] = int(idx)
+    return landmarks
 
-    # jaw
+
+def _card_jaw(card_path: Path, c: _Card, arrays: dict, nV: int) -> tuple[np.ndarray, np.ndarray]:
+    """(jaw weights (#V,) in [0, 1], jaw axis (2, 3) mm: two distinct joint points)."""
     if "jaw_weights" not in arrays:
         raise InputError(card_path, "arrays.jaw_weights", "missing")
     w = np.asarray(arrays["jaw_weights"], dtype=np.float64)
@@ -322,8 +347,11 @@ def load_model(card_path: str | Path) -> GenericModel:
         raise InputError(card_path, "jaw_axis", f"expected two 3D points, got shape {jaw_axis.shape}")
     if np.linalg.norm(jaw_axis[1] - jaw_axis[0]) < 1.0:
         raise InputError(card_path, "jaw_axis", "the two joint points coincide (degenerate axis)")
+    return w, jaw_axis
 
-    # regions
+
+def _card_regions(card_path: Path, arrays: dict, nV: int) -> dict[str, np.ndarray]:
+    """Region name -> sorted unique vertex indices, from the ``region_<name>`` arrays; the required ones present."""
     regions: dict[str, np.ndarray] = {}
     for k in sorted(arrays):
         if k.startswith("region_"):
@@ -335,11 +363,7 @@ def load_model(card_path: str | Path) -> GenericModel:
     for name in REQUIRED_REGIONS:
         if name not in regions:
             raise InputError(card_path, f"arrays.region_{name}", "required region is missing")
-
-    muscles = [_parse_muscle(card_path, i, m) for i, m in enumerate(c.muscles)]
-    _check_muscle_names(card_path, muscles)
-    return GenericModel(V=V, F=F, UV=UV, FUV=FUV.astype(np.int32), landmarks=landmarks, jaw_weights=w,
-                        jaw_axis=jaw_axis, regions=regions, muscles=muscles)
+    return regions
 
 
 def _parse_muscle(card: Path, i: int, m: dict) -> Muscle:
@@ -416,24 +440,43 @@ def _muscle_card(m: Muscle) -> dict:
             "axes": [r(a) for a in m.axes], "semi_axes_mm": r(m.semi_axes_mm)}
 
 
-def write_card(card_path: str | Path, mesh: str | Path, *, landmarks: dict[str, int], jaw_weights: np.ndarray,
-               jaw_axis: np.ndarray, regions: dict[str, np.ndarray], muscles: list[Muscle], mesh_units: str = "mm",
-               UV: np.ndarray | None = None, FUV: np.ndarray | None = None) -> None:
+@dataclass(frozen=True)
+class CardContents:
+    """What a card records besides its mesh file: landmarks, jaw, regions, muscles, optional atlas.
+
+    Attributes
+    ----------
+    landmarks : name -> vertex index.  jaw_weights : (#V,) in [0, 1].  jaw_axis : (2, 3) mm.
+    regions : name -> vertex indices.  muscles : the muscles, mm.
+    UV : (#T, 2), FUV : (#F, 3), or None to take the texture coordinates from the (OBJ) mesh.
+    """
+
+    landmarks: dict[str, int]
+    jaw_weights: np.ndarray
+    jaw_axis: np.ndarray
+    regions: dict[str, np.ndarray]
+    muscles: list[Muscle]
+    UV: np.ndarray | None = None
+    FUV: np.ndarray | None = None
+
+
+def write_card(card_path: str | Path, mesh: str | Path, contents: CardContents, mesh_units: str = "mm") -> None:
     """Write a card (YAML + ``<stem>.npz``) for an existing mesh file, e.g. an artist-made head.
 
-    ``mesh`` is stored as given (relative paths are relative to the card). Without ``UV`` the
-    card takes the texture coordinates from the (OBJ) mesh (``uv_from_mesh: true``). All
-    coordinates are mm whatever ``mesh_units`` says about the mesh file.
+    ``mesh`` is stored as given (relative paths are relative to the card). Without
+    ``contents.UV`` the card takes the texture coordinates from the (OBJ) mesh
+    (``uv_from_mesh: true``). All coordinates are mm whatever ``mesh_units`` says about the mesh file.
     """
+    c = contents
     card_path = Path(card_path)
     card_path.parent.mkdir(parents=True, exist_ok=True)
     stem = card_path.stem
-    arrays = {"jaw_weights": np.asarray(jaw_weights, dtype=np.float32)}
-    if UV is not None:
-        arrays["uv"] = np.asarray(UV, dtype=np.float32)
-        arrays["fuv"] = np.asarray(FUV, dtype=np.int32)
-    for name in sorted(regions):
-        arrays[f"region_{name}"] = np.asarray(regions[name], dtype=np.int32)
+    arrays = {"jaw_weights": np.asarray(c.jaw_weights, dtype=np.float32)}
+    if c.UV is not None:
+        arrays["uv"] = np.asarray(c.UV, dtype=np.float32)
+        arrays["fuv"] = np.asarray(c.FUV, dtype=np.int32)
+    for name in sorted(c.regions):
+        arrays[f"region_{name}"] = np.asarray(c.regions[name], dtype=np.int32)
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     (card_path.parent / f"{stem}.npz").write_bytes(buf.getvalue())
@@ -442,10 +485,10 @@ def write_card(card_path: str | Path, mesh: str | Path, *, landmarks: dict[str, 
         "mesh": str(mesh),
         "mesh_units": mesh_units,
         "arrays": f"{stem}.npz",
-        "uv_from_mesh": UV is None,
-        "landmarks": {k: int(v) for k, v in landmarks.items()},
-        "jaw_axis": [[round(float(x), 6) for x in p] for p in jaw_axis],
-        "muscles": [_muscle_card(m) for m in muscles],
+        "uv_from_mesh": c.UV is None,
+        "landmarks": {k: int(v) for k, v in c.landmarks.items()},
+        "jaw_axis": [[round(float(x), 6) for x in p] for p in c.jaw_axis],
+        "muscles": [_muscle_card(m) for m in c.muscles],
     }
     write_yaml(card_path, card)
 
@@ -459,5 +502,6 @@ def save_model(model: GenericModel, card_path: str | Path) -> None:
     card_path = Path(card_path)
     card_path.parent.mkdir(parents=True, exist_ok=True)
     write_ply(card_path.parent / f"{card_path.stem}.ply", model.V, model.F)
-    write_card(card_path, f"{card_path.stem}.ply", landmarks=model.landmarks, jaw_weights=model.jaw_weights,
-               jaw_axis=model.jaw_axis, regions=model.regions, muscles=model.muscles, UV=model.UV, FUV=model.FUV)
+    write_card(card_path, f"{card_path.stem}.ply", CardContents(
+        landmarks=model.landmarks, jaw_weights=model.jaw_weights, jaw_axis=model.jaw_axis, regions=model.regions,
+        muscles=model.muscles, UV=model.UV, FUV=model.FUV))

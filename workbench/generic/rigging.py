@@ -27,6 +27,8 @@ Choices the paper leaves open (Sec. 3, 3.2):
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from workbench.generic.model import LinearMuscle, SheetMuscle, Sphincter
@@ -135,14 +137,38 @@ def even_out_folds(V: np.ndarray, F: np.ndarray, w: np.ndarray, jaw_axis: np.nda
     return w
 
 
+@dataclass(frozen=True)
+class JawWeightShape:
+    """The shape of the jaw weights' fall-off (:func:`jaw_weights`); lengths mm, slopes mm per mm.
+
+    Attributes
+    ----------
+    corner_mm : length before each mouth corner over which the lead step widens.
+    corner_top_mm, corner_bottom_mm : the widened step above and below the parting line at a corner.
+    cheek_top, cheek_bottom : further widening beyond the corners, per mm (the cheeks stretch).
+    slit_mm : depth behind the parting line where the mouth cavity starts.
+    cavity_top : rise of the step's top per mm of depth in the cavity.
+    trail_deg : ramp (degrees about the jaw axis) from the chin to weight 0 behind it.
+    neck_fade_mm : (start, end) below the chin of the neck's smoothstep to 0.
+    """
+
+    corner_mm: float = 12.0
+    corner_top_mm: float = 8.0
+    corner_bottom_mm: float = 2.0
+    cheek_top: float = 0.3
+    cheek_bottom: float = 0.1
+    slit_mm: float = 5.0
+    cavity_top: float = 0.5
+    trail_deg: float = 40.0
+    neck_fade_mm: tuple[float, float] = (15.0, 55.0)
+
+
 def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, F: np.ndarray | None = None,
-                corner_mm: float = 12.0,
-                corner_top_mm: float = 8.0, corner_bottom_mm: float = 2.0, cheek_top: float = 0.3,
-                cheek_bottom: float = 0.1, slit_mm: float = 5.0, cavity_top: float = 0.5, trail_deg: float = 40.0,
-                neck_fade_mm: tuple[float, float] = (15.0, 55.0)) -> np.ndarray:
+                shape: JawWeightShape = JawWeightShape()) -> np.ndarray:
     """(#V,) weights in [0, 1] of the jaw region: how much of the jaw's turn each vertex makes.
 
-    ``w = lead * trail * neck * below_joints`` (see the module docstring):
+    ``w = lead * trail * neck * below_joints`` (see the module docstring; the names below are
+    the fields of ``shape``):
 
     - lead: 0 above the lips' parting line, 1 below it (:func:`mouth_line_height`), a 0.6 mm
       step between the lips; over the last ``corner_mm`` before each corner the step widens
@@ -163,7 +189,12 @@ def jaw_weights(V: np.ndarray, L: dict[str, np.ndarray], jaw_axis: np.ndarray, F
     V : (#V, 3) vertices, mm. L : landmark name -> (3,) position (needs "8" and "48"-"67").
     jaw_axis : (2, 3) the temporomandibular joints. F : (#F, 3) the mesh's faces, optional:
     with them, triangles that still turn over are repaired by :func:`even_out_folds`.
+    shape : the fall-off's lengths and slopes.
     """
+    s = shape
+    corner_mm, corner_top_mm, corner_bottom_mm = s.corner_mm, s.corner_top_mm, s.corner_bottom_mm
+    cheek_top, cheek_bottom, slit_mm, cavity_top = s.cheek_top, s.cheek_bottom, s.slit_mm, s.cavity_top
+    trail_deg, neck_fade_mm = s.trail_deg, s.neck_fade_mm
     V = np.asarray(V, dtype=np.float64)
     mid, axis, _, _ = _mouth_frame(L, jaw_axis)
     h = mouth_line_height(V, L)

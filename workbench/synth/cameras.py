@@ -11,6 +11,8 @@ k1 in [-0.08, -0.02], k2 in [-0.02, 0.06], |p1|, |p2| < 5e-4 (a few px at the co
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from workbench.render.views import look_at
@@ -42,16 +44,32 @@ def rig_cameras(
         raise ValueError(f"need at least one camera, got {n}")
     yaws = np.linspace(-yaw_span_deg, yaw_span_deg, n) if n > 1 else np.zeros(1)
     names = camera_names(n)
+    lens = _Lens(image_size, distance_mm, focal_fraction)
     cams = [
-        _camera(name, yaw + rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-1.5, 1.5), target, rng, image_size, distance_mm, focal_fraction)
+        _camera(name, (yaw + rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-1.5, 1.5)), target, rng, lens)
         for name, yaw in zip(names, yaws)
     ]
-    held = _camera("heldout", 0.5 * yaw_span_deg, 15.0, 0.0, target, rng, image_size, distance_mm, focal_fraction)
+    held = _camera("heldout", (0.5 * yaw_span_deg, 15.0, 0.0), target, rng, lens)
     return cams, held
 
 
-def _camera(name: str, yaw: float, pitch: float, roll: float, target: np.ndarray, rng: np.random.Generator,
-            size: int, distance: float, focal_fraction: float) -> Camera:
+@dataclass(frozen=True)
+class _Lens:
+    """The nominal camera every rig camera jitters: square image (px), distance (mm), focal / image size."""
+
+    size: int
+    distance: float
+    focal_fraction: float
+
+
+def _camera(name: str, angles_deg: tuple[float, float, float], target: np.ndarray, rng: np.random.Generator, lens: _Lens) -> Camera:
+    """A jittered OPENCV camera looking at ``target`` from (yaw, pitch, roll) ``angles_deg``.
+
+    The draws from ``rng``, in this order: distance factor, focal factor, principal point
+    (x, y), distortion (k1, k2, p1, p2) (the order fixes the sample rig's cameras).
+    """
+    yaw, pitch, roll = angles_deg
+    size, distance, focal_fraction = lens.size, lens.distance, lens.focal_fraction
     a, b = np.radians(yaw), np.radians(pitch)
     d = distance * rng.uniform(0.97, 1.03)
     C = np.asarray(target, float) + d * np.array([np.sin(a) * np.cos(b), np.sin(b), np.cos(a) * np.cos(b)])

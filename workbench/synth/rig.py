@@ -124,12 +124,36 @@ def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = S
     return summary
 
 
+@dataclass
+class _HeadViews:
+    """What the head captures leave for the rig file and the ground truth."""
+
+    entries: list[tuple[Camera, dict[str, str]]]
+    """(camera, {"image", "mask"[, "landmarks"]: path relative to the rig folder}), capture cameras then held-out."""
+    held: Camera
+    counts: dict[str, int]
+    """Visible landmarks per capture camera."""
+    landmarks: dict[str, np.ndarray]
+    """The subject's true landmarks, mm, in the rig file's order."""
+    cut: float
+    """World height (y, mm) of the masks' neck cut."""
+
+
 def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | None = None) -> dict:
     target = head_target(subject)
     cams, held = rig_cameras(o.cameras, target, np.random.default_rng([o.seed, 1]), image_size=o.image_size)
-    allcams = cams + [held]
+    views = _write_head_views(root, subject, cams, held, o, say)
+    planes, obj_images = _write_object_views(root, target, cams, o, say)
+    poses, board_images = _write_board_views(root, target, cams, o, say)
+    write_rig(root / "rig.yaml", _rig_doc(views, planes, obj_images, board_images))
+    say("writing the ground truth")
+    _write_ground_truth(root / "ground_truth", views, subject, poses, o, command)
+    return {"cameras": [c.name for c in cams + [held]], "visible_landmarks": views.counts, "board_poses": len(poses)}
 
-    # Head captures, masks and landmarks.
+
+def _write_head_views(root: Path, subject: Subject, cams: list[Camera], held: Camera, o: SynthOptions, say) -> _HeadViews:
+    """Head captures, masks and (capture cameras only) noisy visible landmarks of every camera."""
+    allcams = cams + [held]
     say(f"rendering the head ({len(allcams)} views)")
     head = Scene([subject.surface()])
     noise_rng = np.random.default_rng([o.seed, 3])
@@ -147,8 +171,11 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
             paths["landmarks"] = f"landmarks/{cam.name}.json"
             counts[cam.name] = len(lm)
         entries.append((cam, paths))
+    return _HeadViews(entries, held, counts, landmarks, cut)
 
-    # Calibration object: every capture camera at once.
+
+def _write_object_views(root: Path, target: np.ndarray, cams: list[Camera], o: SynthOptions, say) -> tuple[list[dict], dict[str, str]]:
+    """The calibration object seen by every capture camera at once: (its planes, image path by camera)."""
     say("rendering the calibration object")
     planes = ridge_object(target, OBJECT_BOARD)
     obj_scene = Scene(plane_surfaces(planes))
@@ -157,8 +184,14 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
         rel = f"calib/object_{cam.name}.png"
         _write_gray(root / rel, obj_scene.render(cam, supersample=o.supersample, ambient=CALIB_AMBIENT, background=CALIB_BACKGROUND))
         obj_images[cam.name] = rel
+    return planes, obj_images
 
-    # Planar board in varied poses, each seen by every capture camera simultaneously.
+
+def _write_board_views(root: Path, target: np.ndarray, cams: list[Camera], o: SynthOptions, say):
+    """The planar board in varied poses, each seen by every capture camera simultaneously.
+
+    Returns (poses [(R, t) world_from_board], image paths by camera in pose order).
+    """
     say(f"rendering {o.board_poses} board poses")
     poses = board_poses(PLANAR_BOARD, target, cams, o.board_poses, np.random.default_rng([o.seed, 2]))
     board_images = {c.name: [] for c in cams}
@@ -168,16 +201,19 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
             rel = f"calib/board_{cam.name}_{k:02d}.png"
             _write_gray(root / rel, sc.render(cam, supersample=o.supersample, ambient=CALIB_AMBIENT, background=CALIB_BACKGROUND))
             board_images[cam.name].append(rel)
+    return poses, board_images
 
-    # rig.yaml: no calibration in it.
+
+def _rig_doc(views: _HeadViews, planes: list[dict], obj_images: dict[str, str], board_images: dict[str, list[str]]) -> dict:
+    """The rig file: cameras without calibration, the calibration captures, the ground truth folder."""
     cam_docs = []
-    for cam, paths in entries:
+    for cam, paths in views.entries:
         d = {"name": cam.name, "width": cam.width, "height": cam.height, "model": cam.model}
-        if cam is held:
+        if cam is views.held:
             d["role"] = "heldout"
         cam_docs.append(d | paths)
     b = PLANAR_BOARD
-    doc = {
+    return {
         "units": "mm",
         "cameras": cam_docs,
         "calibration": {
@@ -193,18 +229,17 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
         },
         "ground_truth": "ground_truth",
     }
-    write_rig(root / "rig.yaml", doc)
 
-    # Ground truth.
-    say("writing the ground truth")
-    gt = root / "ground_truth"
+
+def _write_ground_truth(gt: Path, views: _HeadViews, subject: Subject, poses, o: SynthOptions, command: str | None) -> None:
+    """True cameras, surface, landmarks, board poses and the options, into ``gt``."""
     true_cams = []
-    for cam, paths in entries:
-        e = camera_entry(cam, **({"role": "heldout"} if cam is held else {}), **{k: f"../{v}" for k, v in paths.items()})
+    for cam, paths in views.entries:
+        e = camera_entry(cam, **({"role": "heldout"} if cam is views.held else {}), **{k: f"../{v}" for k, v in paths.items()})
         true_cams.append(e)
     write_rig(gt / "rig.yaml", {"units": "mm", "cameras": true_cams})
     _write_subject(gt, subject, o.texture_size)
-    _write_json(gt / "landmarks.json", {n: [float(c) for c in p] for n, p in landmarks.items()})
+    _write_json(gt / "landmarks.json", {n: [float(c) for c in p] for n, p in views.landmarks.items()})
     write_yaml(gt / "board_poses.yaml", {
         "convention": "X_world = R @ X_board + t (board frame: OpenCV ChArUco object points, mm)",
         "poses": [{"R": [[float(x) for x in row] for row in R], "t": [float(x) for x in t]} for R, t in poses],
@@ -219,9 +254,8 @@ def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | No
         "board_poses": o.board_poses,
         "supersample": o.supersample,
         "skin": {"tone": float(subject.skin.tone), "seed": int(subject.skin.seed)},
-        "neck_cut_y_mm": round(cut, 6),
+        "neck_cut_y_mm": round(views.cut, 6),
     })
-    return {"cameras": [c.name for c in allcams], "visible_landmarks": counts, "board_poses": len(poses)}
 
 
 def _write_subject(gt: Path, subject: Subject, texture_size: int) -> None:

@@ -139,14 +139,31 @@ def plane_surfaces(planes: list[dict], gap_mm: float = 15.0, margin_mm: float = 
     return out
 
 
+@dataclass(frozen=True)
+class PoseSchedule:
+    """How :func:`board_poses` places the board (angles in degrees, shifts in mm, margins in px)."""
+
+    shared_fraction: float = 0.25
+    """Fraction of the poses that every camera sees (at least one when there are several cameras)."""
+    shared_tilt_deg: float = 25.0
+    """Largest yaw and pitch of a shared pose (roll up to 0.7 of it)."""
+    min_tilt_deg: float = 20.0
+    """Smallest tilt of a targeted pose about its random in-plane axis."""
+    max_tilt_deg: float = 50.0
+    """Largest tilt of a targeted pose."""
+    shift_mm: float = 40.0
+    """Largest shift of a shared pose from the centre (x, y; twice that in depth)."""
+    margin_px: float = 12.0
+    """Every corner of a pose at least this far inside the image of a camera that must see it."""
+
+
 def board_poses(board: Board, center: np.ndarray, cameras: list[Camera], n: int, rng: np.random.Generator,
-                shared_fraction: float = 0.25, shared_tilt_deg: float = 25.0, min_tilt_deg: float = 20.0,
-                max_tilt_deg: float = 50.0, shift_mm: float = 40.0, margin_px: float = 12.0) -> list[tuple[np.ndarray, np.ndarray]]:
+                schedule: PoseSchedule = PoseSchedule()) -> list[tuple[np.ndarray, np.ndarray]]:
     """``n`` board poses as a calibration practitioner captures them.
 
-    Two kinds, interleaved: *shared* poses (``shared_fraction`` of them, at least one with
-    several cameras) face the rig with tilts up to ``shared_tilt_deg`` and are fully seen by
-    every camera (they link the extrinsics); *targeted* poses are assigned to the cameras in
+    Two kinds, interleaved: *shared* poses (``schedule.shared_fraction`` of them, at least one
+    with several cameras) face the rig with tilts up to ``shared_tilt_deg`` and are fully seen
+    by every camera (they link the extrinsics); *targeted* poses are assigned to the cameras in
     turn, each placed so the board lies in one cell of a 3 x 3 grid over that camera's image
     (corners and edges included, cycling through the cells) and tilted by ``min_tilt_deg`` ..
     ``max_tilt_deg`` about a random in-plane axis; it must be fully seen by its camera only
@@ -159,17 +176,17 @@ def board_poses(board: Board, center: np.ndarray, cameras: list[Camera], n: int,
     W, H = board.size_mm
     corners = np.array([[0, 0, 0], [W, 0, 0], [W, H, 0], [0, H, 0]], dtype=np.float64)
     mid = np.array([W / 2, H / 2, 0.0])
-    n_shared = 0 if len(cameras) < 2 else max(1, int(round(shared_fraction * n)))
+    n_shared = 0 if len(cameras) < 2 else max(1, int(round(schedule.shared_fraction * n)))
     kinds = _interleave(n, n_shared)
     poses, visits = [], {i: 0 for i in range(len(cameras))}
     targeted = 0
     for shared in kinds:
         if shared:
-            pose = _shared_pose(corners, mid, center, cameras, rng, shared_tilt_deg, shift_mm, margin_px)
+            pose = _shared_pose(corners, mid, center, cameras, rng, schedule)
         else:
             i = targeted % len(cameras)
             targeted += 1
-            pose = _targeted_pose(corners, mid, center, cameras[i], rng, visits[i], min_tilt_deg, max_tilt_deg, margin_px)
+            pose = _targeted_pose(corners, mid, center, cameras[i], rng, visits[i], schedule)
             visits[i] += 1
         if pose is None:
             raise RuntimeError(f"could not place board pose {len(poses)} ({'shared' if shared else 'targeted'})")
@@ -192,7 +209,9 @@ def _sees(cam: Camera, X: np.ndarray, R: np.ndarray, margin_px: float) -> bool:
     return bool(np.all(z > 0) and np.all(cam.in_image(uv, margin_px)) and normal @ (cam.center - X.mean(0)) > 0)
 
 
-def _shared_pose(corners, mid, center, cameras, rng, tilt_deg, shift_mm, margin_px, tries: int = 2000):
+def _shared_pose(corners, mid, center, cameras, rng, schedule: PoseSchedule, tries: int = 2000):
+    """A board facing the rig near ``center``, wholly seen by every camera (board ``corners`` (4, 3), centre ``mid``)."""
+    tilt_deg, shift_mm, margin_px = schedule.shared_tilt_deg, schedule.shift_mm, schedule.margin_px
     base = np.diag([1.0, -1.0, -1.0])  # board x -> world x, board y (down) -> world -y, printed side -> +z
     for k in range(tries):
         shrink = 1.0 - 0.7 * min(1.0, k / (0.5 * tries))  # smaller tilts and shifts when the board does not fit
@@ -209,8 +228,9 @@ _CELLS = [(0, 0), (2, 2), (2, 0), (0, 2), (1, 0), (1, 2), (0, 1), (2, 1), (1, 1)
 """Grid cells (column, row) of the targeted poses, corners first."""
 
 
-def _targeted_pose(corners, mid, center, cam: Camera, rng, visit: int, min_tilt_deg, max_tilt_deg, margin_px, tries: int = 400):
+def _targeted_pose(corners, mid, center, cam: Camera, rng, visit: int, schedule: PoseSchedule, tries: int = 400):
     """A tilted board pushed into grid cell ``_CELLS[visit]`` of ``cam``'s image (touching its edges)."""
+    min_tilt_deg, max_tilt_deg, margin_px = schedule.min_tilt_deg, schedule.max_tilt_deg, schedule.margin_px
     cx, cy = _CELLS[visit % len(_CELLS)]
     dist = float(np.linalg.norm(np.asarray(center) - cam.center))
     size = np.array([cam.width - 1, cam.height - 1], dtype=np.float64)
