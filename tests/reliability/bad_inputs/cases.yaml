@@ -1,6 +1,6 @@
 # The bad-input corpus: each entry corrupts a copy of a small valid project and runs a pipeline.
 #
-# Project (tests/rel_project.py): rig/ (toy synthetic rig: rig.yaml without calibration,
+# Project (tests/reliability/project.py): rig/ (toy synthetic rig: rig.yaml without calibration,
 # rig_prior.yaml with every camera's true K, dist, R, t; cameras right=0, center=1, left=2,
 # heldout=3), generic/ (a copy of the shipped generic card), presets.yaml (a copy of the shipped
 # expression presets), fast.yaml (landmarks, triangulate, fit on rig_prior.yaml), cal.yaml
