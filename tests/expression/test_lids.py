@@ -38,6 +38,7 @@ def test_lip_protrusion_is_the_forward_shift_of_the_midline():
     assert lip_protrusion(V, X, {}) == 0.0
 
 
+@pytest.mark.slow
 def test_blink_closes_on_the_sample_fit():
     """The lids of a fitted head (the sample rig's, RBF-warped from the card) close as the card's
     do: the corner reach and the sliver hinges keep the fold guard from holding them open."""

@@ -37,6 +37,7 @@ def test_every_shell_is_closed_manifold_and_outward(generic_model):
     assert np.all(h.hit) and np.all(np.sum(h.normal * dirs, axis=1) < 0)
 
 
+@pytest.mark.slow
 def test_no_self_intersections(generic_model):
     assert len(self_intersecting_faces(generic_model.V, generic_model.F)) == 0
 

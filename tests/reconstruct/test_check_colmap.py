@@ -6,7 +6,7 @@ from tests.support.landmark_rig import write_rig_folder
 from workbench.synth.three_views import head_points, three_cameras
 from tests.support.stage_context import stage_context
 
-pytest.importorskip("pycolmap")
+import pycolmap  # noqa: E402,F401  (a core dependency: never skipped)
 
 from workbench.cli import main as cli_main  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402

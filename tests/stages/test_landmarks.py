@@ -8,8 +8,6 @@ from tests.support.landmark_rig import write_rig_folder
 from workbench.synth.three_views import head_points, three_cameras
 from tests.support.stage_context import stage_context
 
-pytest.importorskip("workbench.pipeline")
-
 from workbench.errors import InputError  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
 from workbench.rig.rigfile import load_rig  # noqa: E402

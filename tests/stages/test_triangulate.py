@@ -6,8 +6,6 @@ from tests.support.landmark_rig import write_rig_folder
 from workbench.synth.three_views import head_points, three_cameras
 from tests.support.stage_context import stage_context
 
-pytest.importorskip("workbench.pipeline")
-
 from workbench.io.images import read_image, write_png  # noqa: E402
 from workbench.io.jsonfile import read_json  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402

@@ -6,8 +6,6 @@ import pytest
 from tests.support.landmark_rig import write_rig_folder
 from workbench.synth.three_views import head_points, three_cameras
 
-pytest.importorskip("workbench.pipeline")
-
 from workbench.config import load_pipeline  # noqa: E402
 from workbench.errors import InputError  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
