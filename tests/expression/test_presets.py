@@ -71,8 +71,8 @@ def _digest(p: Path) -> str:
 
 @pytest.mark.slow
 def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
+    from tests.support.stage_context import stage_context
     from workbench.io.mesh import read_obj
-    from workbench.pipeline import StageContext
 
     model = load_model(default_card_path())
     fit = tmp_path / "fit"
@@ -83,7 +83,7 @@ def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
     for k in range(2):
         out = tmp_path / f"out{k}"
         out.mkdir()
-        ctx = StageContext(out=out, inputs={"fit": fit}, rig=None, generic_card=default_card_path(), pipeline=None)
+        ctx = stage_context(out, None, {"fit": fit})
         fig = stage.run(ctx, cfg)
         digests.append({p.name: _digest(p) for p in sorted(out.rglob("*")) if p.is_file()})
     assert digests[0] == digests[1]  # deterministic, byte for byte
@@ -101,9 +101,9 @@ def test_expressions_stage_writes_meshes_sheet_and_figures(tmp_path):
 
 
 def test_stage_check_rejects_bad_config_up_front():
-    from workbench.pipeline import StageContext
+    from tests.support.stage_context import stage_context
 
-    ctx = StageContext(out=Path("."), inputs={}, rig=None, generic_card=default_card_path(), pipeline=None)
+    ctx = stage_context(Path("."))
     stage.check(ctx, stage.Config())
     with pytest.raises(InputError, match=r"expressions\.presets"):
         stage.check(ctx, stage.Config(presets=["smile", "smirk"]))

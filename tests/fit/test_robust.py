@@ -12,7 +12,6 @@ import pytest
 from workbench.fit.model_fit import combined_sigma, fit_model, landmark_weights
 from workbench.fit.robust import FLOOR_MM, loo_scores, robust_fit
 
-import workbench.generic.model as model_mod  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -126,7 +125,7 @@ def test_detect_pipeline_config_parses():
 
 
 def test_fit_stage_reports_dropped_landmarks_and_final_weights(tmp_path, generic_model):
-    from workbench.pipeline import StageContext
+    from tests.support.stage_context import stage_context
     from workbench.rig.rigfile import load_rig
     from workbench.stages import fit as stage
 
@@ -138,9 +137,7 @@ def test_fit_stage_reports_dropped_landmarks_and_final_weights(tmp_path, generic
     doc = {n: {"xyz": p.tolist(), "sigma_mm": 0.3, "cov_mm2": (np.eye(3) * 0.03).tolist()} for n, p in points.items()}
     (tri / "points3d.json").write_text(json.dumps({"sigma_px": 0.5, "points": doc, "skipped": []}))
     (tmp_path / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48}\n")
-    (tmp_path / "fit").mkdir()
-    ctx = StageContext(out=tmp_path / "fit", inputs={"triangulate": tri}, rig=load_rig(tmp_path / "rig.yaml"),
-                       generic_card=model_mod.default_card_path(), pipeline=None)
+    ctx = stage_context(tmp_path / "fit", load_rig(tmp_path / "rig.yaml"), {"triangulate": tri})
     figs = stage.run(ctx, stage.Config(robust=True, use_weights=True, smoothing="auto", heatmap_png=False))
     assert figs["robust"]["dropped"] == ["6"] and figs["robust"]["residual_mm"][0] > 10.0
     assert figs["weights"]["6"] == 0.0 and figs["weights"]["0"] == pytest.approx(1.0)

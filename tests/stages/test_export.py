@@ -46,7 +46,7 @@ def test_glb_is_valid_with_texture_morph_targets_and_animation(run):
 
 def test_export_is_deterministic(run, tmp_path):
     from workbench.io.yamlfile import read_yaml
-    from workbench.pipeline import StageContext
+    from tests.support.stage_context import stage_context
     from workbench.rig.rigfile import load_rig
 
     config = read_yaml(run / "config.yaml")
@@ -54,8 +54,8 @@ def test_export_is_deterministic(run, tmp_path):
     for k in range(2):
         out = tmp_path / str(k)
         out.mkdir()
-        ctx = StageContext(out=out, inputs={s: run / s for s in ("landmarks", "triangulate", "fit", "texture", "expressions")},
-                           rig=load_rig(config["rig"]), generic_card=Path(config["generic"]), pipeline=None)
+        ctx = stage_context(out, load_rig(config["rig"]), {s: run / s for s in ("landmarks", "triangulate", "fit", "texture", "expressions")},
+                            generic_card=Path(config["generic"]))
         export.run(ctx, export.Config(obj=False, ply=False, preview=k == 0))
         outs.append((out / export.GLB).read_bytes())
     assert outs[0] == outs[1] == (run / "export" / export.GLB).read_bytes()

@@ -9,10 +9,9 @@ import pytest
 
 from workbench.errors import InputError
 from workbench.io.mesh import write_ply
-from workbench.pipeline import StageContext
+from tests.support.stage_context import stage_context
 from workbench.rig.rigfile import load_rig
 
-import workbench.generic.model as model_mod  # noqa: E402
 from workbench.stages import fit as stage  # noqa: E402
 
 
@@ -46,9 +45,7 @@ def context(tmp_path, generic_model):
 
     def make(out="fit"):
         (tmp_path / out).mkdir()
-        return StageContext(out=tmp_path / out, inputs={"triangulate": tmp_path / "triangulate"},
-                            rig=load_rig(tmp_path / "rig" / "rig.yaml"), generic_card=model_mod.default_card_path(),
-                            pipeline=None)
+        return stage_context(tmp_path / out, load_rig(tmp_path / "rig" / "rig.yaml"), {"triangulate": tmp_path / "triangulate"})
     return make
 
 
@@ -142,8 +139,7 @@ def test_silhouette_masks_come_from_the_masks_stage_when_the_run_has_one(tmp_pat
     (tmp_path / "masks" / "masks.json").write_text(json.dumps({"c0": "masks/c0.png"}))
 
     def ctx(inputs):
-        return StageContext(out=tmp_path, inputs=inputs, rig=load_rig(rig / "rig.yaml"),
-                            generic_card=model_mod.default_card_path(), pipeline=None)
+        return stage_context(tmp_path, load_rig(rig / "rig.yaml"), inputs)
     _, (from_stage,) = stage._masks(ctx({"masks": tmp_path / "masks"}))
     _, (from_rig,) = stage._masks(ctx({}))
     assert from_stage.sum() == 20 * 20 and not from_rig.any()

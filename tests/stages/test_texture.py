@@ -1,7 +1,6 @@
 """The texture stage on a small rig on disk: outputs, load(), held-out figures, the warp's effect."""
 
 import json
-import logging
 from types import SimpleNamespace
 
 import numpy as np
@@ -41,7 +40,7 @@ def _rig(tmp_path, V, F):
 @pytest.fixture
 def stage(tmp_path, monkeypatch):
     import workbench.stages.fit as fit_stage
-    from workbench.pipeline import StageContext
+    from tests.support.stage_context import stage_context
     from workbench.stages import texture
 
     V, F, UV, FUV = sphere_with_atlas()
@@ -53,8 +52,7 @@ def stage(tmp_path, monkeypatch):
         fitted["V"] = V_fit
         out = tmp_path / name
         out.mkdir()
-        ctx = StageContext(out=out, inputs={"fit": tmp_path / "fit"}, rig=rig, generic_card=tmp_path / "card.yaml",
-                           pipeline=None, log=logging.getLogger("test"))
+        ctx = stage_context(out, rig, {"fit": tmp_path / "fit"}, generic_card=tmp_path / "card.yaml")
         return texture.run(ctx, texture.Config(**cfg)), out
 
     return run
@@ -95,8 +93,8 @@ def test_warp_cuts_leakage_on_a_misfit_fit(stage):
 
 def test_stage_on_the_shipped_generic_head(tmp_path):
     """The real model card through the fit stage's reader: held-out PSNR >= 30 dB on true geometry."""
+    from tests.support.stage_context import stage_context
     from workbench.generic.model import default_card_path, load_model, save_model
-    from workbench.pipeline import StageContext
     from workbench.stages import texture
 
     model = load_model(default_card_path())
@@ -105,8 +103,7 @@ def test_stage_on_the_shipped_generic_head(tmp_path):
     save_model(model, tmp_path / "fit" / "model.yaml")
     out = tmp_path / "texture"
     out.mkdir()
-    ctx = StageContext(out=out, inputs={"fit": tmp_path / "fit"}, rig=rig, generic_card=default_card_path(), pipeline=None,
-                       log=logging.getLogger("test"))
+    ctx = stage_context(out, rig, {"fit": tmp_path / "fit"})
     figs = texture.run(ctx, texture.Config(resolution=512, compare_warp=False, misfit_resolution=256, heldout_supersample=1))
     assert figs["heldout_psnr_db"] >= 30.0
     assert figs["misfit"]["leak_cut"] >= 0.5
@@ -114,8 +111,8 @@ def test_stage_on_the_shipped_generic_head(tmp_path):
 
 def test_check_refuses_a_capture_camera_without_an_image(tmp_path):
     from workbench.errors import InputError
+    from tests.support.stage_context import stage_context
     from workbench.io.yamlfile import read_yaml
-    from workbench.pipeline import StageContext
     from workbench.stages import texture
 
     V, F, _, _ = sphere_with_atlas()
@@ -123,6 +120,6 @@ def test_check_refuses_a_capture_camera_without_an_image(tmp_path):
     doc = read_yaml(rig.path)
     del doc["cameras"][1]["image"]
     write_yaml(rig.path, doc)
-    ctx = StageContext(out=tmp_path, inputs={}, rig=load_rig(rig.path), generic_card=tmp_path, pipeline=None)
+    ctx = stage_context(tmp_path, load_rig(rig.path), generic_card=tmp_path)
     with pytest.raises(InputError, match=r"cameras\[1\]\.image"):
         texture.check(ctx, texture.Config())
