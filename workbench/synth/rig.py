@@ -38,6 +38,7 @@ from workbench.io.mesh import write_mtl, write_obj, write_ply
 from workbench.io.yamlfile import write_yaml
 from workbench.landmarks.scheme import NAMES
 from workbench.render.raycast import Render, Scene
+from workbench.rig.camera import Camera
 from workbench.rig.rigfile import camera_entry, write_rig
 from workbench.synth.cameras import rig_cameras
 from workbench.synth.capture import bake_albedo, head_mask, visible_landmarks
