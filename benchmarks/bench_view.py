@@ -14,15 +14,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from timing import best_of
+from benchmarks.timing import best_of
 
 
 def run() -> list[dict]:
     from workbench.generic.model import default_card_path, load_model
     from workbench.io.gltf import GlbMesh, write_glb
-    from workbench.render.layers import Layer, MeshItem, jaw_axis_item, muscle_items, spring_item
+    from workbench.render.layers import Layer, MeshItem, jaw_axis_item, spring_item
     from workbench.render.snapshot import draw_lines, framing_camera, snapshot
-    from workbench.stages.runfolder import muscle_items, spring_item
+    from workbench.stages.runfolder import muscle_items
 
     m = load_model(default_card_path())
     springs = spring_item(m.V, m.F)
@@ -55,6 +55,6 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    from run import table
+    from benchmarks.run import table
 
     print(table([{"bench": "view", **r} for r in run()]))

@@ -12,18 +12,20 @@ does not make a test "slow"; the suite fails when an unmarked test uses more tha
 threshold, and lists the ones between one and two thresholds as a warning. A fixture shared by
 several tests (module or session scope) is counted on its own, not on the test that happens to
 set it up first, with four times the allowance, since its cost is paid once.
+
+Layout. Every test folder is a package (``__init__.py``), so pytest imports the modules as
+``tests.<package>.test_<topic>`` with the repository root on ``sys.path``: test files with the
+same name in two folders do not clash, and helpers are imported as ``tests.support.<module>``.
 """
 
 from __future__ import annotations
 
-import os
 import resource
 from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-ASSETS = Path(os.environ.get("WORKBENCH_ASSETS", REPO.parent / "shared" / "assets"))
+from tests.support.paths import ASSETS
 
 ALLOWED_SKIPS = (
     "third-party asset",  # ../shared/assets is not beside this clone
@@ -36,14 +38,6 @@ ALLOWED_SKIPS = (
 
 SLOW_CPU_S = 5.0
 """CPU seconds above which a test must be marked ``slow`` (2x this fails the suite)."""
-
-
-def asset(*parts: str) -> Path:
-    """Path of a third-party asset under ../shared/assets; skips the test when it is absent."""
-    p = ASSETS.joinpath(*parts)
-    if not p.exists():
-        pytest.skip(f"third-party asset {p} is absent (../shared/assets is not beside this clone)")
-    return p
 
 
 @pytest.fixture
@@ -141,3 +135,14 @@ def pytest_terminal_summary(terminalreporter):
 def pytest_sessionfinish(session, exitstatus):
     if _unmarked_slow(2.0) and session.exitstatus == 0:
         session.exitstatus = 1
+
+
+@pytest.fixture(scope="session")
+def generic_model():
+    """The shipped generic head (:func:`workbench.generic.model.load_model` of the default card), loaded once.
+
+    Shared by every test that reads it: tests must not modify its arrays in place.
+    """
+    from workbench.generic.model import default_card_path, load_model
+
+    return load_model(default_card_path())

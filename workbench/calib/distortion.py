@@ -28,7 +28,7 @@ refinement may free all of them (``"full"``), a fixed subset for every camera
   keeping it pays once lambda exceeds its degrees of freedom (the AIC / Mallows argument, a
   ~14 % test for a pair); a 5 % test is close to that and still keeps absent terms out of 19
   cameras in 20, so that the principal point stays put on data without them
-  (tests/test_calib_refine.py). A stricter level (e.g. 1e-3) drops terms a camera's data
+  (tests/calib/test_refine.py). A stricter level (e.g. 1e-3) drops terms a camera's data
   clearly show and moves its principal point by pixels.
 - With ``reweight`` (the whole-rig solver's default) the tests run on the adjustment weighted by
   the per-view corner noise (:mod:`workbench.calib.weights`): the first, unweighted adjustment

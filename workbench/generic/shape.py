@@ -191,7 +191,7 @@ The eye constants and the orbit, cheek, brow, cheek_low and face_mid masses of `
 tuned together (``benchmarks/tune_generic_eyes.py``): the anthropometric objective of
 the other masses, with the eye proportions held at published adult values (Farkas, *Anthropometry
 of the Head and Face*, 1994: en-en about 32-35 mm, ex-ex about 87-91 mm, canthal tilt +3..+5
-deg), which ``tests/test_generic_eye_proportions.py`` checks on the card
+deg), which ``tests/generic/test_eye_proportions.py`` checks on the card
 (:func:`workbench.generic.anthropometry.eye_proportions`). A detector trained on human faces
 finds such eyes where the card's landmarks are."""
 

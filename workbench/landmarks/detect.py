@@ -5,7 +5,7 @@ that runs offline on a model shipped inside a PyPI package (the ``detect`` extra
 today, ``dlib`` (:mod:`workbench.landmarks.detect_dlib`): its 68 points are the iBUG-68
 annotation in iBUG order, which is exactly the scheme's ``"0".."67"`` (point 0 on the subject's
 right), so the mapping is the identity. Checked on rendered ICT-FaceKit heads against the
-ICT-FaceKit README's iBUG vertex list (tests/test_detect_landmarks.py).
+ICT-FaceKit README's iBUG vertex list (tests/landmarks/test_detect.py).
 
 Not given by the backend, hence never produced: the ear points ``ear_{r,l}_*`` (no packaged
 detector we can install beside headless OpenCV marks ears) and dense correspondences (dlib has

@@ -243,28 +243,25 @@ def render(
     F: np.ndarray,
     camera: Camera,
     *,
-    texture: np.ndarray | None = None,
-    UV: np.ndarray | None = None,
-    FUV: np.ndarray | None = None,
-    vertex_colors: np.ndarray | None = None,
-    albedo_fn: AlbedoFn | None = None,
-    color: tuple[float, float, float] = (0.7, 0.7, 0.7),
     light_dir: Sequence[float] | None = None,
     ambient: float = 0.3,
     supersample: int = 2,
     background: Sequence[float] | np.ndarray = (0, 0, 0),
+    **material,
 ) -> Render:
-    """Render one mesh (see :class:`Surface` for the materials, :meth:`Scene.render` for the rest).
+    """Render one mesh (see :meth:`Scene.render` for the lighting, sampling and background).
 
     Parameters
     ----------
     V : (#V, 3) mm, F : (#F, 3), camera : the project's :class:`Camera` (K, distortion, R, t).
+    material : the :class:`Surface`'s material keywords (``texture`` with ``UV``/``FUV``,
+        ``vertex_colors``, ``albedo_fn`` or ``color``), passed to it unchanged.
 
     Returns
     -------
     :class:`Render` with rgb, depth, normal, mask, prim, bary (and surface, all 0 or -1).
     """
-    srf = Surface(V, F, texture=texture, UV=UV, FUV=FUV, vertex_colors=vertex_colors, albedo_fn=albedo_fn, color=color)
+    srf = Surface(V, F, **material)
     return Scene([srf]).render(camera, light_dir=light_dir, ambient=ambient, supersample=supersample, background=background)
 
 
