@@ -1,6 +1,6 @@
 """Benchmark: RBF with affine term, 100 landmarks -> 100k vertices (fit + evaluate).
 
-Ours (:func:`workbench.fit.rbf.rbf_fit`) against ``scipy.interpolate.RBFInterpolator`` with the
+Ours (:func:`workbench.core.rbf.rbf_fit`) against ``scipy.interpolate.RBFInterpolator`` with the
 same kernel, degree 1 and smoothing, in the same run and on the same data.  Also reports the
 largest difference between the two (they solve the same system).  Times are the best of
 ``REPEATS`` runs (wall clock, s -> ms).
@@ -20,7 +20,7 @@ import numpy as np
 from scipy.interpolate import RBFInterpolator
 
 from benchmarks.timing import best_of
-from workbench.fit.rbf import SCIPY_NAMES, rbf_fit
+from workbench.core.rbf import SCIPY_NAMES, rbf_fit
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
 
 N_CENTRES = 100

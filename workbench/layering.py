@@ -48,7 +48,6 @@ EXCEPTIONS: dict[tuple[str, str], str] = {
     ("synth", "landmarks"): "synthetic rigs write true landmarks in the scheme; the convention is derived on them",
     ("synth", "render"): "synthetic captures are rendered pictures",
     ("fit", "render"): "the fit-error heat map is a rendered picture",
-    ("texture", "fit"): "the RBF (fit.rbf) warps the texture's silhouettes, until it moves into core",
 }
 """Edges (importer, imported) allowed although they go sideways or up, each with its reason."""
 

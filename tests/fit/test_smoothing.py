@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from workbench.fit.rbf import rbf_fit
+from workbench.core.rbf import rbf_fit
 from workbench.fit.smoothing import choose_smoothing, loo_residuals
 
 

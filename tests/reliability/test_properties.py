@@ -24,7 +24,7 @@ from workbench.expression.muscles import (
     sphincter_displacement,
 )
 from workbench.expression.springs import SpringOptions, relax
-from workbench.fit.rbf import KERNELS, rbf_fit
+from workbench.core.rbf import KERNELS, rbf_fit
 from workbench.generic.model import LinearMuscle, Sphincter
 from workbench.reconstruct.triangulate import triangulate
 

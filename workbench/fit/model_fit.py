@@ -25,7 +25,7 @@ Choices the paper leaves open
   ``GenericModel.warp(f)`` (vertices, eyeballs, mouth, muscles, jaw axis), so the fitted model
   is a valid card with the generic topology.
 
-See also: :mod:`workbench.fit.rbf`, :mod:`workbench.core.similarity`, :mod:`workbench.fit.surface_error`.
+See also: :mod:`workbench.core.rbf`, :mod:`workbench.core.similarity`, :mod:`workbench.fit.surface_error`.
 """
 
 from __future__ import annotations
@@ -38,14 +38,14 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.core.similarity import Similarity, umeyama
 from workbench.core.errors import FieldError
-from workbench.fit.rbf import KERNELS, RBF, rbf_fit
+from workbench.core.rbf import KERNELS, RBF, rbf_fit
 from workbench.fit.smoothing import choose_smoothing
 
 Kernel = Literal[tuple(KERNELS)]  # type: ignore[valid-type]
 
 
 class RBFOptions(BaseModel):
-    """The RBF of the landmark fit (the fit stage's ``rbf`` section); see :func:`workbench.fit.rbf.rbf_fit`."""
+    """The RBF of the landmark fit (the fit stage's ``rbf`` section); see :func:`workbench.core.rbf.rbf_fit`."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
@@ -105,7 +105,7 @@ def fit_landmarks(
     source : (n, 3) generic landmark vertex positions, mm.
     target : (n, 3) triangulated landmarks, mm.
     names : n landmark names (default "0".."n-1").
-    rbf : kernel, epsilon, smoothing (see :func:`workbench.fit.rbf.rbf_fit`); ``smoothing="auto"``
+    rbf : kernel, epsilon, smoothing (see :func:`workbench.core.rbf.rbf_fit`); ``smoothing="auto"``
         picks lambda by leave-one-out cross-validation (:func:`workbench.fit.smoothing.choose_smoothing`).
     weights : (n,) positive per-landmark weights or None.
 

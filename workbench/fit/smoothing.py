@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from workbench.core.errors import FieldError
-from workbench.fit.rbf import kernel_matrix, rbf_fit
+from workbench.core.rbf import kernel_matrix, rbf_fit
 
 RELATIVE_GRID = np.concatenate([[0.0], np.logspace(-8, 0, 33)])
 """Default lambda grid as fractions of ``max |Phi|`` (so it suits every kernel's units)."""
@@ -35,7 +35,7 @@ def loo_residuals(P: np.ndarray, Q: np.ndarray, kernel: str = "linear", epsilon:
     Parameters
     ----------
     P, Q : (n, d) centres and targets; kernel, epsilon, smoothing, weights : as
-        :func:`workbench.fit.rbf.rbf_fit` (validated by it).
+        :func:`workbench.core.rbf.rbf_fit` (validated by it).
 
     Returns
     -------

@@ -58,7 +58,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from workbench.core.camera import Camera
 from workbench.core.figures import round_figure
 from workbench.core.mesh import face_normals
-from workbench.fit.rbf import KERNELS
+from workbench.core.rbf import KERNELS
 from workbench.core.rayscene import RayScene
 from workbench.texture.atlas import TexelCoverage, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
@@ -99,7 +99,7 @@ class BakeOptions(BaseModel):
     leak_band_px: float = Field(6.0, gt=0, description="background leakage is counted for samples within this distance of the mesh silhouette, px")
     occlusion_eps_mm: float = Field(0.05, gt=0, description="occlusion rays start this far off the surface, mm")
     warp_band_frac: float = Field(0.1, gt=0, le=1, description="silhouette warp band width / the hull's equivalent radius")
-    warp_kernel: WarpKernel = Field("thin_plate", description="kernel of the 2D silhouette RBF (workbench.fit.rbf)")
+    warp_kernel: WarpKernel = Field("thin_plate", description="kernel of the 2D silhouette RBF (workbench.core.rbf)")
     pad: bool = Field(True, description="fill atlas gutters and holes outward from the charts (no seams in mip-mapped renders)")
 
 

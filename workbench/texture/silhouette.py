@@ -5,7 +5,7 @@ outline fall on the background, and background colours leak into the texture. Th
 the convex hull of the projected vertices, use the hull vertices as source points, find for each
 the closest point of the head mask's outline, and warp all projected vertices with the 2D
 version of the RBF with affine term of Sec. 2.2 (Eq. (2)-(5), the same solver as the fit stage:
-:func:`workbench.fit.rbf.rbf_fit`), sources to outline points, reference points kept in place.
+:func:`workbench.core.rbf.rbf_fit`), sources to outline points, reference points kept in place.
 
 Choices the paper leaves open
 -----------------------------
@@ -23,7 +23,7 @@ Choices the paper leaves open
   point; a larger gap (a missing or wrong mask, a grossly misfit model) would fold the map
   across the reference points. The cap and the number of capped sources are reported.
 * **Kernel**: the thin-plate spline ``r^2 log r`` by default (the biharmonic kernel in 2D),
-  exact interpolation (``smoothing = 0``); any kernel of :mod:`workbench.fit.rbf` works.
+  exact interpolation (``smoothing = 0``); any kernel of :mod:`workbench.core.rbf` works.
 * **Sources that are not silhouettes**: vertices of card regions the mask does not outline
   (the stage passes the ``neck`` region: a head mask ends in a cut across the neck, which is no
   silhouette of the head) may be excluded as sources; they are not held in place either, so the
@@ -43,7 +43,7 @@ import cv2
 import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
-from workbench.fit.rbf import RBF, rbf_fit
+from workbench.core.rbf import RBF, rbf_fit
 from workbench.texture.atlas import interpolate
 
 
@@ -136,7 +136,7 @@ def fit_silhouette_warp(
     mask : (H, W) bool head mask of the view.
     band_frac : width of the warped band as a fraction of the hull's equivalent radius.
     max_shift_frac : cap on a source's displacement, as a fraction of the band.
-    kernel, smoothing : of the 2D RBF (:func:`workbench.fit.rbf.rbf_fit`).
+    kernel, smoothing : of the 2D RBF (:func:`workbench.core.rbf.rbf_fit`).
     candidates : optional (N,) bool, the vertices that may be sources (default: all). Hull
         vertices outside it are neither sources nor references: they follow the warp.
 

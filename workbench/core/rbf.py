@@ -9,7 +9,7 @@ texture stage (2D, Sec. 2.3; docs/method.md#silhouette-warp) are the same object
 with ``c`` (n, d), ``M`` (d, d), ``t`` (d,) solving the saddle-point system ``A X = B`` of
 Eq. (3)-(5), ``A = [[Phi + lambda W^-1, P1], [P1^T, 0]]``, ``P1 = [p_i^T 1]``.
 
-Choices the paper leaves open (documented here, tested in tests/fit/test_rbf.py)
+Choices the paper leaves open (documented here, tested in tests/core/test_core_rbf.py)
 ---------------------------------------------------------------------------------
 * **Kernel sign.** Every kernel is signed so that ``Phi`` is conditionally positive definite
   of order <= 2 (``linear`` is ``-r``, ``multiquadric`` ``-sqrt(1 + (eps r)^2)``), the same

@@ -8,7 +8,7 @@ from scipy.interpolate import RBFInterpolator
 from scipy.spatial.transform import Rotation
 
 from workbench.core.errors import FieldError
-from workbench.fit.rbf import KERNELS, SCIPY_NAMES, rbf_fit
+from workbench.core.rbf import KERNELS, SCIPY_NAMES, rbf_fit
 
 
 def _cloud(n=40, d=3, seed=0, spread=50.0):
