@@ -54,8 +54,10 @@ browser:
 	  else echo "chromium not found and cannot be installed here: the report rendering test will be skipped" >&2; fi; \
 	fi
 
+# The suite in TEST_WORKERS processes (pytest-xdist); each test is single-threaded (OPENBLAS_NUM_THREADS=1).
+TEST_WORKERS ?= 2
 test: setup $(GLTF_VALIDATOR) browser
-	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist worksteal
 
 bench: setup
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.run

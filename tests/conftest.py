@@ -47,6 +47,12 @@ def assets() -> Path:
     return ASSETS
 
 
+def pytest_collection_modifyitems(config, items):
+    """Slow tests first, the collection order kept otherwise: with several workers (``make test``
+    runs pytest-xdist) the longest tests start early instead of ending the run alone."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
 def _skip_reason(longrepr) -> str:
     """The message of a skip report (pytest stores it as (file, line, 'Skipped: msg'))."""
     msg = longrepr[2] if isinstance(longrepr, tuple) and len(longrepr) == 3 else str(longrepr)
@@ -82,6 +88,7 @@ _CPU: dict[str, float] = {}
 _SHARED: dict[str, float] = {}
 """CPU seconds of each shared (module/session/class scope) fixture's setup requested by an unmarked test."""
 _shared_now = [0.0]
+"""CPU seconds spent so far in this process setting up shared fixtures."""
 
 
 @pytest.hookimpl(hookwrapper=True)
@@ -92,23 +99,39 @@ def pytest_fixture_setup(fixturedef, request):
         dt = _cpu_s() - t0
         _shared_now[0] += dt
         item = getattr(request, "_pyfuncitem", None)  # the test whose setup triggered the fixture
-        if item is not None and item.get_closest_marker("slow") is None:
-            key = f"{fixturedef.baseid or '<conftest>'}::{fixturedef.argname}"
-            _SHARED[key] = _SHARED.get(key, 0.0) + dt
+        if item is not None:
+            item.user_properties.append(("shared_fixture", [f"{fixturedef.baseid or '<conftest>'}::{fixturedef.argname}", dt]))
 
 
 @pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_protocol(item, nextitem):
-    t0, shared0 = _cpu_s(), _shared_now[0]
+def pytest_runtest_setup(item):
+    item._cpu_start = (_cpu_s(), _shared_now[0])
     yield
-    if item.get_closest_marker("slow") is None:
-        _CPU[item.nodeid] = _cpu_s() - t0 - (_shared_now[0] - shared0)
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
+    """Fail disallowed skips; on the teardown report, the test's CPU seconds (setup + call +
+    teardown, shared fixtures apart) travel as a user property, so that the process that prints
+    the summary gets them also when the tests ran in pytest-xdist workers."""
     outcome = yield
-    _fail_disallowed_skip(outcome.get_result())
+    report = outcome.get_result()
+    _fail_disallowed_skip(report)
+    if call.when == "teardown" and item.get_closest_marker("slow") is None and hasattr(item, "_cpu_start"):
+        cpu0, shared0 = item._cpu_start
+        report.user_properties.append(("cpu_s", _cpu_s() - cpu0 - (_shared_now[0] - shared0)))
+
+
+def pytest_runtest_logreport(report):
+    """Collect the CPU figures of unmarked tests (those whose teardown report carries ``cpu_s``)."""
+    if report.when != "teardown" or not any(k == "cpu_s" for k, _ in report.user_properties):
+        return
+    for key, value in report.user_properties:
+        if key == "cpu_s":
+            _CPU[report.nodeid] = value
+        elif key == "shared_fixture":
+            name, dt = value
+            _SHARED[name] = _SHARED.get(name, 0.0) + dt
 
 
 def _unmarked_slow(factor: float) -> list[tuple[str, float]]:
@@ -133,6 +156,8 @@ def pytest_terminal_summary(terminalreporter):
 
 
 def pytest_sessionfinish(session, exitstatus):
+    if hasattr(session.config, "workerinput"):  # a pytest-xdist worker: the controller decides
+        return
     if _unmarked_slow(2.0) and session.exitstatus == 0:
         session.exitstatus = 1
 
