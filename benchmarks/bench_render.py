@@ -10,16 +10,15 @@ with distortion undone, cold cache).
 
 from __future__ import annotations
 
-
 import numpy as np
 import open3d as o3d
 
 from benchmarks.timing import best_of
 from workbench.core import rayscene as ray_dirs
 from workbench.core.camera import Camera
+from workbench.core.rayscene import camera_directions
 from workbench.render.raycast import Scene, Surface
 from workbench.render.views import look_at
-from workbench.core.rayscene import camera_directions
 
 
 def _setup():

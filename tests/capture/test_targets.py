@@ -12,7 +12,7 @@ import yaml
 from PIL import Image
 
 from workbench.calib.targets import detect_board
-from workbench.capture.targets import MM_PER_INCH, PT_PER_INCH, default_targets, object_planes, sheet_size_mm, write_targets
+from workbench.capture.targets import MM_PER_INCH, PT_PER_INCH, default_targets, object_planes, sheet_size_mm
 from workbench.cli import main
 from workbench.rig.rigfile import CalibrationCaptures, load_rig
 

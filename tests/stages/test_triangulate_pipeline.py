@@ -3,15 +3,15 @@
 import json
 
 import pytest
-from tests.support.landmark_rig import write_rig_folder
-from workbench.synth.three_views import head_points, three_cameras
 
+from tests.support.landmark_rig import write_rig_folder
+from workbench.commands.check_colmap import check_colmap
 from workbench.config import load_pipeline  # noqa: E402
 from workbench.errors import InputError  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
 from workbench.pipeline import run_pipeline  # noqa: E402
 from workbench.stages import landmarks, triangulate  # noqa: E402
-from workbench.commands.check_colmap import check_colmap
+from workbench.synth.three_views import head_points, three_cameras
 
 STAGES = (landmarks, triangulate)
 

@@ -82,11 +82,11 @@ from scipy.spatial import cKDTree
 
 from workbench.core.mesh import edge_lengths, edges, face_cross, flipped, vertex_adjacency
 from workbench.expression.guard import SLIVER_QUALITY, fold_guard, sliver_hinges
-from workbench.generic.jaw import jaw_displacement
 from workbench.expression.lids import LidOptions, lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
 from workbench.expression.springs import Relaxation, SpringOptions, relax
+from workbench.generic.jaw import jaw_displacement
 from workbench.generic.rigging import mouth_line_depth
 
 MOUTH_CORNERS = ("48", "54")

@@ -20,11 +20,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import RBFInterpolator
 
+from workbench.core.rayscene import RayScene
 from workbench.core.similarity import umeyama
 from workbench.generic.model import GenericModel
 from workbench.generic.skin import inner_face
 from workbench.landmarks.scheme import IBUG68
-from workbench.core.rayscene import RayScene
 
 ICT_FACEKIT_IBUG68 = (
     1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088,

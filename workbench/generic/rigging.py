@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.core.mesh import face_cross, flipped
+from workbench.generic.jaw import jaw_displacement
 from workbench.generic.model import LinearMuscle, SheetMuscle, Sphincter
 from workbench.landmarks.scheme import MIRROR
-from workbench.generic.jaw import jaw_displacement
 
 
 def _smoothstep(t: np.ndarray) -> np.ndarray:

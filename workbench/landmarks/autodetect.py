@@ -30,8 +30,7 @@ from workbench.core.similarity import umeyama
 from workbench.errors import InputError
 from workbench.landmarks.consistency import ViewCheck, check_views, view_thresholds
 from workbench.landmarks.detect import Detection, detect
-from workbench.landmarks.scheme import IBUG68
-from workbench.landmarks.scheme import GROUPS
+from workbench.landmarks.scheme import GROUPS, IBUG68
 
 
 @dataclass

@@ -37,16 +37,15 @@ from workbench.core.figures import round_figure
 from workbench.errors import InputError
 from workbench.expression.measure import lid_gaps, lip_protrusion
 from workbench.expression.pose import ExpressionRig, RigOptions, inverted_triangles
-from workbench.expression.presets import Expression, animate, load_presets
+from workbench.expression.presets import Expression, activations_for, animate, contractions, load_presets, smoothstep
+from workbench.generic.jaw import jaw_fold_counts
+from workbench.generic.model import load_model
 from workbench.io.images import write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
 from workbench.render import contact_sheet, render
 from workbench.render.views import look_at_camera
-from workbench.expression.presets import activations_for, contractions, smoothstep
-from workbench.generic.jaw import jaw_fold_counts
-from workbench.generic.model import load_model
 
 NAME = "expressions"
 NEEDS = ("fit",)

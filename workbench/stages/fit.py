@@ -47,22 +47,22 @@ import numpy as np
 import open3d as o3d
 from pydantic import Field
 
-from workbench.core.figures import json_figures, summary
 from workbench.core.errors import FieldError
+from workbench.core.figures import json_figures, summary
+from workbench.core.rayscene import RayScene
 from workbench.errors import InputError
+from workbench.fit.heatmap import heatmap_views
 from workbench.fit.model_fit import LandmarkFit, RBFOptions, combined_sigma, fit_model
 from workbench.fit.robust import RobustOptions
+from workbench.fit.silhouette_fit import refine_with_silhouettes
 from workbench.fit.surface_error import error_colors, error_report
+from workbench.generic.model import load_model, save_model
 from workbench.generic.skin import inner_face, skin_mask
+from workbench.io.images import write_png
 from workbench.io.jsonfile import write_json
+from workbench.io.mesh import read_mesh, write_ply
 from workbench.landmarks.scheme import GROUPS
 from workbench.pipeline import StageConfig, StageContext
-from workbench.core.rayscene import RayScene
-from workbench.fit.heatmap import heatmap_views
-from workbench.fit.silhouette_fit import refine_with_silhouettes
-from workbench.generic.model import load_model
-from workbench.io.images import write_png
-from workbench.io.mesh import read_mesh
 
 NAME = "fit"
 NEEDS = ("triangulate",)
@@ -240,9 +240,6 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.generic.model import load_model, save_model
-    from workbench.io.mesh import write_ply
-
     points, sigma, detected = _load_points(ctx)
     generic = load_model(ctx.generic_card)
     subset = _subset(cfg, [k for k in generic.landmarks if k in points])

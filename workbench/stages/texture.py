@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
+from skimage.metrics import structural_similarity
 
 from workbench.config import StageConfig
 from workbench.core.figures import round_figure
@@ -48,7 +49,6 @@ from workbench.pipeline import StageContext
 from workbench.render import render
 from workbench.rig.rigfile import load_rig
 from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
-from skimage.metrics import structural_similarity
 
 NAME = "texture"
 NEEDS = ("fit",)

@@ -12,9 +12,8 @@ from workbench.render.raycast import Scene
 from workbench.render.sheet import contact_sheet
 from workbench.render.views import look_at
 from workbench.rig.rigfile import load_rig
-from workbench.synth.subject import Subject
 from workbench.synth.rig import HEAD_BACKGROUND, head_target
-from workbench.synth.subject import built_subject, generic_subject
+from workbench.synth.subject import Subject, built_subject, generic_subject
 
 VIEWS = (("front", 0.0), ("3/4", 40.0), ("side", 90.0))
 

@@ -31,20 +31,19 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.io.images import write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import write_mtl, write_obj, write_ply
 from workbench.io.yamlfile import write_yaml
 from workbench.landmarks.scheme import NAMES
-from workbench.render.raycast import Render, Scene
-from workbench.core.camera import Camera
+from workbench.render.raycast import Render, Scene, sample_bilinear
 from workbench.rig.rigfile import camera_entry, write_rig
 from workbench.synth.cameras import rig_cameras
 from workbench.synth.capture import bake_albedo, head_mask, visible_landmarks
 from workbench.synth.subject import Subject
 from workbench.synth.targets import Board, board_poses, plane_surfaces, posed_board_surface, ridge_object
-from workbench.render.raycast import sample_bilinear
 
 HEAD_BACKGROUND = (72, 84, 98)
 CALIB_BACKGROUND = (118, 118, 118)
