@@ -6,8 +6,11 @@ top-level module (``cli``, ``pipeline``, ``config``, ...; ``workbench`` is the p
 layer (sideways) or of a higher one (upward) unless :data:`EXCEPTIONS` lists that edge with its
 reason, and the graph has no cycle at all. The rule keeps every package readable from its own
 imports down: the domain packages (one concept each: calibration, landmarks, fitting, ...) build
-on the core geometry, the file formats and the rig file, and never on each other or on the
-stages that drive them.
+on the core geometry, the file formats and the rig file, and never on the stages that drive
+them. The domain itself is layered by what each concept is made of: triangulation and rendering
+at its bottom; the landmark scheme and detection on triangulation (the multi-view check); the
+generic head on the scheme (its card names its landmarks in it); calibration, fitting, texture
+and expressions on those; synthetic rigs, made with all of them, on top.
 
 ``tests/test_layering.py`` checks the package's import graph against this table:
 :func:`import_graph` reads every module with ``ast`` (every ``import`` statement, those inside
@@ -30,8 +33,11 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("stages", ("stages",)),
     ("pipeline runner", ("pipeline",)),
     ("pipeline configuration", ("config",)),
-    ("domain", ("calib", "expression", "fit", "generic", "landmarks", "reconstruct", "render", "report", "synth",
-                "texture")),
+    ("synthetic rigs: subjects, captures and landmark conventions made with the domain packages", ("synth",)),
+    ("domain: calibration, fitting, texture, expressions, the report", ("calib", "expression", "fit", "report", "texture")),
+    ("the generic head: its model card, builder and rig", ("generic",)),
+    ("landmarks: the scheme, landmark files, detection and its multi-view check", ("landmarks",)),
+    ("multi-view geometry and pictures: triangulation, ray-cast rendering", ("reconstruct", "render")),
     ("rig file", ("rig",)),
     ("file formats", ("io",)),
     ("foundation: errors, progress, version, this table", ("errors", "progress", "workbench", "layering", "import_closure")),
@@ -39,16 +45,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 )
 """(layer name, nodes) from the top layer to the bottom one."""
 
-EXCEPTIONS: dict[tuple[str, str], str] = {
-    ("calib", "reconstruct"): "the epipolar check triangulates with reconstruct's linear (DLT) triangulation",
-    ("landmarks", "reconstruct"): "the multi-view consistency check triangulates the detected candidates",
-    ("expression", "generic"): "posing drives the generic head's rig: the jaw kinematics and the weight ramps",
-    ("generic", "landmarks"): "the model card names its landmarks in the iBUG-68 scheme (landmarks.scheme)",
-    ("synth", "generic"): "synthetic subjects are built with the generic-head builder",
-    ("synth", "landmarks"): "synthetic rigs write true landmarks in the scheme; the convention is derived on them",
-    ("synth", "render"): "synthetic captures are rendered pictures",
-    ("fit", "render"): "the fit-error heat map is a rendered picture",
-}
+EXCEPTIONS: dict[tuple[str, str], str] = {}
 """Edges (importer, imported) allowed although they go sideways or up, each with its reason."""
 
 _MODULE_NAME = re.compile(r"[A-Za-z_]\w*(\.\w+)+")

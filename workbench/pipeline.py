@@ -50,7 +50,9 @@ import workbench
 from workbench.config import Pipeline, StageConfig, inputs_of
 from workbench.core.camera import Camera
 from workbench.import_closure import closure_digest
+from workbench.io.images import read_mask
 from workbench.io.jsonfile import dumps_json, write_json
+from workbench.io.yamlfile import read_yaml
 from workbench.rig.rigfile import Rig, load_rig
 
 __all__ = ["StageConfig", "StageContext", "run_pipeline", "file_digest", "tree_digest"]
@@ -118,8 +120,6 @@ class StageContext:
         staged = self.input("masks")
         if staged is not None:
             return staged
-        from workbench.io.images import read_mask
-
         return {
             e.name: read_mask(self.rig.resolve(e.mask), (e.width, e.height), f"cameras[{i}].mask") if e.mask else None
             for i, e in enumerate(self.rig.doc.cameras)
@@ -166,8 +166,6 @@ def document_digest(path: Path) -> str:
     Rig files and model cards name their images, meshes and side files as string values;
     whatever such a string names (relative to the document's folder) is part of the digest.
     """
-    from workbench.io.yamlfile import read_yaml
-
     path = Path(path)
     h = hashlib.sha256(file_digest(path).encode())
 

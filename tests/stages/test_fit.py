@@ -13,7 +13,13 @@ from workbench.io.mesh import write_ply
 from tests.support.stage_context import stage_context
 from workbench.rig.rigfile import load_rig
 
+from workbench.pipeline import produce
 from workbench.stages import fit as stage  # noqa: E402
+
+
+def _produce(ctx, cfg):
+    """The stage's run + evaluate, as the runner calls them on a rig with ground truth."""
+    return produce(stage, ctx, cfg, has_ground_truth=True)
 
 
 def _bend(X: np.ndarray) -> np.ndarray:
@@ -52,7 +58,7 @@ def context(tmp_path, generic_model):
 
 def test_stage_fits_and_measures(context, generic_model):
     ctx = context()
-    figs = stage.run(ctx, stage.Config())
+    figs = _produce(ctx, stage.Config())
     fitted = stage.load(ctx.out)
     assert fitted.V.shape == generic_model.V.shape and np.array_equal(fitted.F, generic_model.F)
     assert figs["n_landmarks"] == len(generic_model.landmarks)
@@ -69,9 +75,9 @@ def test_stage_fits_and_measures(context, generic_model):
 def test_stage_is_deterministic_and_takes_a_subset(context):
     a, b = context("a"), context("b")
     cfg = stage.Config(landmarks="sparse20", rbf={"kernel": "thin_plate"})
-    fa, fb = stage.run(a, cfg), stage.run(b, cfg)
+    fa, fb = _produce(a, cfg), _produce(b, cfg)
     assert fa == fb and fa["n_landmarks"] == 20
-    full = stage.run(context("c"), stage.Config(heatmap_png=False))
+    full = _produce(context("c"), stage.Config(heatmap_png=False))
     assert full["inner_face_vertices"] == fa["inner_face_vertices"]  # same evaluation set whatever the fit
     for name in (stage.FIT_JSON, stage.HEATMAP_PLY, stage.HEATMAP_PNG, stage.MODEL_CARD):
         assert (a.out / name).read_bytes() == (b.out / name).read_bytes()
@@ -89,7 +95,7 @@ def test_stage_rejects_unknown_landmarks(context):
 
 
 def test_stage_auto_smoothing_with_weights(context):
-    figs = stage.run(context(), stage.Config(rbf={"smoothing": "auto"}, use_weights=True, heatmap_png=False))
+    figs = _produce(context(), stage.Config(rbf={"smoothing": "auto"}, use_weights=True, heatmap_png=False))
     assert figs["smoothing"] >= 0 and figs["surface_err_mm"]["median"] < 1.0
 
 
@@ -108,8 +114,8 @@ def test_contour_landmarks_exclude_drops_the_view_dependent_jaw(tmp_path, contex
     (tmp_path / "triangulate" / "points3d.json").unlink()
     (tmp_path / "triangulate").rmdir()
     _write_points(tmp_path / "triangulate", points)
-    keep = stage.run(ctx, stage.Config(heatmap_png=False))
-    excl = stage.run(context("excl"), stage.Config(contour_landmarks="exclude", heatmap_png=False))
+    keep = _produce(ctx, stage.Config(heatmap_png=False))
+    excl = _produce(context("excl"), stage.Config(contour_landmarks="exclude", heatmap_png=False))
     assert keep["n_landmarks"] == len(generic_model.landmarks)
     assert excl["n_landmarks"] == len(generic_model.landmarks) - len(stage.CONTOUR_LANDMARKS)
     assert set(stage.load_fit(tmp_path / "excl")["landmarks"]).isdisjoint(stage.CONTOUR_LANDMARKS)

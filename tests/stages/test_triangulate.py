@@ -9,6 +9,7 @@ from tests.support.stage_context import stage_context
 from workbench.io.images import read_image, write_png  # noqa: E402
 from workbench.io.jsonfile import read_json  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
+from workbench.pipeline import produce  # noqa: E402
 from workbench.rig.rigfile import load_rig  # noqa: E402
 from workbench.stages import landmarks, triangulate  # noqa: E402
 
@@ -20,7 +21,7 @@ def _run(tmp_path, noise, edit=None, tag="a", cfg=None):
     lm = tmp_path / f"run_{tag}" / "landmarks"
     landmarks.run(stage_context(lm, rig), landmarks.Config())
     out = tmp_path / f"run_{tag}" / "triangulate"
-    m = triangulate.run(stage_context(out, rig, {"landmarks": lm}), cfg or triangulate.Config())
+    m = produce(triangulate, stage_context(out, rig, {"landmarks": lm}), cfg or triangulate.Config(), has_ground_truth=True)
     return m, out, X, rig
 
 

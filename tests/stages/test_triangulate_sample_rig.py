@@ -13,6 +13,7 @@ RIG = Path(__file__).resolve().parents[2] / "sample_rigs" / "synthetic_3cam"
 
 @pytest.fixture(scope="module")
 def sample(tmp_path_factory):
+    from workbench.pipeline import produce
     from workbench.stages import landmarks, triangulate
 
     rig = load_rig(RIG / "rig.yaml")
@@ -20,7 +21,7 @@ def sample(tmp_path_factory):
     cams = [truth.camera(e.name) for e in rig.entries()]  # the true calibration (no calibrate stage here)
     run = tmp_path_factory.mktemp("sample_run")
     landmarks.run(stage_context(run / "landmarks", rig, cameras=cams), landmarks.Config())
-    m = triangulate.run(stage_context(run / "triangulate", rig, {"landmarks": run / "landmarks"}), triangulate.Config())
+    m = produce(triangulate, stage_context(run / "triangulate", rig, {"landmarks": run / "landmarks"}), triangulate.Config(), has_ground_truth=True)
     synth = RIG / "ground_truth" / "synth.yaml"
     noise = float(read_yaml(synth).get("noise_px", 0.5)) if synth.is_file() else 0.5
     return m, noise

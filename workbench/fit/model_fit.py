@@ -30,7 +30,7 @@ See also: :mod:`workbench.core.rbf`, :mod:`workbench.core.similarity`, :mod:`wor
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Annotated, Literal, Mapping
 
 import numpy as np
@@ -226,9 +226,7 @@ def fit_model(model, points: Mapping[str, np.ndarray], subset: list[str] | None 
     if sigma_mm is not None:
         w = landmark_weights(np.array([sigma_mm[k] for k in names]))
     if robust is not None:
-        from dataclasses import replace
-
-        from workbench.fit.robust import robust_fit
+        from workbench.fit.robust import robust_fit  # robust refits through this module: circular at module level
 
         fit, report = robust_fit(src, dst, names, rbf, w, robust)
         fit = replace(fit, robust=report)

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from workbench.fit.model_fit import fit_landmarks
+from workbench.fit.model_fit import RBFOptions, fit_landmarks
 from workbench.fit.smoothing import loo_residuals
 
 K_LOO = 4.0
@@ -115,8 +115,6 @@ def robust_fit(source: np.ndarray, target: np.ndarray, names: tuple[str, ...], r
     -------
     (LandmarkFit on the kept landmarks, RobustReport).
     """
-    from workbench.fit.model_fit import RBFOptions
-
     rbf = rbf if rbf is not None else RBFOptions()
     source = np.asarray(source, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)

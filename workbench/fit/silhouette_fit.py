@@ -34,6 +34,7 @@ from scipy.spatial import cKDTree
 from workbench.core.camera import Camera
 from workbench.core.mesh import face_cross
 from workbench.core.rayscene import RayScene
+from workbench.fit.model_fit import RBFOptions, fit_landmarks
 
 SILHOUETTE_REGIONS = ("face", "skull", "ears")
 """Card regions whose vertices may take silhouette targets."""
@@ -191,8 +192,6 @@ def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.nd
     fitted model, the final LandmarkFit (landmarks first, then ``"silhouette:<vertex>"`` rows),
     info dict ``{"rounds": [{"targets": k, "median_offset_px": ..., "per_camera": {...}}]}``.
     """
-    from workbench.fit.model_fit import RBFOptions, fit_landmarks
-
     allowed = np.zeros(len(model.V), dtype=bool)
     for name in SILHOUETTE_REGIONS:
         if name in model.regions:

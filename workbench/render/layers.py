@@ -38,6 +38,7 @@ from typing import Sequence, Union
 import numpy as np
 
 from workbench.core.camera import Camera
+from workbench.core.mesh import edges
 
 LAYERS = ("cameras", "landmarks", "rays", "generic", "fitted", "textured", "heatmap", "muscles", "jaw_axis", "springs", "presets")
 """Every layer name (``presets`` stands for all the ``preset:<name>`` layers)."""
@@ -161,6 +162,4 @@ def jaw_axis_item(jaw_axis: np.ndarray, extend: float = 0.2) -> LineItem:
 
 def spring_item(V: np.ndarray, F: np.ndarray) -> LineItem:
     """The mass-spring network: every unique mesh edge (:func:`workbench.core.mesh.edges`, libigl ``edges``)."""
-    from workbench.core.mesh import edges
-
     return LineItem(np.asarray(V, dtype=np.float64), edges(F), COLORS["springs"])

@@ -31,7 +31,7 @@ from pydantic import Field
 
 from workbench.config import StageConfig
 from workbench.errors import InputError
-from workbench.io.gltf import split_seams, write_glb
+from workbench.io.gltf import GlbMesh, split_seams, write_glb
 from workbench.io.images import write_png
 from workbench.io.mesh import read_mesh, read_obj, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
@@ -94,7 +94,6 @@ def animation_arrays(animation: dict, names: list[str]) -> tuple[np.ndarray, np.
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    from workbench.io.gltf import GlbMesh
     model = ctx.input("fit")
     V, F = model.V, np.asarray(model.F)
     tex = _texture(ctx, F)

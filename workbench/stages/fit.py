@@ -50,6 +50,7 @@ from pydantic import Field
 from workbench.core.errors import FieldError
 from workbench.core.figures import json_figures, summary
 from workbench.core.rayscene import RayScene
+from workbench.core.similarity import Similarity
 from workbench.errors import InputError
 from workbench.fit.heatmap import heatmap_views
 from workbench.fit.model_fit import LandmarkFit, RBFOptions, combined_sigma, fit_model
@@ -124,6 +125,7 @@ def _load_points(ctx: StageContext) -> tuple[dict[str, np.ndarray], dict[str, fl
 
 
 def _ground_truth_mesh(ctx: StageContext) -> Path | None:
+    """The rig's true surface (``ground_truth/subject.ply``), or None."""
     gt = ctx.rig.doc.ground_truth
     if gt is None:
         return None
@@ -188,30 +190,23 @@ def _robust_figures(lm_fit: LandmarkFit, detected: bool, generic, points: dict[s
     return out
 
 
-def surface_errors(generic, fitted, fit: LandmarkFit, true_mesh: Path, radius_mm: float) -> tuple[np.ndarray, dict]:
-    """Surface errors of the similarity-only and the RBF fit against the true mesh.
+def surface_errors(generic, V: np.ndarray, similarity: Similarity, true_mesh: Path, radius_mm: float) -> tuple[np.ndarray, dict]:
+    """Surface errors of the fitted vertices ``V`` (#V, 3) mm and of the similarity alone against the true mesh.
 
-    Returns (per-vertex RBF error, mm, NaN outside the sets; figures for metrics.json).
+    Returns (per-vertex error of ``V``, mm, NaN outside the sets; figures for metrics.json).
     """
     Vt, Ft = read_mesh(true_mesh)
     scene = RayScene(Vt, Ft)
     skin = skin_mask(generic)
-    V_sim = fit.similarity(generic.V)
     inner = inner_face(generic, radius_mm)  # on the generic model: the same set whatever the fit
     masks = {"inner": inner, "head": skin}
-    d_rbf, rbf = error_report(fitted.V, scene, masks)
-    _, sim = error_report(V_sim, scene, masks)
+    d_rbf, rbf = error_report(V, scene, masks)
+    _, sim = error_report(similarity(generic.V), scene, masks)
     return d_rbf, {
         "surface_err_mm": rbf["inner"], "surface_err_mm_head": rbf["head"],
         "similarity_surface_err_mm": sim["inner"], "similarity_surface_err_mm_head": sim["head"],
         "inner_face_vertices": int(inner.sum()),
     }
-
-
-def render_heatmap(V: np.ndarray, F: np.ndarray, colors: np.ndarray, out: Path, vmax_mm: float) -> bool:
-    """Render the heat-map mesh from the front and both sides into one PNG (True: written)."""
-    write_png(out, heatmap_views(V, F, colors, caption=f"| error 0-{vmax_mm:g} mm (inferno)"))
-    return True
 
 
 def _subset(cfg: Config, available: list[str] | None = None) -> list[str] | None:
@@ -284,16 +279,28 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         figures |= _robust_figures(lm_fit, detected and cfg.use_weights, generic, points)
     if silhouette is not None:
         figures["silhouette_targets"] = [r["targets"] for r in silhouette["rounds"]]
+    return json_figures(figures, SIGNIFICANT)
+
+
+def evaluate(ctx: StageContext, cfg: Config) -> dict:
+    """Scores of the fit in ``ctx.out`` against the rig's true surface: the inner-face and whole-head
+    surface errors of the written card and of the similarity alone (``fit.json``), and the error
+    heat map (``error_heatmap.ply``, ``error_heatmap.png``). Nothing when the rig has no true surface.
+
+    The written card is what the later stages use, so its float32 positions are what is scored.
+    """
     true_mesh = _ground_truth_mesh(ctx)
     if true_mesh is None:
         ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
-        return json_figures(figures, SIGNIFICANT)
-    d, err = surface_errors(generic, fitted, lm_fit, true_mesh, cfg.inner_radius_mm)
-    figures.update(err)
+        return {}
+    generic, fitted = load_model(ctx.generic_card), load(ctx.out)
+    sim = load_fit(ctx.out)["similarity"]
+    similarity = Similarity(float(sim["scale"]), np.asarray(sim["R"], dtype=np.float64), np.asarray(sim["t"], dtype=np.float64))
+    d, figures = surface_errors(generic, fitted.V, similarity, true_mesh, cfg.inner_radius_mm)
     colors = error_colors(d, cfg.heatmap_vmax_mm)
     write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)
-    if cfg.heatmap_png and not render_heatmap(fitted.V, fitted.F, colors, ctx.out / HEATMAP_PNG, cfg.heatmap_vmax_mm):
-        ctx.log.info("fit: no renderer available; wrote only %s", HEATMAP_PLY)
+    if cfg.heatmap_png:
+        write_png(ctx.out / HEATMAP_PNG, heatmap_views(fitted.V, fitted.F, colors, caption=f"| error 0-{cfg.heatmap_vmax_mm:g} mm (inferno)"))
     return json_figures(figures, SIGNIFICANT)
 
 

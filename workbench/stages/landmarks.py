@@ -165,6 +165,12 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     }
 
 
+def evaluate(ctx: StageContext, cfg: Config) -> dict:
+    """Scores against the rig's ground truth: the detector's errors (:func:`workbench.stages.landmarks_detect.evaluate`)
+    under ``source: detect``; landmark files are the input itself, so nothing to score."""
+    return landmarks_detect.evaluate(ctx, cfg) if cfg.source == "detect" else {}
+
+
 def load(stage_dir: Path) -> LandmarkViews:
     """Read ``landmarks.json`` of a finished landmarks stage (and the detection sigmas of
     ``detections.json`` when the landmarks were detected)."""
@@ -190,9 +196,7 @@ def load(stage_dir: Path) -> LandmarkViews:
 
 
 def _read_detections(stage_dir: Path) -> dict | None:
-    from workbench.stages.landmarks_detect import DETECTIONS
-
-    path = stage_dir / DETECTIONS
+    path = stage_dir / landmarks_detect.DETECTIONS
     return read_json(path) if path.is_file() else None
 
 

@@ -33,7 +33,7 @@ import numpy as np
 from workbench.core.figures import round_figure
 from workbench.errors import InputError
 from workbench.io.images import read_image, write_png
-from workbench.io.jsonfile import write_json
+from workbench.io.jsonfile import read_json, write_json
 from workbench.landmarks import autodetect, convention
 from workbench.landmarks.detect import DetectorUnavailable, available
 from workbench.landmarks.io import read_points3d
@@ -103,16 +103,19 @@ def run(ctx: StageContext, cfg) -> dict:
     if conv is not None:  # per-landmark uncertainty for the fit's weights (convention spread, confidence)
         sig = convention.landmark_sigma(conv.spread, dv.check.confidence)
         doc["sigma_mm"] = {n: round_figure(x, 6) for n, x, ok in zip(dv.names, sig, dv.check.valid & keep) if ok}
+    doc["points_mm"] = {n: {"consistent": _xyz(a), "mapped": _xyz(b)} for n, a, b in zip(dv.names, dv.check.X, X_out)}
     write_json(ctx.out / DETECTIONS, doc)
     figures = autodetect.figures(dv, names_cam)
     figures |= {"n_views": len(views), "n_names": len(kept), "n_triangulable": len(kept),
                 "per_view_count": {v["camera"]["name"]: len(v["observed"]) for v in views},
                 "convention": None if conv is None else {"derived_on": conv.meta.get("derived_on"), "detector": conv.meta.get("detector")},
                 "low_confidence": int((dv.check.valid & ~keep).sum())}
-    gt = _ground_truth_errors(ctx, dv, cameras, X_out)
-    if gt:
-        figures |= gt
     return figures
+
+
+def _xyz(x: np.ndarray) -> list[float] | None:
+    """A 3D point for JSON at full precision (None when the check found none)."""
+    return [float(c) for c in x] if np.all(np.isfinite(x)) else None
 
 
 def _mapped(dv, cameras, conv):
@@ -124,31 +127,37 @@ def _mapped(dv, cameras, conv):
     return X, autodetect.mapped_observations(dv, cameras, X), conv
 
 
-def _ground_truth_errors(ctx: StageContext, dv, cameras, X_out) -> dict | None:
-    """Errors against a synthetic rig's ground truth (true cameras and 3D landmarks), if it has one."""
+def evaluate(ctx: StageContext, cfg) -> dict:
+    """Errors of the detection in ``ctx.out`` (``detections.json``) against a synthetic rig's ground
+    truth (``ground_truth/rig.yaml`` + ``landmarks.json``): ``gt_err_px`` (kept raw detections vs the
+    true cameras' projections of the true points, overall and per view), ``gt_err_mm`` (the point
+    handed to triangulate) and ``gt_err_mm_raw`` (the consistent point before the convention
+    offsets), each :func:`~workbench.landmarks.autodetect.grouped_stats`. Nothing without them."""
     if ctx.rig.doc.ground_truth is None:
-        return None
-
+        return {}
     root = ctx.rig.resolve(ctx.rig.doc.ground_truth)
     if not (root / "landmarks.json").is_file() or not (root / "rig.yaml").is_file():
-        return None
+        return {}
     truth = read_points3d(root / "landmarks.json")
     true_rig = load_rig(root / "rig.yaml")
-    names = [n for n in dv.names if n in truth]
+    det = read_json(ctx.out / DETECTIONS)
+    names = [n for n in det["names"] if n in truth]
     if not names:
-        return None
-    cols = [dv.names.index(n) for n in names]
+        return {}
     X = np.array([truth[n] for n in names])
     per_view, allv, alln = {}, [], []
-    for v, cam in enumerate(cameras):
-        true_cam = true_rig.camera(cam.name)
-        uv, _ = true_cam.project(X)
-        keep = dv.check.inlier[v, cols]
-        e = np.linalg.norm(dv.obs[v, cols] - uv, axis=1)[keep]
-        per_view[cam.name] = autodetect.grouped_stats(e, [n for n, k in zip(names, keep) if k])
+    for cam, view in det["views"].items():
+        kept = [n for n in names if n in view["points"] and view["points"][n]["kept"]]
+        uv, _ = true_rig.camera(cam).project(np.array([truth[n] for n in kept]).reshape(-1, 3))
+        e = np.linalg.norm(np.array([view["points"][n]["xy"] for n in kept]).reshape(-1, 2) - uv, axis=1)
+        per_view[cam] = autodetect.grouped_stats(e, kept)
         allv.append(e)
-        alln += [n for n, k in zip(names, keep) if k]
-    e3 = np.linalg.norm(X_out[cols] - X, axis=1)
-    raw = np.linalg.norm(dv.check.X[cols] - X, axis=1)
+        alln += kept
+    pts = det["points_mm"]
+
+    def err(kind: str) -> np.ndarray:
+        return np.array([np.linalg.norm(np.array(pts[n][kind]) - x) if pts[n][kind] is not None else np.nan
+                         for n, x in zip(names, X)])
+
     return {"gt_err_px": {"all": autodetect.grouped_stats(np.concatenate(allv), alln), "per_view": per_view},
-            "gt_err_mm": autodetect.grouped_stats(e3, names), "gt_err_mm_raw": autodetect.grouped_stats(raw, names)}
+            "gt_err_mm": autodetect.grouped_stats(err("mapped"), names), "gt_err_mm_raw": autodetect.grouped_stats(err("consistent"), names)}

@@ -8,8 +8,8 @@ multi-view check dropped, since the mask only needs the face's outline in that v
 landmarks stage's observed points, else (too few of them) a fresh detection in the image.
 
 Output: ``masks/<camera>.png`` (white = head) and ``masks.json`` ``{camera: "masks/<camera>.png"}``.
-Figures: ``source``, ``area_px`` per view; when the rig names mask files and the source is
-``detect`` (a synthetic rig's ground truth), ``iou`` ``{"median", "min", "per_view"}`` against them.
+Figures: ``source``, ``area_px`` per view; scored (:func:`evaluate`, a rig with ground truth) when
+the source is ``detect`` and the rig names mask files: ``iou`` ``{"median", "min", "per_view"}``.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     entries = [(i, e) for i, e in enumerate(rig.doc.cameras) if e.role == "capture"]
     points = _landmarks(ctx) if cfg.source == "detect" else {}
     params = MaskParams(neck=cfg.neck, work_px=cfg.work_px, iterations=cfg.iterations)
-    index, area, ious = {}, {}, {}
+    index, area = {}, {}
     for i, e in ctx.progress(entries, total=len(entries), description="masks"):
         size = (e.width, e.height)
         if cfg.source == "files":
@@ -73,19 +73,31 @@ def run(ctx: StageContext, cfg: Config) -> dict:
             if p is None or not np.all(np.isfinite(p[[8, 27]])):
                 p = _detect(img, rig.path, i, e.name)
             m = head_mask(img, p, params)
-            if e.mask is not None:
-                ious[e.name] = round_figure(iou(m, read_mask(rig.resolve(e.mask), size, f"cameras[{i}].mask")), 6)
         rel = f"masks/{e.name}.png"
         write_png(ctx.out / rel, m)
         index[e.name] = rel
         area[e.name] = int(m.sum())
-        ctx.log.info("%s: mask %d px%s", e.name, area[e.name], f", IoU {ious[e.name]:.4f}" if e.name in ious else "")
+        ctx.log.info("%s: mask %d px", e.name, area[e.name])
     write_json(ctx.out / FILE, index)
-    fig = {"source": cfg.source, "area_px": area}
-    if ious:
-        v = np.array(list(ious.values()))
-        fig["iou"] = {"median": round_figure(np.median(v), 6), "min": round_figure(v.min(), 6), "per_view": ious}
-    return fig
+    return {"source": cfg.source, "area_px": area}
+
+
+def evaluate(ctx: StageContext, cfg: Config) -> dict:
+    """``iou`` ``{"median", "min", "per_view"}`` of the segmented masks in ``ctx.out`` against the
+    rig's mask files (a synthetic rig's true masks); nothing for ``source: files`` (the masks are
+    those files) or a rig without mask files."""
+    if cfg.source != "detect":
+        return {}
+    written = load(ctx.out)
+    ious = {}
+    for i, e in enumerate(ctx.rig.doc.cameras):
+        if e.role == "capture" and e.mask is not None and e.name in written:
+            ious[e.name] = round_figure(iou(written[e.name], read_mask(ctx.rig.resolve(e.mask), (e.width, e.height), f"cameras[{i}].mask")), 6)
+            ctx.log.info("%s: mask IoU %.4f", e.name, ious[e.name])
+    if not ious:
+        return {}
+    v = np.array(list(ious.values()))
+    return {"iou": {"median": round_figure(np.median(v), 6), "min": round_figure(v.min(), 6), "per_view": ious}}
 
 
 def load(stage_dir: Path) -> dict[str, np.ndarray]:

@@ -139,14 +139,22 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         ctx.log.warning("not triangulated (fewer than 2 views): %s", ", ".join(skipped))
     _write_points(ctx.out, lv.names, cams, tri, skipped)
     metrics = _metrics(tri, cams) | {"outlier_px": gate}
-    gt = _ground_truth(ctx)
-    if gt is not None:
-        metrics |= _truth_metrics(lv.names, tri, gt)
     if cfg.colmap_check:
         metrics |= _colmap_metrics(lv, tri)
     if cfg.overlays:
         _write_overlays(ctx, lv, tri, cfg.overlay_magnify)
     return metrics
+
+
+def evaluate(ctx: StageContext, cfg: Config) -> dict:
+    """Errors of the written points against the rig's true landmarks (``ground_truth/landmarks.json``):
+    ``n_truth``, ``rmse_mm``, ``max_err_mm``, ``err_mm``, ``sigma_pred_over_rmse`` (predicted sigma
+    over the measured RMSE, 1 = honest) and ``nees_mean`` (mean normalised estimation error
+    squared, 3 = honest covariances). Nothing when the rig has no true landmarks."""
+    if ctx.rig.doc.ground_truth is None:
+        return {}
+    path = ctx.rig.resolve(ctx.rig.doc.ground_truth) / "landmarks.json"
+    return _truth_metrics(load(ctx.out), read_points3d(path)) if path.is_file() else {}
 
 
 def load(stage_dir: Path) -> Points3D:
@@ -217,22 +225,17 @@ def _metrics(tri: Triangulation, cams: list[str]) -> dict:
     }
 
 
-def _ground_truth(ctx: StageContext) -> dict[str, np.ndarray] | None:
-    folder = ctx.rig.resolve(ctx.rig.doc.ground_truth or "ground_truth")
-    path = folder / "landmarks.json"
-    return read_points3d(path) if path.is_file() else None
-
-
-def _truth_metrics(names: list[str], tri: Triangulation, gt: dict[str, np.ndarray]) -> dict:
-    idx = [n for n, name in enumerate(names) if tri.valid[n] and name in gt]
+def _truth_metrics(pts: Points3D, gt: dict[str, np.ndarray]) -> dict:
+    idx = [n for n, name in enumerate(pts.names) if name in gt]
     if not idx:
         return {}
-    E = tri.X[idx] - np.array([gt[names[n]] for n in idx])
+    E = pts.X[idx] - np.array([gt[pts.names[n]] for n in idx])
     err = np.linalg.norm(E, axis=1)
-    ok = np.all(np.isfinite(tri.cov[idx]), axis=(1, 2))
-    nees = np.einsum("ni,ni->n", E[ok], np.linalg.solve(tri.cov[idx][ok], E[ok][:, :, None])[:, :, 0])
+    cov = pts.cov[idx]
+    ok = np.all(np.isfinite(cov), axis=(1, 2))
+    nees = np.einsum("ni,ni->n", E[ok], np.linalg.solve(cov[ok], E[ok][:, :, None])[:, :, 0])
     rmse = float(np.sqrt(np.mean(err**2)))
-    pred = float(np.sqrt(np.mean(tri.sigma_mm[idx] ** 2)))
+    pred = float(np.sqrt(np.mean(pts.sigma_mm[idx] ** 2)))
     return {"n_truth": len(idx), "rmse_mm": rmse, "max_err_mm": float(err.max()),
             "sigma_pred_over_rmse": pred / rmse if rmse > 0 else None,
             "nees_mean": float(nees.mean()) if nees.size else None, "err_mm": [float(e) for e in err]}
