@@ -214,6 +214,17 @@ class Camera:
         return cls(name=str(name), width=w, height=h, K=K, R=R, t=t, dist=dist, model=model)
 
 
+def projected_box(uv: np.ndarray, camera: Camera, margin: int = 2) -> tuple[int, int, int, int]:
+    """Pixel box ``(x0, y0, x1, y1)`` holding the finite points ``uv`` (N, 2) plus ``margin``,
+    clipped to the image."""
+    ok = np.all(np.isfinite(uv), axis=1)
+    if not ok.any():
+        return (0, 0, 0, 0)
+    lo = np.floor(uv[ok].min(axis=0)).astype(int) - margin
+    hi = np.ceil(uv[ok].max(axis=0)).astype(int) + margin + 1
+    return (max(lo[0], 0), max(lo[1], 0), min(hi[0], camera.width), min(hi[1], camera.height))
+
+
 def distort_normalized(xn: np.ndarray, dist: np.ndarray) -> np.ndarray:
     """OpenCV radial-tangential distortion of normalized coordinates.
 

@@ -19,6 +19,16 @@ Choices (the paper renders nothing; these are ours):
   averages their colours (background included). The geometry buffers (depth, normal, mask,
   prim, bary) come from one extra ray through each pixel centre, so they are exact, not blends.
 - ``depth`` is the camera-frame z of the hit (the depth :meth:`Camera.project` returns), mm.
+- Only the pixels that can show the scene cast rays (:func:`scene_box`); the rest is background
+  without a ray. With every vertex in front of the camera, the distortion maps each projected
+  triangle's outline to a closed curve around its image, so the box of the projected outlines
+  holds the scene: the vertices and, on edges longer than :data:`BOX_EDGE_STEP_PX` in the
+  image, points along the 3D edge every step. Between two such points the curve leaves their
+  chord by the distortion's curvature over the step (hundredths of a pixel for ordinary
+  lenses), far inside :data:`BOX_MARGIN_PX`, so the picture is the one the whole image's rays
+  give. A mesh reaching behind the camera casts the whole image. The rays inside the box are
+  cut from the whole image's cached grid (:func:`~workbench.core.rayscene.camera_directions`),
+  so they are the same rays.
 """
 
 from __future__ import annotations
@@ -28,7 +38,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from workbench.core.camera import Camera
+from workbench.core.camera import Camera, projected_box
 from workbench.core.mesh import vertex_normals
 from workbench.core.rayscene import camera_directions
 from workbench.core.rayscene import RayScene
@@ -40,6 +50,16 @@ DEFAULT_LIGHT = (0.35, 0.45, 1.0)
 """Default world direction TOWARDS the light: in front of the face, up and to the subject's left."""
 
 _CHUNK = 1 << 20
+
+BOX_MARGIN_PX = 2
+"""Pixels added around the projected vertices' box (a sub-pixel sample lies within half a pixel
+of its pixel centre; the rest covers the distortion's curvature)."""
+
+BOX_EDGE_STEP_PX = 32.0
+"""Spacing (px in the image) of the points :func:`scene_box` adds along long projected edges."""
+
+_BOX_MAX_POINTS = 1 << 20
+"""More edge points than this (a coarse mesh seen from close by): the whole image is cast."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,50 +166,78 @@ class Scene:
         supersample : s >= 1, s x s colour rays per pixel.
         background : RGB (3,) in 0..255, or an (H, W, 3) uint8 image.
         """
+        return self.render_materials(camera, [self.surfaces], light_dir=light_dir, ambient=ambient,
+                                     supersample=supersample, background=background)[0]
+
+    def render_materials(
+        self,
+        camera: Camera,
+        materials: Sequence[Sequence[Surface]],
+        *,
+        light_dir: Sequence[float] | None = None,
+        ambient: float = 0.3,
+        supersample: int = 2,
+        background: Sequence[float] | np.ndarray = (0, 0, 0),
+    ) -> list[Render]:
+        """One render per entry of ``materials``, each a list of surfaces with this scene's geometry
+        (the same V and F, in order) and their own materials, e.g. one head with two textures. The
+        rays are traced once; only the colours differ. Options as :meth:`render`."""
         s = int(supersample)
         if s < 1:
             raise ValueError(f"supersample must be >= 1, got {supersample}")
-        W, H = camera.width, camera.height
         light = np.asarray(DEFAULT_LIGHT if light_dir is None else light_dir, dtype=np.float64)
         light = light / np.linalg.norm(light)
-        bg = _background(background, H, W)
-        origin = camera.center
-
-        # Geometry buffers from the pixel-centre rays.
-        dirs = camera_directions(camera, 1)
-        g = self._cast(origin, dirs)
-        mask = g["prim"] >= 0
-        depth = np.full(H * W, np.inf)
-        depth[mask] = g["t"][mask] * (dirs[mask].astype(np.float64) @ camera.R[2])
-        normal = np.zeros((H * W, 3))
-        normal[mask] = self._normals(g, dirs, mask)
-        surf = np.full(H * W, -1, dtype=np.int64)
-        prim = np.full(H * W, -1, dtype=np.int64)
-        surf[mask] = np.searchsorted(self.face_start, g["prim"][mask], side="right") - 1
-        prim[mask] = g["prim"][mask] - self.face_start[surf[mask]]
-
+        bg = _background(background, camera.height, camera.width)
+        box = scene_box(self.V, self.F, camera)
+        buffers, g, dirs = self._geometry(camera, box)
         # Colour from s x s rays per pixel.
         if s == 1:
             c, cd = g, dirs
         else:
-            cd = camera_directions(camera, s)
-            c = self._cast(origin, cd)
+            cd = _box_directions(camera, s, box)
+            c = self._cast(camera.center, cd)
         hit = c["prim"] >= 0
-        colour = np.repeat(np.repeat(bg, s, axis=0), s, axis=1).reshape(-1, 3)
+        shade = None
         if hit.any():
             n = self._normals(c, cd, hit)
             shade = ambient + (1.0 - ambient) * np.clip(n @ light, 0.0, None)
-            colour[hit] = 255.0 * self._albedo(c, cd, hit, origin) * shade[:, None]
-        rgb = colour.reshape(H, s, W, s, 3).mean(axis=(1, 3))
-        return Render(
-            rgb=np.clip(np.rint(rgb), 0, 255).astype(np.uint8),
-            depth=depth.reshape(H, W),
-            normal=normal.reshape(H, W, 3),
-            mask=mask.reshape(H, W),
-            prim=prim.reshape(H, W),
-            bary=np.where(mask[:, None], g["bary"], 0.0).reshape(H, W, 2),
-            surface=surf.reshape(H, W),
-        )
+        x0, y0, x1, y1 = box
+        out = []
+        for surfaces in materials:
+            colour = np.repeat(np.repeat(bg[y0:y1, x0:x1], s, axis=0), s, axis=1).reshape(-1, 3)
+            if shade is not None:
+                colour[hit] = 255.0 * self._albedo(c, cd, hit, camera.center, surfaces) * shade[:, None]
+            rgb = bg.copy()
+            rgb[y0:y1, x0:x1] = colour.reshape(y1 - y0, s, x1 - x0, s, 3).mean(axis=(1, 3))
+            out.append(Render(rgb=np.clip(np.rint(rgb), 0, 255).astype(np.uint8), **buffers))
+        return out
+
+    def _geometry(self, camera: Camera, box: tuple[int, int, int, int]) -> tuple[dict, dict, np.ndarray]:
+        """The geometry buffers of :class:`Render` (depth, normal, mask, prim, bary, surface) from
+        one ray through each pixel centre of ``box``; also those rays' hits and directions."""
+        W, H = camera.width, camera.height
+        x0, y0, x1, y1 = box
+        # Flat indices of the box's pixels in the image, row-major like the box's rays.
+        inside = (np.arange(y0, y1)[:, None] * W + np.arange(x0, x1)[None, :]).reshape(-1)
+        dirs = _box_directions(camera, 1, box)
+        g = self._cast(camera.center, dirs)
+        hit_c = g["prim"] >= 0
+        at = inside[hit_c]
+        mask = np.zeros(H * W, dtype=bool)
+        mask[at] = True
+        depth = np.full(H * W, np.inf)
+        depth[at] = g["t"][hit_c] * (dirs[hit_c].astype(np.float64) @ camera.R[2])
+        normal = np.zeros((H * W, 3))
+        normal[at] = self._normals(g, dirs, hit_c)
+        surf = np.full(H * W, -1, dtype=np.int64)
+        prim = np.full(H * W, -1, dtype=np.int64)
+        surf[at] = np.searchsorted(self.face_start, g["prim"][hit_c], side="right") - 1
+        prim[at] = g["prim"][hit_c] - self.face_start[surf[at]]
+        bary = np.zeros((H * W, 2), dtype=g["bary"].dtype)
+        bary[at] = g["bary"][hit_c]
+        buffers = {"depth": depth.reshape(H, W), "normal": normal.reshape(H, W, 3), "mask": mask.reshape(H, W),
+                   "prim": prim.reshape(H, W), "bary": bary.reshape(H, W, 2), "surface": surf.reshape(H, W)}
+        return buffers, g, dirs
 
     # ------------------------------------------------------------------ internals
     def _cast(self, origin: np.ndarray, dirs: np.ndarray) -> dict[str, np.ndarray]:
@@ -212,13 +260,13 @@ class Scene:
         n[flip] *= -1
         return n
 
-    def _albedo(self, c: dict, dirs: np.ndarray, hit: np.ndarray, origin: np.ndarray) -> np.ndarray:
-        """(#hit, 3) albedo in [0, 1] of every hit sample, by the material of its surface."""
+    def _albedo(self, c: dict, dirs: np.ndarray, hit: np.ndarray, origin: np.ndarray, surfaces: Sequence[Surface]) -> np.ndarray:
+        """(#hit, 3) albedo in [0, 1] of every hit sample, by the material of its surface in ``surfaces``."""
         gprim = c["prim"][hit]
         sid = np.searchsorted(self.face_start, gprim, side="right") - 1
         bary = c["bary"][hit]
         out = np.empty((len(gprim), 3))
-        for k, srf in enumerate(self.surfaces):
+        for k, srf in enumerate(surfaces):
             sel = sid == k
             if not sel.any():
                 continue
@@ -265,6 +313,43 @@ def render(
     return Scene([srf]).render(camera, light_dir=light_dir, ambient=ambient, supersample=supersample, background=background)
 
 
+def scene_box(V: np.ndarray, F: np.ndarray, camera: Camera) -> tuple[int, int, int, int]:
+    """Pixel box ``(x0, y0, x1, y1)`` outside which the mesh (V (#V, 3) mm, F (#F, 3)) cannot show:
+    the box of its projected triangle outlines plus :data:`BOX_MARGIN_PX` (module notes), or the
+    whole image when a vertex is behind the camera."""
+    whole = (0, 0, camera.width, camera.height)
+    V = np.asarray(V, dtype=np.float64)
+    uv, z = camera.project(V)
+    if len(V) == 0 or not np.all(z > 0) or not np.all(np.isfinite(uv)):
+        return whole
+    points = [uv]
+    corners = uv[F]
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        length = np.linalg.norm(corners[:, a] - corners[:, b], axis=1)
+        long = np.flatnonzero(length > BOX_EDGE_STEP_PX)
+        if not len(long):
+            continue
+        n = int(np.ceil(length[long].max() / BOX_EDGE_STEP_PX))
+        if n * len(long) > _BOX_MAX_POINTS:
+            return whole
+        t = np.linspace(0.0, 1.0, n + 1)[1:-1, None, None]
+        along = (1 - t) * V[F[long, a]] + t * V[F[long, b]]
+        points.append(camera.project(along.reshape(-1, 3))[0])
+    x0, y0, x1, y1 = (int(c) for c in projected_box(np.vstack(points), camera, BOX_MARGIN_PX))
+    return (x0, y0, max(x0, x1), max(y0, y1))
+
+
+def _box_directions(camera: Camera, s: int, box: tuple[int, int, int, int]) -> np.ndarray:
+    """(h*s*w*s, 3) float32 ray directions of the box's sub-pixel grid, row-major, cut from the
+    whole image's cached grid (so every ray is the one the whole image casts)."""
+    x0, y0, x1, y1 = box
+    full = camera_directions(camera, s)
+    if box == (0, 0, camera.width, camera.height):
+        return full
+    grid = full.reshape(camera.height * s, camera.width * s, 3)
+    return np.ascontiguousarray(grid[y0 * s : y1 * s, x0 * s : x1 * s]).reshape(-1, 3)
+
+
 def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     """Bilinear texture lookup with clamped edges.
 
@@ -277,19 +362,23 @@ def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     -------
     (N, C) or (N,) float64 values.
     """
-    img = np.asarray(image, dtype=np.float64)
+    img = np.asarray(image)
     h, w = img.shape[:2]
+    flat = img.reshape(h * w, -1)  # texels gathered in their own dtype, converted after the gather
     x = np.clip(uv[:, 0] * w - 0.5, 0, w - 1)
     y = np.clip((1.0 - uv[:, 1]) * h - 0.5, 0, h - 1)
     x0 = np.minimum(np.floor(x).astype(np.int64), w - 2 if w > 1 else 0)
     y0 = np.minimum(np.floor(y).astype(np.int64), h - 2 if h > 1 else 0)
     x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
-    fx, fy = x - x0, y - y0
-    if img.ndim == 3:
-        fx, fy = fx[:, None], fy[:, None]
-    top = img[y0, x0] * (1 - fx) + img[y0, x1] * fx
-    bot = img[y1, x0] * (1 - fx) + img[y1, x1] * fx
-    return top * (1 - fy) + bot * fy
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+
+    def at(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return np.take(flat, rows * w + cols, axis=0).astype(np.float64)
+
+    top = at(y0, x0) * (1 - fx) + at(y0, x1) * fx
+    bot = at(y1, x0) * (1 - fx) + at(y1, x1) * fx
+    out = top * (1 - fy) + bot * fy
+    return out if img.ndim == 3 else out[:, 0]
 
 
 def _background(background, H: int, W: int) -> np.ndarray:

@@ -46,7 +46,7 @@ from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import write_mtl, write_obj
 from workbench.pipeline import StageContext
-from workbench.render import render
+from workbench.render.raycast import Scene, Surface
 from workbench.rig.rigfile import load_rig
 from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 
@@ -156,21 +156,26 @@ def _heldout(ctx: StageContext):
     return cam, img, mask
 
 
-def heldout_scores(V, F, UV, FUV, texture, heldout, supersample: int = 2):
-    """Render the textured mesh from the held-out camera; PSNR (dB) and mean SSIM inside the true
-    mask (the whole image when there is none). Returns (psnr, ssim, render rgb, |difference| x 4
-    inside the union of the true and rendered head masks)."""
+def heldout_scores(V, F, UV, FUV, textures: list[np.ndarray], heldout, supersample: int = 2) -> list[tuple]:
+    """Render the mesh with each of ``textures`` from the held-out camera (the rays traced once);
+    per texture PSNR (dB) and mean SSIM inside the true mask (the whole image when there is none).
+    Returns per texture (psnr, ssim, render rgb, |difference| x 4 inside the union of the true
+    and rendered head masks)."""
     cam, true_img, mask = heldout
-    r = render(V, F, cam, texture=texture, UV=UV, FUV=FUV, ambient=1.0, supersample=supersample)
-    rgb = r.rgb
+    surfaces = [[Surface(V, F, texture=t, UV=UV, FUV=FUV)] for t in textures]
+    renders = Scene(surfaces[0]).render_materials(cam, surfaces, ambient=1.0, supersample=supersample)
     m = np.ones(true_img.shape[:2], dtype=bool) if mask is None else mask
-    diff = np.clip(4 * np.abs(rgb.astype(np.int16) - true_img.astype(np.int16)), 0, 255).astype(np.uint8)
-    diff[~(m | r.mask)] = 0
-    err = rgb.astype(np.float64)[m] - true_img.astype(np.float64)[m]
-    mse = float(np.mean(err**2))
-    psnr = float("inf") if mse == 0 else float(10 * np.log10(255.0**2 / mse))
-    _, smap = structural_similarity(true_img, rgb, channel_axis=2, data_range=255, full=True)
-    return psnr, float(smap.mean(axis=2)[m].mean()), rgb, diff
+    out = []
+    for r in renders:
+        rgb = r.rgb
+        diff = np.clip(4 * np.abs(rgb.astype(np.int16) - true_img.astype(np.int16)), 0, 255).astype(np.uint8)
+        diff[~(m | r.mask)] = 0
+        err = rgb.astype(np.float64)[m] - true_img.astype(np.float64)[m]
+        mse = float(np.mean(err**2))
+        psnr = float("inf") if mse == 0 else float(10 * np.log10(255.0**2 / mse))
+        _, smap = structural_similarity(true_img, rgb, channel_axis=2, data_range=255, full=True)
+        out.append((psnr, float(smap.mean(axis=2)[m].mean()), rgb, diff))
+    return out
 
 
 def _figures(b: Bake, scores) -> dict:
@@ -216,17 +221,19 @@ def evaluate(ctx: StageContext, cfg: Config) -> dict:
     mesh, views, not_sil = _inputs(ctx, cfg)
     baked = load(ctx.out)
     leak = round_figure(json.loads((ctx.out / INFO_JSON).read_text(encoding="utf-8"))["stats"]["bg_leak_fraction"], 6)
-    scores = heldout_scores(*mesh, baked.texture, heldout, ev.heldout_supersample) if heldout else None
-    figures: dict = {}
-    if scores is not None:
-        figures = {"heldout_psnr_db": round_figure(scores[0], 3), "heldout_ssim": round_figure(scores[1], 5)}
-        write_png(ctx.out / HELDOUT_PNG, np.hstack([heldout[1], scores[2], scores[3]]))
+    textures = [baked.texture]
     if ev.compare_warp:
         flipped = cfg.bake.model_copy(update={"silhouette_warp": not cfg.bake.silhouette_warp})
         other = bake_variants(*mesh, views, [flipped], not_silhouette=not_sil)[0]
-        other_scores = heldout_scores(*mesh, other.texture, heldout, ev.heldout_supersample) if heldout else None
+        textures.append(other.texture)
+    scores = heldout_scores(*mesh, textures, heldout, ev.heldout_supersample) if heldout else [None] * len(textures)
+    figures: dict = {}
+    if scores[0] is not None:
+        figures = {"heldout_psnr_db": round_figure(scores[0][0], 3), "heldout_ssim": round_figure(scores[0][1], 5)}
+        write_png(ctx.out / HELDOUT_PNG, np.hstack([heldout[1], scores[0][2], scores[0][3]]))
+    if ev.compare_warp:
         this = dict(figures) | {"bg_leak_fraction": leak}
-        pair = {cfg.bake.silhouette_warp: this, (not cfg.bake.silhouette_warp): _figures(other, other_scores)}
+        pair = {cfg.bake.silhouette_warp: this, (not cfg.bake.silhouette_warp): _figures(other, scores[1])}
         figures["warp_on"], figures["warp_off"] = pair[True], pair[False]
     if ev.misfit_scale > 0 and ev.misfit_scale != 1:
         figures["misfit"] = _misfit(mesh, views, not_sil, cfg)

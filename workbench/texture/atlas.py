@@ -20,6 +20,8 @@ See also: :mod:`workbench.texture.visibility`, :mod:`workbench.texture.bake`.
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +63,12 @@ class TexelCoverage:
 _RASTER_CHUNK = 1 << 20
 """Texels cast per block by :func:`rasterize`."""
 
+_CACHE: OrderedDict[tuple, TexelCoverage] = OrderedDict()
+_CACHE_SIZE = 2
+_CACHE_MAX_RESOLUTION = 4096
+"""The last :data:`_CACHE_SIZE` rasterisations up to this resolution are kept (read-only): every
+bake of one atlas at one resolution (a run's bake, its evaluation's comparison bakes) shares one."""
+
 
 def texel_centers(resolution: int, rows: tuple[int, int] | None = None) -> np.ndarray:
     """(R*R, 2) float64 ``(u, v)`` of every texel centre, row-major (row 0 = top, v near 1);
@@ -93,10 +101,27 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, resolution: int) -> TexelCoverage
 
     Returns
     -------
-    :class:`TexelCoverage` with ``tri`` (R, R) and ``bary`` (R, R, 3).
+    :class:`TexelCoverage` with ``tri`` (R, R) and ``bary`` (R, R, 3), read-only when cached.
     """
     R = int(resolution)
     UV = np.asarray(UV, dtype=np.float64)
+    FUV = np.asarray(FUV)
+    key = (R, hashlib.sha256(UV.tobytes()).hexdigest(), hashlib.sha256(FUV.astype(np.int64).tobytes()).hexdigest(), FUV.shape)
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]
+    cov = _rasterize(UV, FUV, R)
+    if R <= _CACHE_MAX_RESOLUTION:
+        cov.tri.setflags(write=False)
+        cov.bary.setflags(write=False)
+        _CACHE[key] = cov
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return cov
+
+
+def _rasterize(UV: np.ndarray, FUV: np.ndarray, R: int) -> TexelCoverage:
+    """:func:`rasterize` without the cache."""
     scene = RayScene(np.column_stack([UV, np.zeros(len(UV))]), np.asarray(FUV))
     tri = np.empty(R * R, dtype=np.int64)
     bary = np.zeros((R * R, 3), dtype=np.float32)

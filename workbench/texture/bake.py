@@ -55,14 +55,14 @@ import numpy as np
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from workbench.core.camera import Camera
+from workbench.core.camera import Camera, projected_box
 from workbench.core.figures import round_figure
 from workbench.core.mesh import face_normals
 from workbench.core.rbf import KERNELS
 from workbench.core.rayscene import RayScene
 from workbench.texture.atlas import TexelCoverage, interpolate, rasterize, surface_samples
 from workbench.texture.silhouette import fit_silhouette_warp, texel_displacement, vertex_displacement
-from workbench.texture.viewmaps import depth_map, discontinuity_distance, projected_box, sample_bilinear, signed_mask_distance
+from workbench.texture.viewmaps import depth_map, discontinuity_distance, sample_bilinear, signed_mask_distance
 from workbench.texture.visibility import backfacing, visible
 
 
@@ -304,7 +304,7 @@ def bake_variants(
         raise ValueError(f"coverage is {cov.resolution}^2, options ask for {R}^2")
     idx, tri, bary = cov.flat()
     covered = cov.covered
-    del cov, coverage  # unless the caller keeps the coverage, its (R, R) buffers are freed here
+    del cov, coverage  # unless the caller or the rasterisation cache keeps the coverage, its (R, R) buffers are freed here
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     P, N = surface_samples(V, F, tri, bary)

@@ -36,17 +36,6 @@ def depth_map(scene: RayScene, camera: Camera, box: tuple[int, int, int, int] | 
     return out
 
 
-def projected_box(uv: np.ndarray, camera: Camera, margin: int = 2) -> tuple[int, int, int, int]:
-    """Pixel box ``(x0, y0, x1, y1)`` holding the finite points ``uv`` (N, 2) plus ``margin``,
-    clipped to the image."""
-    ok = np.all(np.isfinite(uv), axis=1)
-    if not ok.any():
-        return (0, 0, 0, 0)
-    lo = np.floor(uv[ok].min(axis=0)).astype(int) - margin
-    hi = np.ceil(uv[ok].max(axis=0)).astype(int) + margin + 1
-    return (max(lo[0], 0), max(lo[1], 0), min(hi[0], camera.width), min(hi[1], camera.height))
-
-
 def discontinuity_distance(depth: np.ndarray, jump_mm: float) -> tuple[np.ndarray, np.ndarray]:
     """Distances (px) of every pixel to the silhouette and to the nearest depth discontinuity.
 
