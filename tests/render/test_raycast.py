@@ -144,3 +144,57 @@ def test_camera_directions_of_a_box_are_that_part_of_the_image_and_unit():
     assert np.abs(fast - camera_directions(cam, box=(10, 5, 30, 20))).max() < 1e-3
     with pytest.raises(ValueError):
         camera_directions(cam, 2, step=4)
+
+
+def _whole_image(monkeypatch):
+    """Make the renderer cast every pixel (the reference the box must reproduce)."""
+    import workbench.render.raycast as rc
+
+    monkeypatch.setattr(rc, "scene_box", lambda V, F, camera: (0, 0, camera.width, camera.height))
+
+
+@pytest.mark.parametrize("supersample", [1, 2])
+def test_box_render_is_the_whole_image_render(monkeypatch, supersample):
+    """Rays only in the scene's box give the same picture and buffers as every pixel's rays, with a
+    strong distortion and long edges (a coarse sphere: the edge points of scene_box matter)."""
+    cam = _camera(dist=(-0.3, 0.1, 0.002, -0.001))
+    s = o3d.geometry.TriangleMesh.create_sphere(radius=120.0, resolution=3)
+    V, F = np.asarray(s.vertices) + [80.0, -60.0, 0.0], np.asarray(s.triangles)
+    uv, _ = cam.project(V)
+    assert np.linalg.norm(uv[F[:, 0]] - uv[F[:, 1]], axis=1).max() > 32  # edges long enough for edge points
+    rgb = np.random.default_rng(0).integers(0, 255, (SIZE, SIZE, 3), dtype=np.uint8)
+    boxed = render(V, F, cam, supersample=supersample, background=rgb, color=(0.2, 0.5, 0.9))
+    from workbench.render.raycast import scene_box
+
+    x0, y0, x1, y1 = scene_box(V, F, cam)
+    assert 0 < (x1 - x0) * (y1 - y0) < 0.8 * SIZE * SIZE  # the box is a real part of the image
+    _whole_image(monkeypatch)
+    whole = render(V, F, cam, supersample=supersample, background=rgb, color=(0.2, 0.5, 0.9))
+    for name in ("rgb", "depth", "normal", "mask", "prim", "bary", "surface"):
+        assert np.array_equal(getattr(boxed, name), getattr(whole, name)), name
+
+
+def test_scene_box_falls_back_to_the_whole_image_behind_the_camera():
+    from workbench.render.raycast import scene_box
+
+    cam = _camera()
+    V = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 10.0, 2000.0]])  # one corner behind the camera (z = 1000)
+    assert scene_box(V, np.array([[0, 1, 2]]), cam) == (0, 0, SIZE, SIZE)
+    V, F = _sphere(np.zeros(3), 20.0)
+    x0, y0, x1, y1 = scene_box(V, F, cam)
+    uv, _ = cam.project(V)
+    assert x0 <= uv[:, 0].min() - 1 and x1 >= uv[:, 0].max() + 1 and y0 <= uv[:, 1].min() - 1 and y1 >= uv[:, 1].max() + 1
+
+
+def test_render_materials_equals_one_render_per_material():
+    cam = _camera(dist=(-0.1, 0.02, 0.0, 0.0))
+    V, F = _sphere(np.zeros(3), 80.0)
+    UV = (V[:, :2] / 160.0 + 0.5).clip(0, 1)
+    rng = np.random.default_rng(1)
+    textures = [rng.integers(0, 255, (32, 32, 3), dtype=np.uint8) for _ in range(2)]
+    mats = [[Surface(V, F, texture=t, UV=UV)] for t in textures]
+    both = Scene(mats[0]).render_materials(cam, mats, ambient=0.5, supersample=2)
+    for m, r in zip(mats, both):
+        one = Scene(m).render(cam, ambient=0.5, supersample=2)
+        assert np.array_equal(one.rgb, r.rgb) and np.array_equal(one.depth, r.depth)
+    assert not np.array_equal(both[0].rgb, both[1].rgb)

@@ -64,3 +64,17 @@ def test_surface_samples_lie_on_the_mesh_with_outward_normals():
     assert r.max() <= 100 + 1e-9 and r.min() > 99.0  # chords of a 100 mm sphere
     assert np.allclose(np.linalg.norm(N, axis=1), 1)
     assert np.einsum("md,md->m", N, P / r[:, None]).min() > 0.99
+
+
+def test_rasterize_is_cached_per_atlas_and_resolution_and_read_only():
+    from workbench.texture import atlas
+
+    UV = np.array([[0.1, 0.1], [0.9, 0.1], [0.5, 0.9]])
+    FUV = np.array([[0, 1, 2]])
+    a = atlas.rasterize(UV, FUV, 64)
+    assert atlas.rasterize(UV.copy(), FUV.copy(), 64) is a  # the same atlas: the cached coverage
+    assert not a.tri.flags.writeable and not a.bary.flags.writeable
+    b = atlas.rasterize(UV * 0.5, FUV, 64)  # another atlas: its own
+    assert b is not a and b.covered.sum() < a.covered.sum()
+    fresh = atlas._rasterize(UV, FUV, 64)
+    assert np.array_equal(fresh.tri, a.tri) and np.array_equal(fresh.bary, a.bary)
