@@ -18,7 +18,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from workbench.io.images import read_image
+from workbench.io.images import encode_png, read_image
 
 
 @dataclass
@@ -37,10 +37,7 @@ def png_data_uri(img: np.ndarray, max_px: int = 1024) -> str:
     s = min(1.0, max_px / max(h, w))
     if s < 1.0:
         img = cv2.resize(img, (max(1, round(w * s)), max(1, round(h * s))), interpolation=cv2.INTER_AREA)
-    if img.ndim == 3:
-        img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-    ok, buf = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 6])
-    return "data:image/png;base64," + base64.b64encode(buf.tobytes()).decode()
+    return "data:image/png;base64," + base64.b64encode(encode_png(img)).decode()
 
 
 def histogram_png(values: list[float], title: str) -> np.ndarray:

@@ -33,7 +33,7 @@ from workbench.config import StageConfig
 from workbench.errors import InputError
 from workbench.io.gltf import GlbMesh, split_seams, write_glb
 from workbench.io.images import write_png
-from workbench.io.mesh import read_mesh, read_obj, write_mtl, write_obj, write_ply
+from workbench.io.mesh import read_mesh, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
 from workbench.stages.runfolder import RunFolder, overview
 
@@ -55,16 +55,15 @@ class Config(StageConfig):
     preview_px: int = Field(360, ge=64, le=2048, description="size of one preview view, px")
 
 
-def _texture(ctx: StageContext, F: np.ndarray):
-    """(texture (h, w, 3) uint8, UV, FUV) of an earlier texture stage, or None."""
+def _texture(ctx: StageContext, run: RunFolder, F: np.ndarray):
+    """(texture (h, w, 3) uint8, UV, FUV) of an earlier texture stage (through the run folder's
+    reader, which the preview shares), or None."""
     tex = ctx.input("texture")
     if tex is None:
         return None
-
-    _, Ft, UV, FUV = read_obj(tex.obj)
-    if UV is None or Ft.shape != F.shape:
+    if run.texture is None or run.texture[2].shape != F.shape:
         raise InputError(tex.obj, "faces", f"the textured mesh does not have the fitted mesh's {len(F)} triangles")
-    return tex.texture, UV, FUV
+    return run.texture
 
 
 def _targets(ctx: StageContext, nV: int) -> tuple[dict[str, np.ndarray], dict | None]:
@@ -96,7 +95,8 @@ def animation_arrays(animation: dict, names: list[str]) -> tuple[np.ndarray, np.
 def run(ctx: StageContext, cfg: Config) -> dict:
     model = ctx.input("fit")
     V, F = model.V, np.asarray(model.F)
-    tex = _texture(ctx, F)
+    run = RunFolder.from_context(ctx)
+    tex = _texture(ctx, run, F)
     UV, FUV = (tex[1], tex[2]) if tex is not None else (model.UV, model.FUV)
     if tex is not None:
         write_png(ctx.out / PNG, tex[0])
@@ -118,7 +118,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if not tex and cfg.obj:
         ctx.log.info("export: no texture stage in the pipeline; %s has the model's UVs and no material", OBJ)
     if cfg.preview:
-        write_png(ctx.out / PREVIEW, overview(RunFolder.from_context(ctx), cfg.preview_px))
+        write_png(ctx.out / PREVIEW, overview(run, cfg.preview_px))
     figures["bytes"] = {p.name: p.stat().st_size for p in sorted(ctx.out.iterdir()) if p.is_file()}
     return figures
 

@@ -219,9 +219,8 @@ def evaluate(ctx: StageContext, cfg: Config) -> dict:
     ev = cfg.evaluate
     heldout = _heldout(ctx)
     mesh, views, not_sil = _inputs(ctx, cfg)
-    baked = load(ctx.out)
     leak = round_figure(json.loads((ctx.out / INFO_JSON).read_text(encoding="utf-8"))["stats"]["bg_leak_fraction"], 6)
-    textures = [baked.texture]
+    textures = [read_image(ctx.out / TEXTURE_PNG)]
     if ev.compare_warp:
         flipped = cfg.bake.model_copy(update={"silhouette_warp": not cfg.bake.silhouette_warp})
         other = bake_variants(*mesh, views, [flipped], not_silhouette=not_sil)[0]
