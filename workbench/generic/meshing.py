@@ -108,11 +108,51 @@ def decimate(V: np.ndarray, F: np.ndarray, n_vertices: int) -> tuple[np.ndarray,
     return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.triangles, dtype=np.int32)
 
 
+CELL_FACES = 1500
+"""Faces per cell of :func:`self_intersecting_faces`'s grid, on average."""
+
+
 def self_intersecting_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(k,) sorted ids of faces that intersect a non-adjacent face (Open3D's exact test)."""
-    m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(V), o3d.utility.Vector3iVector(np.asarray(F, dtype=np.int32)))
-    pairs = np.asarray(m.get_self_intersecting_triangles()).reshape(-1, 2)
-    return np.unique(pairs)
+    """(k,) sorted ids of faces that intersect a non-adjacent face (Open3D's exact test).
+
+    Open3D tests every pair of faces; here its test runs on the cells of a grid over the mesh,
+    each with the faces whose bounding boxes touch the cell (their vertex ids kept, so sharing a
+    vertex still means adjacent). Two faces that intersect have overlapping boxes, hence a cell
+    in common: the pairs found are Open3D's, at a fraction of its quadratic cost.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int32)
+    if len(F) < 2:
+        return np.zeros(0, dtype=np.int64)
+    corners = V[F]
+    lo, hi = corners.min(axis=1), corners.max(axis=1)
+    n = max(1, int(round((len(F) / CELL_FACES) ** (1 / 3))))
+    v_lo, v_hi = lo.min(axis=0), hi.max(axis=0)
+    size = np.maximum(v_hi - v_lo, 1e-12) / n
+    c_lo = np.clip(((lo - v_lo) / size).astype(np.int64), 0, n - 1)
+    c_hi = np.clip(((hi - v_lo) / size).astype(np.int64), 0, n - 1)
+    cells, faces = [], []
+    span = (c_hi - c_lo).max(axis=0)
+    for dx in range(span[0] + 1):
+        for dy in range(span[1] + 1):
+            for dz in range(span[2] + 1):
+                c = c_lo + (dx, dy, dz)
+                ok = np.all(c <= c_hi, axis=1)
+                cells.append((c[ok] @ (n * n, n, 1)))
+                faces.append(np.flatnonzero(ok))
+    cells, faces = np.concatenate(cells), np.concatenate(faces)
+    order = np.lexsort((faces, cells))
+    cells, faces = cells[order], faces[order]
+    bounds = np.flatnonzero(np.diff(cells)) + 1
+    vertices = o3d.utility.Vector3dVector(V)
+    found = []
+    for group in np.split(faces, bounds):
+        if len(group) < 2:
+            continue
+        m = o3d.geometry.TriangleMesh(vertices, o3d.utility.Vector3iVector(F[group]))
+        pairs = np.asarray(m.get_self_intersecting_triangles()).reshape(-1)
+        found.append(group[pairs])
+    return np.unique(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
 
 
 def relax_self_intersections(V: np.ndarray, F: np.ndarray, rounds: int = 6, keep=()) -> np.ndarray:

@@ -69,7 +69,7 @@ class Surface:
     Attributes
     ----------
     V : (#V, 3) float vertices, mm.  F : (#F, 3) int triangles.
-    texture : (h, w, 3) uint8 image, with ``UV`` (#T, 2) in [0, 1] (v up, OBJ's convention) and
+    texture : (h, w, 3) uint8 RGB or (h, w) grey image, with ``UV`` (#T, 2) in [0, 1] (v up, OBJ's convention) and
         ``FUV`` (#F, 3) (defaults to ``F`` when UVs are per vertex).
     vertex_colors : (#V, 3) uint8 or float in [0, 1].
     albedo_fn : solid texture (N, 3) -> (N, 3) in [0, 1].
@@ -275,7 +275,8 @@ class Scene:
             w = np.hstack([1 - u - v, u, v])
             if srf.texture is not None:
                 uv = np.einsum("ij,ijk->ik", w, srf.UV[srf.FUV[p]])
-                out[sel] = sample_bilinear(srf.texture, uv) / 255.0
+                a = sample_bilinear(srf.texture, uv) / 255.0
+                out[sel] = a[:, None] if a.ndim == 1 else a  # a grey texture is grey in every channel
             elif srf.vertex_colors is not None:
                 out[sel] = np.einsum("ij,ijk->ik", w, srf.vertex_colors[srf.F[p]])
             elif srf.albedo_fn is not None:

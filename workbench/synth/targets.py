@@ -76,7 +76,7 @@ def board_surface(board: Board, origin: np.ndarray, x_axis: np.ndarray, y_axis: 
 
     Returns
     -------
-    :class:`Surface` with 4 vertices, 2 triangles and the board texture (grey as RGB).
+    :class:`Surface` with 4 vertices, 2 triangles and the board texture (grey).
     """
     left, top, right, bottom = margin_mm
     W, H = board.size_mm
@@ -89,7 +89,7 @@ def board_surface(board: Board, origin: np.ndarray, x_axis: np.ndarray, y_axis: 
     V = o + bx[:, None] * x + by[:, None] * y
     UV = np.column_stack([(bx + left) / (W + left + right), 1.0 - (by + top) / (H + top + bottom)])
     F = np.array([[0, 1, 2], [0, 2, 3]])
-    return Surface(V, F, texture=np.repeat(tex[:, :, None], 3, axis=2), UV=UV, FUV=F)
+    return Surface(V, F, texture=tex, UV=UV, FUV=F)
 
 
 def ridge_object(center: np.ndarray, board: Board, gap_mm: float = 15.0) -> list[dict]:
