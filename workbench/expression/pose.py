@@ -85,7 +85,7 @@ from workbench.expression.guard import SLIVER_QUALITY, fold_guard, sliver_hinges
 from workbench.expression.lids import LidOptions, lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
-from workbench.expression.springs import Relaxation, SpringOptions, relax
+from workbench.expression.springs import Relaxation, SpringOptions, relax_many, spring_network
 from workbench.generic.jaw import jaw_displacement
 from workbench.generic.rigging import mouth_line_depth
 
@@ -200,6 +200,7 @@ class ExpressionRig:
         self.watched = ~unwatched[self.F].all(axis=1)  # triangles the fold-free steps keep unfolded
         self.E = edges(self.F)
         self.rest = edge_lengths(self.V, self.E)
+        self.network = spring_network(self.E, self.rest, n, self.F[self.watched], self.N0[self.watched])
         self.corner_edges = self._corner_edges(corner_radius_mm)
         self.spring_weight, self.reach_pinned = self._spring_weight(springs.corner_reach_mm, springs.reach_margin_mm)
         regions = getattr(model, "regions", {}) or {}
@@ -344,25 +345,44 @@ class ExpressionRig:
 
     def pose(self, expression: Expression, springs: bool | None = None) -> Posed:
         """Pose the model: muscles + jaw, then (if enabled) the mass-spring relaxation."""
-        X, dM, missing = self.driven(expression)
+        return self.pose_many([expression], springs)[0]
+
+    def pose_many(self, expressions: list[Expression], springs: bool | None = None) -> list[Posed]:
+        """Pose several expressions (:meth:`pose` each); their relaxations run as one batched
+        solve (``springs.relax_many``), each with its own free set, time step and stopping rule,
+        so every pose is the one :meth:`pose` gives it alone."""
         use = self.springs.enabled if springs is None else springs
-        if not use:
-            return Posed(X, X, None, missing)
-        s = self.springs
-        muscle_near = self.near_stretched(self.V + dM) if self.spring_weight is not None and dM.any() else None
-        pinned = self.pinned(X, dM, muscle_near)
-        if pinned.all():
-            return Posed(X, X, None, missing)
-        folds = (self.F[self.watched], self.N0[self.watched]) if self.fold_guard and s.fold_free_steps else (None, None)
-        res = relax(X, self.E, self.rest, pinned, s, *folds)
-        dR = res.X - X
+        out: list[Posed | None] = [None] * len(expressions)
+        todo = []  # (index, driven X, missing, held vertices, muscle_near)
+        for i, e in enumerate(expressions):
+            X, dM, missing = self.driven(e)
+            if not use:
+                out[i] = Posed(X, X, None, missing)
+                continue
+            muscle_near = self.near_stretched(self.V + dM) if self.spring_weight is not None and dM.any() else None
+            pinned = self.pinned(X, dM, muscle_near)
+            if pinned.all():
+                out[i] = Posed(X, X, None, missing)
+            else:
+                todo.append((i, X, missing, pinned, muscle_near))
+        if todo:
+            fold_free = self.fold_guard and self.springs.fold_free_steps
+            results = relax_many(self.network, [t[1] for t in todo], [t[3] for t in todo], self.springs, fold_free)
+            for (i, X, missing, _, muscle_near), res in zip(todo, results):
+                out[i] = Posed(self._relaxed(X, res.X, muscle_near), X, res, missing)
+        return out
+
+    def _relaxed(self, X: np.ndarray, XR: np.ndarray, muscle_near: np.ndarray | None) -> np.ndarray:
+        """The final positions (#V, 3) from driven X and relaxed XR: the relaxation's displacement
+        tapered by the corner reach (not near a muscle-stretched spring) and fold-guarded."""
+        dR = XR - X
         if self.spring_weight is not None:  # the jaw's stretch is relaxed around the lip corners only
             w = self.spring_weight if muscle_near is None else np.maximum(self.spring_weight, muscle_near)
             dR = w[:, None] * dR
         Xr = X + dR
         if self.fold_guard:  # the springs must not fold what the drive left unfolded
             Xr, _, _ = fold_guard(self.V, self.F, X, dR, adjacency=self.adjacency)
-        return Posed(Xr, X, res, missing)
+        return Xr
 
     def lip_corner_strain(self, X: np.ndarray) -> np.ndarray:
         """Strain (#corner edges,) of the lip-corner edges on positions X."""

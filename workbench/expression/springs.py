@@ -67,6 +67,7 @@ import scipy.sparse as sp
 from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.core.mesh import flipped
+from workbench.expression.fold_free import FoldWatch
 
 
 def spring_forces(X: np.ndarray, E: np.ndarray, rest: np.ndarray, stiffness: float) -> np.ndarray:
@@ -146,6 +147,39 @@ class SpringOptions(BaseModel):
     tension_only: bool = Field(True, description="compressed springs are slack (no crumpling); false = Eq. (13) as printed")
 
 
+@dataclass(frozen=True)
+class SpringNetwork:
+    """The springs of one mesh, built once and restricted to each relaxation's free set.
+
+    Attributes
+    ----------
+    E : (#E, 2) springs; rest : (#E,) rest lengths l_j, mm.
+    incidence : (#V, #E) CSR, +1 at (E[e, 0], e) and -1 at (E[e, 1], e): ``g = incidence @ s``
+        sums the spring forces s (#E, 3) of Eq. (13) onto the vertices.
+    F, N0 : (#F, 3) the triangles a fold-free relaxation keeps from turning over and their
+        reference normals, or None.
+    """
+
+    E: np.ndarray
+    rest: np.ndarray
+    incidence: sp.csr_matrix
+    F: np.ndarray | None = None
+    N0: np.ndarray | None = None
+
+
+def spring_network(E: np.ndarray, rest: np.ndarray, n_vertices: int, F: np.ndarray | None = None,
+                   N0: np.ndarray | None = None) -> SpringNetwork:
+    """The :class:`SpringNetwork` of springs E (#E, 2) with rest lengths (#E,) mm over ``n_vertices``
+    vertices; F, N0 (#F, 3): optional triangles and reference normals for fold-free steps."""
+    E = np.asarray(E, dtype=np.int64)
+    m = len(E)
+    inc = sp.csr_matrix((np.concatenate([np.ones(m), -np.ones(m)]),
+                         (E.T.ravel(), np.tile(np.arange(m), 2))), shape=(n_vertices, m))
+    inc.sort_indices()
+    tris = None if F is None else (np.asarray(F, dtype=np.int64), np.asarray(N0, dtype=np.float64))
+    return SpringNetwork(E, np.asarray(rest, dtype=np.float64), inc, *(tris or (None, None)))
+
+
 def relax(
     X0: np.ndarray,
     E: np.ndarray,
@@ -176,42 +210,167 @@ def relax(
     ValueError
         ``options.dt`` beyond the stability bound with ``on_unstable="error"``.
     """
-    o = options
-    X = np.array(X0, dtype=np.float64)
-    free = ~np.asarray(pinned, dtype=bool)
-    dt_max = max_stable_dt(E, len(X), o.stiffness, o.mass, o.damping, free)
-    dt = _time_step(o, dt_max)
-    fidx = np.flatnonzero(free)
-    if fidx.size == 0:
-        return Relaxation(X, 0, True, 0.0, float(dt), dt_max)
-    a, b, la, B, row = _free_incidence(E, rest, free, fidx)
-    watch = _watch(F, N0, X, free, row, fidx.size) if F is not None else None
-    v = np.zeros((fidx.size, 3))
-    decay = 1.0 - dt * o.damping / o.mass
-    kick = dt * o.stiffness / o.mass
-    steps, ke, converged = 0, 0.0, False
-    while steps < o.max_steps:
-        r = X[a] - X[b]
-        L = np.sqrt(np.einsum("ij,ij->i", r, r))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            k = np.where(L > 0, (L - la) / L, 0.0)
-        if o.tension_only:
-            np.maximum(k, 0.0, out=k)
-        g = B @ (k[:, None] * r)
-        v *= decay
-        v -= kick * g
-        if watch is None:
-            X[fidx] += dt * v
+    net = spring_network(E, rest, len(X0), F, N0)
+    return relax_many(net, [X0], [pinned], options, fold_free=F is not None)[0]
+
+
+def relax_many(net: SpringNetwork, X0s: list[np.ndarray], pinned: list[np.ndarray],
+               options: SpringOptions = SpringOptions(), fold_free: bool = True) -> list[Relaxation]:
+    """Relax several driven shapes of one mesh (Eq. (12)-(13)) in one batched solve.
+
+    Each shape is its own block: its free vertices, the springs touching them, its time step
+    (the stability bound of its free set) and its own stopping rule; the blocks share no
+    vertex, so every step is one sparse product over all blocks' springs and each block's
+    result is the one :func:`relax` gives it alone. A block that has stopped leaves the batch.
+
+    Parameters
+    ----------
+    net : :class:`SpringNetwork` of the mesh (with its triangles for fold-free steps).
+    X0s : per shape (#V, 3) start positions, mm; pinned : per shape (#V,) bool, the held vertices.
+    options : :class:`SpringOptions`, shared by all shapes.
+    fold_free : keep every step fold-free on ``net.F`` (ignored when the network has none).
+
+    Returns
+    -------
+    One :class:`Relaxation` per shape, in order.
+
+    Raises
+    ------
+    ValueError
+        ``options.dt`` beyond a shape's stability bound with ``on_unstable="error"``.
+    FloatingPointError
+        A relaxation diverged.
+    """
+    watch = fold_free and net.F is not None
+    out: list[Relaxation | None] = [None] * len(X0s)
+    blocks = []
+    for i, (X0, p) in enumerate(zip(X0s, pinned)):
+        b = _Block.start(i, net, X0, p, options, watch)
+        if b.fidx.size == 0:
+            out[i] = Relaxation(b.X, 0, True, 0.0, b.dt, b.dt_max)
         else:
-            _fold_free_step(X, fidx, dt * v, v, watch)
-        steps += 1
-        ke = 0.5 * o.mass * float(np.einsum("ij,ij->", v, v)) / fidx.size
-        if not np.isfinite(ke):
-            raise FloatingPointError("spring relaxation diverged")
-        if ke < o.ke_tol:
-            converged = True
-            break
-    return Relaxation(X, steps, converged, ke, float(dt), dt_max)
+            blocks.append(b)
+    steps = 0
+    while blocks:
+        batch = _Batch(net, blocks, watch)
+        steps, done = batch.run(options, steps)
+        for b, ke in done:
+            out[b.index] = Relaxation(b.X, steps, ke < options.ke_tol, ke, b.dt, b.dt_max)
+        blocks = [b for b in blocks if out[b.index] is None]
+    return out
+
+
+@dataclass
+class _Block:
+    """One relaxation of a batch: its free vertices ``fidx``, springs ``act`` (those with a free
+    end), watched triangles ``tri`` (with a free corner, not turned at X0), the held vertices
+    ``held`` those touch, its time step, and its state: positions X (#V, 3; the free rows are
+    brought up to date when it leaves a batch) and the free vertices' velocities v."""
+
+    index: int
+    X: np.ndarray
+    fidx: np.ndarray
+    act: np.ndarray
+    tri: np.ndarray
+    held: np.ndarray
+    dt: float
+    dt_max: float
+    v: np.ndarray
+
+    @staticmethod
+    def start(index: int, net: SpringNetwork, X0, pinned, o: SpringOptions, watch: bool) -> "_Block":
+        X = np.array(X0, dtype=np.float64)
+        free = ~np.asarray(pinned, dtype=bool)
+        dt_max = max_stable_dt(net.E, len(X), o.stiffness, o.mass, o.damping, free)
+        dt = float(_time_step(o, dt_max))
+        fidx = np.flatnonzero(free)
+        E = net.E
+        act = np.flatnonzero(free[E[:, 0]] | free[E[:, 1]])
+        tri = np.zeros(0, dtype=np.int64)
+        if watch and fidx.size:
+            cand = np.flatnonzero(free[net.F].any(axis=1))
+            tri = cand[~flipped(net.N0[cand], X, net.F[cand])]
+        touched = np.zeros(len(X), dtype=bool)
+        touched[E[act].ravel()] = True
+        if tri.size:
+            touched[net.F[tri].ravel()] = True
+        held = np.flatnonzero(touched & ~free)
+        return _Block(index, X, fidx, act, tri, held, dt, dt_max, np.zeros((fidx.size, 3)))
+
+
+class _Batch:
+    """The blocks of one batched solve laid out in one position array: every block's free
+    vertices first (block after block), then the held vertices their springs and triangles
+    touch; springs and triangles in those rows, and the block-diagonal free incidence B."""
+
+    def __init__(self, net: SpringNetwork, blocks: list[_Block], watch: bool):
+        self.blocks = blocks
+        nf = np.array([b.fidx.size for b in blocks])
+        nh = np.array([b.held.size for b in blocks])
+        self.starts = np.concatenate([[0], np.cumsum(nf)[:-1]])
+        self.n_free = int(nf.sum())
+        h0 = self.n_free + np.concatenate([[0], np.cumsum(nh)[:-1]])
+        rows = np.full(len(blocks[0].X), -1, dtype=np.int64)
+        a, b_, la, F, N, Bs = [], [], [], [], [], []
+        for k, blk in enumerate(blocks):
+            rows[blk.fidx] = self.starts[k] + np.arange(blk.fidx.size)
+            rows[blk.held] = h0[k] + np.arange(blk.held.size)
+            Ea = net.E[blk.act]
+            a.append(rows[Ea[:, 0]])
+            b_.append(rows[Ea[:, 1]])
+            la.append(net.rest[blk.act])
+            Bs.append(net.incidence[blk.fidx][:, blk.act])
+            if watch:
+                F.append(rows[net.F[blk.tri]])
+                N.append(net.N0[blk.tri])
+            rows[blk.fidx] = -1
+            rows[blk.held] = -1
+        self.a, self.b, self.rest = np.concatenate(a), np.concatenate(b_), np.concatenate(la)
+        B = sp.block_diag(Bs, format="csr") if len(Bs) > 1 else sp.csr_matrix(Bs[0])
+        B.sort_indices()  # each row sums its springs in mesh order, whatever the batch
+        self.B = B
+        self.X = np.concatenate([blk.X[blk.fidx] for blk in blocks] + [blk.X[blk.held] for blk in blocks])
+        self.v = np.concatenate([blk.v for blk in blocks])
+        self.watch = FoldWatch(self.X, np.concatenate(F), np.concatenate(N), self.n_free) if watch else None
+        dts = np.array([blk.dt for blk in blocks])
+        self.dt = float(dts[0]) if np.all(dts == dts[0]) else np.repeat(dts, nf)[:, None]
+
+    def run(self, o: SpringOptions, steps: int) -> tuple[int, list[tuple[_Block, float]]]:
+        """Step every block until one or more stop (kinetic energy below ``o.ke_tol``) or the
+        step limit; returns the step count and the (block, kinetic energy) of those that stopped,
+        their positions written back."""
+        X, v, a, b, la, B, dt = self.X, self.v, self.a, self.b, self.rest, self.B, self.dt
+        nf = self.n_free
+        decay = 1.0 - dt * o.damping / o.mass
+        kick = dt * o.stiffness / o.mass
+        ends = list(zip(self.starts.tolist(), (self.starts[1:].tolist() + [nf])))
+        while steps < o.max_steps:
+            r = X[a] - X[b]
+            L = np.sqrt(np.einsum("ij,ij->i", r, r))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                k = np.where(L > 0, (L - la) / L, 0.0)
+            if o.tension_only:
+                np.maximum(k, 0.0, out=k)
+            g = B @ (k[:, None] * r)
+            v *= decay
+            v -= kick * g
+            if self.watch is None:
+                X[:nf] += dt * v
+            else:
+                self.watch.step(X, dt * v, v)
+            steps += 1
+            ke = [0.5 * o.mass * float(np.einsum("ij,ij->", v[s:e], v[s:e])) / (e - s) for s, e in ends]
+            if not all(np.isfinite(ke)):
+                raise FloatingPointError("spring relaxation diverged")
+            if min(ke) < o.ke_tol or steps >= o.max_steps:
+                break
+        done = []
+        for blk, (s, e), kb in zip(self.blocks, ends, ke):
+            blk.X[blk.fidx] = X[s:e]
+            blk.v = v[s:e].copy()
+            if kb < o.ke_tol or steps >= o.max_steps:
+                done.append((blk, kb))
+        return steps, done
 
 
 def _time_step(o: SpringOptions, dt_max: float) -> float:
@@ -227,73 +386,3 @@ def _time_step(o: SpringOptions, dt_max: float) -> float:
             raise ValueError(f"time step {o.dt:g} s is beyond the stability bound {dt_max:g} s "
                              f"(c={o.stiffness:g}, m={o.mass:g}, gamma={o.damping:g})")
     return o.dt
-
-
-def _free_incidence(E: np.ndarray, rest: np.ndarray, free: np.ndarray, fidx: np.ndarray):
-    """The springs touching a free vertex and the signed incidence of the free vertices on them.
-
-    Returns their end vertices a, b (#Ea,), rest lengths (#Ea,), the sparse (#free, #Ea) B with
-    ``g_free = B @ s`` (B[i, e] = +1 where i = E[e, 0], -1 where i = E[e, 1]) and row (#V,) the
-    local free index of each vertex (-1 pinned).
-    """
-    active = free[E[:, 0]] | free[E[:, 1]]
-    Ea, la = E[active], np.asarray(rest, dtype=np.float64)[active]
-    row = np.full(len(free), -1, dtype=np.int64)
-    row[fidx] = np.arange(fidx.size)
-    r0, r1 = row[Ea[:, 0]], row[Ea[:, 1]]
-    cols = np.arange(len(Ea))
-    keep0, keep1 = r0 >= 0, r1 >= 0
-    B = sp.csr_matrix(
-        (np.concatenate([np.ones(keep0.sum()), -np.ones(keep1.sum())]),
-         (np.concatenate([r0[keep0], r1[keep1]]), np.concatenate([cols[keep0], cols[keep1]]))),
-        shape=(fidx.size, len(Ea)),
-    )
-    return Ea[:, 0], Ea[:, 1], la, B, row
-
-
-@dataclass(frozen=True)
-class _Watch:
-    """The triangles a fold-free relaxation keeps from turning over: F (#W, 3), their reference
-    normals N (#W, 3), the local free index of each corner (#W, 3) (-1 pinned) and the sparse
-    (#free, #W) incidence of the free vertices on them."""
-
-    F: np.ndarray
-    N: np.ndarray
-    corner_free: np.ndarray
-    tri_of: sp.csr_matrix
-
-
-def _watch(F, N0, X, free, row, n_free) -> _Watch:
-    """The triangles with a free corner that are not turned over at X (the start positions)."""
-    F = np.asarray(F, dtype=np.int64)
-    watch = free[F].any(axis=1)
-    Fw, Nw = F[watch], np.asarray(N0, dtype=np.float64)[watch]
-    Fw_free = row[Fw]
-    ok = ~flipped(Nw, X, Fw)
-    Fw, Nw, Fw_free = Fw[ok], Nw[ok], Fw_free[ok]
-    corner = Fw_free >= 0
-    tri_of = sp.csr_matrix((np.ones(int(corner.sum())), (Fw_free[corner], np.nonzero(corner)[0])), shape=(n_free, len(Fw)))
-    return _Watch(Fw, Nw, Fw_free, tri_of)
-
-
-def _fold_free_step(X, fidx, step, v, watch: _Watch, halvings: int = 8) -> None:
-    """Move the free vertices by ``step``; a vertex whose step would turn a watched triangle
-    over takes half of it (and half its velocity), again and again, and after ``halvings``
-    halvings stays where it was (velocity 0). At worst every vertex stays, and the previous
-    positions were fold-free, so the result is too."""
-    Fw, Nw, Fw_free, tri_of = watch.F, watch.N, watch.corner_free, watch.tri_of
-    prev = X[fidx].copy()
-    X[fidx] += step
-    bad = flipped(Nw, X, Fw)
-    if not bad.any():
-        return
-    frac = np.ones(len(fidx))
-    bad = np.flatnonzero(bad)
-    while bad.size:
-        loc = Fw_free[bad].ravel()
-        loc = np.unique(loc[loc >= 0])
-        frac[loc] = np.where(frac[loc] > 0.5 ** halvings, 0.5 * frac[loc], 0.0)
-        X[fidx[loc]] = prev[loc] + frac[loc, None] * step[loc]
-        check = np.unique(tri_of[loc].indices)  # only triangles at a vertex just moved back
-        bad = check[flipped(Nw[check], X, Fw[check])]
-    v *= frac[:, None]
