@@ -37,12 +37,32 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.core.mesh import flipped
-
 _REL, _ABS = 1e-9, 1e-9
 
 
-def turn_margin(X: np.ndarray, F: np.ndarray, N: np.ndarray) -> np.ndarray:
+def _corners(X: np.ndarray, F: np.ndarray):
+    """Corner 0 and the edge vectors e1 = x1 - x0, e2 = x2 - x0 of triangles F (#F, 3) on
+    positions X (3, #V) by coordinate; each (3, #F)."""
+    P0 = np.take(X, F[:, 0], axis=1)
+    return P0, np.take(X, F[:, 1], axis=1) - P0, np.take(X, F[:, 2], axis=1) - P0
+
+
+def _cross(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """(3, #F) e1 x e2 by coordinate, component by component as ``np.cross`` forms it."""
+    return np.stack([e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]])
+
+
+def flipped_by_coordinate(N: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(#F,) bool: :func:`workbench.core.mesh.flipped` for positions X (3, #V) and reference
+    normals N (3, #F) by coordinate, with the same result: the cross product formed as
+    ``np.cross`` forms it and the dot product summed (x + z) + y, the order NumPy's ``einsum``
+    sums a contiguous row of three on this platform."""
+    _, e1, e2 = _corners(X, F)
+    c = _cross(e1, e2)
+    return (N[0] * c[0] + N[2] * c[2]) + N[1] * c[1] < 0
+
+
+def turn_margin(X: np.ndarray, F: np.ndarray, N: np.ndarray, scale: float | None = None) -> np.ndarray:
     """(#F,) D* of every triangle, mm: each corner can move by less than this without the
     triangle turning over against its reference normal (module doc); 0 where the triangle is
     (within rounding) already degenerate or turned, inf where its reference normal is zero
@@ -50,15 +70,16 @@ def turn_margin(X: np.ndarray, F: np.ndarray, N: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    X : (#V, 3) positions, mm; F : (#F, 3) triangles; N : (#F, 3) reference normals (any length).
+    X : (3, #V) positions by coordinate, mm; F : (#F, 3) triangles; N : (3, #F) reference normals (any length).
+    scale : max |x| + 1 (mm) for the rounding slack, or at least it (default: from X).
     """
-    e1 = X[F[:, 1]] - X[F[:, 0]]
-    e2 = X[F[:, 2]] - X[F[:, 0]]
-    n_len = np.sqrt(np.einsum("ij,ij->i", N, N))
-    P = np.sqrt(np.einsum("ij,ij->i", e1, e1)) + np.sqrt(np.einsum("ij,ij->i", e2, e2))
-    scale = float(np.abs(X).max()) + 1.0 if X.size else 1.0
+    _, e1, e2 = _corners(X, F)
+    n_len = np.sqrt((N * N).sum(axis=0))
+    P = np.sqrt((e1 * e1).sum(axis=0)) + np.sqrt((e2 * e2).sum(axis=0))
+    if scale is None:
+        scale = float(np.abs(X).max()) + 1.0 if X.size else 1.0
     with np.errstate(invalid="ignore", divide="ignore"):
-        h = np.einsum("ij,ij->i", N, np.cross(e1, e2)) / n_len - _REL * (P + 1.0) * scale
+        h = (N * _cross(e1, e2)).sum(axis=0) / n_len - _REL * (P + 1.0) * scale
     D = np.where(h > 0, 0.25 * (np.sqrt(P * P + 4.0 * np.maximum(h, 0.0)) - P), 0.0)
     return np.where(n_len > 0, D, np.inf)
 
@@ -68,13 +89,13 @@ class FoldWatch:
 
     Parameters
     ----------
-    X : (#rows, 3) start positions, the free rows first (0 .. n_free - 1), the held ones after.
+    X : (3, #rows) start positions by coordinate, the free rows first (0 .. n_free - 1), the held ones after.
     F : (#W, 3) watched triangles in those rows; N : (#W, 3) their reference normals.
     n_free : number of free rows.
     """
 
     def __init__(self, X: np.ndarray, F: np.ndarray, N: np.ndarray, n_free: int):
-        self.F, self.N, self.n_free = F, N, n_free
+        self.F, self.N, self.n_free = F, np.ascontiguousarray(np.asarray(N, dtype=np.float64).T), n_free
         nW = len(F)
         self.walked = np.zeros(n_free + 1)  # S_i; the extra row stands for every held corner
         self.corner = np.where(F < n_free, F, n_free)  # (#W, 3) free row of each corner, n_free if held
@@ -90,13 +111,15 @@ class FoldWatch:
             r = rows[keep]
             self.at[r, np.arange(r.size) - first[r]] = order[keep]
         self.vertex_limit = np.full(n_free + 1, np.inf)
+        # the slack's |x| bound for the whole relaxation: the start's, doubled (the skin moves millimetres)
+        self.scale = 2.0 * (float(np.abs(X).max()) if X.size else 0.0) + 1.0
         self._retake(X, np.arange(nW))
 
     def _retake(self, X: np.ndarray, tri: np.ndarray) -> None:
-        """New margins at positions X for triangles ``tri`` and the limits of their free corners."""
+        """New margins at positions X (3, #rows) for triangles ``tri`` and the limits of their free corners."""
         if not tri.size:
             return
-        D = turn_margin(X, self.F[tri], self.N[tri])
+        D = turn_margin(X, self.F[tri], self.N[:, tri], self.scale)
         c = self.corner[tri]
         lim = self.walked[c] + D[:, None]
         lim[c == self.n_free] = np.inf
@@ -105,33 +128,38 @@ class FoldWatch:
         self.vertex_limit[rows] = self.limit[self.at[rows]].min(axis=1)
 
     def step(self, X: np.ndarray, step: np.ndarray, v: np.ndarray, halvings: int = 8) -> None:
-        """Move the free rows ``X[:n_free]`` by ``step`` (#free, 3) under the halving rule, scaling
-        the velocities ``v`` (#free, 3) of the vertices that were held back alike (module doc)."""
+        """Move the free rows ``X[:, :n_free]`` (X (3, #rows) by coordinate) by ``step`` (3, #free)
+        under the halving rule, scaling the velocities ``v`` (3, #free) of the vertices that were
+        held back alike (module doc)."""
         nf = self.n_free
-        self.walked[:nf] += np.sqrt(np.einsum("ij,ij->i", step, step)) * (1.0 + _REL) + _ABS
+        q = step * step
+        self.walked[:nf] += np.sqrt(q[0] + q[1] + q[2]) * (1.0 + _REL) + _ABS
         due = np.flatnonzero(self.walked[:nf] >= self.vertex_limit[:nf])
-        Xf = X[:nf]
+        Xf = X[:, :nf]
         if not due.size:
             Xf += step
             return
         tri = self.at[due].ravel() // 3
         tri = np.unique(tri[tri < len(self.F)])  # the triangles at a vertex that reached its limit
-        Fc, Nc = self.F[tri], self.N[tri]
-        prev = Xf.copy()
+        Fc, Nc = self.F[tri], self.N[:, tri]
+        free = Fc < nf
+        U = np.unique(Fc[free])  # the vertices the halving may hold back, and their local corners
+        Fl = np.where(free, np.searchsorted(U, Fc), U.size)
+        prev, stepU = Xf[:, U], step[:, U]
         Xf += step
-        bad = np.flatnonzero(flipped(Nc, X, Fc))
+        bad = np.flatnonzero(flipped_by_coordinate(Nc, X, Fc))
         if bad.size:
-            frac = np.ones(nf)
+            frac = np.ones(U.size + 1)
             floor = 0.5 ** halvings
-            moved = np.zeros(len(X), dtype=bool)
+            moved = np.zeros(U.size + 1, dtype=bool)
             while bad.size:
-                loc = Fc[bad].ravel()
-                loc = np.unique(loc[loc < nf])
+                loc = Fl[bad].ravel()
+                loc = np.unique(loc[loc < U.size])
                 frac[loc] = np.where(frac[loc] > floor, 0.5 * frac[loc], 0.0)
-                Xf[loc] = prev[loc] + frac[loc, None] * step[loc]
+                Xf[:, U[loc]] = prev[:, loc] + frac[loc] * stepU[:, loc]
                 moved[loc] = True
-                check = np.flatnonzero(moved[Fc].any(axis=1))  # only triangles at a vertex just moved back
+                check = np.flatnonzero(moved[Fl].any(axis=1))  # only triangles at a vertex just moved back
                 moved[loc] = False
-                bad = check[flipped(Nc[check], X, Fc[check])]
-            v *= frac[:, None]
+                bad = check[flipped_by_coordinate(Nc[:, check], X, Fc[check])]
+            v[:, U] *= frac[:U.size]
         self._retake(X, tri)

@@ -329,45 +329,59 @@ class _Batch:
         B = sp.block_diag(Bs, format="csr") if len(Bs) > 1 else sp.csr_matrix(Bs[0])
         B.sort_indices()  # each row sums its springs in mesh order, whatever the batch
         self.B = B
-        self.X = np.concatenate([blk.X[blk.fidx] for blk in blocks] + [blk.X[blk.held] for blk in blocks])
-        self.v = np.concatenate([blk.v for blk in blocks])
+        # positions and velocities by coordinate, (3, #rows) and (3, #free): each step works on
+        # contiguous coordinate rows
+        self.X = np.ascontiguousarray(np.concatenate([blk.X[blk.fidx] for blk in blocks] + [blk.X[blk.held] for blk in blocks]).T)
+        self.v = np.ascontiguousarray(np.concatenate([blk.v for blk in blocks]).T)
         self.watch = FoldWatch(self.X, np.concatenate(F), np.concatenate(N), self.n_free) if watch else None
         dts = np.array([blk.dt for blk in blocks])
-        self.dt = float(dts[0]) if np.all(dts == dts[0]) else np.repeat(dts, nf)[:, None]
+        self.dt = float(dts[0]) if np.all(dts == dts[0]) else np.repeat(dts, nf)
 
     def run(self, o: SpringOptions, steps: int) -> tuple[int, list[tuple[_Block, float]]]:
         """Step every block until one or more stop (kinetic energy below ``o.ke_tol``) or the
         step limit; returns the step count and the (block, kinetic energy) of those that stopped,
-        their positions written back."""
+        their positions written back.
+
+        One step: the spring vectors r = x_a - x_b (two gathers), their lengths, the factors
+        k = (|r| - l) / |r| (0 when slack with ``tension_only``), the forces g = B (k r) (one
+        sparse product per coordinate), then Eq. (12)'s semi-implicit Euler update. ``|r|^2``
+        adds the squares in the order (x^2 + z^2) + y^2, the order NumPy's ``einsum`` sums a
+        contiguous row of three on this platform, so the lengths are those of an (#E, 3) einsum.
+        """
         X, v, a, b, la, B, dt = self.X, self.v, self.a, self.b, self.rest, self.B, self.dt
         nf = self.n_free
         decay = 1.0 - dt * o.damping / o.mass
         kick = dt * o.stiffness / o.mass
         ends = list(zip(self.starts.tolist(), (self.starts[1:].tolist() + [nf])))
+        g = np.empty_like(v)
         while steps < o.max_steps:
-            r = X[a] - X[b]
-            L = np.sqrt(np.einsum("ij,ij->i", r, r))
+            r = np.take(X, a, axis=1)
+            r -= np.take(X, b, axis=1)
+            q = r * r
+            L = np.sqrt((q[0] + q[2]) + q[1])
             with np.errstate(invalid="ignore", divide="ignore"):
                 k = np.where(L > 0, (L - la) / L, 0.0)
             if o.tension_only:
                 np.maximum(k, 0.0, out=k)
-            g = B @ (k[:, None] * r)
+            r *= k
+            for d in range(3):
+                g[d] = B @ r[d]
             v *= decay
             v -= kick * g
             if self.watch is None:
-                X[:nf] += dt * v
+                X[:, :nf] += dt * v
             else:
                 self.watch.step(X, dt * v, v)
             steps += 1
-            ke = [0.5 * o.mass * float(np.einsum("ij,ij->", v[s:e], v[s:e])) / (e - s) for s, e in ends]
+            ke = [0.5 * o.mass * float(np.einsum("ij,ij->", v[:, s:e], v[:, s:e])) / (e - s) for s, e in ends]
             if not all(np.isfinite(ke)):
                 raise FloatingPointError("spring relaxation diverged")
             if min(ke) < o.ke_tol or steps >= o.max_steps:
                 break
         done = []
         for blk, (s, e), kb in zip(self.blocks, ends, ke):
-            blk.X[blk.fidx] = X[s:e]
-            blk.v = v[s:e].copy()
+            blk.X[blk.fidx] = X[:, s:e].T
+            blk.v = v[:, s:e].T.copy()
             if kb < o.ke_tol or steps >= o.max_steps:
                 done.append((blk, kb))
         return steps, done
