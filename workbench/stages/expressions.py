@@ -128,6 +128,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if rig.corner_edges.size == 0:
         ctx.log.warning("the model has no mouth-corner landmarks 48/54: no lip-corner strain")
     texture, UV, FUV, tex_path = _texture(ctx, model)
+    if texture is not None:  # the renderer samples in float64: convert the texture once, not per preset
+        texture = np.asarray(texture, dtype=np.float64)
     if UV is None and getattr(model, "UV", None) is not None:
         UV, FUV = model.UV, model.FUV
 
@@ -140,6 +142,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     lid_gap, protrusion = {}, {}
     cam = _front_camera(rig.V, model.landmarks, cfg.sheet_px) if cfg.sheet else None
     cache: dict = {}
+    strain_pose = [_strain_pose(cfg)] if rig.corner_edges.size and cfg.rig.springs.enabled else []
+    _pose_all(rig, expressions + strain_pose, cache)  # every relaxation in one batched solve
     corner = _corner_strain(rig, cfg, cache)
     for expr in ctx.progress(expressions, total=len(expressions), description="expressions"):
         posed = _pose(rig, expr, cfg, cache)
@@ -201,21 +205,43 @@ def rig_contractions(rig: ExpressionRig, expr: Expression) -> dict[str, float]:
     return contractions(acts, rig.model.muscles, rig.gains, rig.form)
 
 
+def _pose_key(expr: Expression) -> tuple:
+    """What makes two expressions the same pose: the jaw angle and the non-zero activations."""
+    return (float(expr.jaw_deg), tuple(sorted((k, float(v)) for k, v in expr.muscles.items() if v)))
+
+
+def _pose_all(rig: ExpressionRig, expressions: list[Expression], cache: dict) -> None:
+    """Pose every expression not in ``cache`` yet, identical poses once, their relaxations in one
+    batched solve (:meth:`ExpressionRig.pose_many`), into ``cache`` by :func:`_pose_key`."""
+    todo: dict = {}
+    for e in expressions:
+        key = _pose_key(e)
+        if key not in cache:
+            todo.setdefault(key, e)
+    if not todo:
+        return
+    try:
+        posed = rig.pose_many(list(todo.values()))
+    except ValueError as e:  # a configured dt beyond the stability bound
+        raise InputError("<pipeline>", "expressions.rig.springs.dt", str(e)) from None
+    cache.update(zip(todo, posed))
+
+
 def _pose(rig: ExpressionRig, expr: Expression, cfg: Config, cache: dict):
     """Pose an expression, reusing an identical pose (same activations and jaw) posed before."""
-    key = (float(expr.jaw_deg), tuple(sorted((k, float(v)) for k, v in expr.muscles.items() if v)))
-    if key not in cache:
-        try:
-            cache[key] = rig.pose(expr)
-        except ValueError as e:  # a configured dt beyond the stability bound
-            raise InputError("<pipeline>", "expressions.rig.springs.dt", str(e)) from None
-    return cache[key]
+    _pose_all(rig, [expr], cache)
+    return cache[_pose_key(expr)]
+
+
+def _strain_pose(cfg: Config) -> Expression:
+    """The lip-corner strain metric's pose: the jaw opened by ``strain_jaw_deg``, no muscle."""
+    return Expression(f"jaw_{cfg.strain_jaw_deg:g}", {}, cfg.strain_jaw_deg)
 
 
 def _corner_strain(rig: ExpressionRig, cfg: Config, cache: dict) -> dict:
     if rig.corner_edges.size == 0:
         return {}
-    jaw = Expression(f"jaw_{cfg.strain_jaw_deg:g}", {}, cfg.strain_jaw_deg)
+    jaw = _strain_pose(cfg)
     without = rig.lip_corner_strain(rig.pose(jaw, springs=False).X)
     out = {"jaw_deg": cfg.strain_jaw_deg, "edges": int(rig.corner_edges.size),
            "no_springs": {"max": round_figure(without.max(), 6), "p95": round_figure(np.percentile(without, 95), 6)}}
