@@ -35,6 +35,8 @@ to the last bit, as one that tests every watched triangle every step.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 _REL, _ABS = 1e-9, 1e-9
@@ -50,16 +52,6 @@ def _corners(X: np.ndarray, F: np.ndarray):
 def _cross(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
     """(3, #F) e1 x e2 by coordinate, component by component as ``np.cross`` forms it."""
     return np.stack([e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]])
-
-
-def flipped_by_coordinate(N: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(#F,) bool: :func:`workbench.core.mesh.flipped` for positions X (3, #V) and reference
-    normals N (3, #F) by coordinate, with the same result: the cross product formed as
-    ``np.cross`` forms it and the dot product summed (x + z) + y, the order NumPy's ``einsum``
-    sums a contiguous row of three on this platform."""
-    _, e1, e2 = _corners(X, F)
-    c = _cross(e1, e2)
-    return (N[0] * c[0] + N[2] * c[2]) + N[1] * c[1] < 0
 
 
 def turn_margin(X: np.ndarray, F: np.ndarray, N: np.ndarray, scale: float | None = None) -> np.ndarray:
@@ -141,25 +133,70 @@ class FoldWatch:
             return
         tri = self.at[due].ravel() // 3
         tri = np.unique(tri[tri < len(self.F)])  # the triangles at a vertex that reached its limit
-        Fc, Nc = self.F[tri], self.N[:, tri]
-        free = Fc < nf
-        U = np.unique(Fc[free])  # the vertices the halving may hold back, and their local corners
-        Fl = np.where(free, np.searchsorted(U, Fc), U.size)
-        prev, stepU = Xf[:, U], step[:, U]
+        Fc = self.F[tri]
+        rows, Fl = np.unique(Fc, return_inverse=True)  # their corners, and each corner's index among them
+        free = rows < nf
+        h = _Halving(Fl.reshape(Fc.shape), self.N[:, tri], X[:, rows],
+                     np.where(free, 1.0, 0.0) * np.take(step, np.minimum(rows, nf - 1), axis=1), free, halvings)
         Xf += step
-        bad = np.flatnonzero(flipped_by_coordinate(Nc, X, Fc))
-        if bad.size:
-            frac = np.ones(U.size + 1)
-            floor = 0.5 ** halvings
-            moved = np.zeros(U.size + 1, dtype=bool)
-            while bad.size:
-                loc = Fl[bad].ravel()
-                loc = np.unique(loc[loc < U.size])
-                frac[loc] = np.where(frac[loc] > floor, 0.5 * frac[loc], 0.0)
-                Xf[:, U[loc]] = prev[:, loc] + frac[loc] * stepU[:, loc]
-                moved[loc] = True
-                check = np.flatnonzero(moved[Fl].any(axis=1))  # only triangles at a vertex just moved back
-                moved[loc] = False
-                bad = check[flipped_by_coordinate(Nc[:, check], X, Fc[check])]
-            v[:, U] *= frac[:U.size]
+        XL, frac = _hold_back(h)
+        if frac is not None:
+            free = rows < nf
+            X[:, rows[free]] = XL[:, free]
+            v[:, rows[free]] *= frac[free]
         self._retake(X, tri)
+
+
+@dataclass(frozen=True)
+class _Halving:
+    """One step's tested triangles for the halving rule, over their own corners: Fl (#T, 3)
+    the corners' indices into the arrays below, N (3, #T) reference normals, prev (3, #C)
+    the corners' positions before the step, step (3, #C) their steps (0 for a held corner),
+    free (#C,) bool, and the number of halvings before a vertex stays where it was."""
+
+    Fl: np.ndarray
+    N: np.ndarray
+    prev: np.ndarray
+    step: np.ndarray
+    free: np.ndarray
+    halvings: int
+
+
+def _hold_back(h: _Halving) -> tuple[np.ndarray, np.ndarray | None]:
+    """The halving rule on one step's tested triangles: (positions (3, #C), fractions (#C,) of
+    the step each corner kept), or (positions, None) when no triangle turns.
+
+    A round halves the fraction of every free corner of a turned triangle (to 0 after
+    ``halvings`` halvings) and tests the triangles again. All of them are tested each round:
+    one that touches no corner the round moved is in the state it was tested in before, not
+    turned, so this finds the same turned triangles as testing only those at a moved corner.
+    The positions are ``prev + fraction * step``, the arithmetic of a vertex moved back.
+    """
+    frac = np.ones(h.free.size)
+    XL = h.prev + h.step
+    Fk = np.ascontiguousarray(h.Fl.T)  # corner by corner, for the gathers
+    bad = _turned(h.N, XL, Fk)
+    if not bad.any():
+        return XL, None
+    floor = 0.5 ** h.halvings
+    while bad.any():
+        hit = np.zeros(h.free.size, dtype=bool)
+        hit[h.Fl[bad].ravel()] = True
+        hit &= h.free
+        frac = np.where(hit, np.where(frac > floor, 0.5 * frac, 0.0), frac)
+        XL = h.prev + frac * h.step
+        bad = _turned(h.N, XL, Fk)
+    return XL, frac
+
+
+def _turned(N: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(#T,) bool: :func:`workbench.core.mesh.flipped` of triangles F (3, #T) (corner by corner) on positions X (3, #C)
+    by coordinate against normals N (3, #T), with the same result: the cross product formed as
+    ``np.cross`` forms it, the dot product summed (x + z) + y, the order NumPy's ``einsum`` sums
+    a contiguous row of three on this platform."""
+    P0 = np.take(X, F[0], axis=1)
+    e1, e2 = np.take(X, F[1], axis=1) - P0, np.take(X, F[2], axis=1) - P0
+    c0 = e1[1] * e2[2] - e1[2] * e2[1]
+    c1 = e1[2] * e2[0] - e1[0] * e2[2]
+    c2 = e1[0] * e2[1] - e1[1] * e2[0]
+    return (N[0] * c0 + N[2] * c2) + N[1] * c1 < 0
