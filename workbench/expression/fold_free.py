@@ -141,7 +141,6 @@ class FoldWatch:
         Xf += step
         XL, frac = _hold_back(h)
         if frac is not None:
-            free = rows < nf
             X[:, rows[free]] = XL[:, free]
             v[:, rows[free]] *= frac[free]
         self._retake(X, tri)

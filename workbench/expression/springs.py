@@ -49,11 +49,20 @@ Folds.
     at the start) takes half the step, then a quarter, ... (its velocity scaled alike), and
     after 8 halvings stays where it was; the others move. The net then comes to rest against
     the fold, a constrained equilibrium. Our addition, like the fold
-    guard of the muscles (``guard.py``).
+    guard of the muscles (``guard.py``). A step tests only the triangles a margin bound cannot
+    clear (``fold_free.py``: the bound proves the others keep their orientation), so the result
+    is that of testing every triangle every step.
 Stopping rule.
     Stop when the mean kinetic energy per free vertex, 1/2 m |v|^2, falls below ``ke_tol``
     (checked after every step, so a network at rest stops after one step), or after
     ``max_steps`` steps (then ``converged`` is False).
+Cost of a step.
+    The springs' incidence on the vertices is one CSR matrix per mesh (:class:`SpringNetwork`),
+    restricted once per relaxation to its free vertices and the springs touching them; a step
+    is two gathers (the spring vectors), elementwise work per spring, one sparse product per
+    coordinate (the forces) and the fold test of the few triangles near turning, over the free
+    region only. Shapes of one mesh relax in one batched solve (:func:`relax_many`), each its own
+    block with its own time step and stopping rule.
 """
 
 from __future__ import annotations
