@@ -8,9 +8,11 @@ scatter every step must do at least. A step also gathers the spring vectors (abo
 again) and, with fold-free steps, tests the triangles the margin bound cannot clear and halves
 the steps of the vertices that would fold (``fold_free.py``). Target: ours/peer <= 2.
 
-Rows: the 20-degree jaw opening alone, with and without fold-free steps, and the eleven
-non-neutral presets relaxed in one batched solve (the expressions stage's case), there the peer
-being the sum over presets of its steps times its own mat-vec. Mat-vec times are the best of
+Rows: the 20-degree jaw opening alone and the eleven non-neutral presets relaxed in one batched
+solve (the expressions stage's case), each with and without fold-free steps; for the batch the
+peer is the sum over presets of its steps times its own mat-vec, per preset-step. Without the
+fold test the rows show the step's own arithmetic; a single small relaxation (a few thousand
+springs) pays NumPy's per-call overhead, which the batch shares out. Mat-vec times are the best of
 ``REPEATS`` runs, relaxations the best of ``RELAX_REPEATS``.
 """
 
@@ -65,11 +67,15 @@ def run() -> list[dict]:
                          1e3 * t / r.steps, 1e3 * _matvec_s(rig, pinned)))
     lib = load_presets()
     shapes = [_shape(rig, lib[n]) for n in PRESETS]
-    t, res = best_of(lambda: relax_many(rig.network, [s[0] for s in shapes], [s[1] for s in shapes], o), RELAX_REPEATS)
-    steps = sum(r.steps for r in res)
-    peer = sum(r.steps * _matvec_s(rig, s[1]) for r, s in zip(res, shapes))
-    rows.append(_row(f"relaxation step, {len(PRESETS)} presets batched ({steps} preset-steps, {1e3 * t:.0f} ms in all)",
-                     1e3 * t / steps, 1e3 * peer / steps))
+    matvec = [_matvec_s(rig, s[1]) for s in shapes]
+    for fold_free in (True, False):
+        t, res = best_of(lambda: relax_many(rig.network, [s[0] for s in shapes], [s[1] for s in shapes], o, fold_free),
+                         RELAX_REPEATS)
+        steps = sum(r.steps for r in res)
+        peer = sum(r.steps * m for r, m in zip(res, matvec))
+        label = "fold-free steps" if fold_free else "no fold test"
+        rows.append(_row(f"relaxation step, {len(PRESETS)} presets batched, {label} ({steps} preset-steps, {1e3 * t:.0f} ms)",
+                         1e3 * t / steps, 1e3 * peer / steps))
     return rows
 
 

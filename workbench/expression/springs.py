@@ -363,13 +363,20 @@ class _Batch:
         kick = dt * o.stiffness / o.mass
         ends = list(zip(self.starts.tolist(), (self.starts[1:].tolist() + [nf])))
         g = np.empty_like(v)
+        r, tmp = np.empty((3, a.size)), np.empty((3, a.size))  # per-spring buffers, reused every step
+        L, k = np.empty(a.size), np.empty(a.size)
         while steps < o.max_steps:
-            r = np.take(X, a, axis=1)
-            r -= np.take(X, b, axis=1)
-            q = r * r
-            L = np.sqrt((q[0] + q[2]) + q[1])
+            np.take(X, a, axis=1, out=r, mode="clip")  # indices are valid: "clip" writes into out directly
+            r -= np.take(X, b, axis=1, out=tmp, mode="clip")
+            np.multiply(r, r, out=tmp)
+            np.add(tmp[0], tmp[2], out=L)
+            L += tmp[1]
+            np.sqrt(L, out=L)
+            np.subtract(L, la, out=k)
             with np.errstate(invalid="ignore", divide="ignore"):
-                k = np.where(L > 0, (L - la) / L, 0.0)
+                k /= L
+            if not L.all():  # a spring of zero length exerts nothing
+                k[L == 0] = 0.0
             if o.tension_only:
                 np.maximum(k, 0.0, out=k)
             r *= k
