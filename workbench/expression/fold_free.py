@@ -20,9 +20,9 @@ free vertex i sums the lengths of its steps, S_i (a halved step moves it less th
 step, which is what is summed), so its displacement since time T is at most S_i - S_i(T). A
 triangle whose margin was taken at time T is therefore safe as long as every corner has
 S_i < S_i(T) + D*; each vertex keeps the smallest such limit over its watched triangles. A step
-tests only the triangles at a vertex whose S_i, this step included, reaches its limit, and
-those triangles' margins are then taken afresh at the accepted positions (with S_i(T) the sum
-after this step). Every other watched triangle provably keeps its orientation, so the flip test
+tests only the triangles with a corner whose S_i, this step included, reaches that triangle's
+limit at it, and those triangles' margins are then taken afresh at the accepted positions (with
+S_i(T) the sum after this step). Every other watched triangle provably keeps its orientation, so the flip test
 over all of them would report the same triangles and the halving would go the same way. Held
 corners do not move and never reach a limit.
 
@@ -131,8 +131,8 @@ class FoldWatch:
         if not due.size:
             Xf += step
             return
-        tri = self.at[due].ravel() // 3
-        tri = np.unique(tri[tri < len(self.F)])  # the triangles at a vertex that reached its limit
+        slots = self.at[due]  # (triangle, corner) slots of the vertices at their limit
+        tri = np.unique(slots[self.limit[slots] <= self.walked[due, None]] // 3)  # the triangles past a corner's limit
         Fc = self.F[tri]
         rows, Fl = np.unique(Fc, return_inverse=True)  # their corners, and each corner's index among them
         free = rows < nf
