@@ -128,8 +128,6 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if rig.corner_edges.size == 0:
         ctx.log.warning("the model has no mouth-corner landmarks 48/54: no lip-corner strain")
     texture, UV, FUV, tex_path = _texture(ctx, model)
-    if texture is not None:  # the renderer samples in float64: convert the texture once, not per preset
-        texture = np.asarray(texture, dtype=np.float64)
     if UV is None and getattr(model, "UV", None) is not None:
         UV, FUV = model.UV, model.FUV
 
