@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 _REL, _ABS = 1e-9, 1e-9
+_NEXT, _LAST = np.array([1, 2, 0]), np.array([2, 0, 1])  # (i + 1) % 3, (i + 2) % 3
 
 
 def _corners(X: np.ndarray, F: np.ndarray):
@@ -193,9 +194,9 @@ def _turned(N: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
     by coordinate against normals N (3, #T), with the same result: the cross product formed as
     ``np.cross`` forms it, the dot product summed (x + z) + y, the order NumPy's ``einsum`` sums
     a contiguous row of three on this platform."""
-    P0 = np.take(X, F[0], axis=1)
-    e1, e2 = np.take(X, F[1], axis=1) - P0, np.take(X, F[2], axis=1) - P0
-    c0 = e1[1] * e2[2] - e1[2] * e2[1]
-    c1 = e1[2] * e2[0] - e1[0] * e2[2]
-    c2 = e1[0] * e2[1] - e1[1] * e2[0]
-    return (N[0] * c0 + N[2] * c2) + N[1] * c1 < 0
+    G = np.take(X, F, axis=1)  # (3, 3, #T): coordinate, corner, triangle
+    e = G[:, 1:] - G[:, :1]  # (3, 2, #T): e1 and e2
+    a, b = e[_NEXT, 0], e[_LAST, 1]  # the cross product's terms, component by component as np.cross pairs them
+    c = a * b - e[_LAST, 0] * e[_NEXT, 1]
+    p = N * c
+    return (p[0] + p[2]) + p[1] < 0
