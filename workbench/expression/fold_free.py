@@ -126,7 +126,12 @@ class FoldWatch:
         held back alike (module doc)."""
         nf = self.n_free
         q = step * step
-        self.walked[:nf] += np.sqrt(q[0] + q[1] + q[2]) * (1.0 + _REL) + _ABS
+        n = np.add(q[0], q[1], out=q[0])
+        n += q[2]
+        np.sqrt(n, out=n)
+        n *= 1.0 + _REL
+        n += _ABS
+        self.walked[:nf] += n
         due = np.flatnonzero(self.walked[:nf] >= self.vertex_limit[:nf])
         Xf = X[:, :nf]
         if not due.size:
