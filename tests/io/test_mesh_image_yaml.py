@@ -68,3 +68,33 @@ def test_yaml_errors(tmp_path):
     (tmp_path / "b.yaml").write_text("a: [1, 2\n")
     with pytest.raises(InputError, match="not valid YAML"):
         read_yaml(tmp_path / "b.yaml")
+
+
+OBJ_VARIANTS = {
+    "plain": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n",
+    "uvs": "mtllib m.mtl\no head\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl skin\ns off\nf 1/1 2/2 3/3\n",
+    "comments": "# a comment\nv 0.5 -1e-3 2\nv 1 0 0\n\nv 0 1 0\ng part\nf 3 2 1\n",
+    "normals": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n",
+    "full": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\n",
+    "negative": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",
+    "quad": "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n",
+    "tabs": "v\t0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "mixed_uvs": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\nf 1 3 4\n",
+    "colours": "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n",
+}
+
+
+@pytest.mark.parametrize("name", sorted(OBJ_VARIANTS))
+def test_obj_fast_path_reads_what_the_general_parser_reads(tmp_path, monkeypatch, name):
+    """The one-pass NumPy reader of plain triangle OBJs gives the general parser's arrays, and
+    every other file (normals, quads, negative indices, tabs, extra columns) goes to the general parser."""
+    import workbench.io.mesh as mesh
+
+    (tmp_path / "m.obj").write_text(OBJ_VARIANTS[name])
+    fast = read_obj(tmp_path / "m.obj")
+    monkeypatch.setattr(mesh, "_plain_triangles", lambda text: None)
+    general = read_obj(tmp_path / "m.obj")
+    for a, b in zip(fast, general):
+        assert (a is None and b is None) or (a.dtype == b.dtype and np.array_equal(a, b))
+    monkeypatch.undo()
+    assert (mesh._plain_triangles(OBJ_VARIANTS[name]) is not None) == (name in ("plain", "uvs", "comments"))

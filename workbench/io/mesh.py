@@ -90,7 +90,12 @@ def read_obj(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as e:
         raise InputError(path, "", f"cannot read ({e.strerror})") from None
-    for lineno, line in enumerate(text.splitlines(), 1):
+    fast = _plain_triangles(text)
+    if fast is not None:
+        verts, uvs, faces, fuvs = fast
+        all_uv = fuvs is not None
+        fuvs = fuvs if all_uv else []
+    for lineno, line in enumerate(() if fast is not None else text.splitlines(), 1):
         parts = line.split()
         if not parts:
             continue
@@ -111,13 +116,49 @@ def read_obj(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
         except (ValueError, IndexError):
             raise InputError(path, f"line {lineno}", f"malformed {tag!r} record") from None
     V, F = check_mesh(np.array(verts, dtype=np.float64).reshape(-1, 3), np.array(faces, dtype=np.int64).reshape(-1, 3), path)
-    if uvs and all_uv and faces:
+    if len(uvs) and all_uv and len(faces):
         UV = np.array(uvs, dtype=np.float64)
         FUV = np.array(fuvs, dtype=np.int32)
         if FUV.max() >= len(UV):
             raise InputError(path, "faces", "texture coordinate index out of range")
         return V, F, UV, FUV
     return V, F, None, None
+
+
+def _plain_triangles(text: str):
+    """(V, UV, F, FUV) arrays of an OBJ whose every record is ``v x y z``, ``vt u v`` and
+    triangles ``f a b c`` or ``f a/ta b/tb c/tc`` (positive indices, single spaces: what writers of
+    triangle meshes, this one included, write), parsed by NumPy in one pass; None for anything
+    else (the general parser reads it). FUV is None without texture indices.
+    """
+    lines = text.splitlines()
+    groups: dict[str, list[str]] = {"v ": [], "vt ": [], "f ": []}
+    for line in lines:
+        head = line[:3]
+        key = "vt " if head == "vt " else head[:2]
+        if key in groups:
+            groups[key].append(line[len(key):])
+        elif line[:1] in ("v", "f") or (line[:1].isspace() and line.strip()):
+            return None  # vn, vp, an indented or tab-separated record: the general parser
+    v, vt, f = (" ".join(groups[k]) for k in ("v ", "vt ", "f "))
+    if "-" in f or "//" in f:
+        return None
+    try:
+        V = np.array(v.split(), dtype=np.float64)
+        UV = np.array(vt.split(), dtype=np.float64)
+        slashes = f.count("/")
+        n = len(groups["f "])
+        if slashes not in (0, 3 * n):
+            return None
+        idx = np.array(f.replace("/", " ").split(), dtype=np.int64)
+    except ValueError:
+        return None
+    per_face = 3 if slashes == 0 else 6
+    if V.size != 3 * len(groups["v "]) or UV.size != 2 * len(groups["vt "]) or idx.size != per_face * n:
+        return None
+    idx = idx.reshape(n, per_face) - 1
+    F, FUV = (idx, None) if slashes == 0 else (idx[:, 0::2], idx[:, 1::2])
+    return V.reshape(-1, 3), UV.reshape(-1, 2), F, FUV
 
 
 def _obj_index(s: str, n: int) -> int:
@@ -144,17 +185,18 @@ def write_obj(
     lines = ["# written by the Face Rig Workbench"]
     if mtllib:
         lines.append(f"mtllib {mtllib}")
-    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in np.asarray(V, dtype=np.float64)]
-    F1 = np.asarray(F, dtype=np.int64) + 1
+    # Rows as Python numbers (tolist): %-formatting them is the f-string's "{:.9g}", without NumPy scalars.
+    lines += ["v %.9g %.9g %.9g" % (x, y, z) for x, y, z in np.asarray(V, dtype=np.float64).tolist()]
+    F1 = (np.asarray(F, dtype=np.int64) + 1).tolist()
     if UV is not None:
-        lines += [f"vt {u:.9g} {v:.9g}" for u, v in np.asarray(UV, dtype=np.float64)]
+        lines += ["vt %.9g %.9g" % (u, v) for u, v in np.asarray(UV, dtype=np.float64).tolist()]
     if material:
         lines.append(f"usemtl {material}")
     if UV is not None:
-        T1 = np.asarray(FUV if FUV is not None else F, dtype=np.int64) + 1
-        lines += [f"f {a}/{ta} {b}/{tb} {c}/{tc}" for (a, b, c), (ta, tb, tc) in zip(F1, T1)]
+        T1 = (np.asarray(FUV if FUV is not None else F, dtype=np.int64) + 1).tolist()
+        lines += ["f %d/%d %d/%d %d/%d" % (a, ta, b, tb, c, tc) for (a, b, c), (ta, tb, tc) in zip(F1, T1)]
     else:
-        lines += [f"f {a} {b} {c}" for a, b, c in F1]
+        lines += ["f %d %d %d" % (a, b, c) for a, b, c in F1]
     Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
