@@ -59,7 +59,7 @@ class Config(StageConfig):
     rig: RigOptions = Field(default_factory=RigOptions, description="how the rig poses the model: muscles, springs, lids (workbench.expression.pose.RigOptions)")
     strain_jaw_deg: float = Field(20.0, gt=0, le=40, description="jaw opening of the lip-corner strain metric, degrees")
     sheet: bool = Field(True, description="render the contact sheet")
-    sheet_px: int = Field(400, ge=64, le=2048, description="rendered width of one preset, px (height 7/6 of it)")
+    sheet_px: int = Field(256, ge=64, le=2048, description="rendered width of one preset, px (height 7/6 of it); 256: four across fill the report's 1024 px images")
     timeline: list[tuple[float, str]] | None = Field(None, description="keyframes [[t_s, preset], ...] for animation.json")
     fps: float = Field(25.0, gt=0, description="animation frame rate")
 
