@@ -6,6 +6,7 @@
     workbench synth RIG_DIR [...]                  # synthetic rig captures with ground truth
     workbench check-colmap RUN_DIR                 # COLMAP export + cross-check
     workbench view RUN_DIR [--snapshot OUT.png]    # Open3D viewer of the debug layers, or a headless picture
+    workbench batch PIPELINE.yaml RIG... [--workers N | --scheduler ADDR]   # many subjects on a Dask cluster
 
 Bad input exits with code 2 and one line naming the file and field; ``-v`` adds tracebacks.
 """
@@ -29,7 +30,8 @@ from workbench.progress import console, progress_for, setup_logging
 log = logging.getLogger("workbench")
 
 # Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
-PLUGINS = ("workbench.synth.cli", "workbench.commands.check_colmap", "workbench.commands.view", "workbench.capture.cli")
+PLUGINS = ("workbench.synth.cli", "workbench.commands.check_colmap", "workbench.commands.view", "workbench.capture.cli",
+           "workbench.commands.batch")
 
 
 def _common(top: bool = False) -> argparse.ArgumentParser:
