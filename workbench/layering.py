@@ -9,8 +9,8 @@ imports down: the domain packages (one concept each: calibration, landmarks, fit
 on the core geometry, the file formats and the rig file, and never on the stages that drive
 them. The domain itself is layered by what each concept is made of: triangulation and rendering
 at its bottom; the landmark scheme and detection on triangulation (the multi-view check); the
-generic head on the scheme (its card names its landmarks in it); calibration, fitting, texture
-and expressions on those; synthetic rigs, made with all of them, on top.
+generic head on the scheme (its card names its landmarks in it); calibration, fitting, dense
+refinement, texture and expressions on those; synthetic rigs, made with all of them, on top.
 
 ``tests/test_layering.py`` checks the package's import graph against this table:
 :func:`import_graph` reads every module with ``ast`` (every ``import`` statement, those inside
@@ -34,7 +34,8 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("pipeline runner", ("pipeline",)),
     ("pipeline configuration", ("config",)),
     ("synthetic rigs: subjects, captures and landmark conventions made with the domain packages", ("synth",)),
-    ("domain: calibration, fitting, texture, expressions, the report", ("calib", "expression", "fit", "report", "texture")),
+    ("domain: calibration, fitting, dense refinement, texture, expressions, the report",
+     ("calib", "expression", "fit", "refine", "report", "texture")),
     ("the generic head: its model card, builder and rig", ("generic",)),
     ("landmarks: the scheme, landmark files, detection and its multi-view check", ("landmarks",)),
     ("multi-view geometry and pictures: triangulation, ray-cast rendering", ("reconstruct", "render")),

@@ -1,0 +1,79 @@
+"""Carry the skin's displacement to the card's other parts, and keep every triangle unflipped.
+
+The eyeballs, mouth cavity, teeth and sockets are not matched (the cameras see them little or
+not at all), but they must follow the skin, or the eyes end up inside the lids and the teeth
+through the lips. They take the value of a smooth 3D field fitted to the skin's displacements:
+the RBF with affine term of :mod:`workbench.core.rbf` (linear kernel: the biharmonic spline, the
+same interpolant as the landmark warp), fitted on the skin vertices thinned to one per
+``spacing_mm`` voxel (a few hundred centres keep the dense solve small) and evaluated at every
+vertex that is not skin. A rigid part such as an eyeball, small against the field's scale of
+variation, moves almost rigidly.
+
+No triangle may flip. :func:`unflip` compares every triangle's normal with its normal before
+the move (:func:`workbench.core.mesh.flipped`); the vertices of a flipped triangle get their
+displacement halved, and again, until nothing is flipped (at most ``max_halvings`` times; then
+those vertices keep their original position, which cannot flip anything that was not flipped
+before).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.core.mesh import face_cross, flipped
+from workbench.core.rbf import rbf_fit
+
+
+def thinned(V: np.ndarray, spacing_mm: float) -> np.ndarray:
+    """(k,) sorted indices of the rows of ``V`` (n, 3) kept one per ``spacing_mm`` voxel (the lowest index)."""
+    cell = np.floor(np.asarray(V, dtype=np.float64) / spacing_mm).astype(np.int64)
+    _, first = np.unique(cell, axis=0, return_index=True)
+    return np.sort(first)
+
+
+def extend_displacement(V: np.ndarray, D: np.ndarray, skin: np.ndarray, spacing_mm: float = 8.0) -> np.ndarray:
+    """(#V, 3) displacement of every vertex: ``D`` on the skin, the RBF extension elsewhere.
+
+    Parameters
+    ----------
+    V : (#V, 3) vertices before the move, mm.
+    D : (#V, 3) displacements, mm (only the rows of ``skin`` are read).
+    skin : (#V,) bool, the vertices whose displacement is known.
+    spacing_mm : voxel size of the thinned RBF centres.
+
+    Raises
+    ------
+    FieldError
+        From :func:`workbench.core.rbf.rbf_fit` when the thinned skin centres are coplanar.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    out = np.where(skin[:, None], np.asarray(D, dtype=np.float64), 0.0)
+    rest = np.flatnonzero(~skin)
+    if len(rest) == 0:
+        return out
+    src = np.flatnonzero(skin)
+    centres = src[thinned(V[src], spacing_mm)]
+    f = rbf_fit(V[centres], out[centres], kernel="linear")
+    out[rest] = f(V[rest])
+    return out
+
+
+def unflip(V0: np.ndarray, V1: np.ndarray, F: np.ndarray, max_halvings: int = 8) -> tuple[np.ndarray, int]:
+    """Move ``V1`` back towards ``V0`` until no triangle of ``F`` is flipped relative to ``V0``.
+
+    Returns
+    -------
+    (#V, 3) the corrected positions, and the number of vertices whose displacement was reduced.
+    """
+    V0 = np.asarray(V0, dtype=np.float64)
+    X = np.asarray(V1, dtype=np.float64).copy()
+    N0 = face_cross(V0, F)
+    touched = np.zeros(len(V0), dtype=bool)
+    for k in range(max_halvings + 1):
+        bad = flipped(N0, X, F)
+        if not bad.any():
+            break
+        idx = np.unique(F[bad])
+        touched[idx] = True
+        X[idx] = V0[idx] if k == max_halvings else 0.5 * (X[idx] + V0[idx])
+    return X, int(touched.sum())

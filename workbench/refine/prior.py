@@ -1,0 +1,105 @@
+"""The regularised solve: offsets that follow the measurements where they are confident and are a
+smooth skin everywhere else.
+
+Energy (one scalar offset ``d_i`` per skin vertex, along its fitted normal, mm)::
+
+    E(d) = sum_i c_i (d_i - d*_i)^2  +  lambda |L d|^2  +  w_a sum_{i in anchors} d_i^2  +  mu |d|^2
+
+- ``c_i, d*_i``: confidence and measured offset of the data term (0 where nothing was measured);
+- ``L``: the mesh Laplacian (libigl's cotangent matrix, or the uniform graph Laplacian). The
+  penalty on ``L d`` (a thin-plate / biharmonic energy of the displacement, as in Laplacian
+  surface editing) lets smooth fields through and damps what varies from vertex to vertex;
+- anchors: vertices that keep the landmark fit (the landmark vertices), a soft ``d = 0``;
+- ``mu``: a tiny pull to 0, so that a region without measurements inherits the displacement of
+  its surroundings smoothly and lets it decay to 0 (the landmark fit) over a distance of about
+  ``(lambda / mu)^(1/4)`` edges, instead of extrapolating it.
+
+The minimiser solves the sparse symmetric positive definite system
+``(C + lambda L^T L + W_a + mu I) d = C d*`` (SciPy's sparse direct solver).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import igl
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+LAPLACIANS = ("cotangent", "uniform")
+"""The Laplacians :func:`laplacian` builds."""
+
+
+@dataclass(frozen=True)
+class PriorOptions:
+    """Weights of the regularised solve (module docstring).
+
+    Attributes
+    ----------
+    smoothness : lambda, relative to a data weight of 1 (full confidence).
+    anchor_weight : w_a of an anchor vertex.
+    decay : mu, the pull of every vertex towards 0.
+    laplacian : ``"cotangent"`` (libigl ``cotmatrix``) or ``"uniform"`` (graph Laplacian).
+    """
+
+    smoothness: float = 2.0
+    anchor_weight: float = 10.0
+    decay: float = 1e-3
+    laplacian: str = "cotangent"
+
+
+@dataclass(frozen=True)
+class Solved:
+    """Offsets and the energy terms at the minimum.
+
+    Attributes
+    ----------
+    offset : (n,) mm. energies : ``{"data", "smooth", "anchor", "decay", "total"}`` in mm^2.
+    """
+
+    offset: np.ndarray
+    energies: dict[str, float]
+
+
+def laplacian(V: np.ndarray, F: np.ndarray, kind: str = "cotangent") -> sp.csr_matrix:
+    """(#V, #V) Laplacian of the mesh: libigl's cotangent matrix (negative semi-definite, rows sum
+    to 0) or the uniform graph Laplacian ``A - diag(degree)``; vertices in no triangle get a zero row."""
+    if kind not in LAPLACIANS:
+        raise ValueError(f"laplacian must be one of {LAPLACIANS}, got {kind!r}")
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    if kind == "cotangent":
+        return sp.csr_matrix(igl.cotmatrix(V, F))
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    A = sp.csr_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(len(V), len(V)))
+    A = ((A + A.T) > 0).astype(np.float64)
+    return sp.csr_matrix(A - sp.diags(np.asarray(A.sum(axis=1)).ravel()))
+
+
+def solve_offsets(L: sp.spmatrix, target: np.ndarray, confidence: np.ndarray, anchors: np.ndarray,
+                  options: PriorOptions = PriorOptions()) -> Solved:
+    """Minimise the energy of the module docstring.
+
+    Parameters
+    ----------
+    L : (n, n) sparse Laplacian of the skin (:func:`laplacian`).
+    target : (n,) measured offsets d*, mm (any value where ``confidence`` is 0).
+    confidence : (n,) data weights c_i >= 0.
+    anchors : (k,) int vertex indices held softly at 0.
+    options : lambda, anchor weight, mu.
+    """
+    n = L.shape[0]
+    c = np.asarray(confidence, dtype=np.float64)
+    b = c * np.where(c > 0, target, 0.0)
+    wa = np.zeros(n)
+    wa[np.asarray(anchors, dtype=np.int64)] = options.anchor_weight
+    LtL = (L.T @ L).tocsc()
+    A = sp.diags(c + wa + options.decay) + options.smoothness * LtL
+    d = spla.spsolve(A.tocsc(), b)
+    r = d - np.where(c > 0, target, 0.0)
+    Ld = L @ d
+    e = {"data": float(np.sum(c * r * r)), "smooth": float(options.smoothness * Ld @ Ld),
+         "anchor": float(np.sum(wa * d * d)), "decay": float(options.decay * d @ d)}
+    e["total"] = sum(e.values())
+    return Solved(d, e)
