@@ -50,14 +50,14 @@ def rig(yaws=(-20.0, 0.0, 20.0), distance=600.0, size=320, f=1200.0, target=(0.0
     return out
 
 
-def grid_plane(half_mm: float, spacing_mm: float, z: float = 0.0):
-    """A square grid in the plane z (normal +z): V (n, 3), F (m, 3)."""
+def grid_plane(half_mm: float, spacing_mm: float, z: float = 0.0, half_y_mm: float | None = None):
+    """A grid in the plane z (normal +z), |x| <= half_mm, |y| <= half_y_mm (default half_mm): V (n, 3), F (m, 3)."""
     t = np.arange(-half_mm, half_mm + 1e-9, spacing_mm)
+    ty = t if half_y_mm is None else np.arange(-half_y_mm, half_y_mm + 1e-9, spacing_mm)
     n = len(t)
-    xx, yy = np.meshgrid(t, t)
-    V = np.column_stack([xx.ravel(), yy.ravel(), np.full(n * n, z)])
-    i = np.arange(n - 1)
-    a = (i[:, None] * n + i[None, :]).ravel()
+    xx, yy = np.meshgrid(t, ty)
+    V = np.column_stack([xx.ravel(), yy.ravel(), np.full(xx.size, z)])
+    a = (np.arange(len(ty) - 1)[:, None] * n + np.arange(n - 1)[None, :]).ravel()
     F = np.vstack([np.column_stack([a, a + 1, a + n + 1]), np.column_stack([a, a + n + 1, a + n])])
     if np.mean(face_cross(V, F)[:, 2]) < 0:
         F = F[:, ::-1]

@@ -3,19 +3,22 @@ smooth skin everywhere else.
 
 Energy (one scalar offset ``d_i`` per skin vertex, along its fitted normal, mm)::
 
-    E(d) = sum_i c_i (d_i - d*_i)^2  +  lambda |L d|^2  +  w_a sum_{i in anchors} d_i^2  +  mu |d|^2
+    E(d) = sum_i c_i (d_i - d*_i)^2  +  lambda |L d|^2  +  w_a sum_{i in anchors} d_i^2  +  mu sum_{i: c_i = 0} d_i^2
 
 - ``c_i, d*_i``: confidence and measured offset of the data term (0 where nothing was measured);
 - ``L``: the mesh Laplacian (libigl's cotangent matrix, or the uniform graph Laplacian). The
   penalty on ``L d`` (a thin-plate / biharmonic energy of the displacement, as in Laplacian
   surface editing) lets smooth fields through and damps what varies from vertex to vertex;
 - anchors: vertices that keep the landmark fit (the landmark vertices), a soft ``d = 0``;
-- ``mu``: a tiny pull to 0, so that a region without measurements inherits the displacement of
-  its surroundings smoothly and lets it decay to 0 (the landmark fit) over a distance of about
-  ``(lambda / mu)^(1/4)`` edges, instead of extrapolating it.
+- ``mu``: a small pull to 0 on the vertices without a measurement, so that a region nobody sees
+  inherits the displacement of its surroundings smoothly and lets it decay to 0 (the landmark
+  fit) over a distance of about ``(lambda / mu)^(1/4)`` edges (the decay length of the
+  fourth-order equation ``lambda d'''' + mu d = 0``), instead of extrapolating it. Measured
+  vertices get no such pull, so it biases nothing the views constrain.
 
 The minimiser solves the sparse symmetric positive definite system
-``(C + lambda L^T L + W_a + mu I) d = C d*`` (SciPy's sparse direct solver).
+``(C + lambda L^T L + W_a + M) d = C d*`` with ``M = diag(mu [c_i = 0])`` (SciPy's sparse direct
+solver).
 """
 
 from __future__ import annotations
@@ -39,13 +42,13 @@ class PriorOptions:
     ----------
     smoothness : lambda, relative to a data weight of 1 (full confidence).
     anchor_weight : w_a of an anchor vertex.
-    decay : mu, the pull of every vertex towards 0.
+    decay : mu, the pull of an unmeasured vertex towards 0.
     laplacian : ``"cotangent"`` (libigl ``cotmatrix``) or ``"uniform"`` (graph Laplacian).
     """
 
     smoothness: float = 2.0
     anchor_weight: float = 10.0
-    decay: float = 1e-3
+    decay: float = 3e-3
     laplacian: str = "cotangent"
 
 
@@ -95,11 +98,12 @@ def solve_offsets(L: sp.spmatrix, target: np.ndarray, confidence: np.ndarray, an
     wa = np.zeros(n)
     wa[np.asarray(anchors, dtype=np.int64)] = options.anchor_weight
     LtL = (L.T @ L).tocsc()
-    A = sp.diags(c + wa + options.decay) + options.smoothness * LtL
+    mu = options.decay * (c <= 0)
+    A = sp.diags(c + wa + mu) + options.smoothness * LtL
     d = spla.spsolve(A.tocsc(), b)
     r = d - np.where(c > 0, target, 0.0)
     Ld = L @ d
     e = {"data": float(np.sum(c * r * r)), "smooth": float(options.smoothness * Ld @ Ld),
-         "anchor": float(np.sum(wa * d * d)), "decay": float(options.decay * d @ d)}
+         "anchor": float(np.sum(wa * d * d)), "decay": float(np.sum(mu * d * d))}
     e["total"] = sum(e.values())
     return Solved(d, e)
