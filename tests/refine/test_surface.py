@@ -140,4 +140,16 @@ def test_unflip_undoes_a_fold_and_extension_is_the_identity_on_the_skin():
     assert not flipped(face_cross(V, F), X, F).any() and n >= 1
     assert np.allclose(X[np.arange(len(V)) != centre], V[np.arange(len(V)) != centre], atol=6.0)
     D = np.random.default_rng(0).normal(size=V.shape)
-    assert np.array_equal(extend_displacement(V, D, np.ones(len(V), bool)), D)
+    assert np.array_equal(extend_displacement(V, F, D, np.ones(len(V), bool)), D)
+
+
+def test_a_part_joined_to_the_skin_follows_it_without_a_step_at_the_seam(plane_views):
+    V, F = grid_plane(30.0, 2.5)
+    skin = ~((np.abs(V[:, 0]) < 6.0) & (np.abs(V[:, 1]) < 6.0))  # a 'cavity' in the middle of the skin
+    r = refine_surface(V, F, skin, plane_views)
+    assert np.abs(r.displacement[~skin, 2] - PLANE_OFFSET_MM).max() < 0.1
+    E = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    seam = E[skin[E[:, 0]] != skin[E[:, 1]]]
+    step = np.linalg.norm(r.displacement[seam[:, 0]] - r.displacement[seam[:, 1]], axis=1)
+    assert step.max() < 0.05 and r.info["flipped"] == 0
+    assert np.all(r.offset[~skin] == 0) and np.all(r.views[~skin] == 0)

@@ -2,12 +2,19 @@
 
 The eyeballs, mouth cavity, teeth and sockets are not matched (the cameras see them little or
 not at all), but they must follow the skin, or the eyes end up inside the lids and the teeth
-through the lips. They take the value of a smooth 3D field fitted to the skin's displacements:
-the RBF with affine term of :mod:`workbench.core.rbf` (linear kernel: the biharmonic spline, the
-same interpolant as the landmark warp), fitted on the skin vertices thinned to one per
-``spacing_mm`` voxel (a few hundred centres keep the dense solve small) and evaluated at every
-vertex that is not skin. A rigid part such as an eyeball, small against the field's scale of
-variation, moves almost rigidly.
+through the lips. Their displacement is built in two steps:
+
+1. a smooth 3D field fitted to the skin's displacements: the RBF with affine term of
+   :mod:`workbench.core.rbf` (linear kernel: the biharmonic spline, the same interpolant as the
+   landmark warp) on the skin vertices thinned to one per ``spacing_mm`` voxel (a few hundred
+   centres keep its dense solve well below a second), evaluated at every vertex that is not
+   skin. A rigid part such as an eyeball, small against the field's scale of variation, moves
+   almost rigidly;
+2. a seam correction: where a part is joined to the skin (the mouth cavity at the lips, the
+   sockets at the lids), the RBF differs a little from the skin's own displacement at the shared
+   edges. That difference is spread into the part by a harmonic extension (uniform graph
+   Laplacian, Dirichlet values on the skin neighbours, a small decay so that a part with no skin
+   neighbour gets none), so the surface stays continuous across the seam.
 
 No triangle may flip. :func:`unflip` compares every triangle's normal with its normal before
 the move (:func:`workbench.core.mesh.flipped`); the vertices of a flipped triangle get their
@@ -19,9 +26,12 @@ before).
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from workbench.core.mesh import face_cross, flipped
 from workbench.core.rbf import rbf_fit
+from workbench.refine.prior import laplacian
 
 
 def thinned(V: np.ndarray, spacing_mm: float) -> np.ndarray:
@@ -31,20 +41,19 @@ def thinned(V: np.ndarray, spacing_mm: float) -> np.ndarray:
     return np.sort(first)
 
 
-def extend_displacement(V: np.ndarray, D: np.ndarray, skin: np.ndarray, spacing_mm: float = 8.0) -> np.ndarray:
-    """(#V, 3) displacement of every vertex: ``D`` on the skin, the RBF extension elsewhere.
+def extend_displacement(V: np.ndarray, F: np.ndarray, D: np.ndarray, skin: np.ndarray,
+                        spacing_mm: float = 15.0) -> np.ndarray:
+    """(#V, 3) displacement of every vertex: ``D`` on the skin, the extension elsewhere (module docstring).
 
     Parameters
     ----------
-    V : (#V, 3) vertices before the move, mm.
+    V : (#V, 3) vertices before the move, mm; F : (#F, 3) triangles (the whole card).
     D : (#V, 3) displacements, mm (only the rows of ``skin`` are read).
     skin : (#V,) bool, the vertices whose displacement is known.
     spacing_mm : voxel size of the thinned RBF centres.
 
-    Raises
-    ------
-    FieldError
-        From :func:`workbench.core.rbf.rbf_fit` when the thinned skin centres are coplanar.
+    A skin whose thinned centres are coplanar (a flat test patch) has no 3D RBF with affine term;
+    the harmonic step alone extends it then.
     """
     V = np.asarray(V, dtype=np.float64)
     out = np.where(skin[:, None], np.asarray(D, dtype=np.float64), 0.0)
@@ -53,8 +62,32 @@ def extend_displacement(V: np.ndarray, D: np.ndarray, skin: np.ndarray, spacing_
         return out
     src = np.flatnonzero(skin)
     centres = src[thinned(V[src], spacing_mm)]
-    f = rbf_fit(V[centres], out[centres], kernel="linear")
-    out[rest] = f(V[rest])
+    smooth = np.zeros_like(out)
+    if _spans_space(V[centres]):
+        f = rbf_fit(V[centres], out[centres], kernel="linear")
+        smooth = f(V)
+    residual = np.where(skin[:, None], out - smooth, 0.0)
+    out[rest] = smooth[rest] + _harmonic(F, skin, residual)[rest]
+    return out
+
+
+def _spans_space(P: np.ndarray) -> bool:
+    """The points (n, 3) are affinely independent enough for the RBF's affine term (not collinear
+    or coplanar): a flat skin leaves the whole extension to the harmonic step."""
+    if len(P) < 4:
+        return False
+    sv = np.linalg.svd(P - P.mean(axis=0), compute_uv=False)
+    return bool(sv[-1] > 1e-6 * sv[0])
+
+
+def _harmonic(F: np.ndarray, known: np.ndarray, X: np.ndarray, decay: float = 1e-3) -> np.ndarray:
+    """(#V, k) ``X`` on the ``known`` vertices, its harmonic extension (uniform Laplacian, with a
+    ``decay`` pull to 0) on the others."""
+    L = -laplacian(np.zeros((len(known), 3)), F, "uniform")
+    u, k = np.flatnonzero(~known), np.flatnonzero(known)
+    A = (L[u][:, u] + decay * sp.identity(len(u))).tocsc()
+    out = X.copy()
+    out[u] = spla.splu(A).solve(np.asarray(-(L[u][:, k] @ X[k])))
     return out
 
 

@@ -59,7 +59,7 @@ class RefineOptions:
     patch: PatchOptions = field(default_factory=PatchOptions)
     prior: PriorOptions = field(default_factory=PriorOptions)
     min_cos: float = 0.2
-    rbf_spacing_mm: float = 8.0
+    rbf_spacing_mm: float = 15.0
 
 
 @dataclass(frozen=True)
@@ -215,7 +215,7 @@ def _finish(V, F, skin_data, d, m: Measurement, options: RefineOptions, info: di
     skin, sidx, N0 = skin_data
     D = np.zeros_like(V)
     D[sidx] = d[:, None] * N0
-    D = extend_displacement(V, D, skin, options.rbf_spacing_mm)
+    D = extend_displacement(V, F, D, skin, options.rbf_spacing_mm)
     V1, fixed = unflip(V, V + D, F)
     n = len(V)
     offset, conf, ncc, views = np.zeros(n), np.zeros(n), np.full(n, np.nan), np.zeros(n, dtype=np.int64)
