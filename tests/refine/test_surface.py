@@ -10,7 +10,7 @@ from workbench.core.mesh import face_cross, flipped, vertex_normals
 from workbench.render.raycast import render
 from workbench.refine.extend import extend_displacement, unflip
 from workbench.refine.prior import PriorOptions, laplacian, solve_offsets
-from workbench.refine.surface import OffsetTargets, refine_surface
+from workbench.refine.surface import OffsetTargets, refine_surface, search_directions, targets_along_normals
 from workbench.refine.views import make_views
 
 TRUE_RADIUS = SPHERE_RADIUS_MM + SPHERE_OFFSET_MM
@@ -101,6 +101,15 @@ def test_extra_offset_targets_join_the_data_term(half_masked):
     r = refine_surface(V, F, np.ones(len(V), bool), views, extra=lambda X: extra)
     assert np.abs(r.offset[tip] + 2.0).max() < 0.1
     assert all(row["extra_targets"] == len(tip) for row in r.info["rounds"])
+
+
+def test_3d_targets_become_offsets_along_the_search_directions():
+    V, F = icosphere(2, 10.0)
+    N = search_directions(V, F, np.ones(len(V), bool))
+    idx = np.array([0, 5])
+    sideways = np.cross(N[idx], [0.0, 0.0, 1.0])  # perpendicular to the normal: no offset
+    t = targets_along_normals(V, N, idx, V[idx] + N[idx] + 0.3 * sideways, 2.0)
+    assert np.allclose(t.offsets, 1.0, atol=1e-9) and np.array_equal(t.weights, [2.0, 2.0])
 
 
 def test_anchors_hold_their_vertices_softly_at_the_fit(plane_views):

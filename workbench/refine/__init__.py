@@ -5,7 +5,7 @@ generic shape. The capture images hold the rest: a point of the true surface loo
 (up to shading) in every camera that sees it. This package measures, per skin vertex, the
 offset along the fitted normal at which small tangent-plane patches agree between the views
 (zero-mean NCC), solves for a smooth field of offsets that follows the confident measurements,
-and carries the card's other parts along (docs/method.md, "Dense refinement").
+and carries the card's other parts along (docs/method.md#dense-refinement).
 
 Modules: :mod:`~workbench.refine.views` (grey pyramids, masks, bilinear lookup),
 :mod:`~workbench.refine.visibility` (which camera sees which point),

@@ -18,9 +18,10 @@ through the lips. Their displacement is built in two steps:
 
 No triangle may flip. :func:`unflip` compares every triangle's normal with its normal before
 the move (:func:`workbench.core.mesh.flipped`); the vertices of a flipped triangle get their
-displacement halved, and again, until nothing is flipped (at most ``max_halvings`` times; then
-those vertices keep their original position, which cannot flip anything that was not flipped
-before).
+displacement halved, and again, until nothing is flipped; after ``max_halvings`` halvings the
+vertices of triangles still flipped return to their positions before the move. What remains
+flipped (none unless the input itself was folded against its own winding) is for the caller to
+report (``Refined.info["flipped"]``).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Dense refinement of a fitted mesh: its skin moved along the normals until the views agree.
 
-:func:`refine_surface` runs the coarse-to-fine rounds of docs/method.md ("Dense refinement"):
+:func:`refine_surface` runs the coarse-to-fine rounds of docs/method.md#dense-refinement:
 
 1. visibility of every skin vertex on the current surface (:func:`~workbench.refine.visibility.seeing`);
 2. the photometric data term, the offset along the fitted normal at which the patch NCC between
@@ -117,6 +117,23 @@ def search_directions(V: np.ndarray, F: np.ndarray, skin: np.ndarray) -> np.ndar
     inside[Fs.ravel()] = True
     N[inside] = vertex_normals(V, Fs)[inside]
     return N
+
+
+def targets_along_normals(V: np.ndarray, N: np.ndarray, vertices: np.ndarray, points: np.ndarray,
+                          weights: np.ndarray | float = 1.0) -> OffsetTargets:
+    """3D targets of some vertices (e.g. :class:`workbench.fit.silhouette_fit.SilhouetteTargets`)
+    as :class:`OffsetTargets`: the component of ``points - V[vertices]`` along ``N[vertices]``.
+
+    Parameters
+    ----------
+    V : (#V, 3) the input (fitted) vertices, mm; N : (#V, 3) the search directions
+        (:func:`search_directions`); vertices : (k,) int; points : (k, 3) targets, mm;
+        weights : (k,) or a scalar data weight.
+    """
+    vertices = np.asarray(vertices, dtype=np.int64)
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    off = np.einsum("ij,ij->i", P - V[vertices], N[vertices])
+    return OffsetTargets(vertices, off, np.broadcast_to(np.asarray(weights, dtype=np.float64), off.shape).copy())
 
 
 def refine_surface(V: np.ndarray, F: np.ndarray, skin: np.ndarray, views: Views, anchors: np.ndarray | None = None,

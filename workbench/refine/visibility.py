@@ -5,7 +5,7 @@ with whatever hides it. Three tests, cheapest first, the occlusion rays cast onl
 that pass the other two:
 
 - facing: the cosine between the point's normal and the direction to the camera centre is at
-  least ``min_cos`` (the back-face test of docs/method.md, section 6, with a margin: a grazing
+  least ``min_cos`` (the back-face test of docs/method.md#visibility, with a margin: a grazing
   view foreshortens the patch into a line and matches nothing);
 - inside the image by ``margin_px`` (the patch must fit) and, with a head mask, on the head;
 - unoccluded: a ray from the point to the camera centre, cast in the mesh's
