@@ -3,21 +3,23 @@ smooth skin everywhere else.
 
 Energy (one scalar offset ``d_i`` per skin vertex, along its fitted normal, mm)::
 
-    E(d) = sum_i c_i (d_i - d*_i)^2  +  lambda |L d|^2  +  w_a sum_{i in anchors} d_i^2  +  mu sum_{i: c_i = 0} d_i^2
+    E(d) = sum_i c_i (d_i - d*_i)^2  +  lambda |L d|^2  +  w_a sum_{i in anchors} d_i^2  +  mu sum_{i unseen} d_i^2
 
 - ``c_i, d*_i``: confidence and measured offset of the data term (0 where nothing was measured);
 - ``L``: the mesh Laplacian (libigl's cotangent matrix, or the uniform graph Laplacian). The
   penalty on ``L d`` (a thin-plate / biharmonic energy of the displacement, as in Laplacian
   surface editing) lets smooth fields through and damps what varies from vertex to vertex;
 - anchors: vertices that keep the landmark fit (the landmark vertices), a soft ``d = 0``;
-- ``mu``: a small pull to 0 on the vertices without a measurement, so that a region nobody sees
-  inherits the displacement of its surroundings smoothly and lets it decay to 0 (the landmark
-  fit) over a distance of about ``(lambda / mu)^(1/4)`` edges (the decay length of the
-  fourth-order equation ``lambda d'''' + mu d = 0``), instead of extrapolating it. Measured
-  vertices get no such pull, so it biases nothing the views constrain.
+- ``mu``: a small pull to 0 on the *unseen* vertices (fewer than two cameras see them), so that
+  a region nobody sees inherits the displacement of its surroundings smoothly and lets it decay
+  to 0 (the landmark fit) over a distance of about ``(lambda / mu)^(1/4)`` edges (the decay
+  length of the fourth-order equation ``lambda d'''' + mu d = 0``), instead of extrapolating it.
+  Seen vertices get no such pull, so it biases nothing the views constrain; a seen vertex
+  without a match this round (no texture, peak outside the search range) is filled from its
+  neighbours by the smoothness term alone.
 
 The minimiser solves the sparse symmetric positive definite system
-``(C + lambda L^T L + W_a + M) d = C d*`` with ``M = diag(mu [c_i = 0])`` (SciPy's sparse direct
+``(C + lambda L^T L + W_a + M) d = C d*`` with ``M = diag(mu [i unseen])`` (SciPy's sparse direct
 solver).
 """
 
@@ -42,7 +44,7 @@ class PriorOptions:
     ----------
     smoothness : lambda, relative to a data weight of 1 (full confidence).
     anchor_weight : w_a of an anchor vertex.
-    decay : mu, the pull of an unmeasured vertex towards 0.
+    decay : mu, the pull of an unseen vertex towards 0.
     laplacian : ``"cotangent"`` (libigl ``cotmatrix``) or ``"uniform"`` (graph Laplacian).
     """
 
@@ -81,7 +83,7 @@ def laplacian(V: np.ndarray, F: np.ndarray, kind: str = "cotangent") -> sp.csr_m
 
 
 def solve_offsets(L: sp.spmatrix, target: np.ndarray, confidence: np.ndarray, anchors: np.ndarray,
-                  options: PriorOptions = PriorOptions()) -> Solved:
+                  options: PriorOptions = PriorOptions(), unseen: np.ndarray | None = None) -> Solved:
     """Minimise the energy of the module docstring.
 
     Parameters
@@ -91,6 +93,7 @@ def solve_offsets(L: sp.spmatrix, target: np.ndarray, confidence: np.ndarray, an
     confidence : (n,) data weights c_i >= 0.
     anchors : (k,) int vertex indices held softly at 0.
     options : lambda, anchor weight, mu.
+    unseen : (n,) bool, the vertices pulled towards 0 by mu (default: those with confidence 0).
     """
     n = L.shape[0]
     c = np.asarray(confidence, dtype=np.float64)
@@ -98,7 +101,7 @@ def solve_offsets(L: sp.spmatrix, target: np.ndarray, confidence: np.ndarray, an
     wa = np.zeros(n)
     wa[np.asarray(anchors, dtype=np.int64)] = options.anchor_weight
     LtL = (L.T @ L).tocsc()
-    mu = options.decay * (c <= 0)
+    mu = options.decay * (c <= 0 if unseen is None else np.asarray(unseen, dtype=bool))
     A = sp.diags(c + wa + mu) + options.smoothness * LtL
     d = spla.spsolve(A.tocsc(), b)
     r = d - np.where(c > 0, target, 0.0)

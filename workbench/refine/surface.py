@@ -195,7 +195,7 @@ def _round(V, faces, skin_data, d, views: Views, search: Search, options: Refine
     m = measure_offsets(Probe(V[sidx], N0, d, Nt), views, seen, search, options.patch)
     t2 = time.perf_counter()
     target, weight = _with_extra(m, extra(X) if extra is not None else None, sidx, len(V))
-    solved = solve_offsets(L, target, weight, anchors, options.prior)
+    solved = solve_offsets(L, target, weight, anchors, options.prior, unseen=(m.views < 2) & (weight <= 0))
     t3 = time.perf_counter()
     ok = m.confidence > 0
     row = {"level": search.level, "half_range_mm": search.half_range_mm, "steps": search.steps,
