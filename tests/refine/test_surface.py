@@ -10,7 +10,7 @@ from workbench.core.mesh import face_cross, flipped, vertex_normals
 from workbench.render.raycast import render
 from workbench.refine.extend import extend_displacement, unflip
 from workbench.refine.prior import PriorOptions, laplacian, solve_offsets
-from workbench.refine.surface import OffsetTargets, refine_surface, search_directions, targets_along_normals
+from workbench.refine.surface import OffsetTargets, refine_surface, search_directions, skin_vertices, targets_along_normals
 from workbench.refine.views import make_views
 
 TRUE_RADIUS = SPHERE_RADIUS_MM + SPHERE_OFFSET_MM
@@ -127,7 +127,7 @@ def test_the_prior_follows_confident_data_and_fills_the_rest_smoothly():
         L = laplacian(V, F, kind)
         assert np.abs(np.asarray(L.sum(axis=1))).max() < 1e-9
         flat = solve_offsets(L, np.full(len(V), 1.2), np.ones(len(V)), np.array([], int), PriorOptions(laplacian=kind))
-        assert np.abs(flat.offset - 1.2).max() < 1e-9  # a constant offset costs nothing
+        assert np.abs(flat.offset - 1.2).max() < 1e-6  # a constant offset costs nothing
         ramp = 0.05 * V[:, 0] + 1.0
         half = V[:, 0] < 0
         s = solve_offsets(L, ramp, half.astype(float), np.array([], int), PriorOptions(laplacian=kind))
@@ -137,6 +137,11 @@ def test_the_prior_follows_confident_data_and_fills_the_rest_smoothly():
         assert s.offset[~half].max() < ramp[half].max() + 0.2 and s.energies["total"] > 0  # no extrapolation
     with pytest.raises(ValueError, match="laplacian"):
         laplacian(V, F, "graph")
+    # A vertex in no triangle (a zero row of L), seen but unmatched: the system stays definite.
+    Vx = np.vstack([V, [[50.0, 0.0, 0.0]]])
+    c = np.r_[np.ones(len(V)), 0.0]
+    s = solve_offsets(laplacian(Vx, F), np.r_[np.ones(len(V)), 0.0], c, np.array([], int), unseen=np.zeros(len(Vx), bool))
+    assert np.all(np.isfinite(s.offset)) and abs(s.offset[-1]) < 1e-9
 
 
 def test_unflip_undoes_a_fold_and_extension_is_the_identity_on_the_skin():
@@ -162,3 +167,8 @@ def test_a_part_joined_to_the_skin_follows_it_without_a_step_at_the_seam(plane_v
     step = np.linalg.norm(r.displacement[seam[:, 0]] - r.displacement[seam[:, 1]], axis=1)
     assert step.max() < 0.05 and r.info["flipped"] == 0
     assert np.all(r.offset[~skin] == 0) and np.all(r.views[~skin] == 0)
+
+
+def test_the_skin_is_every_card_vertex_outside_the_carried_regions():
+    regions = {"face": np.array([0, 1, 2]), "eyeballs": np.array([3, 4]), "mouth_cavity": np.array([5])}
+    assert skin_vertices(regions, 7).tolist() == [True, True, True, False, False, False, True]

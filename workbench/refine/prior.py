@@ -19,8 +19,9 @@ Energy (one scalar offset ``d_i`` per skin vertex, along its fitted normal, mm):
   neighbours by the smoothness term alone.
 
 The minimiser solves the sparse symmetric positive definite system
-``(C + lambda L^T L + W_a + M) d = C d*`` with ``M = diag(mu [i unseen])`` (SciPy's sparse direct
-solver).
+``(C + lambda L^T L + W_a + M) d = C d*`` with ``M = diag(mu [i unseen])``, by libigl's
+``min_quad_with_fixed`` (a sparse Cholesky, LDL^T, of Eigen: about twice as fast as SciPy's
+general sparse LU on this matrix).
 """
 
 from __future__ import annotations
@@ -30,7 +31,10 @@ from dataclasses import dataclass
 import igl
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
+
+FLOOR = 1e-6
+"""Fraction of ``mu`` every vertex gets: keeps the system definite where the smoothness term has
+a null space without data (a vertex in no skin triangle, a seen island without one match)."""
 
 LAPLACIANS = ("cotangent", "uniform")
 """The Laplacians :func:`laplacian` builds."""
@@ -101,9 +105,11 @@ def solve_offsets(L: sp.spmatrix, target: np.ndarray, confidence: np.ndarray, an
     wa = np.zeros(n)
     wa[np.asarray(anchors, dtype=np.int64)] = options.anchor_weight
     LtL = (L.T @ L).tocsc()
-    mu = options.decay * (c <= 0 if unseen is None else np.asarray(unseen, dtype=bool))
+    mu = options.decay * (c <= 0 if unseen is None else np.asarray(unseen, dtype=bool)) + options.decay * FLOOR
     A = sp.diags(c + wa + mu) + options.smoothness * LtL
-    d = spla.spsolve(A.tocsc(), b)
+    none = np.zeros(0, dtype=np.int64)
+    d = igl.min_quad_with_fixed(sp.csc_matrix(A), -b[:, None], none, np.zeros((0, 1)),
+                                sp.csc_matrix((0, n)), np.zeros((0, 1)), True)[:, 0]
     r = d - np.where(c > 0, target, 0.0)
     Ld = L @ d
     e = {"data": float(np.sum(c * r * r)), "smooth": float(options.smoothness * Ld @ Ld),

@@ -42,6 +42,23 @@ DEFAULT_SCHEDULE = (Search(2, 3.0, 13), Search(1, 1.0, 11), Search(0, 0.4, 9), S
 surface the previous one left."""
 
 
+NON_SKIN_REGIONS = ("eyeballs", "mouth_cavity", "eye_sockets")
+"""Card regions that are not matched but carried along (:func:`skin_vertices`)."""
+
+
+def skin_vertices(regions: dict[str, np.ndarray], n: int, non_skin: tuple[str, ...] = NON_SKIN_REGIONS) -> np.ndarray:
+    """(n,) bool: the card's vertices to match, every vertex outside the ``non_skin`` regions.
+
+    The eyeballs, the mouth cavity (with the teeth) and the eye sockets are hidden or seen through
+    the lids' and lips' openings only, where a patch straddles two surfaces; they follow the skin.
+    """
+    skin = np.ones(int(n), dtype=bool)
+    for name in non_skin:
+        if name in regions:
+            skin[np.asarray(regions[name], dtype=np.int64)] = False
+    return skin
+
+
 @dataclass(frozen=True)
 class RefineOptions:
     """Parameters of :func:`refine_surface`.
