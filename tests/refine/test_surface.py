@@ -36,7 +36,7 @@ def test_sphere_offset_is_recovered_to_5_hundredths_of_a_mm_median(sphere_with_e
     seen = skin & (r.views >= 2)
     err = _radial_error(r.V[seen])
     assert seen.sum() > 800
-    assert np.median(err) < 0.05 and np.percentile(err, 95) < 0.15
+    assert np.median(err) < 0.05 and np.percentile(err, 95) < 0.12
     assert len(r.info["rounds"]) == 4 and r.info["flipped"] == 0
     assert all(row["matched"] > 700 and np.isfinite(row["energies"]["total"]) for row in r.info["rounds"])
     assert np.median(r.confidence[seen]) > 0.8
@@ -61,7 +61,7 @@ def test_a_fit_perturbed_by_a_smooth_field_is_refined_back_to_the_truth(sphere_v
     before, after = _radial_error(Vp[seen]), _radial_error(r.V[seen])
     assert np.median(before) > 0.5
     assert np.median(after) < 0.05 and np.median(after) < np.median(before) / 15
-    assert np.percentile(after, 95) < np.percentile(before, 95) / 5
+    assert np.percentile(after, 95) < np.percentile(before, 95) / 8
 
 
 @pytest.fixture(scope="module")

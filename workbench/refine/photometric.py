@@ -19,10 +19,12 @@ Choices
   (the centre projected exactly for every candidate, the two tangent steps by central
   differences at the current offset). Over a patch of a few pixels the neglected perspective
   and distortion curvature move a sample by far less than 0.01 px.
-* Confidence ``c = clip((ncc - min_ncc) / (1 - min_ncc), 0, 1)``, and 0 when the peak is at
-  either end of the candidate range (not bracketed: the true offset may lie outside), when the
-  reference patch has no texture (grey std below ``min_std``: NCC of noise), or when fewer than
-  two cameras see the point.
+* Confidence ``c = clip((ncc - min_ncc) / (1 - min_ncc), 0, 1)``, and 0 when the reference
+  patch has no texture (grey std below ``min_std``: NCC of noise) or fewer than two cameras see
+  the point. A peak at either end of the candidate range is not bracketed (the true offset may
+  lie beyond it): it counts as a clamped step to that end, no parabola, with its confidence
+  times ``edge_weight``, so that a point the previous round left further off than this round's
+  range still moves the right way instead of being dropped.
 * Work is vectorised over points, candidates and samples (one bilinear gather per view and
   chunk of points); there is no Python loop over points.
 """
@@ -70,12 +72,14 @@ class PatchOptions:
     spacing_px : sample spacing in the reference view at the search level, px.
     min_ncc : mean NCC at which the confidence starts to rise above 0.
     min_std : smallest grey standard deviation (0..1 scale) of a reference patch worth matching.
+    edge_weight : confidence factor of a peak at either end of the candidate range.
     """
 
     size: int = 7
     spacing_px: float = 1.0
     min_ncc: float = 0.5
     min_std: float = 2e-3
+    edge_weight: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -164,7 +168,7 @@ def measure_offsets(probe: Probe, views: Views, seen: np.ndarray, search: Search
         for a in range(0, len(idx), CHUNK):
             sl = slice(a, a + CHUNK)
             scores, textured = _chunk_scores(probe, views, seen[:, idx[sl]], ref[sl], idx[sl], search, patch)
-            t, s, c = _peaks(scores, search, patch.min_ncc)
+            t, s, c = _peaks(scores, search, patch)
             target[idx[sl]] = probe.offset[idx[sl]] + t
             ncc[idx[sl]] = s
             conf[idx[sl]] = np.where(textured, c, 0.0)
@@ -229,7 +233,7 @@ def _patches(views: Views, c: int, level: int, geometry: tuple[np.ndarray, np.nd
     return v, norm / np.sqrt(size * size)
 
 
-def _peaks(scores: np.ndarray, search: Search, min_ncc: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _peaks(scores: np.ndarray, search: Search, patch: PatchOptions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sub-step peak of each row of ``scores`` (n, D): offset (mm, relative), peak score, confidence."""
     n, D = scores.shape
     k = np.argmax(scores, axis=1)
@@ -243,5 +247,5 @@ def _peaks(scores: np.ndarray, search: Search, min_ncc: float) -> tuple[np.ndarr
     frac = np.clip(frac, -0.5, 0.5)
     step = search.deltas[1] - search.deltas[0]
     peak = scores[rows, k]
-    conf = np.clip((peak - min_ncc) / (1.0 - min_ncc), 0.0, 1.0) * inner
+    conf = np.clip((peak - patch.min_ncc) / (1.0 - patch.min_ncc), 0.0, 1.0) * np.where(inner, 1.0, patch.edge_weight)
     return search.deltas[k] + frac * step, peak, conf

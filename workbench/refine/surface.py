@@ -36,10 +36,11 @@ from workbench.refine.prior import PriorOptions, laplacian, solve_offsets
 from workbench.refine.views import Views
 from workbench.refine.visibility import seeing
 
-DEFAULT_SCHEDULE = (Search(2, 3.0, 13), Search(1, 1.0, 11), Search(0, 0.4, 9), Search(0, 0.15, 7))
-"""Coarse to fine: +-3 mm in 0.5 mm steps at 1/4 resolution, then +-1 mm in 0.2 mm at 1/2, then
-+-0.4 mm in 0.1 mm and +-0.15 mm in 0.05 mm at full resolution, each round re-measured on the
-surface the previous one left."""
+DEFAULT_SCHEDULE = (Search(2, 3.0, 13), Search(1, 1.0, 11), Search(0, 0.6, 13), Search(0, 0.3, 13))
+"""Coarse to fine: +-3 mm in 0.5 mm steps at 1/4 resolution, +-1 mm in 0.2 mm at 1/2, then
++-0.6 mm in 0.1 mm and +-0.3 mm in 0.05 mm at full resolution, each round re-measured on the
+surface the previous one left. Each range is about three times the step before it, so a point
+the smoothing left a few steps off is still bracketed."""
 
 
 NON_SKIN_REGIONS = ("eyeballs", "mouth_cavity", "eye_sockets")
