@@ -1,5 +1,7 @@
 """The whole refinement: rendered sphere and plane, a perturbed fit, unseen regions, card parts, flips."""
 
+import json
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -40,6 +42,8 @@ def test_sphere_offset_is_recovered_to_5_hundredths_of_a_mm_median(sphere_with_e
     assert len(r.info["rounds"]) == 4 and r.info["flipped"] == 0
     assert all(row["matched"] > 700 and np.isfinite(row["energies"]["total"]) for row in r.info["rounds"])
     assert np.median(r.confidence[seen]) > 0.8
+    info = json.loads(json.dumps(r.info))  # refine.json material as it is
+    assert set(info["rounds"][0]["seconds"]) == {"visibility", "data", "solve"} and info["skin"] == int(skin.sum())
 
 
 def test_card_parts_move_with_the_skin_around_them(sphere_with_eye):
