@@ -148,6 +148,19 @@ def test_the_prior_follows_confident_data_and_fills_the_rest_smoothly():
     assert np.all(np.isfinite(s.offset)) and abs(s.offset[-1]) < 1e-9
 
 
+def test_the_robust_reweighting_discounts_false_matches():
+    V, F = grid_plane(30.0, 2.0)
+    truth = 0.02 * V[:, 0] + 1.0
+    target = truth.copy()
+    bad = np.random.default_rng(3).choice(len(V), 15, replace=False)
+    target[bad] += 2.0  # false matches, 2 mm off
+    c, none = np.ones(len(V)), np.array([], int)
+    plain = solve_offsets(laplacian(V, F), target, c, none)
+    robust = solve_offsets(laplacian(V, F), target, c, none, robust_mm=0.15)
+    assert robust.energies["downweighted"] >= 15 and plain.energies["downweighted"] == 0
+    assert np.abs(robust.offset - truth).max() < 0.5 * np.abs(plain.offset - truth).max()
+
+
 def test_unflip_undoes_a_fold_and_extension_is_the_identity_on_the_skin():
     V, F = grid_plane(10.0, 5.0)
     V1 = V.copy()

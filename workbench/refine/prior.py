@@ -87,7 +87,8 @@ def laplacian(V: np.ndarray, F: np.ndarray, kind: str = "cotangent") -> sp.csr_m
 
 
 def solve_offsets(L: sp.spmatrix, target: np.ndarray, confidence: np.ndarray, anchors: np.ndarray,
-                  options: PriorOptions = PriorOptions(), unseen: np.ndarray | None = None) -> Solved:
+                  options: PriorOptions = PriorOptions(), unseen: np.ndarray | None = None,
+                  robust_mm: float | None = None) -> Solved:
     """Minimise the energy of the module docstring.
 
     Parameters
@@ -98,21 +99,41 @@ def solve_offsets(L: sp.spmatrix, target: np.ndarray, confidence: np.ndarray, an
     anchors : (k,) int vertex indices held softly at 0.
     options : lambda, anchor weight, mu.
     unseen : (n,) bool, the vertices pulled towards 0 by mu (default: those with confidence 0).
+    robust_mm : None for the plain least-squares solve; else the scale s of one reweighting step
+        (iteratively reweighted least squares with Cauchy weights): after a first solve each data
+        weight becomes ``c_i / (1 + (r_i / s)^2)`` with ``r_i = d_i - d*_i`` and the system is
+        solved again, so a measurement the smooth surface cannot follow (a false match) loses its
+        pull instead of denting the skin around it.
+
+    Returns
+    -------
+    Solved, its energies with the final weights, plus ``"downweighted"``: the number of data
+    weights the reweighting more than halved (0 without it).
     """
     n = L.shape[0]
     c = np.asarray(confidence, dtype=np.float64)
-    b = c * np.where(c > 0, target, 0.0)
+    t = np.where(c > 0, target, 0.0)
     wa = np.zeros(n)
     wa[np.asarray(anchors, dtype=np.int64)] = options.anchor_weight
-    LtL = (L.T @ L).tocsc()
     mu = options.decay * (c <= 0 if unseen is None else np.asarray(unseen, dtype=bool)) + options.decay * FLOOR
-    A = sp.diags(c + wa + mu) + options.smoothness * LtL
-    none = np.zeros(0, dtype=np.int64)
-    d = igl.min_quad_with_fixed(sp.csc_matrix(A), -b[:, None], none, np.zeros((0, 1)),
-                                sp.csc_matrix((0, n)), np.zeros((0, 1)), True)[:, 0]
-    r = d - np.where(c > 0, target, 0.0)
-    Ld = L @ d
-    e = {"data": float(np.sum(c * r * r)), "smooth": float(options.smoothness * Ld @ Ld),
+    base = (options.smoothness * (L.T @ L) + sp.diags(wa + mu)).tocsc()
+    d = _minimise(base, c, t)
+    w, down = c, 0
+    if robust_mm is not None:
+        w = c / (1.0 + ((d - t) / robust_mm) ** 2)
+        down = int(np.sum(w < 0.5 * c))
+        d = _minimise(base, w, t)
+    r, Ld = d - t, L @ d
+    e = {"data": float(np.sum(w * r * r)), "smooth": float(options.smoothness * Ld @ Ld),
          "anchor": float(np.sum(wa * d * d)), "decay": float(np.sum(mu * d * d))}
     e["total"] = sum(e.values())
+    e["downweighted"] = down
     return Solved(d, e)
+
+
+def _minimise(base: sp.csc_matrix, w: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """argmin of ``d^T (base + diag(w)) d / 2 - (w t)^T d``: the SPD system by libigl's sparse LDL^T."""
+    A = sp.csc_matrix(base + sp.diags(w))
+    none = np.zeros(0, dtype=np.int64)
+    return igl.min_quad_with_fixed(A, -(w * t)[:, None], none, np.zeros((0, 1)),
+                                   sp.csc_matrix((0, len(w))), np.zeros((0, 1)), True)[:, 0]

@@ -71,6 +71,11 @@ class RefineOptions:
     prior : weights of the regularised solve.
     min_cos : smallest cosine between a vertex normal and the direction to a camera that sees it.
     rbf_spacing_mm : voxel size of the skin centres of the extension to the other parts.
+    robust_steps : scale of the robust reweighting of each round's solve in candidate steps of
+        that round (:func:`~workbench.refine.prior.solve_offsets`'s ``robust_mm``); None (the
+        default): plain least squares. Off by default: on the synthetic captures (no specular
+        highlights, hair or motion) it only discounts true measurements where the smoothness
+        prior lags, and raised the 24k-vertex card's p95 from 0.24 to 0.32 mm at 3 steps.
     """
 
     schedule: tuple[Search, ...] = DEFAULT_SCHEDULE
@@ -78,6 +83,7 @@ class RefineOptions:
     prior: PriorOptions = field(default_factory=PriorOptions)
     min_cos: float = 0.2
     rbf_spacing_mm: float = 15.0
+    robust_steps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -213,7 +219,8 @@ def _round(V, faces, skin_data, d, views: Views, search: Search, options: Refine
     m = measure_offsets(Probe(V[sidx], N0, d, Nt), views, seen, search, options.patch)
     t2 = time.perf_counter()
     target, weight = _with_extra(m, extra(X) if extra is not None else None, sidx, len(V))
-    solved = solve_offsets(L, target, weight, anchors, options.prior, unseen=(m.views < 2) & (weight <= 0))
+    robust = None if options.robust_steps is None else options.robust_steps * (search.deltas[1] - search.deltas[0])
+    solved = solve_offsets(L, target, weight, anchors, options.prior, (m.views < 2) & (weight <= 0), robust)
     t3 = time.perf_counter()
     ok = m.confidence > 0
     row = {"level": search.level, "half_range_mm": search.half_range_mm, "steps": search.steps,
