@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.refine.views import Views, bilinear
+from workbench.refine.views import Views
 
 CHUNK = 4096
 """Points per vectorised block (bounds the memory of the (points, candidates, samples) arrays)."""
@@ -217,16 +217,17 @@ def _patches(views: Views, c: int, level: int, geometry: tuple[np.ndarray, np.nd
     P, A, B = geometry
     cam = views.cameras[c]
     n, D = P.shape[:2]
-    uv = cam.project(P.reshape(-1, 3))[0].reshape(n, D, 2)
-    mid = P[:, D // 2]
-    ja = 0.5 * (cam.project(mid + A)[0] - cam.project(mid - A)[0])
-    jb = 0.5 * (cam.project(mid + B)[0] - cam.project(mid - B)[0])
-    r = np.arange(size, dtype=np.float64) - (size - 1) / 2
-    ga, gb = np.repeat(r, size), np.tile(r, size)
     s = 0.5**level
-    x = (uv[..., 0, None] + ga * ja[:, None, None, 0] + gb * jb[:, None, None, 0]) * s
-    y = (uv[..., 1, None] + ga * ja[:, None, None, 1] + gb * jb[:, None, None, 1]) * s
-    v = bilinear(views.pyramids[c][level], np.nan_to_num(x, nan=-1.0), np.nan_to_num(y, nan=-1.0))
+    uv = (cam.project(P.reshape(-1, 3))[0].reshape(n, D, 2) * s).astype(np.float32)
+    mid = P[:, D // 2]
+    ja = (0.5 * s * (cam.project(mid + A)[0] - cam.project(mid - A)[0])).astype(np.float32)
+    jb = (0.5 * s * (cam.project(mid + B)[0] - cam.project(mid - B)[0])).astype(np.float32)
+    r = np.arange(size, dtype=np.float32) - np.float32((size - 1) / 2)
+    ga, gb = np.repeat(r, size), np.tile(r, size)
+    # float32 positions: 1e-4 px at 1000 px, far below what the search resolves.
+    x = uv[..., 0, None] + (ga * ja[:, 0:1] + gb * jb[:, 0:1])[:, None, :]
+    y = uv[..., 1, None] + (ga * ja[:, 1:2] + gb * jb[:, 1:2])[:, None, :]
+    v = views.sample(c, level, x, y)
     v -= v.mean(axis=-1, keepdims=True)
     norm = np.sqrt(np.einsum("ndk,ndk->nd", v, v))
     v /= np.maximum(norm, 1e-12)[..., None]

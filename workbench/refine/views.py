@@ -49,6 +49,10 @@ class Views:
         """Number of pyramid levels (the same for every view)."""
         return len(self.pyramids[0])
 
+    def sample(self, c: int, level: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bilinear grey values (float32) of camera ``c``'s image at ``level``, at positions ``(x, y)`` of that level."""
+        return bilinear(self.pyramids[c][level], x, y)
+
 
 def grey(image: np.ndarray) -> np.ndarray:
     """(H, W) float32 grey image in [0, 1] from an (H, W, 3) RGB or (H, W) image (uint8 or float in [0, 1])."""
@@ -112,21 +116,26 @@ def make_views(cameras: list[Camera], images: list[np.ndarray], masks: list[np.n
 def bilinear(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Bilinear lookup of a 2D float32 ``image`` at pixel positions ``(x, y)`` (any equal shapes).
 
-    Positions are clamped to the pixel centres of the border (clamp-to-edge); the result has the
-    shape of ``x``, float32.
+    Positions are clamped to the pixel centres of the border (clamp-to-edge; NaN counts as the
+    top-left border); the result has the shape of ``x``, float32.
     """
     h, w = image.shape
-    x = np.clip(np.asarray(x, dtype=np.float32), 0.0, w - 1.0)
-    y = np.clip(np.asarray(y, dtype=np.float32), 0.0, h - 1.0)
+    x = np.fmin(np.fmax(np.asarray(x, dtype=np.float32), np.float32(0.0)), np.float32(w - 1))
+    y = np.fmin(np.fmax(np.asarray(y, dtype=np.float32), np.float32(0.0)), np.float32(h - 1))
     x0 = np.minimum(x.astype(np.int32), w - 2)
     y0 = np.minimum(y.astype(np.int32), h - 2)
     fx = x - x0
     fy = y - y0
     flat = image.reshape(-1)
     i00 = y0 * w + x0
-    top = flat[i00] * (1 - fx) + flat[i00 + 1] * fx
-    bot = flat[i00 + w] * (1 - fx) + flat[i00 + w + 1] * fx
-    return top * (1 - fy) + bot * fy
+    top = flat[i00]
+    top += (flat[i00 + 1] - top) * fx
+    bot = flat[i00 + w]
+    bot += (flat[i00 + w + 1] - bot) * fx
+    bot -= top
+    bot *= fy
+    bot += top
+    return bot
 
 
 def in_mask(mask: np.ndarray | None, uv: np.ndarray) -> np.ndarray:
