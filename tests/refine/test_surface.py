@@ -9,7 +9,9 @@ from scipy.spatial import cKDTree
 from tests.refine.conftest import GAINS, PLANE_OFFSET_MM, SPHERE_OFFSET_MM, SPHERE_RADIUS_MM
 from tests.refine.scenes import capture, grid_plane, icosphere, noise_albedo
 from workbench.core.mesh import face_cross, flipped, vertex_normals
+from workbench.generic.model import GenericModel, LinearMuscle
 from workbench.render.raycast import render
+from workbench.refine.card import refine_model
 from workbench.refine.extend import extend_displacement, unflip
 from workbench.refine.prior import PriorOptions, laplacian, solve_offsets
 from workbench.refine.surface import OffsetTargets, refine_surface, search_directions, skin_vertices, targets_along_normals
@@ -189,3 +191,22 @@ def test_a_part_joined_to_the_skin_follows_it_without_a_step_at_the_seam(plane_v
 def test_the_skin_is_every_card_vertex_outside_the_carried_regions():
     regions = {"face": np.array([0, 1, 2]), "eyeballs": np.array([3, 4]), "mouth_cavity": np.array([5])}
     assert skin_vertices(regions, 7).tolist() == [True, True, True, False, False, False, True]
+
+
+def test_a_card_is_refined_with_its_muscles_and_jaw_axis_carried_along(sphere_views):
+    V, F = icosphere(4, SPHERE_RADIUS_MM)
+    Ve, Fe = icosphere(2, 8.0, center=(0.0, 0.0, 35.0))
+    VV, FF = np.vstack([V, Ve]), np.vstack([F, Fe + len(V)]).astype(np.int32)
+    front = int(np.argmax(V[:, 2]))
+    muscle = LinearMuscle("m", attachment=np.array([0.0, 0.0, 40.0]), insertion=V[front].copy(), zone_deg=40.0, rs_mm=2.0, rf_mm=8.0)
+    card = GenericModel(V=VV, F=FF, UV=np.zeros((len(VV), 2)), FUV=FF.copy(), landmarks={"tip": front},
+                        jaw_weights=np.zeros(len(VV)), jaw_axis=np.array([[-30.0, -10.0, 0.0], [30.0, -10.0, 0.0]]),
+                        regions={"face": np.arange(len(V)), "eyeballs": np.arange(len(V), len(VV))}, muscles=[muscle])
+    moved, r = refine_model(card, sphere_views)
+    assert np.array_equal(moved.V, r.V) and r.info["flipped"] == 0
+    assert np.array_equal(moved.F, card.F) and moved.landmarks == card.landmarks
+    # The insertion sits on the skin: it follows the skin there (the anchor holds the tip vertex back a little).
+    m = moved.muscles[0]
+    assert 0.3 < m.insertion[2] - muscle.insertion[2] < 1.2
+    assert m.attachment[2] > muscle.attachment[2] + 0.3  # inside, carried forward with the skin around it
+    assert np.all(np.isfinite(moved.jaw_axis)) and np.abs(moved.jaw_axis - card.jaw_axis).max() < 1.5

@@ -11,5 +11,6 @@ Modules: :mod:`~workbench.refine.views` (grey pyramids, masks, bilinear lookup),
 :mod:`~workbench.refine.visibility` (which camera sees which point),
 :mod:`~workbench.refine.photometric` (the NCC data term), :mod:`~workbench.refine.prior`
 (the regularised solve), :mod:`~workbench.refine.extend` (the other parts, flips) and
-:mod:`~workbench.refine.surface` (the rounds: :func:`refine_surface`).
+:mod:`~workbench.refine.surface` (the rounds: :func:`refine_surface`) and
+:mod:`~workbench.refine.card` (a whole model card: :func:`refine_model`).
 """

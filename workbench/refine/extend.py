@@ -26,6 +26,8 @@ report (``Refined.info["flipped"]``).
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -42,6 +44,22 @@ def thinned(V: np.ndarray, spacing_mm: float) -> np.ndarray:
     return np.sort(first)
 
 
+def skin_field(V: np.ndarray, D: np.ndarray, skin: np.ndarray, spacing_mm: float = 15.0) -> Callable[[np.ndarray], np.ndarray]:
+    """The smooth 3D displacement field of step 1 (module docstring): ``points (N, 3) -> (N, 3)`` mm.
+
+    The RBF fitted to ``D`` at the skin vertices thinned to one per ``spacing_mm`` voxel; the zero
+    field when those centres are coplanar (a flat skin has no 3D RBF with affine term). It also
+    moves points that are not vertices (a card's muscle attachments, its jaw axis).
+    """
+    V = np.asarray(V, dtype=np.float64)
+    src = np.flatnonzero(skin)
+    centres = src[thinned(V[src], spacing_mm)]
+    if not _spans_space(V[centres]):
+        return lambda X: np.zeros((len(X), 3))
+    f = rbf_fit(V[centres], np.asarray(D, dtype=np.float64)[centres], kernel="linear")
+    return lambda X: f(np.asarray(X, dtype=np.float64).reshape(-1, 3))
+
+
 def extend_displacement(V: np.ndarray, F: np.ndarray, D: np.ndarray, skin: np.ndarray,
                         spacing_mm: float = 15.0) -> np.ndarray:
     """(#V, 3) displacement of every vertex: ``D`` on the skin, the extension elsewhere (module docstring).
@@ -51,22 +69,14 @@ def extend_displacement(V: np.ndarray, F: np.ndarray, D: np.ndarray, skin: np.nd
     V : (#V, 3) vertices before the move, mm; F : (#F, 3) triangles (the whole card).
     D : (#V, 3) displacements, mm (only the rows of ``skin`` are read).
     skin : (#V,) bool, the vertices whose displacement is known.
-    spacing_mm : voxel size of the thinned RBF centres.
-
-    A skin whose thinned centres are coplanar (a flat test patch) has no 3D RBF with affine term;
-    the harmonic step alone extends it then.
+    spacing_mm : voxel size of the thinned RBF centres (:func:`skin_field`).
     """
     V = np.asarray(V, dtype=np.float64)
     out = np.where(skin[:, None], np.asarray(D, dtype=np.float64), 0.0)
     rest = np.flatnonzero(~skin)
     if len(rest) == 0:
         return out
-    src = np.flatnonzero(skin)
-    centres = src[thinned(V[src], spacing_mm)]
-    smooth = np.zeros_like(out)
-    if _spans_space(V[centres]):
-        f = rbf_fit(V[centres], out[centres], kernel="linear")
-        smooth = f(V)
+    smooth = skin_field(V, out, skin, spacing_mm)(V)
     residual = np.where(skin[:, None], out - smooth, 0.0)
     out[rest] = smooth[rest] + _harmonic(F, skin, residual)[rest]
     return out

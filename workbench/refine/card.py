@@ -1,0 +1,46 @@
+"""Dense refinement of a whole model card: the skin refined, every other geometric part carried along.
+
+A fitted card is more than its vertices: the expressions need its muscle attachments and
+insertions, sphincter centres and jaw axis where the refined skin puts them.
+:func:`refine_model` refines the card's skin (:func:`~workbench.refine.surface.refine_surface`,
+the landmark vertices as anchors) and moves the rest with the card's own
+:meth:`~workbench.generic.model.GenericModel.warp`: the vertices take the refined positions
+exactly, every other point the smooth skin field (:func:`~workbench.refine.extend.skin_field`),
+the same field that carries the eyeballs and the mouth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Callable
+
+import numpy as np
+
+from workbench.generic.model import GenericModel
+from workbench.refine.extend import skin_field
+from workbench.refine.surface import OffsetTargets, Refined, RefineOptions, refine_surface, skin_vertices
+from workbench.refine.views import Views
+
+
+def refine_model(model: GenericModel, views: Views, options: RefineOptions = RefineOptions(),
+                 extra: Callable[[np.ndarray], OffsetTargets] | None = None) -> tuple[GenericModel, Refined]:
+    """Refine a fitted card against the views.
+
+    Parameters
+    ----------
+    model : the fitted card (world frame, mm), e.g. the fit stage's model.
+    views : the capture views (:func:`~workbench.refine.views.make_views`).
+    options : the refinement's parameters.
+    extra : optional extra offset targets per round (e.g. silhouettes), see :func:`refine_surface`.
+
+    Returns
+    -------
+    The refined card (same topology, UVs, landmarks, regions; moved muscles and jaw axis) and the
+    :class:`~workbench.refine.surface.Refined` record (confidence, views, info).
+    """
+    skin = skin_vertices(model.regions, len(model.V))
+    anchors = np.unique(np.fromiter(model.landmarks.values(), dtype=np.int64, count=len(model.landmarks)))
+    r = refine_surface(model.V, model.F, skin, views, anchors, options, extra)
+    field = skin_field(model.V, r.displacement, skin, options.rbf_spacing_mm)
+    moved = model.warp(lambda X: np.asarray(X, dtype=np.float64) + field(X))
+    return replace(moved, V=r.V), r
