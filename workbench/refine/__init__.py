@@ -10,7 +10,7 @@ and carries the card's other parts along (docs/method.md#dense-refinement).
 Modules: :mod:`~workbench.refine.views` (grey pyramids, masks, bilinear lookup),
 :mod:`~workbench.refine.visibility` (which camera sees which point),
 :mod:`~workbench.refine.photometric` (the NCC data term), :mod:`~workbench.refine.prior`
-(the regularised solve), :mod:`~workbench.refine.extend` (the other parts, flips) and
+(the regularised solve), :mod:`~workbench.refine.extend` (the other parts, flips),
 :mod:`~workbench.refine.surface` (the rounds: :func:`refine_surface`) and
 :mod:`~workbench.refine.card` (a whole model card: :func:`refine_model`).
 """
