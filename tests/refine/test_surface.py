@@ -14,7 +14,7 @@ from workbench.render.raycast import render
 from workbench.refine.card import refine_model
 from workbench.refine.extend import extend_displacement, unflip
 from workbench.refine.prior import PriorOptions, laplacian, solve_offsets
-from workbench.refine.surface import OffsetTargets, refine_surface, search_directions, skin_vertices, targets_along_normals
+from workbench.refine.surface import OffsetTargets, refine_surface, search_directions, targets_along_normals
 from workbench.refine.views import make_views
 
 TRUE_RADIUS = SPHERE_RADIUS_MM + SPHERE_OFFSET_MM
@@ -186,11 +186,6 @@ def test_a_part_joined_to_the_skin_follows_it_without_a_step_at_the_seam(plane_v
     step = np.linalg.norm(r.displacement[seam[:, 0]] - r.displacement[seam[:, 1]], axis=1)
     assert step.max() < 0.05 and r.info["flipped"] == 0
     assert np.all(r.offset[~skin] == 0) and np.all(r.views[~skin] == 0)
-
-
-def test_the_skin_is_every_card_vertex_outside_the_carried_regions():
-    regions = {"face": np.array([0, 1, 2]), "eyeballs": np.array([3, 4]), "mouth_cavity": np.array([5])}
-    assert skin_vertices(regions, 7).tolist() == [True, True, True, False, False, False, True]
 
 
 def test_a_card_is_refined_with_its_muscles_and_jaw_axis_carried_along(sphere_views):

@@ -2,7 +2,8 @@
 
 A fitted card is more than its vertices: the expressions need its muscle attachments and
 insertions, sphincter centres and jaw axis where the refined skin puts them.
-:func:`refine_model` refines the card's skin (:func:`~workbench.refine.surface.refine_surface`,
+:func:`refine_model` refines the card's skin (:func:`workbench.generic.skin.skin_mask`: every
+vertex outside the eyeballs, mouth cavity, teeth and sockets; :func:`~workbench.refine.surface.refine_surface`,
 the landmark vertices as anchors) and moves the rest with the card's own
 :meth:`~workbench.generic.model.GenericModel.warp`: the vertices take the refined positions
 exactly, every other point the smooth skin field (:func:`~workbench.refine.extend.skin_field`),
@@ -17,8 +18,9 @@ from typing import Callable
 import numpy as np
 
 from workbench.generic.model import GenericModel
+from workbench.generic.skin import skin_mask
 from workbench.refine.extend import skin_field
-from workbench.refine.surface import OffsetTargets, Refined, RefineOptions, refine_surface, skin_vertices
+from workbench.refine.surface import OffsetTargets, Refined, RefineOptions, refine_surface
 from workbench.refine.views import Views
 
 
@@ -38,7 +40,7 @@ def refine_model(model: GenericModel, views: Views, options: RefineOptions = Ref
     The refined card (same topology, UVs, landmarks, regions; moved muscles and jaw axis) and the
     :class:`~workbench.refine.surface.Refined` record (confidence, views, info).
     """
-    skin = skin_vertices(model.regions, len(model.V))
+    skin = skin_mask(model)
     anchors = np.unique(np.fromiter(model.landmarks.values(), dtype=np.int64, count=len(model.landmarks)))
     r = refine_surface(model.V, model.F, skin, views, anchors, options, extra)
     field = skin_field(model.V, r.displacement, skin, options.rbf_spacing_mm)

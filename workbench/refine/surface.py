@@ -43,23 +43,6 @@ surface the previous one left. Each range is about three times the step before i
 the smoothing left a few steps off is still bracketed."""
 
 
-NON_SKIN_REGIONS = ("eyeballs", "mouth_cavity", "eye_sockets")
-"""Card regions that are not matched but carried along (:func:`skin_vertices`)."""
-
-
-def skin_vertices(regions: dict[str, np.ndarray], n: int, non_skin: tuple[str, ...] = NON_SKIN_REGIONS) -> np.ndarray:
-    """(n,) bool: the card's vertices to match, every vertex outside the ``non_skin`` regions.
-
-    The eyeballs, the mouth cavity (with the teeth) and the eye sockets are hidden or seen through
-    the lids' and lips' openings only, where a patch straddles two surfaces; they follow the skin.
-    """
-    skin = np.ones(int(n), dtype=bool)
-    for name in non_skin:
-        if name in regions:
-            skin[np.asarray(regions[name], dtype=np.int64)] = False
-    return skin
-
-
 @dataclass(frozen=True)
 class RefineOptions:
     """Parameters of :func:`refine_surface`.
