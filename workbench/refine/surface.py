@@ -55,10 +55,12 @@ class RefineOptions:
     min_cos : smallest cosine between a vertex normal and the direction to a camera that sees it.
     rbf_spacing_mm : voxel size of the skin centres of the extension to the other parts.
     robust_steps : scale of the robust reweighting of each round's solve in candidate steps of
-        that round (:func:`~workbench.refine.prior.solve_offsets`'s ``robust_mm``); None (the
-        default): plain least squares. Off by default: on the synthetic captures (no specular
-        highlights, hair or motion) it only discounts true measurements where the smoothness
-        prior lags, and raised the 24k-vertex card's p95 from 0.24 to 0.32 mm at 3 steps.
+        that round (:func:`~workbench.refine.prior.solve_offsets`'s ``robust_mm``); None: plain
+        least squares. On by default: on the shipped sample rig (smooth synthetic skin, where
+        NCC finds false matches) 3 steps took the inner face from 0.12 / 1.12 mm (median / p95,
+        plain) to 0.10 / 0.75 mm; on a noise-textured render of the fitted card, where nothing
+        is a false match, it costs p95 (0.24 -> 0.32 mm) by discounting true measurements the
+        smoothness prior lags behind.
     """
 
     schedule: tuple[Search, ...] = DEFAULT_SCHEDULE
@@ -66,7 +68,7 @@ class RefineOptions:
     prior: PriorOptions = field(default_factory=PriorOptions)
     min_cos: float = 0.2
     rbf_spacing_mm: float = 15.0
-    robust_steps: float | None = None
+    robust_steps: float | None = 3.0
 
 
 @dataclass(frozen=True)
