@@ -1,6 +1,5 @@
 """Rendered scenes shared by the refinement tests (each rendered once per module)."""
 
-import numpy as np
 import pytest
 
 from tests.refine.scenes import capture, grid_plane, icosphere, noise_albedo, rig

@@ -8,7 +8,7 @@ from tests.refine.scenes import grid_plane
 from workbench.core.errors import FieldError
 from workbench.core.mesh import vertex_normals
 from workbench.core.rayscene import RayScene
-from workbench.refine.photometric import Probe, Search, measure_offsets, tangent_frames
+from workbench.refine.photometric import Probe, measure_offsets, tangent_frames
 from workbench.refine.surface import DEFAULT_SCHEDULE, refine_surface
 from workbench.refine.views import bilinear, make_views
 from workbench.refine.visibility import seeing

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from tests.refine.conftest import GAINS, PLANE_OFFSET_MM, SPHERE_OFFSET_MM, SPHERE_RADIUS_MM
-from tests.refine.scenes import capture, grid_plane, icosphere, noise_albedo
+from tests.refine.conftest import PLANE_OFFSET_MM, SPHERE_OFFSET_MM, SPHERE_RADIUS_MM
+from tests.refine.scenes import grid_plane, icosphere
 from workbench.core.mesh import face_cross, flipped, vertex_normals
 from workbench.generic.model import GenericModel, LinearMuscle
 from workbench.render.raycast import render
