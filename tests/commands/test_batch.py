@@ -71,8 +71,8 @@ def test_rigs_from_folders_globs_and_lists(tmp_path):
     rigs = _rigs(tmp_path)
     (tmp_path / "list.txt").write_text("# subjects\nrigs/s1\nrigs/s0/rig.yaml\n")
     subjects = expand_rigs([f"@{tmp_path / 'list.txt'}", str(tmp_path / "rigs" / "s2")], tmp_path / "out")
-    assert [s.name for s in subjects] == ["s1", "s0", "s2"] and subjects[2].rig == rigs[2].resolve()
-    assert subjects[0].out == (tmp_path / "out" / "s1").resolve()
+    assert [s.name for s in subjects] == ["s1", "s0", "s2"] and subjects[2].rig == rigs[2].absolute()
+    assert subjects[0].out == (tmp_path / "out" / "s1").absolute()
     with pytest.raises(InputError, match="also"):
         expand_rigs([str(rigs[0]), str(rigs[0].parent)], tmp_path / "out")
     with pytest.raises(InputError, match="no rig matches"):

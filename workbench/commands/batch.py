@@ -74,11 +74,12 @@ def expand_rigs(items: list[str], out: Path) -> list[Subject]:
         rig = (p / "rig.yaml") if p.is_dir() else p
         if not rig.is_file():
             raise InputError(p, "RIG", "no rig file here (a rig.yaml, or a folder holding one)")
-        name = rig.resolve().parent.name
+        rig = rig.absolute()  # not resolved: a folder of links to another rig is a subject of its own name
+        name = rig.parent.name
         if name in seen:
             raise InputError(rig, "RIG", f"subject name {name!r} (the rig folder's name) is also {seen[name]}")
         seen[name] = rig
-        subjects.append(Subject(name, rig.resolve(), (out / name).resolve()))
+        subjects.append(Subject(name, rig, (out / name).absolute()))
     if not subjects:
         raise InputError("workbench batch", "RIG", "no rigs given")
     return subjects

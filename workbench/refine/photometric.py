@@ -34,6 +34,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.refine.views import Views
 
@@ -41,20 +42,14 @@ CHUNK = 4096
 """Points per vectorised block (bounds the memory of the (points, candidates, samples) arrays)."""
 
 
-@dataclass(frozen=True)
-class Search:
-    """One round of the coarse-to-fine search.
+class Search(BaseModel):
+    """One round of the coarse-to-fine search."""
 
-    Attributes
-    ----------
-    level : pyramid level the patches are sampled at (0 = full resolution).
-    half_range_mm : candidates span the current offset +- this, mm.
-    steps : number of candidates (odd, >= 3), evenly spaced.
-    """
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    level: int
-    half_range_mm: float
-    steps: int
+    level: int = Field(ge=0, description="pyramid level the patches are sampled at (0 = full resolution)")
+    half_range_mm: float = Field(gt=0, description="candidates span the current offset +- this, mm")
+    steps: int = Field(ge=3, description="number of candidates (odd), evenly spaced")
 
     @property
     def deltas(self) -> np.ndarray:
@@ -62,24 +57,16 @@ class Search:
         return np.linspace(-self.half_range_mm, self.half_range_mm, int(self.steps))
 
 
-@dataclass(frozen=True)
-class PatchOptions:
-    """The matching patch and its acceptance.
+class PatchOptions(BaseModel):
+    """The matching patch and its acceptance."""
 
-    Attributes
-    ----------
-    size : samples per side (odd).
-    spacing_px : sample spacing in the reference view at the search level, px.
-    min_ncc : mean NCC at which the confidence starts to rise above 0.
-    min_std : smallest grey standard deviation (0..1 scale) of a reference patch worth matching.
-    edge_weight : confidence factor of a peak at either end of the candidate range.
-    """
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    size: int = 7
-    spacing_px: float = 1.0
-    min_ncc: float = 0.5
-    min_std: float = 2e-3
-    edge_weight: float = 0.5
+    size: int = Field(7, ge=3, description="samples per side (odd)")
+    spacing_px: float = Field(1.0, gt=0, description="sample spacing in the reference view at the search level, px")
+    min_ncc: float = Field(0.5, ge=-1, lt=1, description="mean NCC at which the confidence starts to rise above 0")
+    min_std: float = Field(2e-3, ge=0, description="smallest grey standard deviation (0..1 scale) of a reference patch worth matching")
+    edge_weight: float = Field(0.5, ge=0, le=1, description="confidence factor of a peak at either end of the candidate range")
 
 
 @dataclass(frozen=True)

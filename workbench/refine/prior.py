@@ -27,9 +27,11 @@ general sparse LU on this matrix).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import igl
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 import scipy.sparse as sp
 
 FLOOR = 1e-6
@@ -40,22 +42,15 @@ LAPLACIANS = ("cotangent", "uniform")
 """The Laplacians :func:`laplacian` builds."""
 
 
-@dataclass(frozen=True)
-class PriorOptions:
-    """Weights of the regularised solve (module docstring).
+class PriorOptions(BaseModel):
+    """Weights of the regularised solve (module docstring)."""
 
-    Attributes
-    ----------
-    smoothness : lambda, relative to a data weight of 1 (full confidence).
-    anchor_weight : w_a of an anchor vertex.
-    decay : mu, the pull of an unseen vertex towards 0.
-    laplacian : ``"cotangent"`` (libigl ``cotmatrix``) or ``"uniform"`` (graph Laplacian).
-    """
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    smoothness: float = 2.0
-    anchor_weight: float = 10.0
-    decay: float = 3e-3
-    laplacian: str = "cotangent"
+    smoothness: float = Field(2.0, gt=0, description="lambda of the bilaplacian prior, relative to a data weight of 1 (full confidence)")
+    anchor_weight: float = Field(10.0, ge=0, description="w_a: weight of an anchor (landmark) vertex keeping the fit")
+    decay: float = Field(3e-3, ge=0, description="mu: pull of a vertex fewer than two cameras see towards the fit")
+    laplacian: Literal["cotangent", "uniform"] = Field("cotangent", description="cotangent (libigl cotmatrix) or uniform (graph Laplacian)")
 
 
 @dataclass(frozen=True)

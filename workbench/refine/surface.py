@@ -22,10 +22,11 @@ position within the surface), and no folds for offsets small against the curvatu
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.core.errors import FieldError
 from workbench.core.mesh import flipped, face_cross, vertex_normals
@@ -36,39 +37,31 @@ from workbench.refine.prior import PriorOptions, laplacian, solve_offsets
 from workbench.refine.views import Views
 from workbench.refine.visibility import seeing
 
-DEFAULT_SCHEDULE = (Search(2, 3.0, 13), Search(1, 1.0, 11), Search(0, 0.6, 13), Search(0, 0.3, 13))
+DEFAULT_SCHEDULE = tuple(Search(level=a, half_range_mm=b, steps=c) for a, b, c in ((2, 3.0, 13), (1, 1.0, 11), (0, 0.6, 13), (0, 0.3, 13)))
 """Coarse to fine: +-3 mm in 0.5 mm steps at 1/4 resolution, +-1 mm in 0.2 mm at 1/2, then
 +-0.6 mm in 0.1 mm and +-0.3 mm in 0.05 mm at full resolution, each round re-measured on the
 surface the previous one left. Each range is about three times the step before it, so a point
 the smoothing left a few steps off is still bracketed."""
 
 
-@dataclass(frozen=True)
-class RefineOptions:
-    """Parameters of :func:`refine_surface`.
+class RefineOptions(BaseModel):
+    """Parameters of :func:`refine_surface` (the refine stage's ``options`` section).
 
-    Attributes
-    ----------
-    schedule : the rounds, coarse to fine (one search and one solve each).
-    patch : matching patch and its acceptance.
-    prior : weights of the regularised solve.
-    min_cos : smallest cosine between a vertex normal and the direction to a camera that sees it.
-    rbf_spacing_mm : voxel size of the skin centres of the extension to the other parts.
-    robust_steps : scale of the robust reweighting of each round's solve in candidate steps of
-        that round (:func:`~workbench.refine.prior.solve_offsets`'s ``robust_mm``); None: plain
-        least squares. On by default: on the shipped sample rig (smooth synthetic skin, where
-        NCC finds false matches) 3 steps took the inner face from 0.12 / 1.12 mm (median / p95,
-        plain) to 0.10 / 0.75 mm; on a noise-textured render of the fitted card, where nothing
-        is a false match, it costs p95 (0.24 -> 0.32 mm) by discounting true measurements the
-        smoothness prior lags behind.
+    ``robust_steps`` is on by default: on the shipped sample rig (smooth synthetic skin, where NCC
+    finds false matches) 3 steps took the inner face from 0.12 / 1.12 mm (median / p95, plain)
+    to 0.10 / 0.75 mm; on a noise-textured render of the fitted card, where nothing is a false
+    match, it costs p95 (0.24 -> 0.32 mm) by discounting true measurements the smoothness prior
+    lags behind.
     """
 
-    schedule: tuple[Search, ...] = DEFAULT_SCHEDULE
-    patch: PatchOptions = field(default_factory=PatchOptions)
-    prior: PriorOptions = field(default_factory=PriorOptions)
-    min_cos: float = 0.2
-    rbf_spacing_mm: float = 15.0
-    robust_steps: float | None = 3.0
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    schedule: tuple[Search, ...] = Field(DEFAULT_SCHEDULE, min_length=1, description="the rounds, coarse to fine (one search and one solve each)")
+    patch: PatchOptions = Field(default_factory=PatchOptions, description="matching patch and its acceptance")
+    prior: PriorOptions = Field(default_factory=PriorOptions, description="weights of the regularised solve")
+    min_cos: float = Field(0.2, ge=0, lt=1, description="smallest cosine between a vertex normal and the direction to a camera that sees it")
+    rbf_spacing_mm: float = Field(15.0, gt=0, description="voxel size of the skin centres of the extension to the other card parts, mm")
+    robust_steps: float | None = Field(3.0, gt=0, description="robust reweighting scale in candidate steps of the round (null: plain least squares)")
 
 
 @dataclass(frozen=True)

@@ -35,11 +35,12 @@ from workbench.io.gltf import GlbMesh, split_seams, write_glb
 from workbench.io.images import write_png
 from workbench.io.mesh import read_mesh, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
+from workbench.stages import refine
 from workbench.stages.runfolder import RunFolder, overview
 
 NAME = "export"
 NEEDS = ("fit",)
-USES = ("calibrate", "landmarks", "triangulate", "masks", "texture", "expressions")  # the preview shows them all
+USES = ("calibrate", "landmarks", "triangulate", "masks", "refine", "texture", "expressions")  # the preview shows them all
 BASENAME, MATERIAL = "head", "head"
 OBJ, MTL, PNG, PLY, GLB = (f"{BASENAME}.{ext}" for ext in ("obj", "mtl", "png", "ply", "glb"))
 PREVIEW = "preview.png"
@@ -93,7 +94,7 @@ def animation_arrays(animation: dict, names: list[str]) -> tuple[np.ndarray, np.
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    model = ctx.input("fit")
+    model = refine.head(ctx)
     V, F = model.V, np.asarray(model.F)
     run = RunFolder.from_context(ctx)
     tex = _texture(ctx, run, F)

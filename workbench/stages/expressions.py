@@ -44,12 +44,13 @@ from workbench.io.images import write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import read_obj, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
+from workbench.stages import refine
 from workbench.render import contact_sheet, render
 from workbench.render.views import look_at_camera
 
 NAME = "expressions"
 NEEDS = ("fit",)
-USES = ("texture",)
+USES = ("texture", "refine")
 MESHES, SHEET, INFO, ANIMATION, MTL = "meshes", "contact_sheet.png", "expressions.json", "animation.json", "expression.mtl"
 
 
@@ -117,7 +118,7 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
-    model = ctx.input("fit")
+    model = refine.head(ctx)
     library = load_presets(cfg.presets_file)
     names = cfg.presets or list(library.presets)
     expressions = [library[n] for n in names]

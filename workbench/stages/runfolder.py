@@ -29,7 +29,7 @@ from workbench.render.layers import (COLORS, LAYERS, MUSCLE_XRAY_MM, Item, Layer
 from workbench.render.sheet import contact_sheet
 from workbench.render.snapshot import framing_camera, snapshot
 from workbench.rig.rigfile import load_rig
-from workbench.stages import calibrate, expressions, fit, landmarks, texture, triangulate
+from workbench.stages import calibrate, expressions, fit, landmarks, refine, texture, triangulate
 
 
 @dataclass
@@ -101,6 +101,9 @@ class RunFolder:
 
     @cached_property
     def fitted(self):
+        """The head the later stages used: the refined card when the run refines, else the fitted one."""
+        if self.has("refine"):
+            return refine.load(self.folder("refine"))
         return fit.load(self.folder("fit")) if self.has("fit") else None
 
     @property

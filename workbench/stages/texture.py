@@ -46,13 +46,14 @@ from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import write_mtl, write_obj
 from workbench.pipeline import StageContext
+from workbench.stages import refine
 from workbench.render.raycast import Scene, Surface
 from workbench.rig.rigfile import load_rig
 from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 
 NAME = "texture"
 NEEDS = ("fit",)
-USES = ("calibrate", "masks")
+USES = ("calibrate", "masks", "refine")  # the refined head replaces the fitted one
 
 TEXTURE_PNG, OBJ, MTL = "texture.png", "head.obj", "head.mtl"
 CONFIDENCE_PNG, SOURCE_PNG, INFO_JSON, HELDOUT_PNG = "confidence.png", "source_view.png", "texture.json", "heldout.png"
@@ -187,7 +188,7 @@ def _figures(b: Bake, scores) -> dict:
 
 def _inputs(ctx: StageContext, cfg: Config):
     """The fitted mesh (V, F, UV, FUV), the views and the (#V,) bool vertices excluded from the warp."""
-    model = ctx.input("fit")
+    model = refine.head(ctx)
     V, F, UV, FUV = model.V, model.F, model.UV, model.FUV
     if UV is None or FUV is None:
         raise InputError(ctx.generic_card, "UV", "the generic model card has no UV atlas; the texture stage needs one")

@@ -1,0 +1,173 @@
+"""Stage ``refine``: the fitted card's skin moved until the capture views agree (dense refinement).
+
+Reads the fit stage's card, the capture cameras (the calibrate stage's when the run has one) and
+images, and the head masks when there are any (the masks stage's, else the rig's files); runs
+:func:`workbench.refine.card.refine_model` (docs/method.md#dense-refinement: one offset per skin
+vertex along its fitted normal from patch NCC between the views, coarse to fine, a bilaplacian
+prior, the landmark vertices as soft anchors, the other card parts moved by the smooth extension
+of the skin's displacement, no triangle flipped). With ``silhouette_weight > 0`` the fit's
+silhouette targets (:func:`workbench.fit.silhouette_fit.silhouette_targets`, the one
+implementation) join the data term every round.
+
+Outputs: ``model.yaml`` (+ mesh, arrays: a valid card with the fit's topology; the later stages
+use it in place of the fit's), ``refine.json`` (per round: level, range, vertices seen and
+matched, median NCC, energies, seconds), ``confidence.npz`` (per vertex ``confidence``,
+``ncc``, ``views``, ``offset_mm``) and ``confidence.png`` (the confidence as a heat map, front
+and both sides). With ground truth (:func:`evaluate`): ``surface_err_mm`` (inner face, the fit's
+definition), ``surface_err_mm_head`` (skin), ``surface_err_mm_seen`` (skin seen by at least 2
+capture cameras), each beside the fit's figure for the same vertices (``fit_*``), and the
+displacement heat map ``error_heatmap.png``.
+
+Metrics (``refine.``): ``rounds``, ``seen_vertices``, ``matched_vertices``, ``median_ncc``,
+``max_offset_mm``, ``flipped`` (0), ``seconds``; with ground truth the figures above.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field
+
+from workbench.core.errors import FieldError
+from workbench.core.figures import json_figures
+from workbench.core.rayscene import RayScene
+from workbench.errors import InputError
+from workbench.fit.heatmap import heatmap_views
+from workbench.fit.silhouette_fit import SILHOUETTE_REGIONS, silhouette_targets
+from workbench.fit.surface_error import error_colors, error_report
+from workbench.generic.model import GenericModel, load_model, save_model
+from workbench.generic.skin import inner_face, skin_mask
+from workbench.io.images import read_image, write_png
+from workbench.io.jsonfile import write_json
+from workbench.io.mesh import read_mesh
+from workbench.pipeline import StageConfig, StageContext
+from workbench.refine.card import refine_model
+from workbench.refine.surface import OffsetTargets, RefineOptions, search_directions, targets_along_normals
+from workbench.refine.views import make_views
+
+NAME = "refine"
+NEEDS = ("fit",)
+USES = ("calibrate", "masks")  # the calibrated cameras; the head masks (else the rig's mask files)
+
+MODEL_CARD = "model.yaml"
+REFINE_JSON = "refine.json"
+CONFIDENCE_NPZ = "confidence.npz"
+CONFIDENCE_PNG = "confidence.png"
+HEATMAP_PNG = "error_heatmap.png"
+SIGNIFICANT = 9
+"""Significant digits of the figures (as the fit stage's)."""
+
+
+class Config(StageConfig):
+    options: RefineOptions = Field(default_factory=RefineOptions, description="the refinement (workbench.refine.surface.RefineOptions)")
+    levels: int = Field(3, ge=1, le=6, description="image pyramid levels (the schedule's coarsest level must be below this)")
+    use_masks: bool = Field(True, description="match only inside the head masks when the run has them")
+    silhouette_weight: float = Field(0.0, ge=0, description="weight of the fit's silhouette targets in each round's data term (0 = off)")
+    inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm (as fit's)")
+    heatmap_vmax_mm: float = Field(2.0, gt=0, description="error mapped to the top of the heat-map colour scale, mm")
+
+
+def head(ctx: StageContext) -> GenericModel:
+    """The head the later stages use: the refined card when the run has a refine stage, else the fitted one."""
+    refined = ctx.input(NAME)
+    return refined if refined is not None else ctx.input("fit")
+
+
+def check(ctx: StageContext, cfg: Config) -> None:
+    """Up-front validation: two or more capture cameras with images, a schedule the pyramid holds."""
+    entries = [(i, e) for i, e in enumerate(ctx.rig.doc.cameras) if e.role == "capture"]
+    missing = [(i, e) for i, e in entries if e.image is None]
+    if missing:
+        i, e = missing[0]
+        raise InputError(ctx.rig.path, f"cameras[{i}].image", f"camera {e.name!r} names no image: the refinement matches the capture images")
+    if len(entries) < 2:
+        raise InputError(ctx.rig.path, "cameras", f"the refinement needs at least 2 capture cameras with images, found {len(entries)}")
+    deepest = max(s.level for s in cfg.options.schedule)
+    if deepest >= cfg.levels:
+        source = getattr(ctx.pipeline, "source", "pipeline")
+        raise InputError(source, "refine.levels", f"the schedule searches at pyramid level {deepest}; levels must be at least {deepest + 1}")
+
+
+def _views(ctx: StageContext, cfg: Config):
+    cams = ctx.cameras()
+    index = {e.name: i for i, e in enumerate(ctx.rig.doc.cameras)}
+    images = [read_image(ctx.rig.resolve(ctx.rig.entry(c.name).image), (c.width, c.height), f"cameras[{index[c.name]}].image") for c in cams]
+    masks = None
+    if cfg.use_masks:
+        by_name = ctx.masks()
+        masks = [by_name.get(c.name) for c in cams]
+        masks = None if all(m is None for m in masks) else masks
+    try:
+        return cams, make_views(cams, images, masks, cfg.levels), masks
+    except FieldError as e:  # images[k] / masks[k] / cameras: the rig's entry of that camera
+        k = int(e.field.split("[")[1].split("]")[0]) if "[" in e.field else None
+        field = f"cameras[{index[cams[k].name]}].{e.field.split('[')[0][:-1]}" if k is not None else "cameras"
+        raise InputError(ctx.rig.path, field, e.message) from None
+
+
+def _silhouettes(model: GenericModel, cams, masks, weight: float):
+    """Per round, the fit's silhouette targets as offset targets along the fitted normals (or None)."""
+    if weight <= 0 or masks is None or any(m is None for m in masks):
+        return None
+    allowed = np.zeros(len(model.V), dtype=bool)
+    for name in SILHOUETTE_REGIONS:
+        if name in model.regions:
+            allowed[np.asarray(model.regions[name], dtype=np.int64)] = True
+    N0 = search_directions(model.V, model.F, skin_mask(model))
+
+    def extra(X: np.ndarray) -> OffsetTargets:
+        st = silhouette_targets(X, model.F, allowed, cams, masks)
+        return targets_along_normals(model.V, N0, st.vertices, st.targets, weight)
+
+    return extra
+
+
+def run(ctx: StageContext, cfg: Config) -> dict:
+    model = ctx.input("fit")
+    cams, views, masks = _views(ctx, cfg)
+    try:
+        moved, r = refine_model(model, views, cfg.options, _silhouettes(model, cams, masks, cfg.silhouette_weight))
+    except FieldError as e:
+        raise InputError(ctx.rig.path, "cameras", f"{e.field}: {e.message}") from None
+    save_model(moved, ctx.out / MODEL_CARD)
+    write_json(ctx.out / REFINE_JSON, json_figures(r.info, SIGNIFICANT))
+    np.savez(ctx.out / CONFIDENCE_NPZ, confidence=r.confidence.astype(np.float32), ncc=r.ncc.astype(np.float32),
+             views=r.views.astype(np.int8), offset_mm=r.offset.astype(np.float32))
+    conf = np.clip(np.rint(255 * np.stack([1 - r.confidence, r.confidence, 0.3 * np.ones_like(r.confidence)], axis=1)), 0, 255).astype(np.uint8)
+    write_png(ctx.out / CONFIDENCE_PNG, heatmap_views(moved.V, moved.F, conf, caption="| match confidence: red 0 .. green 1"))
+    last = r.info["rounds"][-1]
+    ctx.log.info("refine: %d of %d skin vertices seen by 2+ cameras, %d matched, %.1f s",
+                 last["seen_2plus"], r.info["skin"], last["matched"], r.info["seconds"])
+    return json_figures({
+        "rounds": len(r.info["rounds"]), "seen_vertices": last["seen_2plus"], "matched_vertices": last["matched"],
+        "median_ncc": last["median_ncc"], "max_offset_mm": float(np.abs(r.offset).max()), "flipped": r.info["flipped"],
+        "seconds": r.info["seconds"],
+    }, SIGNIFICANT)
+
+
+def evaluate(ctx: StageContext, cfg: Config) -> dict:
+    """Surface errors of the refined card (``ctx.out``) and of the fit's, against the true surface."""
+    gt = ctx.rig.doc.ground_truth
+    true_mesh = ctx.rig.resolve(gt) / "subject.ply" if gt else None
+    if true_mesh is None or not true_mesh.is_file():
+        return {}
+    generic, refined, fitted = load_model(ctx.generic_card), load(ctx.out), ctx.input("fit")
+    seen = np.load(ctx.out / CONFIDENCE_NPZ)["views"] >= 2
+    skin = skin_mask(generic)
+    sets = {"inner": inner_face(generic, cfg.inner_radius_mm), "head": skin, "seen": skin & seen}
+    scene = RayScene(*read_mesh(true_mesh))
+    d, ours = error_report(refined.V, scene, sets)
+    _, fit = error_report(fitted.V, scene, sets)
+    write_png(ctx.out / HEATMAP_PNG, heatmap_views(refined.V, refined.F, error_colors(d, cfg.heatmap_vmax_mm),
+                                                   caption=f"| error 0-{cfg.heatmap_vmax_mm:g} mm (inferno)"))
+    return json_figures({
+        "surface_err_mm": ours["inner"], "surface_err_mm_head": ours["head"], "surface_err_mm_seen": ours["seen"],
+        "fit_surface_err_mm": fit["inner"], "fit_surface_err_mm_head": fit["head"], "fit_surface_err_mm_seen": fit["seen"],
+        "seen_vertices": int(sets["seen"].sum()),
+    }, SIGNIFICANT)
+
+
+def load(stage_dir: Path) -> GenericModel:
+    """The refined :class:`~workbench.generic.model.GenericModel` of a finished refine stage."""
+    return load_model(Path(stage_dir) / MODEL_CARD)
