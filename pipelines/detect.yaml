@@ -5,7 +5,7 @@
 # convention offsets of workbench/data/landmark_conventions/dlib.json) and masks.iou.
 name: detect
 rig: ../sample_rigs/synthetic_3cam/rig.yaml
-stages: [calibrate, landmarks, triangulate, masks, fit, texture, expressions, export, report]
+stages: [calibrate, landmarks, triangulate, masks, fit, refine, texture, expressions, export, report]
 landmarks:
   source: detect
   detector: dlib

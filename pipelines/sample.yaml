@@ -3,7 +3,7 @@
 # `workbench config --doc` documents them, `--set stage.key=value` overrides any of them.
 name: sample
 rig: ../sample_rigs/synthetic_3cam/rig.yaml
-stages: [calibrate, landmarks, triangulate, fit, texture, expressions, export, report]
+stages: [calibrate, landmarks, triangulate, fit, refine, texture, expressions, export, report]
 calibrate:
   method: dlt            # the paper's route: DLT + RQ on the 3D calibration object
   extrinsics: from_target
@@ -12,6 +12,8 @@ fit:
   rbf:
     kernel: linear       # phi(r) = -r, biharmonic in 3D (docs/method.md#rbf-warp)
   silhouette_rounds: 2   # our extension: pull the outline onto the head masks
+# refine (our extension, docs/method.md#dense-refinement): the whole visible skin fitted to the
+# views by patch NCC; its defaults are the tested ones. Texture, expressions and export use its head.
 texture:
   bake:
     resolution: 2048       # texels per side of the shared atlas
