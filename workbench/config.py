@@ -179,6 +179,17 @@ def apply_overrides(doc: dict, overrides: list[tuple[list[str], Any]]) -> dict:
     return doc
 
 
+def _check_name_and_stages(cfg: BaseModel, path: Path, known: list[str]) -> None:
+    """The run name is one plain folder name (the run goes to ``runs/<name>/``, never elsewhere)
+    and the pipeline lists at least one stage (a run that does nothing is a mistake, not a success)."""
+    name = cfg.name
+    if name in ("", ".", "..") or any(c in name for c in "/\\") or any(ord(c) < 32 for c in name):
+        raise InputError(path, "name", f"{name!r} is not a plain folder name (the run goes to runs/<name>/): "
+                                       "no '/', '\\', control characters, '.' or '..'")
+    if not cfg.stages:
+        raise InputError(path, "stages", f"lists no stage; name the stages to run (of: {', '.join(known)})")
+
+
 def load_pipeline(path: str | Path, stages: tuple[ModuleType, ...], overrides: list[str] = ()) -> Pipeline:
     """Read, override, validate and resolve a pipeline file.
 
@@ -208,6 +219,7 @@ def load_pipeline(path: str | Path, stages: tuple[ModuleType, ...], overrides: l
         generic = (base / cfg.generic).resolve()
     if not generic.is_file():
         raise InputError(path, "generic", f"file not found: {generic}")
+    _check_name_and_stages(cfg, path, known)
     for m in stages:
         _resolve_paths(getattr(cfg, m.NAME), base, path, m.NAME)
     return Pipeline(source=path, config=cfg, rig=rig, generic=generic)

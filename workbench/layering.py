@@ -32,6 +32,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("viewer", ("viewer",)),
     ("stages", ("stages",)),
     ("pipeline runner", ("pipeline",)),
+    ("run folders: ownership and locking", ("run_claim",)),
     ("pipeline configuration", ("config",)),
     ("synthetic rigs: subjects, captures and landmark conventions made with the domain packages", ("synth",)),
     ("domain: calibration, fitting, texture, expressions, the report", ("calib", "expression", "fit", "report", "texture")),

@@ -15,7 +15,12 @@ stages it completed; the same command again skips them and finishes the rest.
 Each stage folder carries ``manifest.json``: the stage's cache key (a hash of the stage
 module's import closure, the stage's config section, the rig folder, the generic model and the
 keys of the upstream stages it declares), the SHA-256 of every file the stage wrote, and its figures. A re-run whose
-key is unchanged skips the stage (``--force`` redoes it).
+key is unchanged and whose files all still have their SHA-256 skips the stage (``--force`` redoes
+it); a deleted or edited file makes the stage run again, and the log names the file.
+
+Run folders are the workbench's (:mod:`workbench.run_claim`): a run goes only into a new or empty
+folder or one that holds the workbench's ``.workbench-run`` marker, never into a folder holding
+the rig file, and holds the folder's lock while it runs (a second run stops with "run folder busy").
 
 ``metrics.json`` schema::
 
@@ -54,6 +59,8 @@ from workbench.io.images import read_mask
 from workbench.io.jsonfile import dumps_json, write_json
 from workbench.io.yamlfile import read_yaml
 from workbench.rig.rigfile import Rig, load_rig
+from workbench.run_claim import MARKER as OWNER_MARKER
+from workbench.run_claim import Claim, RunLayout, claimed_run_folder
 
 __all__ = ["StageConfig", "StageContext", "run_pipeline", "file_digest", "tree_digest"]
 
@@ -240,6 +247,24 @@ def _manifest(folder: Path, key: str, figures: dict) -> dict:
     return {"key": key, "files": files, "figures": figures}
 
 
+def _intact(name: str, folder: Path, manifest: dict) -> bool:
+    """Whether every file ``manifest`` lists is in ``folder`` with the SHA-256 it lists; logs the
+    first one that is missing or changed (the stage is then redone instead of skipped)."""
+    files = manifest.get("files")
+    if not isinstance(files, dict):
+        log.warning("%s: its manifest lists no files; redoing the stage", name)
+        return False
+    for rel, digest in files.items():
+        p = folder / rel
+        if not p.is_file():
+            log.warning("%s: %s is missing since the stage ran; redoing the stage", name, p)
+            return False
+        if file_digest(p) != digest:
+            log.warning("%s: %s changed since the stage ran; redoing the stage", name, p)
+            return False
+    return True
+
+
 def clean_stale(run_dir: Path) -> None:
     """Remove temporary folders left by an interrupted earlier run."""
     if run_dir.is_dir():
@@ -265,7 +290,8 @@ def run_pipeline(
     pipe : the resolved pipeline.
     registry : the stage modules (``NAME``, ``NEEDS``, optional ``USES``, ``Config``, ``run``,
         optional ``check``, ``evaluate`` and ``load``, the one reader of a stage's output).
-    run_dir : the run folder (created).
+    run_dir : the run folder: created, or an existing run folder of the workbench; any other
+        folder is refused, and the run holds the folder's lock throughout (:mod:`workbench.run_claim`).
     force : redo every stage even when its cache key is unchanged.
     on_stage : called as ``on_stage(stage, status, seconds)`` with status "done" or "skipped".
 
@@ -289,62 +315,55 @@ def run_pipeline(
                             progress=progress or (lambda it, total=None, description="": it),
                             readers={s: readers[s] for s in inputs if s in readers})
 
-    for name in pipe.stages:  # up-front checks: nothing is written if these fail
-        check = getattr(modules[name], "check", None)
-        if check is not None:
-            check(context(name, run_dir / name), pipe.section(name))
-
-    created_root = _first_missing(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    clean_stale(run_dir)
     root_files = ("config.yaml", "metrics.json", *(r for m in modules.values() for r in getattr(m, "PUBLISH", ())))
-    saved = {r: (run_dir / r).read_bytes() if (run_dir / r).is_file() else None for r in root_files}
-    replaced: list[tuple[Path, Path | None]] = []  # (stage folder made by this run, its predecessor moved aside)
-    try:
-        run = _Run(pipe, modules, run_dir, context, rig_digest, generic_digest, force, on_stage, replaced)
-        metrics = _run_stages(run, has_ground_truth=bool(getattr(rig.doc, "ground_truth", None)))
-    except Exception:
-        _roll_back(run_dir, replaced, saved, created_root)
-        raise
-    for _, old in replaced:
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+    layout = RunLayout(stages=tuple(modules), root_files=root_files,
+                       inputs={"rig file": Path(pipe.rig), "generic model card": Path(pipe.generic)})
+    with claimed_run_folder(run_dir, layout) as claim:  # a folder not ours, or busy, stops before any check
+        try:
+            for name in pipe.stages:  # up-front checks: they write nothing; the claim is undone if they fail
+                check = getattr(modules[name], "check", None)
+                if check is not None:
+                    check(context(name, run_dir / name), pipe.section(name))
+        except Exception:
+            claim.undo()
+            raise
+        clean_stale(run_dir)
+        saved = {r: (run_dir / r).read_bytes() if (run_dir / r).is_file() else None for r in root_files}
+        replaced: list[tuple[Path, Path | None]] = []  # (stage folder made by this run, its predecessor moved aside)
+        try:
+            run = _Run(pipe, modules, run_dir, context, rig_digest, generic_digest, force, on_stage, replaced)
+            metrics = _run_stages(run, has_ground_truth=bool(getattr(rig.doc, "ground_truth", None)))
+        except Exception:
+            _roll_back(run_dir, replaced, saved, claim)
+            raise
+        for _, old in replaced:
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
     return metrics
 
 
-def _first_missing(path: Path) -> Path | None:
-    """The outermost folder of ``path`` (itself included) that does not exist yet, or None."""
-    missing = None
-    for p in [path, *path.parents]:
-        if p.exists():
-            break
-        missing = p
-    return missing
-
-
 def _roll_back(run_dir: Path, replaced: list[tuple[Path, Path | None]], saved: dict[str, bytes | None],
-               created_root: Path | None) -> None:
+               claim: Claim) -> None:
     """Put the run folder back as it was before this run (a failed run changes nothing).
 
     Stage folders this run completed are removed and their predecessors moved back; the root
     files (config.yaml, metrics.json, published files) get their old bytes back; a run folder
-    this run created is removed.
+    this run created is removed, a marker it added is removed (:meth:`Claim.undo`).
     """
     for final, old in reversed(replaced):
         shutil.rmtree(final, ignore_errors=True)
         if old is not None:
             os.rename(old, final)
-    if created_root is not None:
-        shutil.rmtree(created_root, ignore_errors=True)
-        return
-    for rel, data in saved.items():
-        p = run_dir / rel
-        if data is None:
-            p.unlink(missing_ok=True)
-        elif not p.is_file() or p.read_bytes() != data:
-            tmp = run_dir / f".{rel}.tmp"
-            tmp.write_bytes(data)
-            os.replace(tmp, p)
+    if claim.created is None:
+        for rel, data in saved.items():
+            p = run_dir / rel
+            if data is None:
+                p.unlink(missing_ok=True)
+            elif not p.is_file() or p.read_bytes() != data:
+                tmp = run_dir / f".{rel}.tmp"
+                tmp.write_bytes(data)
+                os.replace(tmp, p)
+    claim.undo()
 
 
 @dataclass
@@ -386,7 +405,7 @@ def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
         key = stage_key(stage, pipe, run.rig_digest, run.generic_digest, {s: keys[s] for s in inputs_of(stage, pipe.stages) if s in keys})
         final = run_dir / name
         manifest = _read_manifest(final)
-        if not run.force and manifest is not None and manifest.get("key") == key:
+        if not run.force and manifest is not None and manifest.get("key") == key and _intact(name, final, manifest):
             keys[name] = key
             prev = old_metrics.get(name, {}) if isinstance(old_metrics.get(name), dict) else {}
             metrics[name] = {"wall_s": prev.get("wall_s"), "skipped": True, **manifest["figures"]}
@@ -429,6 +448,8 @@ def produce(stage: ModuleType, ctx: StageContext, cfg: StageConfig, has_ground_t
 def _seal(run: _Run, stage: ModuleType, tmp: Path, final: Path) -> None:
     """Rename the finished ``tmp`` folder into place (its predecessor moved aside for a roll-back)
     and copy the stage's ``PUBLISH`` files to the run root."""
+    if not (run.run_dir / OWNER_MARKER).is_file():  # never replace a folder in a folder that is not a run folder
+        raise RuntimeError(f"{run.run_dir} lost its {OWNER_MARKER} marker during the run; not replacing {final.name}/")
     old = run.run_dir / f".old-{stage.NAME}-{os.getpid()}"
     if final.exists():
         os.rename(final, old)

@@ -98,3 +98,35 @@ def test_obj_fast_path_reads_what_the_general_parser_reads(tmp_path, monkeypatch
         assert (a is None and b is None) or (a.dtype == b.dtype and np.array_equal(a, b))
     monkeypatch.undo()
     assert (mesh._plain_triangles(OBJ_VARIANTS[name]) is not None) == (name in ("plain", "uvs", "comments"))
+
+
+def _claim_size(path, w, h):
+    """Rewrite a PNG's IHDR to claim w x h (CRC kept valid); the pixel data stays."""
+    import struct
+    import zlib
+
+    data = bytearray(path.read_bytes())
+    data[16:24] = struct.pack(">II", w, h)
+    data[29:33] = struct.pack(">I", zlib.crc32(bytes(data[12:29])))
+    path.write_bytes(bytes(data))
+
+
+def test_a_png_header_claiming_a_huge_size_is_refused_before_decoding(tmp_path, monkeypatch):
+    import cv2
+
+    from workbench.io import images
+
+    write_png(tmp_path / "a.png", np.zeros((20, 30, 3), np.uint8))
+    _claim_size(tmp_path / "a.png", 20000, 20000)
+    assert images.png_header_size((tmp_path / "a.png").read_bytes()) == (20000, 20000)
+
+    def no_decode(*a, **k):
+        raise AssertionError("decoded although the header already rules the file out")
+
+    monkeypatch.setattr(cv2, "imdecode", no_decode)
+    for read in (read_image, read_mask):
+        with pytest.raises(InputError, match=r"a\.png: cameras\[0\]\.image: image is 20000x20000, the rig says 30x20"):
+            read(tmp_path / "a.png", size=(30, 20), field="cameras[0].image")
+    _claim_size(tmp_path / "a.png", 40000, 40000)  # no size to compare with: the pixel bound still holds
+    with pytest.raises(InputError, match="more than"):
+        read_image(tmp_path / "a.png")

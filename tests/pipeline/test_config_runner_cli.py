@@ -141,7 +141,7 @@ def test_failing_stage_leaves_no_folder_and_keeps_previous(project):
     with pytest.raises(InputError):
         run_pipeline(load_pipeline(project / "p.yaml", broken, ["beta.gain=9"]), broken, out)
     assert (out / "beta" / "value.txt").read_text() == before
-    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [".workbench-run"]  # the marker, no leftovers
     fresh = project / "runs" / "fresh"
     with pytest.raises(InputError):
         run_pipeline(load_pipeline(project / "p.yaml", broken), broken, fresh)

@@ -1,6 +1,7 @@
 """The bad-input corpus (``tests/reliability/bad_inputs/cases.yaml``): every malformed input stops the run
 with exit code 2, exactly one stderr line naming the file and the field, no traceback, and the
-run folder byte-for-byte as it was before (absent, or holding a valid earlier run).
+run folder byte-for-byte as it was before (absent, or holding a valid earlier run); a case
+with ``out`` runs into that folder instead of ``runs/<pipeline>`` and keeps the whole project as it was.
 
 Each case is data: corruptions applied to a copy of a small valid project (see
 ``tests/reliability/project.py``) by :func:`corrupt`; most run ``workbench.cli.main`` in-process (fast),
@@ -11,6 +12,8 @@ from __future__ import annotations
 
 import json
 import shutil
+import struct
+import zlib
 from pathlib import Path
 
 import cv2
@@ -32,7 +35,7 @@ def test_the_corpus_is_large_and_well_formed():
     assert sum(c.get("via") == "subprocess" for c in CASES) >= 5
     assert sum(bool(c.get("prepopulated")) for c in CASES) >= 5
     for c in CASES:
-        assert set(c) <= {"id", "pipeline", "set", "prepopulated", "via", "corrupt", "expect"}, c["id"]
+        assert set(c) <= {"id", "pipeline", "set", "prepopulated", "via", "out", "corrupt", "expect"}, c["id"]
         assert set(c["expect"]) == {"file", "field"}, c["id"]
 
 
@@ -56,6 +59,7 @@ def corrupt(root: Path, op: dict) -> None:
     elif kind == "truncate":
         path.write_bytes(path.read_bytes()[: arg["keep"]])
     elif kind == "write":
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(arg["text"])
     elif kind in ("yaml_set", "yaml_del"):
         doc = yaml.safe_load(path.read_text())
@@ -82,6 +86,12 @@ def corrupt(root: Path, op: dict) -> None:
     elif kind == "fill_image":
         img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
         cv2.imwrite(str(path), np.full_like(img, arg["value"]))
+    elif kind == "png_header_size":  # the IHDR chunk claims another size (its CRC kept valid), the pixels stay
+        data = bytearray(path.read_bytes())
+        assert data[12:16] == b"IHDR", path
+        data[16:24] = struct.pack(">II", *arg["size"])
+        data[29:33] = struct.pack(">I", zlib.crc32(bytes(data[12:29])))
+        path.write_bytes(bytes(data))
     elif kind == "npz_del":
         with np.load(path) as z:
             arrays = {k: z[k] for k in z.files if k != arg["key"]}
@@ -113,12 +123,13 @@ def test_bad_input(case, pristine, capfd):
     shutil.rmtree(work, ignore_errors=True)
     shutil.copytree(pristine / "pristine", work, symlinks=True)
     name = case["pipeline"]
-    run_dir = work / "runs" / name
+    run_dir = work / case.get("out", f"runs/{name}")
+    watched = work if "out" in case else work / "runs"  # an --out elsewhere: nothing in the project may change
     if not case.get("prepopulated"):
         shutil.rmtree(work / "runs")
     for op in case["corrupt"]:
         corrupt(work, op)
-    before = tree_hashes(work / "runs")
+    before = tree_hashes(watched)
     args = ["-q", "run", str(work / f"{name}.yaml"), "--out", str(run_dir)]
     for s in case.get("set", []):
         args += ["--set", s]
@@ -138,7 +149,7 @@ def test_bad_input(case, pristine, capfd):
     field = case["expect"]["field"]
     if field:
         assert lines[0].startswith(f"error: {where}{field}: "), (lines[0], field)
-    assert tree_hashes(work / "runs") == before, "the run folder changed"
+    assert tree_hashes(watched) == before, "the run folder changed"
 
 
 def test_a_failure_after_a_stage_was_redone_restores_the_whole_run_folder(tmp_path):

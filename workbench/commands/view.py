@@ -14,6 +14,7 @@ says so in one line and exits with code 2. A snapshot draws every layer it is gi
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -73,6 +74,8 @@ def main(args: argparse.Namespace) -> int:
     # Imported when the command runs: the CLI imports every command module to build its parser.
     from workbench.stages.runfolder import RunFolder, build_layers
 
+    if args.snapshot is not None:
+        _check_writable(args.snapshot)
     if args.snapshot is None and (args.camera or args.size):
         raise InputError("workbench view", "--camera/--size", "only with --snapshot OUT.png")
     if args.snapshot is None:
@@ -101,5 +104,21 @@ def main(args: argparse.Namespace) -> int:
             cam = resized(cam, *size)
     else:
         cam = framing_camera(layers, size or (800, 800), args.azimuth, args.elevation)
-    write_png(args.snapshot, snapshot(layers, cam, supersample=max(1, args.supersample)))
+    picture = snapshot(layers, cam, supersample=max(1, args.supersample))
+    try:
+        write_png(args.snapshot, picture)
+    except OSError as e:  # e.g. a read-only folder (the check above cannot see one when run as root)
+        raise InputError(args.snapshot, "--snapshot", f"cannot write the picture ({e.strerror or e})") from None
     return 0
+
+
+def _check_writable(path: Path) -> None:
+    """Stop before any rendering unless ``path`` can be a new or replaced file: its folder exists
+    and is writable, and it is not a folder itself."""
+    folder = path.absolute().parent
+    if path.is_dir():
+        raise InputError(path, "--snapshot", "is a folder; give the picture's file name (OUT.png)")
+    if not folder.is_dir():
+        raise InputError(path, "--snapshot", f"its folder {folder} does not exist or is not a folder")
+    if not os.access(folder, os.W_OK):
+        raise InputError(path, "--snapshot", f"its folder {folder} is not writable")

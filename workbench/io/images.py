@@ -21,7 +21,7 @@ def read_image(path: str | Path, size: tuple[int, int] | None = None, field: str
     size : optional expected (width, height); a mismatch raises :class:`InputError`.
     field : the rig-file field that named this image, for error messages.
     """
-    img = _decode(path, cv2.IMREAD_COLOR, field)
+    img = _decode(path, cv2.IMREAD_COLOR, field, size)
     img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
     _check_size(img, path, size, field)
     return img
@@ -29,7 +29,7 @@ def read_image(path: str | Path, size: tuple[int, int] | None = None, field: str
 
 def read_gray(path: str | Path, size: tuple[int, int] | None = None, field: str = "") -> np.ndarray:
     """Read an image as grey uint8 (H, W)."""
-    img = _decode(path, cv2.IMREAD_GRAYSCALE, field)
+    img = _decode(path, cv2.IMREAD_GRAYSCALE, field, size)
     _check_size(img, path, size, field)
     return img
 
@@ -70,11 +70,36 @@ def write_png(path: str | Path, img: np.ndarray) -> None:
     Path(path).write_bytes(encode_png(as_uint8(img, "write_png")))
 
 
-def _decode(path: str | Path, flag: int, field: str) -> np.ndarray:
+MAX_PIXELS = 1 << 28
+"""The most pixels an image file may claim (268 M, about 800 MB decoded as RGB): far above any
+camera's capture, low enough that a damaged or hostile header cannot exhaust the memory."""
+
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def png_header_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) from a PNG's IHDR chunk, or None when ``data`` does not start like a PNG.
+
+    The header is read, not the pixels, so a file's claimed size can be checked before decoding
+    (a decoder allocates what the header claims).
+    """
+    if len(data) < 24 or data[:8] != _PNG_SIGNATURE or data[12:16] != b"IHDR":
+        return None
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+def _decode(path: str | Path, flag: int, field: str, size: tuple[int, int] | None = None) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise InputError(path, field, "image file not found")
     data = np.fromfile(str(path), dtype=np.uint8)
+    claimed = png_header_size(data[:24].tobytes())
+    if claimed is not None and size is not None and claimed != tuple(size):
+        raise InputError(path, field, f"image is {claimed[0]}x{claimed[1]}, the rig says {size[0]}x{size[1]} "
+                                      "(from the PNG header; not decoded)")
+    if claimed is not None and claimed[0] * claimed[1] > MAX_PIXELS:
+        raise InputError(path, field, f"the PNG header says {claimed[0]}x{claimed[1]}, more than {MAX_PIXELS} pixels "
+                                      "(not decoded)")
     img = cv2.imdecode(data, flag) if data.size else None
     if img is None:
         raise InputError(path, field, "not a readable image (truncated or unknown format)")

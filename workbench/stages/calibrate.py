@@ -59,6 +59,9 @@ def check(ctx: StageContext, cfg: Config) -> None:
     """Up-front validation (before any stage runs): the captures the method needs, every file present."""
     rig = ctx.rig
     cal = rig.doc.calibration
+    if cfg.method == "zhang" and not cfg.use_board:
+        raise InputError(ctx.pipeline.source, "calibrate.use_board",
+                         "method zhang calibrates from the board views, so use_board: false contradicts it (drop it, or use method dlt)")
     _require_captures(rig, cfg)
     names = [e.name for e in rig.entries("capture")]
     if cal.object is not None:

@@ -7,7 +7,8 @@
 # (calibrate first, on rig.yaml), expr.yaml (fast + masks + expressions), tex.yaml (fast + texture).
 #
 # Keys: id; pipeline (fast|cal); set (--set overrides); prepopulated (the run folder holds a
-# valid earlier run of the same pipeline); via (inprocess|subprocess); corrupt (operations,
+# valid earlier run of the same pipeline); via (inprocess|subprocess); out (the --out folder,
+# relative to the project; default runs/<pipeline>; nothing in the project may change); corrupt (operations,
 # paths relative to the project, applied in order); expect.file (path, relative to the project,
 # that the error line names) and expect.field (the field the line names right after it).
 #
@@ -16,6 +17,7 @@
 # json_set {file, key, value} | resize_image {file, size: [w, h]} |
 # landmarks_on_line {file} (every point moved onto the image diagonal) |
 # fill_image {file, value} (every pixel set to value) | npz_scale {file, key, factor} |
+# png_header_size {file, size: [w, h]} (the PNG header claims that size, the pixels stay) |
 # npz_del {file, key}
 
 # ------------------------------------------------------------------ rig.yaml
@@ -354,3 +356,89 @@
   pipeline: tex
   corrupt: [{npz_del: {file: generic/generic_head.npz, key: uv}}]
   expect: {file: generic/generic_head.yaml, field: "arrays.uv"}
+
+# ------------------------------------------------------------------ run folders (--out): owned, never the rig's
+- id: runfolder_holds_the_users_files
+  pipeline: fast
+  via: subprocess
+  corrupt:
+    - {write: {file: runs/fast/notes.txt, text: "my notes\n"}}
+    - {write: {file: runs/fast/export/my_scene.blend, text: "a scene\n"}}
+    - {write: {file: runs/fast/fit/keep.txt, text: "keep me\n"}}
+    - {write: {file: runs/fast/metrics.json, text: "{}\n"}}
+  expect: {file: runs/fast, field: ""}
+- id: runfolder_unmarked_run_with_a_users_file_added
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{delete: runs/fast/.workbench-run}, {write: {file: runs/fast/notes.txt, text: "my notes\n"}}]
+  expect: {file: runs/fast, field: ""}
+- id: runfolder_unmarked_with_a_stage_folder_without_manifest
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{delete: runs/fast/.workbench-run}, {delete: runs/fast/fit/manifest.json}]
+  expect: {file: runs/fast, field: ""}
+- id: runfolder_is_the_rig_folder
+  pipeline: fast
+  out: rig
+  corrupt: []
+  expect: {file: rig, field: ""}
+- id: runfolder_holds_the_rig_folder
+  pipeline: fast
+  out: .
+  corrupt: []
+  expect: {file: ., field: ""}
+- id: runfolder_is_the_generic_card_folder
+  pipeline: fast
+  out: generic
+  corrupt: []
+  expect: {file: generic, field: ""}
+- id: runfolder_is_a_file
+  pipeline: fast
+  via: subprocess
+  out: fast.yaml
+  corrupt: []
+  expect: {file: fast.yaml, field: ""}
+- id: runfolder_under_a_file
+  pipeline: fast
+  out: fast.yaml/run
+  corrupt: []
+  expect: {file: fast.yaml/run, field: ""}
+- id: runfolder_cannot_be_created
+  pipeline: fast
+  out: /proc/workbench-run
+  corrupt: []
+  expect: {file: /proc/workbench-run, field: ""}
+
+# ------------------------------------------------------------------ image headers: checked before decoding
+- id: rig_image_header_claims_a_huge_size
+  pipeline: fast
+  set: [triangulate.overlays=true]
+  corrupt: [{png_header_size: {file: rig/images/center.png, size: [20000, 20000]}}]
+  expect: {file: rig/images/center.png, field: "cameras[1].image"}
+- id: rig_mask_header_claims_a_huge_size
+  pipeline: fast
+  set: [fit.silhouette_rounds=1]
+  prepopulated: true
+  corrupt: [{png_header_size: {file: rig/masks/right.png, size: [20000, 20000]}}]
+  expect: {file: rig/masks/right.png, field: "cameras[0].mask"}
+
+# ------------------------------------------------------------------ pipeline contradictions and escapes
+- id: pipeline_lists_no_stage
+  pipeline: fast
+  via: subprocess
+  corrupt: [{yaml_set: {file: fast.yaml, key: stages, value: []}}]
+  expect: {file: fast.yaml, field: stages}
+- id: pipeline_name_escapes_runs
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{yaml_set: {file: fast.yaml, key: name, value: ../../x}}]
+  expect: {file: fast.yaml, field: name}
+- id: pipeline_name_is_dot_dot
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: name, value: ..}}]
+  expect: {file: fast.yaml, field: name}
+- id: calibrate_zhang_without_the_board
+  pipeline: cal
+  prepopulated: true
+  corrupt: [{yaml_set: {file: cal.yaml, key: calibrate, value: {method: zhang, use_board: false}}}]
+  expect: {file: cal.yaml, field: calibrate.use_board}
