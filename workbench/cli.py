@@ -17,6 +17,8 @@ import importlib
 import logging
 import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 # The workbench's linear algebra is many small solves: OpenBLAS threads only add overhead on
@@ -87,8 +89,20 @@ def cmd_config(args: argparse.Namespace) -> int:
         return 0
     if args.pipeline is None:
         raise InputError("workbench config", "PIPELINE", "give a pipeline file or --doc")
-    sys.stdout.write(load_pipeline(args.pipeline, registry(), args.overrides).dump())
+    with _overrides_named(args):
+        sys.stdout.write(load_pipeline(args.pipeline, registry(), args.overrides).dump())
     return 0
+
+
+@contextmanager
+def _overrides_named(args: argparse.Namespace) -> Iterator[None]:
+    """An :class:`InputError` about a value a ``--set`` gave names that ``--set``, not the pipeline file."""
+    from workbench.config import blame_overrides
+
+    try:
+        yield
+    except InputError as e:
+        raise blame_overrides(e, Path(args.pipeline).resolve(), args.overrides) from None
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -97,9 +111,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     from workbench.pipeline import run_pipeline
 
     stages = registry()
-    pipe = load_pipeline(args.pipeline, stages, args.overrides)
-    out = args.out if args.out is not None else Path("runs") / pipe.name
-    metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet))
+    with _overrides_named(args):
+        pipe = load_pipeline(args.pipeline, stages, args.overrides)
+        out = args.out if args.out is not None else Path("runs") / pipe.name
+        metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet))
     ran = [s for s in pipe.stages if not metrics[s]["skipped"]]
     skipped = [s for s in pipe.stages if metrics[s]["skipped"]]
     if not args.quiet:

@@ -27,7 +27,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
-from workbench.errors import InputError
+from workbench.errors import InputError, not_a_file, resolved
 from workbench.generic.model import default_card_path
 from workbench.io.yamlfile import dump_yaml, parse, read_yaml
 
@@ -123,10 +123,13 @@ def stage_order(stages: Sequence[ModuleType]) -> list[ModuleType]:
 def order_problem(listed: Sequence[str], modules: dict[str, ModuleType]) -> str | None:
     """Why the pipeline's ``stages`` list cannot run in that order (one line), or None.
 
-    Every ``NEEDS`` stage of a listed stage must be listed, and every listed stage a stage
+    Every stage is listed once, every ``NEEDS`` stage of a listed stage must be listed, and every listed stage a stage
     ``NEEDS`` or ``USES`` must come before it: the listing is then a topological order of the
     declarations and the runner follows it.
     """
+    twice = next((n for i, n in enumerate(listed) if n in listed[:i]), None)
+    if twice is not None:
+        return f"stage {twice!r} is listed twice (a run folder holds one folder per stage)"
     at = {n: i for i, n in enumerate(listed)}
     plain = [n for n in listed if getattr(modules[n], "USES", ()) != EVERY_STAGE]
     for i, name in enumerate(listed):
@@ -163,6 +166,22 @@ def parse_overrides(items: list[str]) -> list[tuple[list[str], Any]]:
     return out
 
 
+def blame_overrides(err: InputError, source: Path, overrides: Sequence[str]) -> InputError:
+    """``err`` naming the ``--set`` item that set the value at fault instead of the pipeline file.
+
+    An error blames an override when it names the pipeline file ``source`` and a field that the
+    override's key is, or holds (``--set fit.rbf=...`` for ``fit.rbf.kernel``); other errors are
+    returned as they are.
+    """
+    if err.source != str(source):
+        return err
+    for item in reversed(overrides):  # the last override of a key is the one that counts
+        key = item.partition("=")[0].strip()
+        if err.field == key or err.field.startswith((f"{key}.", f"{key}[")):
+            return InputError(f"--set {item}", err.field, err.message)
+    return err
+
+
 def apply_overrides(doc: dict, overrides: list[tuple[list[str], Any]]) -> dict:
     """Return a copy of ``doc`` with each override set (intermediate sections created)."""
     doc = copy.deepcopy(doc)
@@ -196,7 +215,7 @@ def load_pipeline(path: str | Path, stages: tuple[ModuleType, ...], overrides: l
     Raises :class:`InputError` (one line: file, key, what was expected) for a missing file, bad
     YAML, an unknown key or stage, a wrong type, or a referenced file that does not exist.
     """
-    path = Path(path).resolve()
+    path = resolved(path)
     doc = read_yaml(path)
     if not isinstance(doc, dict):
         raise InputError(path, "", "expected a mapping of keys (name, rig, stages, <stage sections>)")
@@ -210,15 +229,15 @@ def load_pipeline(path: str | Path, stages: tuple[ModuleType, ...], overrides: l
     if problem:
         raise InputError(path, "stages", problem)
     base = path.parent
-    rig = (base / cfg.rig).resolve()
+    rig = resolved(base / cfg.rig)
     if not rig.is_file():
-        raise InputError(path, "rig", f"file not found: {rig}")
+        raise InputError(path, "rig", not_a_file(rig))
     if cfg.generic is None:
         generic = default_card_path()
     else:
-        generic = (base / cfg.generic).resolve()
+        generic = resolved(base / cfg.generic)
     if not generic.is_file():
-        raise InputError(path, "generic", f"file not found: {generic}")
+        raise InputError(path, "generic", not_a_file(generic))
     _check_name_and_stages(cfg, path, known)
     for m in stages:
         _resolve_paths(getattr(cfg, m.NAME), base, path, m.NAME)
@@ -234,9 +253,9 @@ def _resolve_paths(section: BaseModel, base: Path, source: Path, prefix: str) ->
         extra = info.json_schema_extra or {}
         value = getattr(section, name)
         if isinstance(extra, dict) and extra.get(PATH_MARK) and value:
-            p = (base / value).resolve()
+            p = resolved(base / value)
             if not p.exists():
-                raise InputError(source, f"{prefix}.{name}", f"file not found: {p}")
+                raise InputError(source, f"{prefix}.{name}", not_a_file(p))
             object.__setattr__(section, name, str(p))
 
 

@@ -32,3 +32,26 @@ class InputError(Exception):
         where = f"{self.source}: {self.field}" if self.field else self.source
         return f"{where}: {self.message}"
 
+
+
+def not_a_file(path: str | Path) -> str:
+    """Why ``path``, which is not a readable file, is not one, for an :class:`InputError` message:
+    a folder, a symbolic link to nothing (dangling or a loop), or missing (``file not found: ...``)."""
+    path = Path(path)
+    try:
+        if path.is_dir():
+            return f"is a folder, not a file: {path}"
+        if path.is_symlink():
+            return f"is a symbolic link that leads to no file (dangling, or a loop): {path}"
+    except OSError:
+        pass
+    return f"file not found: {path}"
+
+
+def resolved(path: str | Path) -> Path:
+    """``Path(path).resolve()``, or the absolute path when resolving fails (a symbolic-link loop),
+    so the caller's own check reports the file (:func:`not_a_file`) instead of crashing."""
+    try:
+        return Path(path).resolve()
+    except (RuntimeError, OSError):
+        return Path(path).absolute()

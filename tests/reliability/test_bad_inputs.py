@@ -144,7 +144,8 @@ def test_bad_input(case, pristine, capfd):
     assert "Traceback" not in err, err
     assert code == 2, err
     assert len(lines) == 1, err
-    where = f"{work / case['expect']['file']}: "
+    named = case["expect"]["file"]
+    where = f"{named if named.startswith('--set ') else work / named}: "  # a --set item, or a project file
     assert lines[0].startswith(f"error: {where}"), (lines[0], where)
     field = case["expect"]["field"]
     if field:

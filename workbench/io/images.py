@@ -10,7 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from workbench.errors import InputError
+from workbench.errors import InputError, not_a_file
 
 
 def read_image(path: str | Path, size: tuple[int, int] | None = None, field: str = "") -> np.ndarray:
@@ -91,7 +91,8 @@ def png_header_size(data: bytes) -> tuple[int, int] | None:
 def _decode(path: str | Path, flag: int, field: str, size: tuple[int, int] | None = None) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
-        raise InputError(path, field, "image file not found")
+        why = not_a_file(path).removesuffix(f": {path}")
+        raise InputError(path, field, "image file not found" if why == "file not found" else why)
     data = np.fromfile(str(path), dtype=np.uint8)
     claimed = png_header_size(data[:24].tobytes())
     if claimed is not None and size is not None and claimed != tuple(size):

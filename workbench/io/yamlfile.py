@@ -8,7 +8,7 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from workbench.errors import InputError
+from workbench.errors import InputError, not_a_file
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -17,7 +17,7 @@ def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file; a missing or unparsable file raises :class:`InputError`."""
     path = Path(path)
     if not path.is_file():
-        raise InputError(path, "", "file not found")
+        raise InputError(path, "", not_a_file(path).removesuffix(f": {path}"))
     try:
         return yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as e:
@@ -46,9 +46,9 @@ def parse(model: type[M], data: Any, source: str | Path, prefix: str = "") -> M:
         return model.model_validate(data if data is not None else {})
     except ValidationError as e:
         err = e.errors()[0]
-        loc = ".".join(str(p) for p in err["loc"])
-        field = ".".join(p for p in (prefix, loc) if p)
         kind = err["type"]
+        loc = _user_loc(err["loc"], keep_last=kind == "extra_forbidden")
+        field = ".".join(p for p in (prefix, loc) if p)
         if kind == "extra_forbidden":
             msg = "unknown key"
             allowed = sorted(model.model_fields) if "." not in loc else None
@@ -56,8 +56,30 @@ def parse(model: type[M], data: Any, source: str | Path, prefix: str = "") -> M:
                 msg += f" (expected one of: {', '.join(allowed)})"
         elif kind == "missing":
             msg = "required key is missing"
+        elif kind in ("model_type", "model_attributes_type", "dict_type"):
+            got = err.get("input")
+            msg = f"expected a section (a mapping of keys), got {type(got).__name__ if isinstance(got, (dict, list)) else repr(got)[:60]}"
         else:
             got = err.get("input")
             got_s = repr(got) if not isinstance(got, (dict, list)) else type(got).__name__
             msg = f"{err['msg']} (got {got_s[:60]})"
         raise InputError(source, field, msg) from None
+
+
+_VALIDATOR_TAGS = frozenset({"int", "float", "str", "bool", "none", "list", "dict", "tuple", "set"})
+"""Names pydantic gives the members of a union in an error's location (``float`` in ``x.float``)."""
+
+
+def _user_loc(loc: tuple, keep_last: bool = False) -> str:
+    """An error location as the user wrote it: keys joined by dots, list indices as ``[i]``,
+    without the validator tags pydantic adds for union members (``constrained-float``,
+    ``list[str]``, ``literal['auto']``, ``function-after[...]``). ``keep_last`` keeps the last
+    part whatever it is (an unknown key is the user's own name)."""
+    out = ""
+    for i, part in enumerate(loc):
+        last = keep_last and i == len(loc) - 1
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif last or not (part in _VALIDATOR_TAGS or any(c in part for c in "-[]('\" ")):
+            out += f".{part}" if out else str(part)
+    return out

@@ -35,7 +35,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.core.camera import Camera
 from workbench.core.errors import FieldError
-from workbench.errors import InputError
+from workbench.errors import InputError, not_a_file
 from workbench.io.yamlfile import parse, read_yaml, write_yaml
 
 
@@ -160,7 +160,7 @@ def load_rig(path: str | Path) -> Rig:
         for key in ("image", "mask", "landmarks"):
             rel = getattr(c, key)
             if rel is not None and not rig.resolve(rel).is_file():
-                raise InputError(path, f"cameras[{i}].{key}", f"file not found: {rig.resolve(rel)}")
+                raise InputError(path, f"cameras[{i}].{key}", not_a_file(rig.resolve(rel)))
         if c.K is not None:
             rig.camera(c.name)  # validates the prior calibration
     if doc.calibration.object is not None:

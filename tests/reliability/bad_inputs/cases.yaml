@@ -10,7 +10,8 @@
 # valid earlier run of the same pipeline); via (inprocess|subprocess); out (the --out folder,
 # relative to the project; default runs/<pipeline>; nothing in the project may change); corrupt (operations,
 # paths relative to the project, applied in order); expect.file (path, relative to the project,
-# that the error line names) and expect.field (the field the line names right after it).
+# that the error line names, or "--set KEY=VALUE" for a value an override gave) and expect.field
+# (the field the line names right after it).
 #
 # Operations: delete PATH | truncate {file, keep: bytes} | write {file, text} |
 # yaml_set {file, key: dotted.path (list indices as numbers), value} | yaml_del {file, key} |
@@ -92,15 +93,15 @@
   pipeline: fast
   via: subprocess
   corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.focal, value: 1000}}]
-  expect: {file: rig/rig_prior.yaml, field: "cameras.0.focal"}
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].focal"}
 - id: rig_wrong_type
   pipeline: fast
   corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.width, value: wide}}]
-  expect: {file: rig/rig_prior.yaml, field: "cameras.0.width"}
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].width"}
 - id: rig_zero_height
   pipeline: cal
   corrupt: [{yaml_set: {file: rig/rig.yaml, key: cameras.2.height, value: 0}}]
-  expect: {file: rig/rig.yaml, field: "cameras.2.height"}
+  expect: {file: rig/rig.yaml, field: "cameras[2].height"}
 - id: rig_duplicate_camera_name
   pipeline: cal
   corrupt: [{yaml_set: {file: rig/rig.yaml, key: cameras.1.name, value: right}}]
@@ -183,7 +184,7 @@
   set: ["fit.landmarks=['27', '28', '29', '30']"]
   prepopulated: true
   corrupt: []
-  expect: {file: fast.yaml, field: "fit.landmarks"}
+  expect: {file: "--set fit.landmarks=['27', '28', '29', '30']", field: "fit.landmarks"}
 
 # ------------------------------------------------------------------ generic model cards
 - id: card_missing_mesh
@@ -275,7 +276,7 @@
   pipeline: fast
   set: [fit.rbf.kernel=banana]
   corrupt: []
-  expect: {file: fast.yaml, field: "fit.rbf.kernel"}
+  expect: {file: "--set fit.rbf.kernel=banana", field: "fit.rbf.kernel"}
 - id: pipeline_not_a_mapping
   pipeline: fast
   corrupt: [{write: {file: fast.yaml, text: "- landmarks\n- fit\n"}}]
@@ -286,12 +287,12 @@
   pipeline: expr
   set: ["expressions.presets=[neutral, grin]"]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.presets"}
+  expect: {file: "--set expressions.presets=[neutral, grin]", field: "expressions.presets"}
 - id: expressions_presets_file_missing
   pipeline: expr
   set: [expressions.presets_file=presets.yaml]
   corrupt: [{delete: presets.yaml}]
-  expect: {file: expr.yaml, field: "expressions.presets_file"}
+  expect: {file: "--set expressions.presets_file=presets.yaml", field: "expressions.presets_file"}
 - id: expressions_presets_file_activation_above_one
   pipeline: expr
   set: [expressions.presets_file=presets.yaml]
@@ -311,12 +312,12 @@
   pipeline: expr
   set: [expressions.rig.springs.dt=1.0]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.rig.springs.dt"}
+  expect: {file: "--set expressions.rig.springs.dt=1.0", field: "expressions.rig.springs.dt"}
 - id: expressions_unknown_region
   pipeline: expr
   set: ["expressions.rig.springs.pinned_regions=[skull, scalp]"]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.rig.springs.pinned_regions"}
+  expect: {file: "--set expressions.rig.springs.pinned_regions=[skull, scalp]", field: "expressions.rig.springs.pinned_regions"}
 
 # ------------------------------------------------------------------ masks stage
 - id: masks_file_truncated
@@ -346,12 +347,12 @@
   pipeline: tex
   set: ["texture.warp_exclude_regions=[nowhere]"]
   corrupt: []
-  expect: {file: tex.yaml, field: "texture.warp_exclude_regions"}
+  expect: {file: "--set texture.warp_exclude_regions=[nowhere]", field: "texture.warp_exclude_regions"}
 - id: texture_resolution_too_large
   pipeline: tex
   set: [texture.bake.resolution=100000]
   corrupt: []
-  expect: {file: tex.yaml, field: "texture.bake.resolution"}
+  expect: {file: "--set texture.bake.resolution=100000", field: "texture.bake.resolution"}
 - id: card_without_uv_atlas
   pipeline: tex
   corrupt: [{npz_del: {file: generic/generic_head.npz, key: uv}}]
@@ -442,3 +443,31 @@
   prepopulated: true
   corrupt: [{yaml_set: {file: cal.yaml, key: calibrate, value: {method: zhang, use_board: false}}}]
   expect: {file: cal.yaml, field: calibrate.use_board}
+
+# ------------------------------------------------------------------ messages name what the user wrote
+- id: pipeline_stage_listed_twice
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: stages, value: [landmarks, landmarks, triangulate, fit]}}]
+  expect: {file: fast.yaml, field: stages}
+- id: pipeline_rig_is_the_rig_folder
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: rig, value: rig}}]
+  expect: {file: fast.yaml, field: rig}
+- id: pipeline_section_is_not_a_mapping
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit, value: 3}}]
+  expect: {file: fast.yaml, field: fit}
+- id: pipeline_union_value_of_the_wrong_type
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.rbf, value: {smoothing: lots}}}]
+  expect: {file: fast.yaml, field: fit.rbf.smoothing}
+- id: pipeline_list_item_of_the_wrong_type
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.landmarks, value: ["30", 31]}}]
+  expect: {file: fast.yaml, field: "fit.landmarks[1]"}
+- id: pipeline_set_value_names_the_set
+  pipeline: fast
+  via: subprocess
+  set: [fit.rbf.smoothing=-1]
+  corrupt: []
+  expect: {file: "--set fit.rbf.smoothing=-1", field: fit.rbf.smoothing}
