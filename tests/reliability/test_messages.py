@@ -66,3 +66,12 @@ def test_a_rig_that_is_a_folder_or_a_link_loop_says_so(capfd, tmp_path, rig):
     p.write_text(f"name: t\nrig: {rig}\nstages: [landmarks]\n")
     line = _config_error(capfd, pipeline=p)
     assert line.startswith(f"error: {p}: rig: is a ") and ("folder" if rig == "folder" else "symbolic link") in line, line
+
+
+def test_a_huge_landmark_coordinate_is_printed_short(tmp_path):
+    from workbench.errors import InputError
+    from workbench.landmarks.io import parse_landmarks
+
+    with pytest.raises(InputError) as e:
+        parse_landmarks({"30": [1e300, 10.0]}, tmp_path / "l.json", 64, 48)
+    assert "[1e+300, 10.00] lies outside the 64x48 image" in str(e.value) and len(str(e.value)) < 200

@@ -267,3 +267,13 @@ def test_workbench_run_on_a_folder_another_run_holds_exits_2_and_touches_nothing
         assert lines[0].startswith(f"error: {out}: run folder busy (pid {os.getpid()})"), lines
         assert tree_hashes(out) == before
     assert (out / "config.yaml").read_text() == "name: t\n" and not (out / LOCK).exists()
+
+
+def test_an_unknown_preset_is_a_preset_error(tmp_path, capfd):
+    """``view --preset nosuch`` names ``--preset``, not ``--layers``."""
+    (tmp_path / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48}\n")
+    (tmp_path / "config.yaml").write_text(f"name: t\nrig: {tmp_path / 'rig.yaml'}\ngeneric: {GENERIC_CARD}\nstages: []\n")
+    capfd.readouterr()
+    code = cli.main(["-q", "view", str(tmp_path), "--preset", "nosuch", "--snapshot", str(tmp_path / "x.png")])
+    lines = capfd.readouterr().err.splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {tmp_path}: --preset: this run has no preset 'nosuch'"), lines

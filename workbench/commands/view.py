@@ -61,6 +61,10 @@ def _names(args, run, snapshot: bool) -> tuple[list[str] | None, list[str] | Non
     shown = None
     if args.preset:
         preset = f"preset:{args.preset}"
+        have = [n.split(":", 1)[1] for n in available(run) if n.startswith("preset:")]
+        if args.preset not in have:
+            raise InputError(run.root, "--preset", f"this run has no preset {args.preset!r} "
+                                                   f"(available: {', '.join(have) or 'none: the run has no expressions stage'})")
         shown = (list(names) if names is not None else default_shown(available(run))) + [preset]
         if snapshot:  # the posed preset replaces the neutral head
             shown = [n for n in shown if n not in ("textured", "fitted", "generic")]

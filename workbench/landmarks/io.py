@@ -71,7 +71,7 @@ def parse_landmarks(
             raise InputError(source, name, f"coordinates must be finite, got [{x}, {y}]")
         if width is not None and height is not None:
             if not (-0.5 <= x <= width - 0.5 and -0.5 <= y <= height - 0.5):
-                raise InputError(source, name, f"point [{x:.2f}, {y:.2f}] lies outside the {width}x{height} image")
+                raise InputError(source, name, f"point [{_px(x)}, {_px(y)}] lies outside the {width}x{height} image")
         out[name] = np.array([x, y])
     _check_spread(out, source)
     return {n: out[n] for n in sorted(out, key=_ORDER.__getitem__)}
@@ -142,3 +142,9 @@ def read_points3d(path: str | Path) -> dict[str, np.ndarray]:
             raise InputError(path, name, f"expected [x, y, z] (three finite numbers, mm), got {json.dumps(value)[:60]}")
         out[name] = xyz
     return {n: out[n] for n in sorted(out, key=_ORDER.__getitem__)}
+
+
+def _px(v: float) -> str:
+    """A pixel coordinate for a message: two decimals, or three significant digits when huge
+    (``1e+300``, not a 300-digit number)."""
+    return f"{v:.2f}" if abs(v) < 1e7 else f"{v:.3g}"
