@@ -9,7 +9,7 @@ the folder. A run goes only into a folder that
 - is a run folder of a workbench from before the marker: every entry is a root file of a run
   (``config.yaml``, ``metrics.json``, the files stages publish), a folder named for a known stage
   holding ``manifest.json``, or a leftover of an interrupted run (``.tmp-<stage>-<pid>``,
-  ``.old-<stage>-<pid>`` folders). Such a folder gets the marker.
+  ``.old-<stage>-<pid>`` folders, ``.<root file>.tmp[<pid>]`` files). Such a folder gets the marker.
 
 Any other folder is refused with one line before anything in it is touched: the workbench
 replaces stage folders and root files as a whole, so a folder holding the user's own files must
@@ -100,6 +100,10 @@ def _is_run_entry(p: Path, layout: RunLayout) -> bool:
         return p.is_dir() and stage in layout.stages and pid.isdigit()
     if p.name in layout.root_files:
         return p.is_file()
+    for r in layout.root_files:  # a root file's temporary copy, .<file>.tmp[<pid>]
+        stem = f".{r}.tmp"
+        if p.name.startswith(stem) and (p.name == stem or p.name[len(stem):].isdigit()):
+            return p.is_file()
     return p.name in layout.stages and p.is_dir() and (p / "manifest.json").is_file()
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -131,10 +132,26 @@ def test_a_run_folder_of_an_older_version_is_accepted_and_marked(project):
     out = project / "runs" / "t"
     _run(project, out)
     (out / MARKER).unlink()  # what an older workbench left: root files and stage folders with manifests
-    (out / ".tmp-beta-123").mkdir()  # and a leftover of a killed run
+    (out / ".tmp-beta-123").mkdir()  # and leftovers of a killed run
+    (out / ".metrics.json.tmp4567").write_text("{")
     m = _run(project, out)
     assert m["alpha"]["skipped"] and m["beta"]["skipped"]
-    assert (out / MARKER).is_file() and not (out / ".tmp-beta-123").exists()
+    assert (out / MARKER).is_file() and not (out / ".tmp-beta-123").exists() and not (out / ".metrics.json.tmp4567").exists()
+
+
+@pytest.mark.parametrize("entry", ["notes.txt", ".tmp-nosuchstage-1/", ".tmp-beta-x/", "alpha.bak/", ".metrics.json.tmpx"])
+def test_an_unmarked_folder_with_anything_else_is_refused(project, entry):
+    out = project / "runs" / "t"
+    _run(project, out)
+    (out / MARKER).unlink()
+    if entry.endswith("/"):
+        (out / entry).mkdir()
+    else:
+        (out / entry).write_text("x")
+    before = tree_hashes(out)
+    with pytest.raises(InputError, match=f"not a workbench run folder .*{re.escape(entry.rstrip('/'))}"):
+        _run(project, out)
+    assert tree_hashes(out) == before
 
 
 def test_a_failed_run_in_an_older_run_folder_takes_its_marker_back(project):
