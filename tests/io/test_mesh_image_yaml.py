@@ -130,3 +130,32 @@ def test_a_png_header_claiming_a_huge_size_is_refused_before_decoding(tmp_path, 
     _claim_size(tmp_path / "a.png", 40000, 40000)  # no size to compare with: the pixel bound still holds
     with pytest.raises(InputError, match="more than"):
         read_image(tmp_path / "a.png")
+
+
+def test_a_jpeg_header_is_read_for_its_size_before_decoding(tmp_path, monkeypatch):
+    import cv2
+
+    from workbench.io import images
+
+    ok, buf = cv2.imencode(".jpg", np.zeros((20, 30, 3), np.uint8))
+    data = bytearray(buf.tobytes())
+    assert images.jpeg_header_size(bytes(data)) == (30, 20)
+    sof = next(i for i in range(2, len(data) - 1) if data[i] == 0xFF and data[i + 1] in (0xC0, 0xC2))
+    data[sof + 5:sof + 9] = (20000).to_bytes(2, "big") + (20000).to_bytes(2, "big")  # height, width
+    (tmp_path / "a.jpg").write_bytes(bytes(data))
+    assert images.jpeg_header_size(bytes(data)) == (20000, 20000)
+    monkeypatch.setattr(cv2, "imdecode", lambda *a, **k: pytest.fail("decoded"))
+    with pytest.raises(InputError, match=r"image is 20000x20000, the rig says 30x20"):
+        read_image(tmp_path / "a.jpg", size=(30, 20), field="cameras[0].image")
+    assert images.jpeg_header_size(b"\xff\xd8\xff\xda\x00\x02") is None and images.jpeg_header_size(b"GIF89a") is None
+
+
+def test_a_jpeg_turned_by_its_orientation_passes_the_header_check(tmp_path):
+    """The header says 30x20; the rig may say 20x30 (EXIF orientation turns it): the decoded size decides."""
+    import cv2
+
+    ok, buf = cv2.imencode(".jpg", np.zeros((20, 30, 3), np.uint8))
+    (tmp_path / "a.jpg").write_bytes(buf.tobytes())
+    with pytest.raises(InputError, match=r"image is 30x20, the rig says 20x30$"):  # no EXIF here: the decoded check
+        read_image(tmp_path / "a.jpg", size=(20, 30), field="cameras[0].image")
+    assert read_image(tmp_path / "a.jpg", size=(30, 20)).shape == (20, 30, 3)

@@ -88,18 +88,48 @@ def png_header_size(data: bytes) -> tuple[int, int] | None:
     return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
 
 
+_JPEG_SOF = frozenset(range(0xC0, 0xD0)) - {0xC4, 0xC8, 0xCC}
+"""JPEG start-of-frame markers (baseline, progressive, lossless, ...): they hold the image size."""
+
+
+def jpeg_header_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) from a JPEG's start-of-frame segment, or None when ``data`` does not start
+    like a JPEG or has no such segment before its first scan (the size is read, not the pixels)."""
+    if data[:2] != b"\xff\xd8":
+        return None
+    i = 2
+    while i + 4 <= len(data) and data[i] == 0xFF:
+        marker = data[i + 1]
+        if marker == 0xFF:  # fill byte
+            i += 1
+            continue
+        if marker == 0xDA:  # start of scan: no frame header came first
+            return None
+        length = int.from_bytes(data[i + 2:i + 4], "big")
+        if marker in _JPEG_SOF:
+            if i + 9 > len(data):
+                return None
+            return int.from_bytes(data[i + 7:i + 9], "big"), int.from_bytes(data[i + 5:i + 7], "big")
+        i += 2 + length
+    return None
+
+
 def _decode(path: str | Path, flag: int, field: str, size: tuple[int, int] | None = None) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         why = not_a_file(path).removesuffix(f": {path}")
         raise InputError(path, field, "image file not found" if why == "file not found" else why)
     data = np.fromfile(str(path), dtype=np.uint8)
-    claimed = png_header_size(data[:24].tobytes())
-    if claimed is not None and size is not None and claimed != tuple(size):
+    head = data[:1 << 16].tobytes()
+    png = png_header_size(head)
+    claimed = png or jpeg_header_size(head)
+    # a JPEG's EXIF orientation may turn it on decoding: either way round may fit (the decoded size decides)
+    fits = () if size is None else {tuple(size)} if png else {tuple(size), tuple(size)[::-1]}
+    if claimed is not None and size is not None and claimed not in fits:
         raise InputError(path, field, f"image is {claimed[0]}x{claimed[1]}, the rig says {size[0]}x{size[1]} "
-                                      "(from the PNG header; not decoded)")
+                                      "(from the file's header; not decoded)")
     if claimed is not None and claimed[0] * claimed[1] > MAX_PIXELS:
-        raise InputError(path, field, f"the PNG header says {claimed[0]}x{claimed[1]}, more than {MAX_PIXELS} pixels "
+        raise InputError(path, field, f"the file's header says {claimed[0]}x{claimed[1]}, more than {MAX_PIXELS} pixels "
                                       "(not decoded)")
     img = cv2.imdecode(data, flag) if data.size else None
     if img is None:
