@@ -151,26 +151,32 @@ def claimed_run_folder(run_dir: Path, layout: RunLayout) -> Iterator[Claim]:
         _release(claim)
 
 
-def _claim(run_dir: Path) -> Claim:
-    missing = _first_missing(run_dir)
-    claim = Claim(run_dir, created=None, marked=False)
-    try:
-        run_dir.parent.mkdir(parents=True, exist_ok=True)
+def _claim(run_dir: Path, attempts: int = 3) -> Claim:
+    """Create (when missing), lock and mark ``run_dir``. The folder can vanish between its
+    creation and its lock (another run made it, then failed and removed it): that is tried again."""
+    for attempt in range(attempts):
+        missing = _first_missing(run_dir)
+        claim = Claim(run_dir, created=None, marked=False)
         try:
-            run_dir.mkdir()
-            claim.created = missing
-        except FileExistsError:
-            pass  # there already, or another run made it a moment ago
-        claim.fd = _lock(run_dir)
-        if not (run_dir / MARKER).is_file():
-            (run_dir / MARKER).write_text(f"workbench {workbench.__version__}\n", encoding="utf-8")
-            claim.marked = claim.created is None
-    except OSError as e:
-        if claim.fd >= 0:  # locked, then failed: this claim's folders go
-            claim.undo()
-            _release(claim)
-        raise _refuse(run_dir, f"cannot write the run folder ({e.strerror or e})") from None
-    return claim
+            run_dir.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                run_dir.mkdir()
+                claim.created = missing
+            except FileExistsError:
+                pass  # there already, or another run made it a moment ago
+            claim.fd = _lock(run_dir)
+            if not (run_dir / MARKER).is_file():
+                (run_dir / MARKER).write_text(f"workbench {workbench.__version__}\n", encoding="utf-8")
+                claim.marked = claim.created is None
+            return claim
+        except OSError as e:
+            if claim.fd >= 0:  # locked, then failed: this claim's folders go
+                claim.undo()
+                _release(claim)
+            elif isinstance(e, FileNotFoundError) and not run_dir.exists() and attempt + 1 < attempts:
+                continue
+            raise _refuse(run_dir, f"cannot write the run folder ({e.strerror or e})") from None
+    raise AssertionError("unreachable")
 
 
 def _first_missing(path: Path) -> Path | None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -294,3 +295,22 @@ def test_an_unknown_preset_is_a_preset_error(tmp_path, capfd):
     code = cli.main(["-q", "view", str(tmp_path), "--preset", "nosuch", "--snapshot", str(tmp_path / "x.png")])
     lines = capfd.readouterr().err.splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {tmp_path}: --preset: this run has no preset 'nosuch'"), lines
+
+
+def test_a_folder_that_vanishes_before_its_lock_is_made_again(tmp_path, monkeypatch):
+    """Another run made the folder and removed it (its checks failed) between this run's mkdir and lock."""
+    from workbench import run_claim
+
+    out = tmp_path / "run"
+    real_lock, calls = run_claim._lock, []
+
+    def lock_after_the_other_run_removed_it(run_dir):
+        calls.append(run_dir)
+        if len(calls) == 1:
+            shutil.rmtree(run_dir)
+        return real_lock(run_dir)
+
+    monkeypatch.setattr(run_claim, "_lock", lock_after_the_other_run_removed_it)
+    with claimed_run_folder(out, RunLayout((), ())) as claim:
+        assert claim.created == out and (out / MARKER).is_file() and len(calls) == 2
+    assert not (out / LOCK).exists()
