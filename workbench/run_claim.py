@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import workbench
-from workbench.errors import InputError
+from workbench.errors import InputError, resolved
 
 MARKER = ".workbench-run"
 LOCK = ".workbench-lock"
@@ -111,9 +111,9 @@ def check_run_folder(run_dir: Path, layout: RunLayout) -> None:
     """Raise :class:`InputError` (one line naming ``run_dir``) unless a run may go into ``run_dir``
     (the rules in the module docstring). Reads only; touches nothing."""
     run_dir = Path(run_dir)
-    target = run_dir.resolve()
+    target = resolved(run_dir)
     for what, path in layout.inputs.items():
-        if target in Path(path).resolve().parents:
+        if target in resolved(path).parents:
             raise _refuse(run_dir, f"holds the {what} {path}; a run would replace files it reads: "
                                    "give --out a folder outside it (a new folder inside the rig folder is fine)")
     if run_dir.exists() and not run_dir.is_dir():

@@ -314,3 +314,10 @@ def test_a_folder_that_vanishes_before_its_lock_is_made_again(tmp_path, monkeypa
     with claimed_run_folder(out, RunLayout((), ())) as claim:
         assert claim.created == out and (out / MARKER).is_file() and len(calls) == 2
     assert not (out / LOCK).exists()
+
+
+def test_an_out_that_is_a_symlink_loop_is_one_line(project, capfd):
+    os.symlink(project / "loop", project / "loop")
+    code, lines = _cli(project, project / "loop", capfd)
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {project / 'loop'}: "), lines
+    assert "internal error" not in lines[0]
