@@ -7,15 +7,18 @@
 # (calibrate first, on rig.yaml), expr.yaml (fast + masks + expressions), tex.yaml (fast + texture).
 #
 # Keys: id; pipeline (fast|cal); set (--set overrides); prepopulated (the run folder holds a
-# valid earlier run of the same pipeline); via (inprocess|subprocess); corrupt (operations,
+# valid earlier run of the same pipeline); via (inprocess|subprocess); out (the --out folder,
+# relative to the project; default runs/<pipeline>; nothing in the project may change); corrupt (operations,
 # paths relative to the project, applied in order); expect.file (path, relative to the project,
-# that the error line names) and expect.field (the field the line names right after it).
+# that the error line names, or "--set KEY=VALUE" for a value an override gave) and expect.field
+# (the field the line names right after it).
 #
 # Operations: delete PATH | truncate {file, keep: bytes} | write {file, text} |
 # yaml_set {file, key: dotted.path (list indices as numbers), value} | yaml_del {file, key} |
 # json_set {file, key, value} | resize_image {file, size: [w, h]} |
 # landmarks_on_line {file} (every point moved onto the image diagonal) |
 # fill_image {file, value} (every pixel set to value) | npz_scale {file, key, factor} |
+# png_header_size {file, size: [w, h]} (the PNG header claims that size, the pixels stay) |
 # npz_del {file, key}
 
 # ------------------------------------------------------------------ rig.yaml
@@ -90,15 +93,15 @@
   pipeline: fast
   via: subprocess
   corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.focal, value: 1000}}]
-  expect: {file: rig/rig_prior.yaml, field: "cameras.0.focal"}
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].focal"}
 - id: rig_wrong_type
   pipeline: fast
   corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.width, value: wide}}]
-  expect: {file: rig/rig_prior.yaml, field: "cameras.0.width"}
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].width"}
 - id: rig_zero_height
   pipeline: cal
   corrupt: [{yaml_set: {file: rig/rig.yaml, key: cameras.2.height, value: 0}}]
-  expect: {file: rig/rig.yaml, field: "cameras.2.height"}
+  expect: {file: rig/rig.yaml, field: "cameras[2].height"}
 - id: rig_duplicate_camera_name
   pipeline: cal
   corrupt: [{yaml_set: {file: rig/rig.yaml, key: cameras.1.name, value: right}}]
@@ -181,7 +184,7 @@
   set: ["fit.landmarks=['27', '28', '29', '30']"]
   prepopulated: true
   corrupt: []
-  expect: {file: fast.yaml, field: "fit.landmarks"}
+  expect: {file: "--set fit.landmarks=['27', '28', '29', '30']", field: "fit.landmarks"}
 
 # ------------------------------------------------------------------ generic model cards
 - id: card_missing_mesh
@@ -273,7 +276,7 @@
   pipeline: fast
   set: [fit.rbf.kernel=banana]
   corrupt: []
-  expect: {file: fast.yaml, field: "fit.rbf.kernel"}
+  expect: {file: "--set fit.rbf.kernel=banana", field: "fit.rbf.kernel"}
 - id: pipeline_not_a_mapping
   pipeline: fast
   corrupt: [{write: {file: fast.yaml, text: "- landmarks\n- fit\n"}}]
@@ -284,12 +287,12 @@
   pipeline: expr
   set: ["expressions.presets=[neutral, grin]"]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.presets"}
+  expect: {file: "--set expressions.presets=[neutral, grin]", field: "expressions.presets"}
 - id: expressions_presets_file_missing
   pipeline: expr
   set: [expressions.presets_file=presets.yaml]
   corrupt: [{delete: presets.yaml}]
-  expect: {file: expr.yaml, field: "expressions.presets_file"}
+  expect: {file: "--set expressions.presets_file=presets.yaml", field: "expressions.presets_file"}
 - id: expressions_presets_file_activation_above_one
   pipeline: expr
   set: [expressions.presets_file=presets.yaml]
@@ -309,12 +312,12 @@
   pipeline: expr
   set: [expressions.rig.springs.dt=1.0]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.rig.springs.dt"}
+  expect: {file: "--set expressions.rig.springs.dt=1.0", field: "expressions.rig.springs.dt"}
 - id: expressions_unknown_region
   pipeline: expr
   set: ["expressions.rig.springs.pinned_regions=[skull, scalp]"]
   corrupt: []
-  expect: {file: expr.yaml, field: "expressions.rig.springs.pinned_regions"}
+  expect: {file: "--set expressions.rig.springs.pinned_regions=[skull, scalp]", field: "expressions.rig.springs.pinned_regions"}
 
 # ------------------------------------------------------------------ masks stage
 - id: masks_file_truncated
@@ -344,13 +347,127 @@
   pipeline: tex
   set: ["texture.warp_exclude_regions=[nowhere]"]
   corrupt: []
-  expect: {file: tex.yaml, field: "texture.warp_exclude_regions"}
+  expect: {file: "--set texture.warp_exclude_regions=[nowhere]", field: "texture.warp_exclude_regions"}
 - id: texture_resolution_too_large
   pipeline: tex
   set: [texture.bake.resolution=100000]
   corrupt: []
-  expect: {file: tex.yaml, field: "texture.bake.resolution"}
+  expect: {file: "--set texture.bake.resolution=100000", field: "texture.bake.resolution"}
 - id: card_without_uv_atlas
   pipeline: tex
   corrupt: [{npz_del: {file: generic/generic_head.npz, key: uv}}]
   expect: {file: generic/generic_head.yaml, field: "arrays.uv"}
+
+# ------------------------------------------------------------------ run folders (--out): owned, never the rig's
+- id: runfolder_holds_the_users_files
+  pipeline: fast
+  via: subprocess
+  corrupt:
+    - {write: {file: runs/fast/notes.txt, text: "my notes\n"}}
+    - {write: {file: runs/fast/export/my_scene.blend, text: "a scene\n"}}
+    - {write: {file: runs/fast/fit/keep.txt, text: "keep me\n"}}
+    - {write: {file: runs/fast/metrics.json, text: "{}\n"}}
+  expect: {file: runs/fast, field: ""}
+- id: runfolder_unmarked_run_with_a_users_file_added
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{delete: runs/fast/.workbench-run}, {write: {file: runs/fast/notes.txt, text: "my notes\n"}}]
+  expect: {file: runs/fast, field: ""}
+- id: runfolder_unmarked_with_a_stage_folder_without_manifest
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{delete: runs/fast/.workbench-run}, {delete: runs/fast/fit/manifest.json}]
+  expect: {file: runs/fast, field: ""}
+- id: runfolder_is_the_rig_folder
+  pipeline: fast
+  out: rig
+  corrupt: []
+  expect: {file: rig, field: ""}
+- id: runfolder_holds_the_rig_folder
+  pipeline: fast
+  out: .
+  corrupt: []
+  expect: {file: ., field: ""}
+- id: runfolder_is_the_generic_card_folder
+  pipeline: fast
+  out: generic
+  corrupt: []
+  expect: {file: generic, field: ""}
+- id: runfolder_is_a_file
+  pipeline: fast
+  via: subprocess
+  out: fast.yaml
+  corrupt: []
+  expect: {file: fast.yaml, field: ""}
+- id: runfolder_under_a_file
+  pipeline: fast
+  out: fast.yaml/run
+  corrupt: []
+  expect: {file: fast.yaml/run, field: ""}
+- id: runfolder_cannot_be_created
+  pipeline: fast
+  out: /proc/workbench-run
+  corrupt: []
+  expect: {file: /proc/workbench-run, field: ""}
+
+# ------------------------------------------------------------------ image headers: checked before decoding
+- id: rig_image_header_claims_a_huge_size
+  pipeline: fast
+  set: [triangulate.overlays=true]
+  corrupt: [{png_header_size: {file: rig/images/center.png, size: [20000, 20000]}}]
+  expect: {file: rig/images/center.png, field: "cameras[1].image"}
+- id: rig_mask_header_claims_a_huge_size
+  pipeline: fast
+  set: [fit.silhouette_rounds=1]
+  prepopulated: true
+  corrupt: [{png_header_size: {file: rig/masks/right.png, size: [20000, 20000]}}]
+  expect: {file: rig/masks/right.png, field: "cameras[0].mask"}
+
+# ------------------------------------------------------------------ pipeline contradictions and escapes
+- id: pipeline_lists_no_stage
+  pipeline: fast
+  via: subprocess
+  corrupt: [{yaml_set: {file: fast.yaml, key: stages, value: []}}]
+  expect: {file: fast.yaml, field: stages}
+- id: pipeline_name_escapes_runs
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{yaml_set: {file: fast.yaml, key: name, value: ../../x}}]
+  expect: {file: fast.yaml, field: name}
+- id: pipeline_name_is_dot_dot
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: name, value: ..}}]
+  expect: {file: fast.yaml, field: name}
+- id: calibrate_zhang_without_the_board
+  pipeline: cal
+  prepopulated: true
+  corrupt: [{yaml_set: {file: cal.yaml, key: calibrate, value: {method: zhang, use_board: false}}}]
+  expect: {file: cal.yaml, field: calibrate.use_board}
+
+# ------------------------------------------------------------------ messages name what the user wrote
+- id: pipeline_stage_listed_twice
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: stages, value: [landmarks, landmarks, triangulate, fit]}}]
+  expect: {file: fast.yaml, field: stages}
+- id: pipeline_rig_is_the_rig_folder
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: rig, value: rig}}]
+  expect: {file: fast.yaml, field: rig}
+- id: pipeline_section_is_not_a_mapping
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit, value: 3}}]
+  expect: {file: fast.yaml, field: fit}
+- id: pipeline_union_value_of_the_wrong_type
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.rbf, value: {smoothing: lots}}}]
+  expect: {file: fast.yaml, field: fit.rbf.smoothing}
+- id: pipeline_list_item_of_the_wrong_type
+  pipeline: fast
+  corrupt: [{yaml_set: {file: fast.yaml, key: fit.landmarks, value: ["30", 31]}}]
+  expect: {file: fast.yaml, field: "fit.landmarks[1]"}
+- id: pipeline_set_value_names_the_set
+  pipeline: fast
+  via: subprocess
+  set: [fit.rbf.smoothing=-1]
+  corrupt: []
+  expect: {file: "--set fit.rbf.smoothing=-1", field: fit.rbf.smoothing}
