@@ -3,7 +3,8 @@
 A fitted card is more than its vertices: the expressions need its muscle attachments and
 insertions, sphincter centres and jaw axis where the refined skin puts them.
 :func:`refine_model` refines the card's skin (:func:`workbench.generic.skin.skin_mask`: every
-vertex outside the eyeballs, mouth cavity, teeth and sockets; :func:`~workbench.refine.surface.refine_surface`,
+vertex outside the eyeballs, mouth cavity, teeth and sockets, less the lids next to the eyeballs
+(:func:`near_eyeballs`); :func:`~workbench.refine.surface.refine_surface`,
 the landmark vertices as anchors) and moves the rest with the card's own
 :meth:`~workbench.generic.model.GenericModel.warp`: the vertices take the refined positions
 exactly, every other point the smooth skin field (:func:`~workbench.refine.extend.skin_field`),
@@ -16,12 +17,29 @@ from dataclasses import replace
 from typing import Callable
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from workbench.generic.model import GenericModel
 from workbench.generic.skin import skin_mask
 from workbench.refine.extend import skin_field
 from workbench.refine.surface import OffsetTargets, Refined, RefineOptions, refine_surface
 from workbench.refine.views import Views
+
+
+def near_eyeballs(model: GenericModel, margin_mm: float) -> np.ndarray:
+    """(#V,) bool: vertices within ``margin_mm`` of the card's ``eyeballs`` region (none without one).
+
+    The lids stay with the eyeballs: the lid rig (:mod:`workbench.expression.lids`) finds the lid
+    margins where the skin meets the eyeball and turns the lids about its centre, so lid skin
+    refined on its own while the eyeball follows the smooth extension opens a gap a blink does
+    not close (on the sample rig: 3.8 mm refining every skin vertex, 0.5 mm with a 6 mm margin,
+    closed with 10 mm). Within the margin both move by the same field.
+    """
+    eyes = model.regions.get("eyeballs") if getattr(model, "regions", None) else None
+    if eyes is None or len(eyes) == 0 or margin_mm <= 0:
+        return np.zeros(len(model.V), dtype=bool)
+    d, _ = cKDTree(model.V[np.asarray(eyes, dtype=np.int64)]).query(model.V, k=1)
+    return d <= margin_mm
 
 
 def refine_model(model: GenericModel, views: Views, options: RefineOptions = RefineOptions(),
@@ -40,7 +58,7 @@ def refine_model(model: GenericModel, views: Views, options: RefineOptions = Ref
     The refined card (same topology, UVs, landmarks, regions; moved muscles and jaw axis) and the
     :class:`~workbench.refine.surface.Refined` record (confidence, views, info).
     """
-    skin = skin_mask(model)
+    skin = skin_mask(model) & ~near_eyeballs(model, options.eyelid_margin_mm)
     anchors = np.unique(np.fromiter(model.landmarks.values(), dtype=np.int64, count=len(model.landmarks)))
     r = refine_surface(model.V, model.F, skin, views, anchors, options, extra)
     field = skin_field(model.V, r.displacement, skin, options.rbf_spacing_mm)

@@ -62,6 +62,7 @@ class RefineOptions(BaseModel):
     min_cos: float = Field(0.2, ge=0, lt=1, description="smallest cosine between a vertex normal and the direction to a camera that sees it")
     rbf_spacing_mm: float = Field(15.0, gt=0, description="voxel size of the skin centres of the extension to the other card parts, mm")
     robust_steps: float | None = Field(3.0, gt=0, description="robust reweighting scale in candidate steps of the round (null: plain least squares)")
+    eyelid_margin_mm: float = Field(10.0, ge=0, description="skin within this of the eyeballs (the lids) moves with them, not on its own (refine.card.near_eyeballs), mm")
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,8 @@ implementation) join the data term every round.
 
 Outputs: ``model.yaml`` (+ mesh, arrays: a valid card with the fit's topology; the later stages
 use it in place of the fit's), ``refine.json`` (per round: level, range, vertices seen and
-matched, median NCC, energies, seconds), ``confidence.npz`` (per vertex ``confidence``,
+matched, median NCC, energies; the per-round times go to the log, the stage's to ``wall_s``, so
+the files of two runs are byte-identical), ``confidence.npz`` (per vertex ``confidence``,
 ``ncc``, ``views``, ``offset_mm``) and ``confidence.png`` (the confidence as a heat map, front
 and both sides). With ground truth (:func:`evaluate`): ``surface_err_mm`` (inner face, the fit's
 definition), ``surface_err_mm_head`` (skin), ``surface_err_mm_seen`` (skin seen by at least 2
@@ -19,7 +20,7 @@ capture cameras), each beside the fit's figure for the same vertices (``fit_*``)
 displacement heat map ``error_heatmap.png``.
 
 Metrics (``refine.``): ``rounds``, ``seen_vertices``, ``matched_vertices``, ``median_ncc``,
-``max_offset_mm``, ``flipped`` (0), ``seconds``; with ground truth the figures above.
+``max_offset_mm``, ``flipped`` (0); with ground truth the figures above.
 """
 
 from __future__ import annotations
@@ -131,7 +132,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     except FieldError as e:
         raise InputError(ctx.rig.path, "cameras", f"{e.field}: {e.message}") from None
     save_model(moved, ctx.out / MODEL_CARD)
-    write_json(ctx.out / REFINE_JSON, json_figures(r.info, SIGNIFICANT))
+    write_json(ctx.out / REFINE_JSON, json_figures(_without_times(r.info), SIGNIFICANT))
+    for k, row in enumerate(r.info["rounds"]):
+        ctx.log.debug("refine: round %d (level %d): %s", k + 1, row.get("level", -1),
+                     ", ".join(f"{name} {t:.2f} s" for name, t in row.get("seconds", {}).items()))
     np.savez(ctx.out / CONFIDENCE_NPZ, confidence=r.confidence.astype(np.float32), ncc=r.ncc.astype(np.float32),
              views=r.views.astype(np.int8), offset_mm=r.offset.astype(np.float32))
     conf = np.clip(np.rint(255 * np.stack([1 - r.confidence, r.confidence, 0.3 * np.ones_like(r.confidence)], axis=1)), 0, 255).astype(np.uint8)
@@ -142,8 +146,16 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     return json_figures({
         "rounds": len(r.info["rounds"]), "seen_vertices": last["seen_2plus"], "matched_vertices": last["matched"],
         "median_ncc": last["median_ncc"], "max_offset_mm": float(np.abs(r.offset).max()), "flipped": r.info["flipped"],
-        "seconds": r.info["seconds"],
     }, SIGNIFICANT)
+
+
+def _without_times(x):
+    """``x`` without its ``seconds`` entries: files stay byte-identical between runs (the times go to the log and ``wall_s``)."""
+    if isinstance(x, dict):
+        return {k: _without_times(v) for k, v in x.items() if k != "seconds"}
+    if isinstance(x, list):
+        return [_without_times(v) for v in x]
+    return x
 
 
 def evaluate(ctx: StageContext, cfg: Config) -> dict:
