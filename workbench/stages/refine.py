@@ -25,6 +25,7 @@ Metrics (``refine.``): ``rounds``, ``seen_vertices``, ``matched_vertices``, ``me
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -101,9 +102,9 @@ def _views(ctx: StageContext, cfg: Config):
         masks = None if all(m is None for m in masks) else masks
     try:
         return cams, make_views(cams, images, masks, cfg.levels), masks
-    except FieldError as e:  # images[k] / masks[k] / cameras: the rig's entry of that camera
-        k = int(e.field.split("[")[1].split("]")[0]) if "[" in e.field else None
-        field = f"cameras[{index[cams[k].name]}].{e.field.split('[')[0][:-1]}" if k is not None else "cameras"
+    except FieldError as e:  # images[k] / masks[k] name the k-th camera: its rig entry's image / mask
+        m = re.fullmatch(r"(image|mask)s\[(\d+)\]", e.field)
+        field = f"cameras[{index[cams[int(m[2])].name]}].{m[1]}" if m else "cameras"
         raise InputError(ctx.rig.path, field, e.message) from None
 
 
