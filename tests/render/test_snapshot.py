@@ -129,9 +129,11 @@ def test_muscles_add_their_colours(run):
     assert np.all(b[changed] == np.vstack([rgb("linear_muscle"), rgb("sphincter"), rgb("jaw_axis")])[:, None], axis=2).any(axis=0).all()
 
 
-def test_camera_snapshot_matches_the_rig_mask(run, tmp_path):
+def test_camera_snapshot_matches_the_rig_mask(run, tmp_path, capsys):
     out = tmp_path / "center.png"
     assert cli_main(["view", str(run.root), "--snapshot", str(out), "--camera", "center", "--layers", "fitted", "--supersample", "1"]) == 0
+    cam = run.camera("center")
+    assert capsys.readouterr().out.strip() == f"wrote {out} ({cam.width}x{cam.height} px; layers: fitted)"  # one line, saying what it wrote
     img = read_image(out)
     cam = run.camera("center")
     assert img.shape == (cam.height, cam.width, 3)

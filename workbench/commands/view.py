@@ -113,6 +113,8 @@ def main(args: argparse.Namespace) -> int:
         write_png(args.snapshot, picture)
     except OSError as e:  # e.g. a read-only folder (the check above cannot see one when run as root)
         raise InputError(args.snapshot, "--snapshot", f"cannot write the picture ({e.strerror or e})") from None
+    if not getattr(args, "quiet", False):
+        print(f"wrote {args.snapshot} ({picture.shape[1]}x{picture.shape[0]} px; layers: {', '.join(layer.name for layer in layers)})")
     return 0
 
 
