@@ -163,19 +163,20 @@ def camera_directions(
 
     Returns
     -------
-    Read-only (cached) array for the exact full-image grid, a fresh one otherwise.
+    Read-only array, cached per camera, supersampling and box for the exact undistortion (the last
+    few kept); a fresh one for the interpolated one.
     """
     s = int(supersample)
     if step is not None:
         if s != 1:
             raise ValueError("interpolated undistortion (step) is for pixel centres only (supersample 1)")
         return _interpolated(camera, int(step), box or (0, 0, camera.width, camera.height))
-    if box is not None:
-        return _exact(camera, camera.pixel_grid(s, box))
-    key = (camera.width, camera.height, s, camera.K.tobytes(), camera.dist.tobytes(), camera.R.tobytes())
+    full = (0, 0, camera.width, camera.height)
+    box = full if box is None else tuple(int(v) for v in box)
+    key = (camera.width, camera.height, s, box, camera.K.tobytes(), camera.dist.tobytes(), camera.R.tobytes())
     d = _DIR_CACHE.get(key)
     if d is None:
-        d = _exact(camera, camera.pixel_grid(s))
+        d = _exact(camera, camera.pixel_grid(s, None if box == full else box))
         d.setflags(write=False)
         _DIR_CACHE[key] = d
         while len(_DIR_CACHE) > _CACHE_SIZE:

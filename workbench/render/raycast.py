@@ -26,9 +26,9 @@ Choices (the paper renders nothing; these are ours):
   image, points along the 3D edge every step. Between two such points the curve leaves their
   chord by the distortion's curvature over the step (hundredths of a pixel for ordinary
   lenses), far inside :data:`BOX_MARGIN_PX`, so the picture is the one the whole image's rays
-  give. A mesh reaching behind the camera casts the whole image. The rays inside the box are
-  cut from the whole image's cached grid (:func:`~workbench.core.rayscene.camera_directions`),
-  so they are the same rays.
+  give. A mesh reaching behind the camera casts the whole image. The rays inside the box are the
+  exact undistortion of each sample position (:func:`~workbench.core.rayscene.camera_directions`,
+  cached per camera and box), the rays of the whole image's grid.
 """
 
 from __future__ import annotations
@@ -341,14 +341,9 @@ def scene_box(V: np.ndarray, F: np.ndarray, camera: Camera) -> tuple[int, int, i
 
 
 def _box_directions(camera: Camera, s: int, box: tuple[int, int, int, int]) -> np.ndarray:
-    """(h*s*w*s, 3) float32 ray directions of the box's sub-pixel grid, row-major, cut from the
-    whole image's cached grid (so every ray is the one the whole image casts)."""
-    x0, y0, x1, y1 = box
-    full = camera_directions(camera, s)
-    if box == (0, 0, camera.width, camera.height):
-        return full
-    grid = full.reshape(camera.height * s, camera.width * s, 3)
-    return np.ascontiguousarray(grid[y0 * s : y1 * s, x0 * s : x1 * s]).reshape(-1, 3)
+    """(h*s*w*s, 3) float32 ray directions of the box's sub-pixel grid, row-major: each the exact
+    undistortion of its sample position, as the whole image's grid has it."""
+    return camera_directions(camera, s, None if box == (0, 0, camera.width, camera.height) else box)
 
 
 def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
