@@ -173,6 +173,15 @@ def thin(V: np.ndarray, idx: np.ndarray, landmark_idx: np.ndarray, spacing_mm: f
     return keep
 
 
+def silhouette_candidates(model) -> np.ndarray:
+    """(#V,) bool: the card's vertices that may take silhouette targets (:data:`SILHOUETTE_REGIONS`)."""
+    allowed = np.zeros(len(model.V), dtype=bool)
+    for name in SILHOUETTE_REGIONS:
+        if name in model.regions:
+            allowed[np.asarray(model.regions[name], dtype=np.int64)] = True
+    return allowed
+
+
 def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.ndarray], rounds: int = 2,
                             smoothing: float = 10.0, max_px: float = 40.0, spacing_mm: float = 6.0):
     """Refit ``model`` with the landmarks of ``fit`` plus silhouette targets, ``rounds`` times.
@@ -192,10 +201,7 @@ def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.nd
     fitted model, the final LandmarkFit (landmarks first, then ``"silhouette:<vertex>"`` rows),
     info dict ``{"rounds": [{"targets": k, "median_offset_px": ..., "per_camera": {...}}]}``.
     """
-    allowed = np.zeros(len(model.V), dtype=bool)
-    for name in SILHOUETTE_REGIONS:
-        if name in model.regions:
-            allowed[np.asarray(model.regions[name], dtype=np.int64)] = True
+    allowed = silhouette_candidates(model)
     lm_idx = np.array([model.landmarks[n] for n in fit.names], dtype=np.int64)
     w_lm = np.full(len(lm_idx), LANDMARK_WEIGHT)
     if fit.rbf.weights is not None:

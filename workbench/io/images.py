@@ -54,9 +54,10 @@ PNG_LEVEL = 4
 atlas in about 40 % of level 6's time for 8 % more bytes (measured on the sample run's texture)."""
 
 
-def encode_png(img: np.ndarray) -> bytes:
-    """uint8 RGB (H, W, 3), RGBA, grey (H, W) or bool (H, W) as PNG bytes at :data:`PNG_LEVEL`."""
-    a = as_uint8(img, "encode_png")
+def encode_png(img: np.ndarray, who: str = "encode_png") -> bytes:
+    """uint8 RGB (H, W, 3), RGBA, grey (H, W) or bool (H, W) as PNG bytes at :data:`PNG_LEVEL`
+    (``who`` names the caller in the error for another dtype)."""
+    a = as_uint8(img, who)
     if a.ndim == 3:
         a = cv2.cvtColor(a, cv2.COLOR_RGB2BGR if a.shape[2] == 3 else cv2.COLOR_RGBA2BGRA)
     ok, buf = cv2.imencode(".png", a, [cv2.IMWRITE_PNG_COMPRESSION, PNG_LEVEL])
@@ -67,7 +68,7 @@ def encode_png(img: np.ndarray) -> bytes:
 
 def write_png(path: str | Path, img: np.ndarray) -> None:
     """Write uint8 RGB (H, W, 3), RGBA, grey (H, W) or bool (H, W) as PNG (:func:`encode_png`)."""
-    Path(path).write_bytes(encode_png(as_uint8(img, "write_png")))
+    Path(path).write_bytes(encode_png(img, "write_png"))
 
 
 MAX_PIXELS = 1 << 28

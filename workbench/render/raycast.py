@@ -194,7 +194,7 @@ class Scene:
         if s == 1:
             c, cd = g, dirs
         else:
-            cd = _box_directions(camera, s, box)
+            cd = camera_directions(camera, s, box)
             c = self._cast(camera.center, cd)
         hit = c["prim"] >= 0
         shade = None
@@ -219,7 +219,7 @@ class Scene:
         x0, y0, x1, y1 = box
         # Flat indices of the box's pixels in the image, row-major like the box's rays.
         inside = (np.arange(y0, y1)[:, None] * W + np.arange(x0, x1)[None, :]).reshape(-1)
-        dirs = _box_directions(camera, 1, box)
+        dirs = camera_directions(camera, 1, box)
         g = self._cast(camera.center, dirs)
         hit_c = g["prim"] >= 0
         at = inside[hit_c]
@@ -338,12 +338,6 @@ def scene_box(V: np.ndarray, F: np.ndarray, camera: Camera) -> tuple[int, int, i
         points.append(camera.project(along.reshape(-1, 3))[0])
     x0, y0, x1, y1 = (int(c) for c in projected_box(np.vstack(points), camera, BOX_MARGIN_PX))
     return (x0, y0, max(x0, x1), max(y0, y1))
-
-
-def _box_directions(camera: Camera, s: int, box: tuple[int, int, int, int]) -> np.ndarray:
-    """(h*s*w*s, 3) float32 ray directions of the box's sub-pixel grid, row-major: each the exact
-    undistortion of its sample position, as the whole image's grid has it."""
-    return camera_directions(camera, s, None if box == (0, 0, camera.width, camera.height) else box)
 
 
 def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:

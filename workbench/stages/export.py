@@ -35,7 +35,7 @@ from workbench.io.gltf import GlbMesh, split_seams, write_glb
 from workbench.io.images import write_png
 from workbench.io.mesh import read_mesh, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
-from workbench.stages import refine
+from workbench.stages import refine, texture
 from workbench.stages.runfolder import RunFolder, overview
 
 NAME = "export"
@@ -58,12 +58,11 @@ class Config(StageConfig):
 
 def _texture(ctx: StageContext, run: RunFolder, F: np.ndarray):
     """(texture (h, w, 3) uint8, UV, FUV) of an earlier texture stage (through the run folder's
-    reader, which the preview shares), or None."""
-    tex = ctx.input("texture")
-    if tex is None:
+    reader, which the preview shares: the stage's files are read once), or None."""
+    if "texture" not in ctx.inputs:
         return None
     if run.texture is None or run.texture[2].shape != F.shape:
-        raise InputError(tex.obj, "faces", f"the textured mesh does not have the fitted mesh's {len(F)} triangles")
+        raise InputError(run.folder("texture") / texture.OBJ, "faces", f"the textured mesh does not have the fitted mesh's {len(F)} triangles")
     return run.texture
 
 

@@ -124,7 +124,7 @@ def _load_points(ctx: StageContext) -> tuple[dict[str, np.ndarray], dict[str, fl
     return points, sigma, s_det is not None
 
 
-def _ground_truth_mesh(ctx: StageContext) -> Path | None:
+def ground_truth_mesh(ctx: StageContext) -> Path | None:
     """The rig's true surface (``ground_truth/subject.ply``), or None."""
     gt = ctx.rig.doc.ground_truth
     if gt is None:
@@ -289,7 +289,7 @@ def evaluate(ctx: StageContext, cfg: Config) -> dict:
 
     The written card is what the later stages use, so its float32 positions are what is scored.
     """
-    true_mesh = _ground_truth_mesh(ctx)
+    true_mesh = ground_truth_mesh(ctx)
     if true_mesh is None:
         ctx.log.info("fit: the rig has no ground-truth surface; surface errors not measured")
         return {}

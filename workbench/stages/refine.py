@@ -36,7 +36,7 @@ from workbench.core.figures import json_figures
 from workbench.core.rayscene import RayScene
 from workbench.errors import InputError
 from workbench.fit.heatmap import heatmap_views
-from workbench.fit.silhouette_fit import SILHOUETTE_REGIONS, silhouette_targets
+from workbench.fit.silhouette_fit import silhouette_candidates, silhouette_targets
 from workbench.fit.surface_error import error_colors, error_report
 from workbench.generic.model import GenericModel, load_model, save_model
 from workbench.generic.skin import inner_face, skin_mask
@@ -44,6 +44,7 @@ from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import read_mesh
 from workbench.pipeline import StageConfig, StageContext
+from workbench.stages import fit
 from workbench.refine.card import refine_model
 from workbench.refine.surface import OffsetTargets, RefineOptions, search_directions, targets_along_normals
 from workbench.refine.views import make_views
@@ -112,10 +113,7 @@ def _silhouettes(model: GenericModel, cams, masks, weight: float):
     """Per round, the fit's silhouette targets as offset targets along the fitted normals (or None)."""
     if weight <= 0 or masks is None or any(m is None for m in masks):
         return None
-    allowed = np.zeros(len(model.V), dtype=bool)
-    for name in SILHOUETTE_REGIONS:
-        if name in model.regions:
-            allowed[np.asarray(model.regions[name], dtype=np.int64)] = True
+    allowed = silhouette_candidates(model)
     N0 = search_directions(model.V, model.F, skin_mask(model))
 
     def extra(X: np.ndarray) -> OffsetTargets:
@@ -161,9 +159,8 @@ def _without_times(x):
 
 def evaluate(ctx: StageContext, cfg: Config) -> dict:
     """Surface errors of the refined card (``ctx.out``) and of the fit's, against the true surface."""
-    gt = ctx.rig.doc.ground_truth
-    true_mesh = ctx.rig.resolve(gt) / "subject.ply" if gt else None
-    if true_mesh is None or not true_mesh.is_file():
+    true_mesh = fit.ground_truth_mesh(ctx)
+    if true_mesh is None:
         return {}
     generic, refined, fitted = load_model(ctx.generic_card), load(ctx.out), ctx.input("fit")
     seen = np.load(ctx.out / CONFIDENCE_NPZ)["views"] >= 2
@@ -171,12 +168,12 @@ def evaluate(ctx: StageContext, cfg: Config) -> dict:
     sets = {"inner": inner_face(generic, cfg.inner_radius_mm), "head": skin, "seen": skin & seen}
     scene = RayScene(*read_mesh(true_mesh))
     d, ours = error_report(refined.V, scene, sets)
-    _, fit = error_report(fitted.V, scene, sets)
+    _, theirs = error_report(fitted.V, scene, sets)
     write_png(ctx.out / HEATMAP_PNG, heatmap_views(refined.V, refined.F, error_colors(d, cfg.heatmap_vmax_mm),
                                                    caption=f"| error 0-{cfg.heatmap_vmax_mm:g} mm (inferno)"))
     return json_figures({
         "surface_err_mm": ours["inner"], "surface_err_mm_head": ours["head"], "surface_err_mm_seen": ours["seen"],
-        "fit_surface_err_mm": fit["inner"], "fit_surface_err_mm_head": fit["head"], "fit_surface_err_mm_seen": fit["seen"],
+        "fit_surface_err_mm": theirs["inner"], "fit_surface_err_mm_head": theirs["head"], "fit_surface_err_mm_seen": theirs["seen"],
         "seen_vertices": int(sets["seen"].sum()),
     }, SIGNIFICANT)
 
