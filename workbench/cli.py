@@ -17,6 +17,7 @@ import argparse
 import importlib
 import logging
 import os
+import shlex
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -107,6 +108,15 @@ def _overrides_named(args: argparse.Namespace) -> Iterator[None]:
         raise blame_overrides(e, Path(args.pipeline).resolve(), args.overrides) from None
 
 
+def _command(args: argparse.Namespace) -> str:
+    """The ``workbench run`` command line that ``args`` stand for (for the run record)."""
+    words = ["workbench", "run", str(args.pipeline)]
+    for o in args.overrides:
+        words += ["--set", o]
+    words += ["--out", str(args.out)] if args.out is not None else []
+    return shlex.join(words + (["--force"] if args.force else []))
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     # Loaded when the command runs, like registry()'s stages.
     from workbench.config import load_pipeline
@@ -116,7 +126,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     with _overrides_named(args):
         pipe = load_pipeline(args.pipeline, stages, args.overrides)
         out = args.out if args.out is not None else Path("runs") / pipe.name
-        metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet))
+        metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet), command=_command(args))
     ran = [s for s in pipe.stages if not metrics[s]["skipped"]]
     skipped = [s for s in pipe.stages if metrics[s]["skipped"]]
     if not args.quiet:

@@ -32,7 +32,13 @@ the rig file, and holds the folder's lock while it runs (a second run stops with
                  ...the stage's own figures (nested dicts of numbers, lists, strings)...}}
 
 Everything in a run folder is byte-identical between runs with the same inputs, except the
-``wall_s`` and ``skipped`` entries of ``metrics.json``.
+``wall_s`` and ``skipped`` entries of ``metrics.json`` and the run record of a stage that
+describes the run (``DESCRIBES_RUN = True``: the report's date, command and stage times, between
+the markers of :func:`workbench.report.html.without_run_record`). Such a stage runs every time.
+
+Every WARNING the ``workbench`` logger emits while a stage runs is kept in the stage's manifest
+(``"warnings"``), so a skipped stage still reports the warnings of the run that made it; the
+run record (:attr:`StageContext.run_record`) lists them with each stage's time.
 """
 
 from __future__ import annotations
@@ -45,6 +51,7 @@ import shutil
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -58,6 +65,7 @@ from workbench.import_closure import closure_digest
 from workbench.io.images import read_mask
 from workbench.io.jsonfile import dumps_json, write_json
 from workbench.io.yamlfile import read_yaml
+from workbench.progress import no_progress
 from workbench.rig.rigfile import Rig, load_rig
 from workbench.run_claim import MARKER as OWNER_MARKER
 from workbench.run_claim import Claim, RunLayout, claimed_run_folder
@@ -87,11 +95,15 @@ class StageContext:
         The whole resolved pipeline (for stages that need another stage's settings).
     log : logging.Logger
     progress : callable
-        ``progress(iterable, total=None, description="")``: a progress bar on a terminal,
-        silent in non-interactive output.
+        ``progress(iterable, total=None, description="", announce=False)``: a progress bar on a
+        terminal, a line per phase otherwise (:func:`workbench.progress.progress_for`); named
+        steps that are not a loop go through :class:`workbench.progress.Steps`.
     readers : dict[str, callable]
         The one reader (``load(folder)``) of each upstream stage's output, by stage name; the
         registry supplies them, so the runner itself imports no stage.
+    run_record : dict
+        This invocation so far: ``started`` (UTC, ISO 8601), ``command``, and ``stages``
+        ``{name: {"wall_s", "skipped", "warnings": [str]}}`` of the stages before this one.
     """
 
     out: Path
@@ -100,8 +112,9 @@ class StageContext:
     generic_card: Path
     pipeline: Pipeline
     log: logging.Logger = log
-    progress: Callable[..., Iterable] = field(default=lambda it, total=None, description="": it)
+    progress: Callable[..., Iterable] = no_progress
     readers: Mapping[str, Callable[[Path], Any]] = field(default_factory=dict)
+    run_record: dict = field(default_factory=dict)
     _loaded: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def input(self, stage: str) -> Any:
@@ -282,6 +295,7 @@ def run_pipeline(
     force: bool = False,
     progress: Callable[..., Iterable] | None = None,
     on_stage: Callable[[str, str, float], None] | None = None,
+    command: str = "",
 ) -> dict:
     """Run the pipeline's stages in order into ``run_dir``; returns the metrics dict.
 
@@ -294,6 +308,7 @@ def run_pipeline(
         folder is refused, and the run holds the folder's lock throughout (:mod:`workbench.run_claim`).
     force : redo every stage even when its cache key is unchanged.
     on_stage : called as ``on_stage(stage, status, seconds)`` with status "done" or "skipped".
+    command : the command line that started the run, for the run record (the report shows it).
 
     Stages may define ``PUBLISH``: names of files in their folder that are also copied to the
     run folder's root (``report.html``).
@@ -307,13 +322,15 @@ def run_pipeline(
     rig_digest = document_digest(pipe.rig)
     generic_digest = document_digest(pipe.generic)
     run_dir = Path(run_dir)
+    record = {"started": datetime.now(timezone.utc).isoformat(timespec="seconds"), "command": command, "stages": {}}
 
     def context(name: str, out: Path) -> StageContext:
         declared = inputs_of(modules[name], pipe.stages)
         inputs = {s: run_dir / s for s in pipe.stages[: pipe.stages.index(name)] if s in declared}
         return StageContext(out=out, inputs=inputs, rig=rig, generic_card=pipe.generic, pipeline=pipe,
-                            progress=progress or (lambda it, total=None, description="": it),
-                            readers={s: readers[s] for s in inputs if s in readers})
+                            progress=progress or no_progress,
+                            readers={s: readers[s] for s in inputs if s in readers},
+                            run_record={**record, "stages": dict(record["stages"])})
 
     root_files = ("config.yaml", "metrics.json", *(r for m in modules.values() for r in getattr(m, "PUBLISH", ())))
     layout = RunLayout(stages=tuple(modules), root_files=root_files,
@@ -331,7 +348,7 @@ def run_pipeline(
         saved = {r: (run_dir / r).read_bytes() if (run_dir / r).is_file() else None for r in root_files}
         replaced: list[tuple[Path, Path | None]] = []  # (stage folder made by this run, its predecessor moved aside)
         try:
-            run = _Run(pipe, modules, run_dir, context, rig_digest, generic_digest, force, on_stage, replaced)
+            run = _Run(pipe, modules, run_dir, context, rig_digest, generic_digest, force, on_stage, replaced, record["stages"])
             metrics = _run_stages(run, has_ground_truth=bool(getattr(rig.doc, "ground_truth", None)))
         except Exception:
             _roll_back(run_dir, replaced, saved, claim)
@@ -379,6 +396,21 @@ class _Run:
     force: bool = False
     on_stage: Callable[[str, str, float], None] | None = None
     replaced: list[tuple[Path, Path | None]] = field(default_factory=list)
+    record: dict[str, dict] = field(default_factory=dict)
+
+
+class _Warnings(logging.Handler):
+    """Collects the WARNING (and worse) messages of the ``workbench`` logger, the temporary stage
+    folder's path written as the final one (so that a manifest's warnings are reproducible)."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.messages: list[str] = []
+        self.rename = ("", "")
+
+    def emit(self, record: logging.LogRecord) -> None:
+        msg = record.getMessage()
+        self.messages.append(msg.replace(*self.rename) if self.rename[0] else msg)
 
 
 def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
@@ -400,40 +432,58 @@ def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
     (run_dir / ".config.yaml.tmp").write_text(pipe.dump(), encoding="utf-8")
     os.replace(run_dir / ".config.yaml.tmp", run_dir / "config.yaml")
 
-    for name in pipe.stages:
-        stage = run.modules[name]
-        key = stage_key(stage, pipe, run.rig_digest, run.generic_digest, {s: keys[s] for s in inputs_of(stage, pipe.stages) if s in keys})
-        final = run_dir / name
-        manifest = _read_manifest(final)
-        if not run.force and manifest is not None and manifest.get("key") == key and _intact(name, final, manifest):
-            keys[name] = key
-            prev = old_metrics.get(name, {}) if isinstance(old_metrics.get(name), dict) else {}
-            metrics[name] = {"wall_s": prev.get("wall_s"), "skipped": True, **manifest["figures"]}
-            log.info("%s: unchanged, skipped (use --force to redo)", name)
-            if run.on_stage:
-                run.on_stage(name, "skipped", 0.0)
+    caught = _Warnings()
+    log.addHandler(caught)
+    try:
+        for name in pipe.stages:
+            caught.messages, caught.rename = [], ("", "")
+            keys[name] = _run_stage(run, name, keys, metrics, old_metrics, has_ground_truth, caught)
+            run.record[name] = {"wall_s": metrics[name]["wall_s"], "skipped": metrics[name]["skipped"],
+                                "warnings": caught.messages + run.record.pop(name, {}).get("warnings", [])}
             write_json(run_dir / "metrics.json", metrics)
-            continue
-        tmp = run_dir / f".tmp-{name}-{os.getpid()}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
-        t0 = time.perf_counter()
-        try:
-            log.info("%s: running", name)
-            figures = produce(stage, run.context(name, tmp), pipe.section(name), has_ground_truth)
-            write_json(tmp / MANIFEST, _manifest(tmp, key, figures))
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        wall = time.perf_counter() - t0
-        _seal(run, stage, tmp, final)
-        keys[name] = key
-        metrics[name] = {"wall_s": round(wall, 3), "skipped": False, **figures}
-        write_json(run_dir / "metrics.json", metrics)
-        log.info("%s: done in %.2f s", name, wall)
-        if run.on_stage:
-            run.on_stage(name, "done", wall)
+    finally:
+        log.removeHandler(caught)
     return metrics
+
+
+def _run_stage(run: _Run, name: str, keys: dict[str, str], metrics: dict, old_metrics: dict,
+               has_ground_truth: bool, caught: _Warnings) -> str:
+    """Skip (when cached and intact) or run one stage, sealing its folder; puts its metrics
+    section into ``metrics`` and returns its cache key. A skipped stage's manifest warnings go
+    to ``run.record[name]``; those of a stage that runs are in ``caught`` (and its manifest)."""
+    pipe, run_dir, stage = run.pipe, run.run_dir, run.modules[name]
+    key = stage_key(stage, pipe, run.rig_digest, run.generic_digest, {s: keys[s] for s in inputs_of(stage, pipe.stages) if s in keys})
+    final = run_dir / name
+    manifest = _read_manifest(final)
+    fresh = run.force or getattr(stage, "DESCRIBES_RUN", False)
+    if not fresh and manifest is not None and manifest.get("key") == key and _intact(name, final, manifest):
+        prev = old_metrics.get(name, {}) if isinstance(old_metrics.get(name), dict) else {}
+        metrics[name] = {"wall_s": prev.get("wall_s"), "skipped": True, **manifest["figures"]}
+        run.record[name] = {"warnings": list(manifest.get("warnings", []))}
+        log.info("%s: unchanged, skipped (use --force to redo)", name)
+        if run.on_stage:
+            run.on_stage(name, "skipped", 0.0)
+        return key
+    tmp = run_dir / f".tmp-{name}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    t0 = time.perf_counter()
+    try:
+        log.info("%s: running", name)
+        caught.rename = (str(tmp), str(final))
+        first = len(caught.messages)
+        figures = produce(stage, run.context(name, tmp), pipe.section(name), has_ground_truth)
+        write_json(tmp / MANIFEST, _manifest(tmp, key, figures) | {"warnings": caught.messages[first:]})
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    wall = time.perf_counter() - t0
+    _seal(run, stage, tmp, final)
+    metrics[name] = {"wall_s": round(wall, 3), "skipped": False, **figures}
+    log.info("%s: done in %.2f s", name, wall)
+    if run.on_stage:
+        run.on_stage(name, "done", wall)
+    return key
 
 
 def produce(stage: ModuleType, ctx: StageContext, cfg: StageConfig, has_ground_truth: bool) -> dict:

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 from workbench.core.figures import summary
 from workbench.core.errors import FieldError
 from workbench.fit.model_fit import correspondences, fit_landmarks, fit_model, landmark_weights
-from workbench.fit.surface_error import error_colors, error_report
+from workbench.fit.surface_error import error_report, error_scale
 from workbench.generic.skin import near_landmarks
 from workbench.core.rayscene import RayScene
 from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
@@ -89,9 +89,14 @@ def test_surface_error_of_a_scaled_sphere():
 def test_near_landmarks_and_colors():
     V = np.array([[0, 0, 0], [10, 0, 0], [30, 0, 0]], float)
     assert near_landmarks(V, np.zeros((1, 3)), 25.0).tolist() == [True, True, False]
-    c = error_colors(np.array([0.0, 10.0, np.nan]), vmax_mm=5.0)
+    d = np.array([0.0, 10.0, np.nan])
+    c = error_scale(d, vmax_mm=5.0).colours(d)
     assert c.dtype == np.uint8 and c.shape == (3, 3)
     assert c[0].sum() < c[1].sum() and (c[2] == 128).all()
+    spread = np.linspace(0.0, 1.0, 1001)
+    spread[-40:] = 50.0  # 4 % outliers do not set the top of the scale
+    auto = error_scale(spread)
+    assert auto.vmax == pytest.approx(0.95) and auto.unit == "mm" and "95th percentile" in auto.note
 
 
 @pytest.fixture(scope="module")

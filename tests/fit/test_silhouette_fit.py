@@ -75,7 +75,7 @@ def test_refine_with_silhouettes_reduces_the_error():
         def warp(self, f):
             return replace(self, V=f(self.V))
 
-    from workbench.fit.silhouette_fit import refine_with_silhouettes
+    from workbench.fit.silhouette_fit import SilhouetteRounds, refine_with_silhouettes
 
     V, F = _sphere(74.0)
     Vt, Ft = V * np.array([1.15, 1.0, 1.0]), F  # the truth: wider than the generic
@@ -86,7 +86,7 @@ def test_refine_with_silhouettes_reduces_the_error():
     fitted, fit = fit_model(ball, pts)
     cams = [_camera(a) for a in (-30, 0, 30)]
     masks = [_mask(Vt, Ft, c) for c in cams]
-    refined, fit2, info = refine_with_silhouettes(ball, fit, cams, masks, rounds=2, smoothing=5.0, spacing_mm=15.0)
+    refined, fit2, info = refine_with_silhouettes(ball, fit, cams, masks, SilhouetteRounds(rounds=2, smoothing=5.0, spacing_mm=15.0))
     scene = RayScene(Vt, Ft)
     assert info["rounds"][0]["targets"] > 10
     assert np.median(scene.distance(refined.V)) < 0.7 * np.median(scene.distance(fitted.V))

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import yaml
 
+from workbench.report.html import without_run_record
+
 REPO = Path(__file__).resolve().parents[2]
 GENERIC = REPO / "workbench" / "data" / "generic_head"
 
@@ -121,8 +123,16 @@ VOLATILE = ("wall_s", "skipped")
 
 
 def output_hashes(run: Path) -> dict[str, str]:
-    """Hashes of every output file of a run folder, metrics.json with its volatile entries removed."""
+    """Hashes of every output file of a run folder, metrics.json with its volatile entries removed
+    and the report without its run record (the report's manifest without the page's digest)."""
     h = tree_hashes(run)
+    for rel in [r for r in h if r.endswith("report.html")]:
+        h[rel] = hashlib.sha256(without_run_record((Path(run) / rel).read_text(encoding="utf-8")).encode()).hexdigest()
+    rep = Path(run) / "report" / "manifest.json"
+    if rep.is_file():
+        doc = json.loads(rep.read_text())
+        doc["files"].pop("report.html", None)
+        h["report/manifest.json"] = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
     m = Path(run) / "metrics.json"
     if m.is_file():
         doc = json.loads(m.read_text())

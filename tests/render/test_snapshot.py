@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests.support.pictures import assert_legend_swatches
 from tests.support.sample_run import PRESETS, sample_run
 
 from workbench.cli import main as cli_main
@@ -12,6 +13,7 @@ from workbench.errors import InputError
 from workbench.generic.model import LinearMuscle, SheetMuscle
 from workbench.io.images import read_image, read_mask
 from workbench.render.layers import COLORS
+from workbench.render.legend import PANEL_W
 from workbench.render.snapshot import BACKGROUND, framing_camera, snapshot
 from workbench.stages.runfolder import RunFolder, available, build_layers
 
@@ -131,22 +133,35 @@ def test_muscles_add_their_colours(run):
 
 def test_camera_snapshot_matches_the_rig_mask(run, tmp_path, capsys):
     out = tmp_path / "center.png"
-    assert cli_main(["view", str(run.root), "--snapshot", str(out), "--camera", "center", "--layers", "fitted", "--supersample", "1"]) == 0
+    assert cli_main(["view", str(run.root), "--snapshot", str(out), "--camera", "center", "--layers", "fitted",
+                     "--supersample", "1", "--no-legend"]) == 0
     cam = run.camera("center")
     assert capsys.readouterr().out.strip() == f"wrote {out} ({cam.width}x{cam.height} px; layers: fitted)"  # one line, saying what it wrote
     img = read_image(out)
-    cam = run.camera("center")
     assert img.shape == (cam.height, cam.width, 3)
     ours = np.any(img != BACKGROUND, axis=2)
     truth = read_mask(run.rig.resolve(run.rig.entry("center").mask))
     iou = (ours & truth).sum() / (ours | truth).sum()
     assert iou > 0.93, iou
     small = tmp_path / "small.png"
-    assert cli_main(["view", str(run.root), "--snapshot", str(small), "--camera", "center", "--size", "256x256",
-                     "--layers", "fitted", "--supersample", "1"]) == 0
+    assert cli_main(["-q", "view", str(run.root), "--snapshot", str(small), "--camera", "center", "--size", "256x256",
+                     "--layers", "fitted", "--supersample", "1", "--no-legend"]) == 0
     s = np.any(read_image(small) != BACKGROUND, axis=2)
     coarse = truth.reshape(256, 4, 256, 4).mean(axis=(1, 3)) > 0.5
     assert (s & coarse).sum() / (s | coarse).sum() > 0.9
+
+
+def test_snapshot_carries_its_legend_and_scale_bar(run, tmp_path, capsys):
+    bare, keyed = tmp_path / "bare.png", tmp_path / "keyed.png"
+    args = ["view", str(run.root), "--camera", "center", "--size", "256x256", "--layers", "fitted,landmarks", "--supersample", "1"]
+    assert cli_main(["-q", *args, "--snapshot", str(bare), "--no-legend"]) == 0
+    assert cli_main([*args, "--snapshot", str(keyed)]) == 0
+    assert capsys.readouterr().out.strip().startswith(f"wrote {keyed} ({256 + PANEL_W}x256 px;")
+    a, b = read_image(bare), read_image(keyed)
+    assert b.shape == (256, 256 + PANEL_W, 3)  # the render, then the layers' legend
+    assert_legend_swatches(b, [rgb("fitted"), rgb("landmarks")])
+    changed = np.any(a != b[:, :256], axis=2)
+    assert changed.any() and np.flatnonzero(changed.any(axis=1)).min() > 256 - 50  # only the scale bar, at the bottom
 
 
 def test_view_without_a_display_says_so_in_one_line(run, monkeypatch, capsys):

@@ -12,6 +12,9 @@ from tests.support.sample_run import PRESETS, sample_run
 from workbench.io.gltf import read_glb_json
 from workbench.io.images import read_image
 from workbench.io.mesh import read_mesh, read_obj
+from tests.support.pictures import assert_legend_swatches
+from workbench.render.layers import COLORS
+from workbench.render.legend import PANEL_W
 from workbench.render.snapshot import BACKGROUND
 from workbench.stages import export, fit, texture
 
@@ -62,12 +65,15 @@ def test_export_is_deterministic(run, tmp_path):
     assert (tmp_path / "0" / export.PREVIEW).read_bytes() == (run / "export" / export.PREVIEW).read_bytes()
 
 
-def test_preview_shows_three_views(run):
+def test_preview_shows_three_views_and_the_layers_legend(run):
     img = read_image(run / "export" / export.PREVIEW)
-    assert img.shape[1] == 3 * export.Config().preview_px
+    px = export.Config().preview_px
+    assert img.shape[1] == 3 * px + PANEL_W
     for k in range(3):  # every view has content besides the background
-        tile = img[: export.Config().preview_px, k * img.shape[1] // 3:(k + 1) * img.shape[1] // 3]
+        tile = img[:px, k * px:(k + 1) * px]
         assert (np.abs(tile.astype(int) - BACKGROUND).sum(axis=2) > 30).mean() > 0.05
+    rgb = lambda name: tuple(round(255 * c) for c in COLORS[name])  # noqa: E731
+    assert_legend_swatches(img, [rgb(n) for n in ("landmarks", "linear_muscle", "sphincter", "jaw_axis", "cameras", "rays")])
 
 
 def test_glb_loads_with_trimesh(run):

@@ -10,7 +10,10 @@ import pytest
 from workbench.errors import InputError
 from workbench.generic.skin import INTERIOR_REGIONS
 from workbench.io.mesh import write_ply
+from tests.support.pictures import assert_colour_bar
 from tests.support.stage_context import stage_context
+from workbench.io.images import read_image
+from workbench.render.legend import ColourScale
 from workbench.rig.rigfile import load_rig
 
 from workbench.pipeline import produce
@@ -66,7 +69,8 @@ def test_stage_fits_and_measures(context, generic_model):
     rbf, sim = figs["surface_err_mm"], figs["similarity_surface_err_mm"]
     assert rbf["median"] < 0.5 * sim["median"] and rbf["median"] < 1.0
     assert figs["surface_err_mm_head"]["median"] < figs["similarity_surface_err_mm_head"]["median"]
-    assert (ctx.out / stage.HEATMAP_PLY).is_file() and (ctx.out / stage.HEATMAP_PNG).is_file()
+    assert (ctx.out / stage.HEATMAP_PLY).is_file()
+    assert_colour_bar(read_image(ctx.out / stage.HEATMAP_PNG), ColourScale("surface error", 1.0, unit="mm"))
     rec = stage.load_fit(ctx.out)
     assert set(rec["landmarks"]) == set(generic_model.landmarks) and rec["rbf"]["solver"] == "cholesky"
     json.dumps(figs, allow_nan=False)

@@ -12,7 +12,9 @@ from tests.support.sample_run import calibrated_rig
 from tests.support.stage_context import stage_context
 from workbench.core.camera import Camera
 from workbench.errors import InputError
-from workbench.io.images import write_png
+from tests.support.pictures import assert_colour_bar
+from workbench.io.images import read_image, write_png
+from workbench.render.legend import ColourScale
 from workbench.pipeline import produce
 from workbench.rig.rigfile import camera_entry, load_rig, write_rig
 from workbench.stages import fit, landmarks, refine, triangulate
@@ -46,6 +48,8 @@ def test_refine_beats_the_fit_on_the_sample_rig(tmp_path):
     assert arrays["confidence"].shape == (len(fitted.V),) and arrays["views"].max() == 3
     for name in (refine.CONFIDENCE_PNG, refine.HEATMAP_PNG, refine.REFINE_JSON):
         assert (run / "refine" / name).is_file()
+    assert_colour_bar(read_image(run / "refine" / refine.CONFIDENCE_PNG), refine.CONFIDENCE_SCALE)
+    assert_colour_bar(read_image(run / "refine" / refine.HEATMAP_PNG), ColourScale("surface error", 1.0, unit="mm"))
     # The later stages take the refined head.
     later = stage_context(tmp_path / "later", rig, {"fit": run / "fit", "refine": run / "refine"})
     assert np.array_equal(refine.head(later).V, refined.V)

@@ -8,7 +8,9 @@ import pytest
 
 from tests.support.stage_context import stage_context
 from tests.support.texture_scenes import photograph, scene_camera, sphere_with_atlas
-from workbench.io.images import write_png
+from tests.support.pictures import assert_colour_bar, assert_legend_swatches
+from workbench.io.images import read_image, write_png
+from workbench.render.legend import TITLE_H
 from workbench.io.yamlfile import write_yaml
 from workbench.pipeline import produce
 from workbench.rig.rigfile import load_rig
@@ -59,11 +61,12 @@ def stage(tmp_path, monkeypatch):
     fitted = {"V": V}
     fake_fit = lambda d: SimpleNamespace(V=fitted["V"], F=F, UV=UV, FUV=FUV, regions={"neck": np.zeros(0, dtype=int)})  # noqa: E731
 
-    def run(name, V_fit=V, **cfg):
+    def run(name, V_fit=V, progress=None, **cfg):
         fitted["V"] = V_fit
         out = tmp_path / name
         out.mkdir()
         ctx = stage_context(out, rig, {"fit": tmp_path / "fit"}, generic_card=tmp_path / "card.yaml", readers={"fit": fake_fit})
+        ctx.progress = progress or ctx.progress
         return produce(texture, ctx, config(**cfg), has_ground_truth=True), out
 
     return run
@@ -73,7 +76,7 @@ def test_stage_writes_its_outputs_and_scores_the_heldout_view(stage):
     from workbench.stages import texture
 
     figs, out = stage("true", resolution=256, compare_warp=True, misfit_scale=1.05, misfit_resolution=128)
-    for f in ("texture.png", "head.obj", "head.mtl", "confidence.png", "source_view.png", "texture.json", "heldout.png"):
+    for f in ("texture.png", "head.obj", "head.mtl", "maps.npz", "confidence.png", "source_view.png", "texture.json", "heldout.png"):
         assert (out / f).is_file(), f
     assert figs["heldout_psnr_db"] >= 30.0  # the geometry is the true mesh
     assert figs["heldout_ssim"] > 0.9
@@ -85,12 +88,26 @@ def test_stage_writes_its_outputs_and_scores_the_heldout_view(stage):
     assert set(np.unique(got.source_view)) == {-1, 0, 1, 2}
     assert np.all(got.confidence[got.source_view < 0] == 0)
     assert "map_Kd texture.png" in (out / "head.mtl").read_text()
+    assert_colour_bar(read_image(out / "confidence.png"), texture.CONFIDENCE_SCALE)
+    assert_legend_swatches(read_image(out / "source_view.png"), [texture.view_colour(k) for k in range(3)] + [(0, 0, 0)])
+    assert read_image(out / "heldout.png").shape[:2] == (320 + TITLE_H, 3 * 320)  # three panels, each titled
+
+
+def test_stage_announces_each_phase_off_a_terminal(stage, caplog):
+    from workbench.progress import progress_for
+
+    with caplog.at_level("INFO", logger="workbench"):
+        stage("phases", resolution=128, compare_warp=True, misfit_scale=0, progress=progress_for(False))
+    lines = [r.getMessage() for r in caplog.records]
+    expected = ["texture: read photos", "texture: bake 128^2", "texture: write", "texture: evaluate: read photos",
+                "texture: evaluate: bake without the warp", "texture: evaluate: held-out render"]
+    assert [ln for ln in lines if ln in expected] == expected, lines
 
 
 def test_stage_is_deterministic(stage):
     _, a = stage("a", resolution=128, compare_warp=False, misfit_scale=0)
     _, b = stage("b", resolution=128, compare_warp=False, misfit_scale=0)
-    for f in ("texture.png", "head.obj", "confidence.png", "source_view.png", "texture.json", "heldout.png"):
+    for f in ("texture.png", "head.obj", "maps.npz", "confidence.png", "source_view.png", "texture.json", "heldout.png"):
         assert (a / f).read_bytes() == (b / f).read_bytes(), f
 
 

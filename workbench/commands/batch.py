@@ -95,7 +95,8 @@ def run_subject(pipeline: str, subject: Subject, overrides: tuple[str, ...], for
     row = {"subject": subject.name, "rig": str(subject.rig), "run": str(subject.out), "status": "ok", "error": None}
     try:
         pipe = load_pipeline(pipeline, STAGES, [*overrides, f"rig={subject.rig}"])
-        metrics = run_pipeline(pipe, STAGES, subject.out, force=force)
+        command = f"workbench batch {pipeline} (subject {subject.name}, rig {subject.rig})"
+        metrics = run_pipeline(pipe, STAGES, subject.out, force=force, command=command)
     except InputError as e:
         return row | {"status": "bad input", "error": str(e), "wall_s": round(time.perf_counter() - t0, 3)}
     except Exception as e:  # noqa: BLE001 - a subject's crash is its row, not the batch's end

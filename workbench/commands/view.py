@@ -29,6 +29,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--layers", help="comma-separated layer names (default: all in the viewer; textured,landmarks in a snapshot)")
     p.add_argument("--preset", help="expression preset to show (adds layer preset:NAME)")
     p.add_argument("--snapshot", type=Path, metavar="OUT.png", help="write a headless picture instead of opening the viewer")
+    p.add_argument("--no-legend", action="store_true", help="the bare render: no layers' legend on the right, no scale bar")
     p.add_argument("--camera", help="snapshot through this rig camera (calibrated) instead of a framing camera")
     p.add_argument("--size", help="snapshot size WxH px (default: the rig camera's, or 800x800)")
     p.add_argument("--azimuth", type=float, default=20.0, help="framing camera azimuth about +y from the front, degrees")
@@ -98,8 +99,10 @@ def main(args: argparse.Namespace) -> int:
         show(layers, title=f"workbench view {args.run_dir}")
         return 0
     from workbench.io.images import write_png
-    from workbench.render.snapshot import framing_camera, snapshot
-    from workbench.render.views import resized
+    from workbench.render.layers import legend_entries
+    from workbench.render.legend import INK, legend, scale_bar, with_key
+    from workbench.render.snapshot import framing_camera, framing_sphere, snapshot
+    from workbench.render.views import px_per_mm, resized
 
     size = _size(args.size)
     if args.camera:
@@ -109,6 +112,11 @@ def main(args: argparse.Namespace) -> int:
     else:
         cam = framing_camera(layers, size or (800, 800), args.azimuth, args.elevation)
     picture = snapshot(layers, cam, supersample=max(1, args.supersample))
+    if not args.no_legend:
+        picture = scale_bar(picture, px_per_mm(cam, framing_sphere(layers)[0]), INK, "at the centre")
+        entries = legend_entries([layer.name for layer in layers])
+        if entries:
+            picture = with_key(picture, legend(entries, picture.shape[0], "layers"))
     try:
         write_png(args.snapshot, picture)
     except OSError as e:  # e.g. a read-only folder (the check above cannot see one when run as root)

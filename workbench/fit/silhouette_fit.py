@@ -35,6 +35,7 @@ from workbench.core.camera import Camera
 from workbench.core.mesh import face_cross
 from workbench.core.rayscene import RayScene
 from workbench.fit.model_fit import RBFOptions, fit_landmarks
+from workbench.progress import no_progress
 
 SILHOUETTE_REGIONS = ("face", "skull", "ears")
 """Card regions whose vertices may take silhouette targets."""
@@ -182,9 +183,21 @@ def silhouette_candidates(model) -> np.ndarray:
     return allowed
 
 
-def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.ndarray], rounds: int = 2,
-                            smoothing: float = 10.0, max_px: float = 40.0, spacing_mm: float = 6.0):
-    """Refit ``model`` with the landmarks of ``fit`` plus silhouette targets, ``rounds`` times.
+@dataclass(frozen=True)
+class SilhouetteRounds:
+    """How :func:`refine_with_silhouettes` refits: ``rounds`` (rim, targets, refit) rounds;
+    ``smoothing``, the lambda of the silhouette targets (landmarks get ``lambda / LANDMARK_WEIGHT``);
+    ``max_px`` and ``spacing_mm``, see :func:`silhouette_targets` and :func:`thin`."""
+
+    rounds: int = 2
+    smoothing: float = 10.0
+    max_px: float = 40.0
+    spacing_mm: float = 6.0
+
+
+def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.ndarray],
+                            options: SilhouetteRounds = SilhouetteRounds(), progress=no_progress):
+    """Refit ``model`` with the landmarks of ``fit`` plus silhouette targets, ``options.rounds`` times.
 
     Parameters
     ----------
@@ -192,9 +205,8 @@ def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.nd
     fit : :class:`workbench.fit.model_fit.LandmarkFit` of the landmarks alone (its source rows
         are the generic landmark vertices ``fit.names``).
     cameras, masks : calibrated capture cameras and their head masks ((H, W) bool).
-    rounds : number of (rim, targets, refit) rounds.
-    smoothing : lambda of the silhouette targets (landmarks get ``lambda / LANDMARK_WEIGHT``).
-    max_px, spacing_mm : see :func:`silhouette_targets` and :func:`thin`.
+    options : the rounds and their parameters.
+    progress : ``progress(iterable, total, description)`` shown over the rounds (:mod:`workbench.progress`).
 
     Returns
     -------
@@ -209,9 +221,10 @@ def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.nd
     aligned = fit.similarity(model.V)
     current, info = fit, {"rounds": []}
     fitted = model.warp(fit)
-    for _ in range(int(rounds)):
-        st = silhouette_targets(fitted.V, model.F, allowed, cameras, masks, max_px=max_px)
-        keep = thin(aligned, st.vertices, lm_idx, spacing_mm)
+    n = int(options.rounds)
+    for _ in progress(range(n), total=n, description="fit: silhouette rounds"):
+        st = silhouette_targets(fitted.V, model.F, allowed, cameras, masks, max_px=options.max_px)
+        keep = thin(aligned, st.vertices, lm_idx, options.spacing_mm)
         vid = st.vertices[keep]
         info["rounds"].append({"targets": int(keep.sum()), "per_camera": st.per_camera,
                                "median_offset_px": float(np.median(st.offsets_px[keep])) if keep.any() else 0.0})
@@ -220,7 +233,7 @@ def refine_with_silhouettes(model, fit, cameras: list[Camera], masks: list[np.nd
         current = fit_landmarks(
             np.vstack([fit.source, model.V[vid]]), np.vstack([fit.target, st.targets[keep]]),
             fit.names + tuple(f"silhouette:{k}" for k in vid.tolist()),
-            RBFOptions(kernel=fit.rbf.kernel, epsilon=fit.rbf.epsilon, smoothing=smoothing), np.concatenate([w_lm, np.ones(len(vid))]),
+            RBFOptions(kernel=fit.rbf.kernel, epsilon=fit.rbf.epsilon, smoothing=options.smoothing), np.concatenate([w_lm, np.ones(len(vid))]),
         )
         fitted = model.warp(current)
     return fitted, current, info

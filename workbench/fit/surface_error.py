@@ -23,6 +23,7 @@ import numpy as np
 
 from workbench.core.figures import summary
 from workbench.core.rayscene import RayScene
+from workbench.render.legend import ColourScale, data_scale
 
 
 def surface_distances(points: np.ndarray, scene: RayScene) -> np.ndarray:
@@ -30,15 +31,13 @@ def surface_distances(points: np.ndarray, scene: RayScene) -> np.ndarray:
     return scene.distance(points)
 
 
-def error_colors(d: np.ndarray, vmax_mm: float = 5.0, cmap: str = "inferno") -> np.ndarray:
-    """(m, 3) uint8 heat-map colours of distances ``d`` (mm) over ``[0, vmax_mm]``; NaN -> grey."""
-    from matplotlib import colormaps  # matplotlib (about a second to import) only where a heat map is coloured
-
-    d = np.asarray(d, dtype=np.float64)
-    x = np.clip(np.nan_to_num(d, nan=0.0) / vmax_mm, 0.0, 1.0)
-    rgb = np.round(colormaps[cmap](x)[:, :3] * 255).astype(np.uint8)
-    rgb[~np.isfinite(d)] = 128
-    return rgb
+def error_scale(d: np.ndarray, vmax_mm: float | None = None) -> ColourScale:
+    """The heat-map scale of distances ``d (m,)`` mm: 0 to ``vmax_mm`` when given, else 0 to the
+    95th percentile of ``d`` (:func:`workbench.render.legend.data_scale`): the fit's key figure is
+    the p95, and the worst 5 % (neck cut, ears) would otherwise leave the face in the darkest colour."""
+    if vmax_mm is not None:
+        return ColourScale("surface error", float(vmax_mm), unit="mm", note="top: heatmap_vmax_mm")
+    return data_scale(d, "surface error", "mm", q=95.0)
 
 
 def error_report(V_fit: np.ndarray, scene: RayScene, masks: dict[str, np.ndarray]) -> tuple[np.ndarray, dict]:

@@ -21,6 +21,7 @@ from scipy.spatial import cKDTree
 
 from workbench.generic.model import GenericModel
 from workbench.generic.skin import skin_mask
+from workbench.progress import no_progress
 from workbench.refine.extend import skin_field
 from workbench.refine.surface import OffsetTargets, Refined, RefineOptions, refine_surface
 from workbench.refine.views import Views
@@ -43,7 +44,7 @@ def near_eyeballs(model: GenericModel, margin_mm: float) -> np.ndarray:
 
 
 def refine_model(model: GenericModel, views: Views, options: RefineOptions = RefineOptions(),
-                 extra: Callable[[np.ndarray], OffsetTargets] | None = None) -> tuple[GenericModel, Refined]:
+                 extra: Callable[[np.ndarray], OffsetTargets] | None = None, progress=no_progress) -> tuple[GenericModel, Refined]:
     """Refine a fitted card against the views.
 
     Parameters
@@ -52,6 +53,7 @@ def refine_model(model: GenericModel, views: Views, options: RefineOptions = Ref
     views : the capture views (:func:`~workbench.refine.views.make_views`).
     options : the refinement's parameters.
     extra : optional extra offset targets per round (e.g. silhouettes), see :func:`refine_surface`.
+    progress : shown over the rounds, see :func:`refine_surface`.
 
     Returns
     -------
@@ -60,7 +62,7 @@ def refine_model(model: GenericModel, views: Views, options: RefineOptions = Ref
     """
     skin = skin_mask(model) & ~near_eyeballs(model, options.eyelid_margin_mm)
     anchors = np.unique(np.fromiter(model.landmarks.values(), dtype=np.int64, count=len(model.landmarks)))
-    r = refine_surface(model.V, model.F, skin, views, anchors, options, extra)
+    r = refine_surface(model.V, model.F, skin, views, anchors, options, extra, progress)
     field = skin_field(model.V, r.displacement, skin, options.rbf_spacing_mm)
     moved = model.warp(lambda X: np.asarray(X, dtype=np.float64) + field(X))
     return replace(moved, V=r.V), r

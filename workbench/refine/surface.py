@@ -31,6 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from workbench.core.errors import FieldError
 from workbench.core.mesh import flipped, face_cross, vertex_normals
 from workbench.core.rayscene import RayScene
+from workbench.progress import no_progress
 from workbench.refine.extend import extend_displacement, unflip
 from workbench.refine.photometric import Measurement, PatchOptions, Probe, Search, measure_offsets
 from workbench.refine.prior import PriorOptions, laplacian, solve_offsets
@@ -141,7 +142,7 @@ def targets_along_normals(V: np.ndarray, N: np.ndarray, vertices: np.ndarray, po
 
 def refine_surface(V: np.ndarray, F: np.ndarray, skin: np.ndarray, views: Views, anchors: np.ndarray | None = None,
                    options: RefineOptions = RefineOptions(),
-                   extra: Callable[[np.ndarray], OffsetTargets] | None = None) -> Refined:
+                   extra: Callable[[np.ndarray], OffsetTargets] | None = None, progress=no_progress) -> Refined:
     """Refine the skin of (V, F) photometrically and carry the other parts along (module docstring).
 
     Parameters
@@ -152,6 +153,7 @@ def refine_surface(V: np.ndarray, F: np.ndarray, skin: np.ndarray, views: Views,
     anchors : (k,) int vertex indices that keep the fit (soft d = 0), e.g. the landmark vertices.
     options : schedule, patch, prior, visibility and extension parameters.
     extra : optional ``current V (#V, 3) -> OffsetTargets`` called every round (e.g. silhouettes).
+    progress : ``progress(iterable, total, description)`` shown over the rounds (:mod:`workbench.progress`).
 
     Raises
     ------
@@ -175,7 +177,8 @@ def refine_surface(V: np.ndarray, F: np.ndarray, skin: np.ndarray, views: Views,
     anchor_local = anchor_local[anchor_local >= 0]
     d = np.zeros(len(sidx))
     rounds, m = [], None
-    for k, search in enumerate(options.schedule):
+    schedule = list(enumerate(options.schedule))
+    for k, search in progress(schedule, total=len(schedule), description="refine: rounds"):
         d, m, row = _round(V, (F, Fs), (sidx, N0, L, anchor_local), d, views, search, options, extra)
         if k == 0 and not np.any(m.confidence > 0):
             raise FieldError("images", f"no skin vertex found a photometric match ({int(np.sum(m.views >= 2))} of {len(sidx)} seen by 2 or more cameras): "

@@ -51,6 +51,23 @@ COLORS = {
 }
 """RGB in [0, 1] of every layer's items."""
 
+LEGEND_KEYS = {"muscles": (("linear muscle", "linear_muscle"), ("sphincter", "sphincter")), "jaw_axis": (("jaw axis", "jaw_axis"),)}
+"""Legend rows of the layers drawn in more than one colour, or named otherwise than their layer."""
+
+
+def legend_entries(names: Sequence[str]) -> list[tuple[str, tuple[int, int, int]]]:
+    """``(label, rgb uint8)`` legend rows of the layers ``names`` drawn in flat colours, in order
+    (a textured head or a heat map has no flat colour: its picture explains it)."""
+    rows: list[tuple[str, tuple[int, int, int]]] = []
+    for name in names:
+        base = "preset" if name.startswith("preset:") else name
+        for label, key in LEGEND_KEYS.get(base, ((name, base),)):
+            rgb = tuple(int(round(255 * c)) for c in COLORS[key]) if key in COLORS else None
+            if rgb is not None and (label, rgb) not in rows:
+                rows.append((label, rgb))
+    return rows
+
+
 MUSCLE_XRAY_MM = 30.0
 """Muscles show through up to this much skin in snapshots (their attachments are on the bone)."""
 

@@ -99,3 +99,9 @@ def resized(camera: Camera, width: int, height: int) -> Camera:
     K[0, 0], K[0, 1], K[1, 1] = K[0, 0] * sx, K[0, 1] * sx, K[1, 1] * sy
     K[0, 2], K[1, 2] = (K[0, 2] + 0.5) * sx - 0.5, (K[1, 2] + 0.5) * sy - 0.5
     return Camera(camera.name, int(width), int(height), K, camera.R, camera.t, camera.dist, camera.model)
+
+
+def px_per_mm(camera: Camera, point: np.ndarray) -> float:
+    """Image scale of ``camera`` at the depth of ``point (3,)`` mm: focal length (px) over depth (mm)."""
+    depth = float((camera.R @ np.asarray(point, dtype=np.float64) + camera.t)[2])
+    return float(camera.K[0, 0]) / depth

@@ -35,6 +35,7 @@ from workbench.io.gltf import GlbMesh, split_seams, write_glb
 from workbench.io.images import write_png
 from workbench.io.mesh import read_mesh, write_mtl, write_obj, write_ply
 from workbench.pipeline import StageContext
+from workbench.progress import Steps
 from workbench.stages import refine, texture
 from workbench.stages.runfolder import RunFolder, overview
 
@@ -93,6 +94,8 @@ def animation_arrays(animation: dict, names: list[str]) -> tuple[np.ndarray, np.
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
+    step = Steps(ctx.progress, "export", ["read"] + ["OBJ / PLY"] * (cfg.obj or cfg.ply) + ["glTF"] * cfg.glb + ["preview"] * cfg.preview)
+    step("read")
     model = refine.head(ctx)
     V, F = model.V, np.asarray(model.F)
     run = RunFolder.from_context(ctx)
@@ -100,6 +103,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     UV, FUV = (tex[1], tex[2]) if tex is not None else (model.UV, model.FUV)
     if tex is not None:
         write_png(ctx.out / PNG, tex[0])
+    if cfg.obj or cfg.ply:
+        step("OBJ / PLY")
     if cfg.obj:
         if tex is not None:
             write_mtl(ctx.out / MTL, MATERIAL, PNG)
@@ -109,6 +114,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         write_ply(ctx.out / PLY, V, F)
     figures = {"vertices": len(V), "faces": len(F), "textured": tex is not None, "morph_targets": 0, "animation_keys": 0}
     if cfg.glb:
+        step("glTF")
         targets, animation = _targets(ctx, len(V)) if cfg.morph_targets else ({}, None)
         anim = animation_arrays(animation, list(targets)) if (cfg.animation and animation and targets) else None
         png = (ctx.out / PNG).read_bytes() if tex is not None else None
@@ -118,7 +124,9 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     if not tex and cfg.obj:
         ctx.log.info("export: no texture stage in the pipeline; %s has the model's UVs and no material", OBJ)
     if cfg.preview:
+        step("preview")
         write_png(ctx.out / PREVIEW, overview(run, cfg.preview_px))
+    step.done()
     figures["bytes"] = {p.name: p.stat().st_size for p in sorted(ctx.out.iterdir()) if p.is_file()}
     return figures
 

@@ -55,8 +55,8 @@ from workbench.errors import InputError
 from workbench.fit.heatmap import heatmap_views
 from workbench.fit.model_fit import LandmarkFit, RBFOptions, combined_sigma, fit_model
 from workbench.fit.robust import RobustOptions
-from workbench.fit.silhouette_fit import refine_with_silhouettes
-from workbench.fit.surface_error import error_colors, error_report
+from workbench.fit.silhouette_fit import SilhouetteRounds, refine_with_silhouettes
+from workbench.fit.surface_error import error_report, error_scale
 from workbench.generic.model import load_model, save_model
 from workbench.generic.skin import inner_face, skin_mask
 from workbench.io.images import write_png
@@ -96,7 +96,7 @@ class Config(StageConfig):
     contour_landmarks: Literal["keep", "exclude"] = Field(
         "keep", description="exclude = leave the jaw line (iBUG 0-16) out of the fit: detected, those points are view-dependent occluding-contour points, not 3D correspondences")
     inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm")
-    heatmap_vmax_mm: float = Field(5.0, gt=0, description="error mapped to the top of the heat-map colour scale, mm")
+    heatmap_vmax_mm: float | None = Field(None, gt=0, description="error at the top of the heat map's colour scale, mm (default: the 95th percentile of the errors)")
     heatmap_png: bool = Field(True, description="also render the heat map (front and both sides) as error_heatmap.png")
     silhouette_rounds: int = Field(0, ge=0, le=10, description="rounds of silhouette targets from the head masks added to the landmarks (0 = landmarks only, the paper's fit)")
     silhouette_smoothing: float = Field(10.0, gt=0, description="smoothing lambda of the silhouette targets (landmarks stay interpolated)")
@@ -257,8 +257,8 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     lm_fit, silhouette = fit, None
     if cfg.silhouette_rounds:
         cams, masks = _masks(ctx)
-        fitted, fit, silhouette = refine_with_silhouettes(generic, lm_fit, cams, masks, cfg.silhouette_rounds,
-                                                          cfg.silhouette_smoothing, cfg.silhouette_max_px)
+        rounds = SilhouetteRounds(cfg.silhouette_rounds, cfg.silhouette_smoothing, cfg.silhouette_max_px)
+        fitted, fit, silhouette = refine_with_silhouettes(generic, lm_fit, cams, masks, rounds, ctx.progress)
     if fit.rbf.ill_conditioned:
         ctx.log.warning("fit: ill-conditioned RBF system (cond %.3g, saddle %.3g); consider smoothing > 0",
                         fit.rbf.cond, fit.rbf.cond_saddle)
@@ -297,10 +297,10 @@ def evaluate(ctx: StageContext, cfg: Config) -> dict:
     sim = load_fit(ctx.out)["similarity"]
     similarity = Similarity(float(sim["scale"]), np.asarray(sim["R"], dtype=np.float64), np.asarray(sim["t"], dtype=np.float64))
     d, figures = surface_errors(generic, fitted.V, similarity, true_mesh, cfg.inner_radius_mm)
-    colors = error_colors(d, cfg.heatmap_vmax_mm)
-    write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, colors)
+    scale = error_scale(d, cfg.heatmap_vmax_mm)
+    write_ply(ctx.out / HEATMAP_PLY, fitted.V, fitted.F, scale.colours(d))
     if cfg.heatmap_png:
-        write_png(ctx.out / HEATMAP_PNG, heatmap_views(fitted.V, fitted.F, colors, caption=f"| error 0-{cfg.heatmap_vmax_mm:g} mm (inferno)"))
+        write_png(ctx.out / HEATMAP_PNG, heatmap_views(fitted.V, fitted.F, d, scale))
     return json_figures(figures, SIGNIFICANT)
 
 

@@ -37,12 +37,13 @@ from workbench.core.rayscene import RayScene
 from workbench.errors import InputError
 from workbench.fit.heatmap import heatmap_views
 from workbench.fit.silhouette_fit import silhouette_candidates, silhouette_targets
-from workbench.fit.surface_error import error_colors, error_report
+from workbench.fit.surface_error import error_report, error_scale
 from workbench.generic.model import GenericModel, load_model, save_model
 from workbench.generic.skin import inner_face, skin_mask
 from workbench.io.images import read_image, write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import read_mesh
+from workbench.render.legend import ColourScale
 from workbench.pipeline import StageConfig, StageContext
 from workbench.stages import fit
 from workbench.refine.card import refine_model
@@ -57,6 +58,8 @@ MODEL_CARD = "model.yaml"
 REFINE_JSON = "refine.json"
 CONFIDENCE_NPZ = "confidence.npz"
 CONFIDENCE_PNG = "confidence.png"
+CONFIDENCE_SCALE = ColourScale("match confidence", 1.0, cmap="RdYlGn", note="0: no match, 1: every view agrees")
+"""The colour scale of ``confidence.png``."""
 HEATMAP_PNG = "error_heatmap.png"
 SIGNIFICANT = 9
 """Significant digits of the figures (as the fit stage's)."""
@@ -68,7 +71,7 @@ class Config(StageConfig):
     use_masks: bool = Field(True, description="match only inside the head masks when the run has them")
     silhouette_weight: float = Field(0.0, ge=0, description="weight of the fit's silhouette targets in each round's data term (0 = off)")
     inner_radius_mm: float = Field(25.0, gt=0, description="inner face = generic vertices within this distance of a face landmark, mm (as fit's)")
-    heatmap_vmax_mm: float = Field(2.0, gt=0, description="error mapped to the top of the heat-map colour scale, mm")
+    heatmap_vmax_mm: float | None = Field(None, gt=0, description="error at the top of the heat map's colour scale, mm (default: the 95th percentile of the errors)")
 
 
 def head(ctx: StageContext) -> GenericModel:
@@ -127,7 +130,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     model = ctx.input("fit")
     cams, views, masks = _views(ctx, cfg)
     try:
-        moved, r = refine_model(model, views, cfg.options, _silhouettes(model, cams, masks, cfg.silhouette_weight))
+        moved, r = refine_model(model, views, cfg.options, _silhouettes(model, cams, masks, cfg.silhouette_weight), ctx.progress)
     except FieldError as e:
         raise InputError(ctx.rig.path, "cameras", f"{e.field}: {e.message}") from None
     save_model(moved, ctx.out / MODEL_CARD)
@@ -137,8 +140,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                      ", ".join(f"{name} {t:.2f} s" for name, t in row.get("seconds", {}).items()))
     np.savez(ctx.out / CONFIDENCE_NPZ, confidence=r.confidence.astype(np.float32), ncc=r.ncc.astype(np.float32),
              views=r.views.astype(np.int8), offset_mm=r.offset.astype(np.float32))
-    conf = np.clip(np.rint(255 * np.stack([1 - r.confidence, r.confidence, 0.3 * np.ones_like(r.confidence)], axis=1)), 0, 255).astype(np.uint8)
-    write_png(ctx.out / CONFIDENCE_PNG, heatmap_views(moved.V, moved.F, conf, caption="| match confidence: red 0 .. green 1"))
+    write_png(ctx.out / CONFIDENCE_PNG, heatmap_views(moved.V, moved.F, r.confidence, CONFIDENCE_SCALE))
     last = r.info["rounds"][-1]
     ctx.log.info("refine: %d of %d skin vertices seen by 2+ cameras, %d matched, %.1f s",
                  last["seen_2plus"], r.info["skin"], last["matched"], r.info["seconds"])
@@ -169,8 +171,7 @@ def evaluate(ctx: StageContext, cfg: Config) -> dict:
     scene = RayScene(*read_mesh(true_mesh))
     d, ours = error_report(refined.V, scene, sets)
     _, theirs = error_report(fitted.V, scene, sets)
-    write_png(ctx.out / HEATMAP_PNG, heatmap_views(refined.V, refined.F, error_colors(d, cfg.heatmap_vmax_mm),
-                                                   caption=f"| error 0-{cfg.heatmap_vmax_mm:g} mm (inferno)"))
+    write_png(ctx.out / HEATMAP_PNG, heatmap_views(refined.V, refined.F, d, error_scale(d, cfg.heatmap_vmax_mm)))
     return json_figures({
         "surface_err_mm": ours["inner"], "surface_err_mm_head": ours["head"], "surface_err_mm_seen": ours["seen"],
         "fit_surface_err_mm": theirs["inner"], "fit_surface_err_mm_head": theirs["head"], "fit_surface_err_mm_seen": theirs["seen"],

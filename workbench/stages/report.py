@@ -1,10 +1,16 @@
-"""report: one self-contained HTML page with every earlier stage's figures and pictures.
+"""report: one self-contained HTML page: the run, and every earlier stage's figures and pictures.
 
-For each stage that ran before it, the report shows the stage's figures (from its manifest),
-every PNG the stage wrote (overlays, heat maps, texture atlas, held-out comparison, contact
-sheets; downscaled for embedding) and a histogram of every list of >= 5 numbers among its
-figures (per-landmark errors, per-camera residuals). The page is also published as
+The header names the run, its date (UTC), the workbench version and the command; a first
+section lists each stage's time and whether it was skipped as unchanged, the run's warnings in
+words, and the resolved config (collapsed). For each stage that ran before it, the report shows
+the stage's figures (from its manifest: single values with their units, per-item figures as
+tables), with the README's targets beside them and met / not met when the rig has ground truth
+(:mod:`workbench.report.targets`), every PNG the stage wrote (downscaled for embedding) and a
+histogram of every list of >= 5 numbers among its figures. The page is also published as
 ``runs/<name>/report.html``.
+
+The report describes the invocation (``DESCRIBES_RUN``): it is made again on every run, so its
+times and skipped stages are this run's.
 """
 
 from __future__ import annotations
@@ -15,14 +21,16 @@ from pathlib import Path
 from pydantic import Field
 
 from workbench.config import EVERY_STAGE, StageConfig
-from workbench.core.figures import round_figure
 from workbench.pipeline import MANIFEST, StageContext
-from workbench.report.html import Section, numeric_lists, render_html
+import workbench
+from workbench.report.html import Page, Section, numeric_lists, render_html
+from workbench.report.targets import load_targets
 
 NAME = "report"
 NEEDS = ()
 USES = EVERY_STAGE  # a section for each
 PUBLISH = ("report.html",)
+DESCRIBES_RUN = True
 
 
 class Config(StageConfig):
@@ -45,7 +53,9 @@ def sections(inputs: dict[str, Path], histograms: bool = True) -> list[Section]:
 def run(ctx: StageContext, cfg: Config) -> dict:
     secs = sections(ctx.inputs, cfg.histograms)
     title = cfg.title or f"Face Rig Workbench: {ctx.pipeline.name}"
-    page = render_html(title, secs, cfg.max_image_px)
+    page = render_html(Page(title, secs, ctx.run_record | {"name": ctx.pipeline.name}, workbench.__version__,
+                            ctx.pipeline.dump(), load_targets(), bool(getattr(ctx.rig.doc, "ground_truth", None)),
+                            cfg.max_image_px))
     (ctx.out / "report.html").write_text(page, encoding="utf-8")
-    return {"sections": len(secs), "images": sum(len(s.images) + len(s.histograms) for s in secs),
-            "size_kb": round_figure(len(page.encode()) / 1024, 1)}
+    # No page size among the figures: the run record makes it differ between runs, and figures must not.
+    return {"sections": len(secs), "images": sum(len(s.images) + len(s.histograms) for s in secs)}

@@ -24,10 +24,12 @@ from workbench.generic.model import LinearMuscle, SheetMuscle, load_model
 from workbench.io.images import read_image
 from workbench.io.mesh import read_mesh, read_obj
 from workbench.io.yamlfile import read_yaml
-from workbench.render.layers import (COLORS, LAYERS, MUSCLE_XRAY_MM, Item, Layer, LineItem, MeshItem, PointItem, frustum,
+from workbench.render.layers import (COLORS, LAYERS, MUSCLE_XRAY_MM, Item, Layer, LineItem, MeshItem, PointItem, frustum, legend_entries,
                                      jaw_axis_item, landmark_rays, spring_item)
+from workbench.render.legend import INK, legend, scale_bar, with_key
 from workbench.render.sheet import contact_sheet
-from workbench.render.snapshot import framing_camera, snapshot
+from workbench.render.snapshot import framing_camera, framing_sphere, snapshot
+from workbench.render.views import px_per_mm
 from workbench.rig.rigfile import load_rig
 from workbench.stages import calibrate, expressions, fit, landmarks, refine, texture, triangulate
 
@@ -317,7 +319,7 @@ OVERVIEW = (
 def overview(run, size_px: int = 400, supersample: int = 1) -> np.ndarray:
     """(h, w, 3) uint8 contact sheet of the :data:`OVERVIEW` views of a run (``RunFolder``)."""
     have = available(run)
-    images, labels = [], []
+    images, labels, drawn = [], [], []
     for caption, names, az, el in OVERVIEW:
         names = [n for n in names if n in have] or [n for n in ("fitted", "generic") if n in have][:1]
         if "textured" in names and "fitted" in names:
@@ -325,6 +327,10 @@ def overview(run, size_px: int = 400, supersample: int = 1) -> np.ndarray:
         if "textured" not in have and "fitted" not in names and "fitted" in have and caption.startswith("head"):
             names.insert(0, "fitted")
         layers = build_layers(run, names)
-        images.append(snapshot(layers, framing_camera(layers, (size_px, size_px), az, el), supersample=supersample))
+        cam = framing_camera(layers, (size_px, size_px), az, el)
+        scale = px_per_mm(cam, framing_sphere(layers)[0])
+        images.append(scale_bar(snapshot(layers, cam, supersample=supersample), scale, INK, "at the centre"))
         labels.append(caption)
-    return contact_sheet(images, labels, cols=len(images), tile=size_px)
+        drawn += [n for n in names if n not in drawn]
+    sheet = contact_sheet(images, labels, cols=len(images), tile=size_px)
+    return with_key(sheet, legend(legend_entries(drawn), sheet.shape[0], "layers"))

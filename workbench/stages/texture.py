@@ -10,10 +10,12 @@ Outputs (``runs/<run>/texture/``)::
 
     texture.png        R x R RGB atlas texture (row 0 = v = 1), seams padded
     head.obj, head.mtl the fitted mesh with the atlas, material ``head`` -> texture.png
-    confidence.png     R x R grey: 255 * largest view weight (0 = no view saw the texel)
-    source_view.png    R x R RGB: the colour of the view the texel came from (black = none)
+    maps.npz           the atlas's per-texel data: ``confidence`` (R, R) uint8 = 255 * largest view
+                       weight (0 = no view saw the texel), ``source`` (R, R) int16 view index (-1 = none)
+    confidence.png     picture of the confidence (at most PICTURE_PX a side) with its colour bar
+    source_view.png    picture of the source view, each camera's colour named in its legend
     texture.json       views (names, palette colours), per-view figures, options
-    heldout.png        true held-out image | render of the textured head | |difference| x 4
+    heldout.png        true held-out image | render of the textured head | |difference| x 4, titled
 
 Figures (``metrics.json["texture"]``): :func:`run` gives ``bg_leak_fraction`` (see
 :mod:`workbench.texture.bake`) and ``sampled_fraction`` of the configured bake; :func:`evaluate`
@@ -30,10 +32,12 @@ the neck, which is no silhouette) are never warp sources and stay out of the lea
 
 from __future__ import annotations
 
+import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from skimage.metrics import structural_similarity
@@ -46,7 +50,9 @@ from workbench.io.images import read_image, read_mask, write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import write_mtl, write_obj
 from workbench.pipeline import StageContext
+from workbench.progress import Steps
 from workbench.stages import refine
+from workbench.render.legend import ColourScale, legend, titled, with_key
 from workbench.render.raycast import Scene, Surface
 from workbench.rig.rigfile import load_rig
 from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
@@ -57,6 +63,11 @@ USES = ("calibrate", "masks", "refine")  # the refined head replaces the fitted 
 
 TEXTURE_PNG, OBJ, MTL = "texture.png", "head.obj", "head.mtl"
 CONFIDENCE_PNG, SOURCE_PNG, INFO_JSON, HELDOUT_PNG = "confidence.png", "source_view.png", "texture.json", "heldout.png"
+MAPS_NPZ = "maps.npz"
+PICTURE_PX = 1024
+"""Longer side of the atlas pictures and of each held-out panel, px (the data is in maps.npz)."""
+CONFIDENCE_SCALE = ColourScale("largest view weight", 1.0, cmap="gray", note="0: no view saw the texel")
+"""The colour scale of ``confidence.png``."""
 MATERIAL = "head"
 
 PALETTE = [(230, 25, 75), (60, 180, 75), (0, 130, 200), (255, 225, 25), (145, 30, 180), (70, 240, 240), (245, 130, 48), (240, 50, 230)]
@@ -201,7 +212,10 @@ def _inputs(ctx: StageContext, cfg: Config):
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:
+    step = Steps(ctx.progress, "texture", ["read photos", f"bake {cfg.bake.resolution}^2", "write"])
+    step("read photos")
     mesh, views, not_sil = _inputs(ctx, cfg)
+    step(f"bake {cfg.bake.resolution}^2")
     # No coverage kept here: the bake rasterises the atlas and frees its (R, R) buffers early.
     main = bake_variants(*mesh, views, [cfg.bake], not_silhouette=not_sil)[0]
     ctx.log.info("texture: %d chart texels at %d^2, %d views", main.stats["chart_texels"], cfg.bake.resolution, len(views))
@@ -209,7 +223,9 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     figures["bg_leak_fraction"] = round_figure(main.stats["bg_leak_fraction"], 6)
     figures["sampled_fraction"] = round_figure(main.stats["sampled_fraction"], 6)
     figures["views"] = main.stats["views"]
+    step("write")
     _write(ctx.out, *mesh, main, [v.camera.name for v in views], cfg)
+    step.done()
     return figures
 
 
@@ -218,25 +234,33 @@ def evaluate(ctx: StageContext, cfg: Config) -> dict:
     ``heldout_ssim``, ``heldout.png``) when the rig has a held-out camera with ground truth, and
     the opt-in experiments of ``cfg.evaluate`` (``warp_on`` / ``warp_off``, ``misfit``)."""
     ev = cfg.evaluate
+    misfit = ev.misfit_scale > 0 and ev.misfit_scale != 1
+    step = Steps(ctx.progress, "texture: evaluate", ["read photos"] + ["bake without the warp"] * ev.compare_warp
+                 + ["held-out render"] + ["misfit bakes"] * misfit)
+    step("read photos")
     heldout = _heldout(ctx)
     mesh, views, not_sil = _inputs(ctx, cfg)
     leak = round_figure(json.loads((ctx.out / INFO_JSON).read_text(encoding="utf-8"))["stats"]["bg_leak_fraction"], 6)
     textures = [read_image(ctx.out / TEXTURE_PNG)]
     if ev.compare_warp:
+        step("bake without the warp")
         flipped = cfg.bake.model_copy(update={"silhouette_warp": not cfg.bake.silhouette_warp})
         other = bake_variants(*mesh, views, [flipped], not_silhouette=not_sil)[0]
         textures.append(other.texture)
+    step("held-out render")
     scores = heldout_scores(*mesh, textures, heldout, ev.heldout_supersample) if heldout else [None] * len(textures)
     figures: dict = {}
     if scores[0] is not None:
         figures = {"heldout_psnr_db": round_figure(scores[0][0], 3), "heldout_ssim": round_figure(scores[0][1], 5)}
-        write_png(ctx.out / HELDOUT_PNG, np.hstack([heldout[1], scores[0][2], scores[0][3]]))
+        write_png(ctx.out / HELDOUT_PNG, heldout_picture(heldout[0].name, heldout[1], scores[0][2], scores[0][3]))
     if ev.compare_warp:
         this = dict(figures) | {"bg_leak_fraction": leak}
         pair = {cfg.bake.silhouette_warp: this, (not cfg.bake.silhouette_warp): _figures(other, scores[1])}
         figures["warp_on"], figures["warp_off"] = pair[True], pair[False]
-    if ev.misfit_scale > 0 and ev.misfit_scale != 1:
+    if misfit:
+        step("misfit bakes")
         figures["misfit"] = _misfit(mesh, views, not_sil, cfg)
+    step.done()
     return figures
 
 
@@ -261,9 +285,16 @@ def _write(out: Path, V, F, UV, FUV, b: Bake, names: list[str], cfg: Config) -> 
     write_png(out / TEXTURE_PNG, b.texture)
     write_mtl(out / MTL, MATERIAL, TEXTURE_PNG)
     write_obj(out / OBJ, V, F, UV, FUV, material=MATERIAL, mtllib=MTL)
-    write_png(out / CONFIDENCE_PNG, np.clip(np.rint(255 * b.confidence), 0, 255).astype(np.uint8))
+    conf = np.clip(np.rint(255 * b.confidence), 0, 255).astype(np.uint8)
+    source = np.where(b.source >= 0, b.source, -1).astype(np.int16)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, confidence=conf, source=source)
+    (out / MAPS_NPZ).write_bytes(buf.getvalue())
     pal = np.array([view_colour(k) for k in range(len(names))] + [(0, 0, 0)], dtype=np.uint8)
-    write_png(out / SOURCE_PNG, pal[np.where(b.source >= 0, b.source, len(names))])
+    lut = CONFIDENCE_SCALE.colours(np.arange(256) / 255.0)
+    write_png(out / CONFIDENCE_PNG, with_key(lut[_shrunk(conf)], CONFIDENCE_SCALE))
+    key = legend([*zip(names, map(tuple, pal[:-1])), ("none", (0, 0, 0))], min(PICTURE_PX, conf.shape[0]), "source view")
+    write_png(out / SOURCE_PNG, with_key(pal[_shrunk(source, nearest=True)], key))
     write_json(out / INFO_JSON, {
         "views": [{"name": n, "colour": list(map(int, pal[k]))} for k, n in enumerate(names)],
         "resolution": cfg.bake.resolution,
@@ -272,17 +303,27 @@ def _write(out: Path, V, F, UV, FUV, b: Bake, names: list[str], cfg: Config) -> 
     })
 
 
+def _shrunk(img: np.ndarray, nearest: bool = False) -> np.ndarray:
+    """``img`` scaled so that its longer side is at most :data:`PICTURE_PX` (a picture, not data)."""
+    h, w = img.shape[:2]
+    s = PICTURE_PX / max(h, w)
+    if s >= 1:
+        return img
+    size = (max(1, round(w * s)), max(1, round(h * s)))
+    return cv2.resize(img, size, interpolation=cv2.INTER_NEAREST if nearest else cv2.INTER_AREA)
+
+
+def heldout_picture(camera: str, true_rgb: np.ndarray, render_rgb: np.ndarray, diff_rgb: np.ndarray) -> np.ndarray:
+    """(h, w, 3) uint8: the three held-out panels side by side, each titled."""
+    titles = (f"true image ({camera})", "render of the textured head", "|difference| x 4")
+    return np.hstack([titled(_shrunk(im), t) for im, t in zip((true_rgb, render_rgb, diff_rgb), titles)])
+
+
 def load(stage_dir: Path) -> TextureOutput:
     """Read the texture stage's outputs: texture, confidence (float in [0, 1]), source view index
-    per texel (-1 = none, decoded from the palette), view names and the OBJ path."""
+    per texel (-1 = none), view names and the OBJ path."""
     stage_dir = Path(stage_dir)
     info = json.loads((stage_dir / INFO_JSON).read_text(encoding="utf-8"))
-    names = [v["name"] for v in info["views"]]
-    src_rgb = read_image(stage_dir / SOURCE_PNG).astype(np.int64)
-    code = (src_rgb[..., 0] << 16) | (src_rgb[..., 1] << 8) | src_rgb[..., 2]
-    source = np.full(code.shape, -1, dtype=np.int16)
-    for k, v in enumerate(info["views"]):
-        r, g, b = v["colour"]
-        source[code == ((r << 16) | (g << 8) | b)] = k
-    conf = read_image(stage_dir / CONFIDENCE_PNG)[..., 0].astype(np.float32) / 255.0
-    return TextureOutput(read_image(stage_dir / TEXTURE_PNG), conf, source, names, stage_dir / OBJ)
+    with np.load(stage_dir / MAPS_NPZ) as maps:
+        conf, source = maps["confidence"].astype(np.float32) / 255.0, maps["source"]
+    return TextureOutput(read_image(stage_dir / TEXTURE_PNG), conf, source, [v["name"] for v in info["views"]], stage_dir / OBJ)

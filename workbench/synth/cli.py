@@ -45,6 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run ``workbench synth`` with parsed arguments; bad input raises :class:`InputError`."""
     # Imported when the command runs: the CLI imports every command module to build its parser.
+    from workbench.progress import console, progress_for
     from workbench.synth.rig import SynthOptions, synthesize_rig
 
     if args.cameras < 1:
@@ -60,15 +61,17 @@ def main(args: argparse.Namespace) -> int:
     subject = build_subject(args)
     opts = SynthOptions(cameras=args.cameras, noise_px=args.noise_px, image_size=args.image_size,
                         board_poses=args.board_poses, seed=args.seed, supersample=args.supersample)
-    summary = synthesize_rig(args.rig_dir, subject, opts, force=args.force, log=lambda m: print(f"synth: {m}", flush=True),
-                             command=command_line(args))
-    print(f"synth: wrote {args.rig_dir} ({len(summary['cameras'])} cameras, visible landmarks {summary['visible_landmarks']}, "
-          f"{summary['board_poses']} board poses)")
+    # Each phase prints its line; on a terminal a bar with ETA follows the phase's renders; -q: nothing.
+    quiet = getattr(args, "quiet", False)
+    say = (lambda m: None) if quiet else (lambda m: print(f"synth: {m}", flush=True))
+    bars = progress_for(quiet=quiet or not console.is_terminal)
+    summary = synthesize_rig(args.rig_dir, subject, opts, force=args.force, log=say, command=command_line(args), progress=bars)
+    say(f"wrote {args.rig_dir} ({len(summary['cameras'])} cameras, visible landmarks {summary['visible_landmarks']}, "
+        f"{summary['board_poses']} board poses)")
     if args.preview:
         from workbench.synth.preview import write_preview  # as the imports above
 
-        path = write_preview(args.rig_dir, subject)
-        print(f"synth: preview {path}")
+        say(f"wrote {write_preview(args.rig_dir, subject)} (preview)")
     return 0
 
 

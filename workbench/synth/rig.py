@@ -44,6 +44,7 @@ from workbench.synth.cameras import rig_cameras
 from workbench.synth.capture import bake_albedo, head_mask, visible_landmarks
 from workbench.synth.subject import Subject
 from workbench.synth.targets import Board, board_poses, plane_surfaces, posed_board_surface, ridge_object
+from workbench.progress import no_progress
 
 HEAD_BACKGROUND = (72, 84, 98)
 CALIB_BACKGROUND = (118, 118, 118)
@@ -89,11 +90,12 @@ def neck_cut(subject: Subject) -> float:
 
 
 def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = SynthOptions(), *,
-                   force: bool = False, log=None, command: str | None = None) -> dict:
+                   force: bool = False, log=None, command: str | None = None, progress=no_progress) -> dict:
     """Render and write a synthetic rig folder (see the module docstring).
 
     ``command`` (the CLI line that made it, without machine-specific paths) goes into
-    ``ground_truth/synth.yaml`` so the rig can be regenerated.
+    ``ground_truth/synth.yaml`` so the rig can be regenerated. ``log`` gets a line as each phase
+    starts; ``progress`` (:mod:`workbench.progress`) is shown over each phase's renders.
 
     Returns
     -------
@@ -109,7 +111,7 @@ def synthesize_rig(out_dir: str | Path, subject: Subject, opts: SynthOptions = S
         (tmp / sub).mkdir(parents=True)
     say = log or (lambda msg: None)
     try:
-        summary = _write(tmp, subject, opts, say, command)
+        summary = _write(tmp, subject, opts, (say, progress), command)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -138,28 +140,31 @@ class _HeadViews:
     """World height (y, mm) of the masks' neck cut."""
 
 
-def _write(root: Path, subject: Subject, o: SynthOptions, say, command: str | None = None) -> dict:
+def _write(root: Path, subject: Subject, o: SynthOptions, out, command: str | None = None) -> dict:
+    """Every part of the rig folder into ``root``; ``out`` is ``(say, progress)``."""
+    say = out[0]
     target = head_target(subject)
     cams, held = rig_cameras(o.cameras, target, np.random.default_rng([o.seed, 1]), image_size=o.image_size)
-    views = _write_head_views(root, subject, cams, held, o, say)
-    planes, obj_images = _write_object_views(root, target, cams, o, say)
-    poses, board_images = _write_board_views(root, target, cams, o, say)
+    views = _write_head_views(root, subject, cams, held, o, out)
+    planes, obj_images = _write_object_views(root, target, cams, o, out)
+    poses, board_images = _write_board_views(root, target, cams, o, out)
     write_rig(root / "rig.yaml", _rig_doc(views, planes, obj_images, board_images))
     say("writing the ground truth")
     _write_ground_truth(root / "ground_truth", views, subject, poses, o, command)
     return {"cameras": [c.name for c in cams + [held]], "visible_landmarks": views.counts, "board_poses": len(poses)}
 
 
-def _write_head_views(root: Path, subject: Subject, cams: list[Camera], held: Camera, o: SynthOptions, say) -> _HeadViews:
+def _write_head_views(root: Path, subject: Subject, cams: list[Camera], held: Camera, o: SynthOptions, out) -> _HeadViews:
     """Head captures, masks and (capture cameras only) noisy visible landmarks of every camera."""
     allcams = cams + [held]
+    say, progress = out
     say(f"rendering the head ({len(allcams)} views)")
     head = Scene([subject.surface()])
     noise_rng = np.random.default_rng([o.seed, 3])
     cut = neck_cut(subject)
     entries, counts = [], {}
     landmarks = {n: subject.landmarks[n] for n in _ordered(subject.landmarks)}
-    for cam in allcams:
+    for cam in progress(allcams, total=len(allcams), description="synth: head views"):
         r = head.render(cam, supersample=o.supersample, background=HEAD_BACKGROUND)
         write_png(root / "images" / f"{cam.name}.png", r.rgb)
         write_png(root / "masks" / f"{cam.name}.png", head_mask(r, cam, cut))
@@ -173,28 +178,30 @@ def _write_head_views(root: Path, subject: Subject, cams: list[Camera], held: Ca
     return _HeadViews(entries, held, counts, landmarks, cut)
 
 
-def _write_object_views(root: Path, target: np.ndarray, cams: list[Camera], o: SynthOptions, say) -> tuple[list[dict], dict[str, str]]:
+def _write_object_views(root: Path, target: np.ndarray, cams: list[Camera], o: SynthOptions, out) -> tuple[list[dict], dict[str, str]]:
     """The calibration object seen by every capture camera at once: (its planes, image path by camera)."""
+    say, progress = out
     say("rendering the calibration object")
     planes = ridge_object(target, OBJECT_BOARD)
     obj_scene = Scene(plane_surfaces(planes))
     obj_images = {}
-    for cam in cams:
+    for cam in progress(cams, total=len(cams), description="synth: calibration object"):
         rel = f"calib/object_{cam.name}.png"
         _write_gray(root / rel, obj_scene.render(cam, supersample=o.supersample, ambient=CALIB_AMBIENT, background=CALIB_BACKGROUND))
         obj_images[cam.name] = rel
     return planes, obj_images
 
 
-def _write_board_views(root: Path, target: np.ndarray, cams: list[Camera], o: SynthOptions, say):
+def _write_board_views(root: Path, target: np.ndarray, cams: list[Camera], o: SynthOptions, out):
     """The planar board in varied poses, each seen by every capture camera simultaneously.
 
     Returns (poses [(R, t) world_from_board], image paths by camera in pose order).
     """
+    say, progress = out
     say(f"rendering {o.board_poses} board poses")
     poses = board_poses(PLANAR_BOARD, target, cams, o.board_poses, np.random.default_rng([o.seed, 2]))
     board_images = {c.name: [] for c in cams}
-    for k, (R, t) in enumerate(poses):
+    for k, (R, t) in progress(list(enumerate(poses)), total=len(poses), description="synth: board poses"):
         sc = Scene([posed_board_surface(PLANAR_BOARD, R, t)])
         for cam in cams:
             rel = f"calib/board_{cam.name}_{k:02d}.png"
