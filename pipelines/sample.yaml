@@ -3,7 +3,7 @@
 # `workbench config --doc` documents them, `--set stage.key=value` overrides any of them.
 name: sample
 rig: ../sample_rigs/synthetic_3cam/rig.yaml
-stages: [calibrate, landmarks, triangulate, fit, refine, texture, expressions, export, report]
+stages: [calibrate, landmarks, triangulate, fit, refine, texture, expressions, blendshapes, export, report]
 calibrate:
   method: dlt            # the paper's route: DLT + RQ on the 3D calibration object
   extrinsics: from_target

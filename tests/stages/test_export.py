@@ -16,7 +16,8 @@ from tests.support.pictures import assert_legend_swatches
 from workbench.render.layers import COLORS
 from workbench.render.legend import PANEL_W
 from workbench.render.snapshot import BACKGROUND
-from workbench.stages import export, fit, texture
+from workbench.expression.arkit import NAMES as ARKIT
+from workbench.stages import blendshapes, export, fit, texture
 
 
 @pytest.fixture(scope="module")
@@ -34,17 +35,21 @@ def test_glb_is_valid_with_texture_morph_targets_and_animation(run):
     assert info["hasTextures"] and info["hasMorphTargets"] and info["animationCount"] == 1
     assert info["totalTriangleCount"] == len(fit.load(run / "fit").F)
     doc = read_glb_json(files["glb"])
-    assert doc["meshes"][0]["extras"]["targetNames"] == list(PRESETS)
+    assert doc["meshes"][0]["extras"]["targetNames"] == list(ARKIT) + list(PRESETS)  # ARKit's 52, then the presets
     sampler = doc["animations"][0]["samplers"][0]
     times = doc["accessors"][sampler["input"]]
     assert times["min"] == [0.0] and times["max"] == [2.0] and times["count"] == 5  # 2 fps over 2 s
     # the jaw_open target holds the posed preset's displacements (mm, before the node's 0.001 scale)
     model = fit.load(run / "fit")
     posed = read_mesh(run / "expressions" / "meshes" / "jaw_open.ply")[0]
-    acc = doc["accessors"][doc["meshes"][0]["primitives"][0]["targets"][list(PRESETS).index("jaw_open")]["POSITION"]]
+    acc = doc["accessors"][doc["meshes"][0]["primitives"][0]["targets"][len(ARKIT) + list(PRESETS).index("jaw_open")]["POSITION"]]
     delta = (posed.astype(np.float32) - model.V.astype(np.float32))
     assert np.allclose(acc["max"], delta.max(axis=0), atol=1e-3) and np.allclose(acc["min"], delta.min(axis=0), atol=1e-3)
     assert np.max(acc["max"]) > 3.0  # the jaw really opens
+    shapes = blendshapes.load(run / "blendshapes")
+    acc = doc["accessors"][doc["meshes"][0]["primitives"][0]["targets"][list(ARKIT).index("eyeBlinkLeft")]["POSITION"]]
+    d = shapes.D[list(ARKIT).index("eyeBlinkLeft")].astype(np.float32)
+    assert np.allclose(acc["max"], d.max(axis=0), atol=1e-3) and np.allclose(acc["min"], d.min(axis=0), atol=1e-3)
 
 
 def test_export_is_deterministic(run, tmp_path):
@@ -57,7 +62,7 @@ def test_export_is_deterministic(run, tmp_path):
     for k in range(2):
         out = tmp_path / str(k)
         out.mkdir()
-        ctx = stage_context(out, load_rig(config["rig"]), {s: run / s for s in ("landmarks", "triangulate", "fit", "texture", "expressions")},
+        ctx = stage_context(out, load_rig(config["rig"]), {s: run / s for s in ("landmarks", "triangulate", "fit", "texture", "expressions", "blendshapes")},
                             generic_card=Path(config["generic"]))
         export.run(ctx, export.Config(obj=False, ply=False, preview=k == 0))
         outs.append((out / export.GLB).read_bytes())

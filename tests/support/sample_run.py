@@ -41,12 +41,12 @@ def calibrated_rig(folder: Path) -> Path:
 def _build() -> Path:
     from workbench.config import load_pipeline
     from workbench.pipeline import run_pipeline
-    from workbench.stages import expressions, export, fit, landmarks, texture, triangulate
+    from workbench.stages import blendshapes, expressions, export, fit, landmarks, texture, triangulate
 
     folder = Path(tempfile.mkdtemp(prefix="viz-run-"))
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
     rig = calibrated_rig(folder)
-    registry = (landmarks, triangulate, fit, texture, expressions, export)
+    registry = (landmarks, triangulate, fit, texture, expressions, blendshapes, export)
     write_yaml(folder / "pipe.yaml", {
         "name": "viz", "rig": str(rig), "stages": [m.NAME for m in registry],
         "triangulate": {"colmap_check": False, "overlays": False},
@@ -54,6 +54,7 @@ def _build() -> Path:
         "texture": {"bake": {"resolution": 256}, "evaluate": {"heldout_supersample": 1}},
         "expressions": {"presets": list(PRESETS), "sheet": False, "fps": 2,
                         "timeline": [[0.0, PRESETS[0]], [1.0, PRESETS[1]], [2.0, PRESETS[0]]]},
+        "blendshapes": {"sheet": False, "combinations": 200},
     })
     run_pipeline(load_pipeline(folder / "pipe.yaml", registry), registry, folder / "run")
     return folder / "run"

@@ -71,3 +71,28 @@ def lip_protrusion(V: np.ndarray, X: np.ndarray, landmarks: dict[str, int]) -> f
     if not idx:
         return 0.0
     return round_figure(np.mean(np.asarray(X)[idx, 2] - np.asarray(V)[idx, 2]), 6)
+
+
+
+def mirror_samples(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where each vertex's mirror image across x = 0 lies on the mesh (the generic head, whose
+    surface, not its triangulation, is symmetric): ``tri (#V,)`` triangle ids, ``bary (#V, 3)``
+    barycentric coordinates and ``dist (#V,)`` mm from the mirrored point to the surface. A field
+    on any head of the same topology is sampled there with :func:`sample_at`."""
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    q, tri, dist = RayScene(V, F).closest(V * np.array([-1.0, 1.0, 1.0]))
+    A, B, C = (V[F[tri, k]] for k in range(3))
+    v0, v1, v2 = B - A, C - A, q - A
+    d00, d01, d11 = (v0 * v0).sum(1), (v0 * v1).sum(1), (v1 * v1).sum(1)
+    d20, d21 = (v2 * v0).sum(1), (v2 * v1).sum(1)
+    den = np.where(np.abs(d00 * d11 - d01 ** 2) > 1e-18, d00 * d11 - d01 ** 2, 1.0)
+    b1, b2 = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
+    return tri, np.column_stack([1.0 - b1 - b2, b1, b2]), dist
+
+
+def sample_at(field: np.ndarray, F: np.ndarray, tri: np.ndarray, bary: np.ndarray) -> np.ndarray:
+    """(m, k) a per-vertex ``field (#V, k)`` interpolated at barycentric points ``(tri, bary)``."""
+    Fi = np.asarray(F, dtype=np.int64)[tri]
+    return np.einsum("mj,mjk->mk", bary, np.asarray(field)[Fi])
+

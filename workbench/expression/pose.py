@@ -347,15 +347,20 @@ class ExpressionRig:
         """Pose the model: muscles + jaw, then (if enabled) the mass-spring relaxation."""
         return self.pose_many([expression], springs)[0]
 
-    def pose_many(self, expressions: list[Expression], springs: bool | None = None) -> list[Posed]:
+    def pose_many(self, expressions: list[Expression], springs: bool | None = None,
+                  extra: list[np.ndarray | None] | None = None) -> list[Posed]:
         """Pose several expressions (:meth:`pose` each); their relaxations run as one batched
         solve (``springs.relax_many``), each with its own free set, time step and stopping rule,
-        so every pose is the one :meth:`pose` gives it alone."""
+        so every pose is the one :meth:`pose` gives it alone. ``extra``: per expression, a
+        displacement (#V, 3) mm added to the driven positions like the jaw's (relaxed by the
+        springs, not guarded), or None."""
         use = self.springs.enabled if springs is None else springs
         out: list[Posed | None] = [None] * len(expressions)
         todo = []  # (index, driven X, missing, held vertices, muscle_near)
         for i, e in enumerate(expressions):
             X, dM, missing = self.driven(e)
+            if extra is not None and extra[i] is not None:
+                X = X + extra[i]
             if not use:
                 out[i] = Posed(X, X, None, missing)
                 continue

@@ -56,6 +56,8 @@ class GlbMesh:
     texture_png : PNG bytes of the base-colour texture (needs UVs).
     morph_targets : name -> (#V, 3) target POSITIONS (absolute, mm); stored as deltas from V.
     animation : (times (K,) seconds ascending, weights (K, #targets)) keyframes.
+    rotation : (times (K,) seconds ascending, quaternions (K, 4) x, y, z, w) keyframes of the node's
+        rotation (a head turn), in the same animation.
     """
 
     V: np.ndarray
@@ -65,6 +67,7 @@ class GlbMesh:
     texture_png: bytes | None = None
     morph_targets: dict[str, np.ndarray] | None = None
     animation: tuple[np.ndarray, np.ndarray] | None = None
+    rotation: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class _Buffer:
@@ -141,8 +144,8 @@ def write_glb(path: str | Path, mesh: GlbMesh, name: str = "head", scale: float 
         if uv is None:
             raise ValueError("a texture needs UVs")
         _add_texture(doc, primitive, buf, mesh.texture_png)
-    if mesh.animation is not None and targets:
-        _add_animation(doc, buf, mesh.animation, len(targets))
+    if (mesh.animation is not None and targets) or mesh.rotation is not None:
+        _add_animation(doc, buf, mesh.animation if targets else None, len(targets), mesh.rotation)
     _pack(path, doc, buf)
 
 
@@ -156,15 +159,27 @@ def _add_texture(doc: dict, primitive: dict, buf: _Buffer, png: bytes) -> None:
     primitive["material"] = 0
 
 
-def _add_animation(doc: dict, buf: _Buffer, animation: tuple[np.ndarray, np.ndarray], n_targets: int) -> None:
-    """One animation keying the morph weights of node 0 (LINEAR interpolation)."""
-    times, weights = np.asarray(animation[0], dtype=np.float64), np.asarray(animation[1], dtype=np.float64)
-    if weights.shape != (len(times), n_targets):
-        raise ValueError(f"animation weights must be (#keys, #targets) = ({len(times)}, {n_targets})")
-    sampler = {"input": buf.accessor(times, "SCALAR", _FLOAT, None, minmax=True),
-               "output": buf.accessor(weights.ravel(), "SCALAR", _FLOAT, None), "interpolation": "LINEAR"}
-    doc["animations"] = [{"name": "expressions", "samplers": [sampler],
-                          "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}]
+def _add_animation(doc: dict, buf: _Buffer, animation: tuple[np.ndarray, np.ndarray] | None, n_targets: int,
+                   rotation: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    """One animation keying node 0: its morph weights and/or its rotation (LINEAR interpolation;
+    glTF interpolates rotations LINEAR as a spherical blend)."""
+    samplers, channels = [], []
+    if animation is not None:
+        times, weights = np.asarray(animation[0], dtype=np.float64), np.asarray(animation[1], dtype=np.float64)
+        if weights.shape != (len(times), n_targets):
+            raise ValueError(f"animation weights must be (#keys, #targets) = ({len(times)}, {n_targets})")
+        samplers.append({"input": buf.accessor(times, "SCALAR", _FLOAT, None, minmax=True),
+                         "output": buf.accessor(weights.ravel(), "SCALAR", _FLOAT, None), "interpolation": "LINEAR"})
+        channels.append({"sampler": len(samplers) - 1, "target": {"node": 0, "path": "weights"}})
+    if rotation is not None:
+        times, q = np.asarray(rotation[0], dtype=np.float64), np.asarray(rotation[1], dtype=np.float64)
+        if q.shape != (len(times), 4):
+            raise ValueError(f"rotation keys must be (#keys, 4) quaternions, got {q.shape}")
+        samplers.append({"input": buf.accessor(times, "SCALAR", _FLOAT, None, minmax=True),
+                         "output": buf.accessor(q / np.linalg.norm(q, axis=1, keepdims=True), "VEC4", _FLOAT, None),
+                         "interpolation": "LINEAR"})
+        channels.append({"sampler": len(samplers) - 1, "target": {"node": 0, "path": "rotation"}})
+    doc["animations"] = [{"name": "expressions", "samplers": samplers, "channels": channels}]
 
 
 def _pack(path: str | Path, doc: dict, buf: _Buffer) -> None:

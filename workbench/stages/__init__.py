@@ -14,9 +14,9 @@ also copied to the run root).
 
 from workbench.config import stage_order
 from workbench.pipeline import StageContext
-from workbench.stages import calibrate, export, expressions, fit, landmarks, masks, refine, report, texture, triangulate
+from workbench.stages import blendshapes, calibrate, export, expressions, fit, landmarks, masks, refine, report, texture, triangulate
 
-STAGES: tuple = tuple(stage_order((calibrate, landmarks, masks, triangulate, fit, refine, texture, expressions, export, report)))
+STAGES: tuple = tuple(stage_order((calibrate, landmarks, masks, triangulate, fit, refine, texture, expressions, blendshapes, export, report)))
 
 READERS: dict = {m.NAME: m.load for m in STAGES if hasattr(m, "load")}
 """Stage name -> its ``load``: the readers a :class:`~workbench.pipeline.StageContext` hands out."""

@@ -41,7 +41,7 @@ from workbench.stages.runfolder import RunFolder, overview
 
 NAME = "export"
 NEEDS = ("fit",)
-USES = ("calibrate", "landmarks", "triangulate", "masks", "refine", "texture", "expressions")  # the preview shows them all
+USES = ("calibrate", "landmarks", "triangulate", "masks", "refine", "texture", "expressions", "blendshapes")  # the preview shows them all
 BASENAME, MATERIAL = "head", "head"
 OBJ, MTL, PNG, PLY, GLB = (f"{BASENAME}.{ext}" for ext in ("obj", "mtl", "png", "ply", "glb"))
 PREVIEW = "preview.png"
@@ -51,7 +51,8 @@ class Config(StageConfig):
     obj: bool = Field(True, description="write head.obj (+ head.mtl and head.png with a texture)")
     ply: bool = Field(True, description="write head.ply")
     glb: bool = Field(True, description="write head.glb (glTF 2.0 binary)")
-    morph_targets: bool = Field(True, description="expression presets as glTF morph targets (needs an expressions stage)")
+    morph_targets: bool = Field(True, description="morph targets in head.glb: ARKit's 52 (a blendshapes stage), then the expression presets")
+    presets: bool = Field(True, description="the expression presets among the morph targets, after the 52 (needs an expressions stage)")
     animation: bool = Field(True, description="the expressions timeline as a glTF animation of the morph weights")
     preview: bool = Field(True, description="write preview.png: the debug layers seen from three views (for the report)")
     preview_px: int = Field(360, ge=64, le=2048, description="size of one preview view, px")
@@ -67,13 +68,20 @@ def _texture(ctx: StageContext, run: RunFolder, F: np.ndarray):
     return run.texture
 
 
-def _targets(ctx: StageContext, nV: int) -> tuple[dict[str, np.ndarray], dict | None]:
-    """Preset name -> posed vertices (#V, 3) mm, and the animation record, from an expressions stage."""
-    info = ctx.input("expressions")
-    if info is None:
-        return {}, None
-
+def _targets(ctx: StageContext, V: np.ndarray, presets: bool = True) -> tuple[dict[str, np.ndarray], dict | None]:
+    """Morph target name -> posed vertices (#V, 3) mm: ARKit's 52 from a blendshapes stage, then
+    (with ``presets``) every preset of an expressions stage; and that stage's animation record."""
+    nV = len(V)
     targets = {}
+    shapes = ctx.input("blendshapes")
+    if shapes is not None:
+        if shapes.D.shape[1] != nV:
+            raise InputError(ctx.inputs["blendshapes"], "deltas", f"expected {nV} vertices (the fitted mesh), got {shapes.D.shape[1]}")
+        targets = {n: V + d for n, d in zip(shapes.names, shapes.D)}
+    info = ctx.input("expressions") if presets else None
+    if info is None:
+        return targets, None
+
     for name, p in info["presets"].items():
         ply = next(f for f in p["files"] if f.endswith(".ply"))
         X = read_mesh(ply)[0]
@@ -115,7 +123,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     figures = {"vertices": len(V), "faces": len(F), "textured": tex is not None, "morph_targets": 0, "animation_keys": 0}
     if cfg.glb:
         step("glTF")
-        targets, animation = _targets(ctx, len(V)) if cfg.morph_targets else ({}, None)
+        targets, animation = _targets(ctx, V, cfg.presets) if cfg.morph_targets else ({}, None)
         anim = animation_arrays(animation, list(targets)) if (cfg.animation and animation and targets) else None
         png = (ctx.out / PNG).read_bytes() if tex is not None else None
         write_glb(ctx.out / GLB, GlbMesh(V, F, UV, FUV, png, targets or None, anim), name=BASENAME)

@@ -65,7 +65,7 @@ class Config(StageConfig):
     fps: float = Field(25.0, gt=0, description="animation frame rate")
 
 
-def _front_camera(V: np.ndarray, landmarks: dict, width: int):
+def front_camera(V: np.ndarray, landmarks: dict, width: int):
     """A pinhole camera in front of the face (+z) framing the landmarks (the face), or the whole mesh."""
     height = int(round(width * 7 / 6))
     pts = np.array([V[i] for i in landmarks.values()]) if landmarks else V
@@ -78,7 +78,7 @@ def _front_camera(V: np.ndarray, landmarks: dict, width: int):
     return look_at_camera(front + [0.0, 0.0, dist], front, width, height, f, name="front")
 
 
-def _texture(ctx: StageContext, model):
+def texture_of(ctx: StageContext, model):
     """(texture image, UV, FUV, texture path) from an earlier texture stage, or Nones."""
     tex = ctx.input("texture")
     if tex is None:
@@ -128,7 +128,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         raise InputError(ctx.inputs["fit"], "regions", str(e.args[0])) from None
     if rig.corner_edges.size == 0:
         ctx.log.warning("the model has no mouth-corner landmarks 48/54: no lip-corner strain")
-    texture, UV, FUV, tex_path = _texture(ctx, model)
+    texture, UV, FUV, tex_path = texture_of(ctx, model)
     if UV is None and getattr(model, "UV", None) is not None:
         UV, FUV = model.UV, model.FUV
 
@@ -139,7 +139,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         mtllib = MTL
     info, inverted, relaxation, images, missing = {}, {}, {}, [], set()
     lid_gap, protrusion = {}, {}
-    cam = _front_camera(rig.V, model.landmarks, cfg.sheet_px) if cfg.sheet else None
+    cam = front_camera(rig.V, model.landmarks, cfg.sheet_px) if cfg.sheet else None
     cache: dict = {}
     strain_pose = [_strain_pose(cfg)] if rig.corner_edges.size and cfg.rig.springs.enabled else []
     _pose_all(rig, expressions + strain_pose, cache)  # every relaxation in one batched solve
@@ -168,7 +168,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
             "files": [f"{MESHES}/{expr.name}.obj", f"{MESHES}/{expr.name}.ply"],
         }
         if cam is not None:
-            images.append(_render(X, rig.F, cam, texture, UV, FUV))
+            images.append(render_pose(X, rig.F, cam, texture, UV, FUV))
     if missing:
         ctx.log.warning("presets name muscles the model lacks: %s", ", ".join(sorted(missing)))
     if images:
@@ -280,7 +280,7 @@ def _animation(cfg: Config, library, names: list[str]) -> dict:
             "note": "weights of the posed meshes/<preset> relative to neutral; muscle activations blend linearly"}
 
 
-def _render(X, F, cam, texture, UV, FUV) -> np.ndarray:
+def render_pose(X, F, cam, texture, UV, FUV) -> np.ndarray:
     if texture is not None:
         return render(X, F, cam, texture=texture, UV=UV, FUV=FUV, supersample=1).rgb
     return render(X, F, cam, color=(0.80, 0.64, 0.54), supersample=1).rgb
