@@ -12,11 +12,18 @@ run ends), ``config.yaml``, ``metrics.json`` and published files get their old b
 a run folder the run created is removed. An interrupted run (Ctrl-C, ``kill -9``) keeps the
 stages it completed; the same command again skips them and finishes the rest.
 
-Each stage folder carries ``manifest.json``: the stage's cache key (a hash of the stage
-module's import closure, the stage's config section, the rig folder, the generic model and the
-keys of the upstream stages it declares), the SHA-256 of every file the stage wrote, and its figures. A re-run whose
+Each stage folder carries ``manifest.json``: the stage's cache key (:func:`stage_key`: a hash of
+the stage module's import closure, the stage's config section, what the stage reads of the rig,
+the generic model and the keys of the upstream stages it declares), the SHA-256 of every file the
+stage wrote, and its figures. A re-run whose
 key is unchanged and whose files all still have their SHA-256 skips the stage (``--force`` redoes
 it); a deleted or edited file makes the stage run again, and the log names the file.
+
+A stage may also be taken from another run folder (``reuse``, e.g. ``workbench run
+--calibration-from RUN``, or ``workbench batch`` for subjects of one rig): when that folder's
+stage has this run's key, its files are copied in, checked against its manifest's SHA-256s, and
+those that name paths are rewritten for this run folder by the stage's ``relocate``; the result is
+byte-identical to running the stage here, and ``metrics.json`` marks it skipped.
 
 Run folders are the workbench's (:mod:`workbench.run_claim`): a run goes only into a new or empty
 folder or one that holds the workbench's ``.workbench-run`` marker, never into a folder holding
@@ -219,7 +226,15 @@ def source_digest(stage: ModuleType) -> str:
 
 def stage_key(stage: ModuleType, pipe: Pipeline, rig_digest: str, generic_digest: str, upstream: dict[str, str]) -> str:
     """The cache key of a stage: its source (:func:`source_digest`), its config section, the rig
-    and generic model digests and the keys of its declared upstream stages in this run."""
+    and generic model digests and the keys of its declared upstream stages in this run.
+
+    ``rig_digest`` covers what the stage reads of the rig (:func:`stage_rig_digest`): by default
+    the whole rig (:func:`document_digest`: the rig file and every file it names); a stage that
+    reads only part of it (calibrate: the rig document and the calibration captures, not the face
+    images) defines ``rig_digest(rig)`` so that rigs differing elsewhere give it the same key.
+    The rule: two runs whose keys are equal write byte-identical stage folders, up to the paths
+    a stage's ``relocate`` rewrites for its run folder.
+    """
     payload = {
         "stage": stage.NAME,
         "source": source_digest(stage),
@@ -229,6 +244,32 @@ def stage_key(stage: ModuleType, pipe: Pipeline, rig_digest: str, generic_digest
         "upstream": upstream,
     }
     return hashlib.sha256(dumps_json(payload).encode()).hexdigest()
+
+
+def stage_rig_digest(stage: ModuleType, rig: Rig, whole: str) -> str:
+    """The rig digest in ``stage``'s key: its own ``rig_digest(rig)`` when the stage module
+    defines one (the part of the rig it reads), else ``whole`` (the rig's :func:`document_digest`)."""
+    own = getattr(stage, "rig_digest", None)
+    return own(rig) if own is not None else whole
+
+
+def pipeline_keys(pipe: Pipeline, modules: Mapping[str, ModuleType], rig: Rig, rig_digest: str, generic_digest: str) -> dict[str, str]:
+    """The cache key (:func:`stage_key`) of every stage of ``pipe``, by name, in pipeline order.
+    Keys depend on inputs and code only, never on outputs, so they are known before any stage runs."""
+    keys: dict[str, str] = {}
+    for name in pipe.stages:
+        stage = modules[name]
+        upstream = {s: keys[s] for s in inputs_of(stage, pipe.stages) if s in keys}
+        keys[name] = stage_key(stage, pipe, stage_rig_digest(stage, rig, rig_digest), generic_digest, upstream)
+    return keys
+
+
+def stage_keys(pipe: Pipeline, registry: tuple[ModuleType, ...]) -> dict[str, str]:
+    """The cache keys a run of ``pipe`` would give its stages (reads the rig and the generic model
+    card, runs nothing): equal keys of two pipelines mean a stage one of them finished can serve
+    the other (``reuse`` of :func:`run_pipeline`)."""
+    modules = {m.NAME: m for m in registry}
+    return pipeline_keys(pipe, modules, load_rig(pipe.rig), document_digest(pipe.rig), document_digest(pipe.generic))
 
 
 def _read_manifest(folder: Path) -> dict | None:
@@ -282,6 +323,7 @@ def run_pipeline(
     force: bool = False,
     progress: Callable[..., Iterable] | None = None,
     on_stage: Callable[[str, str, float], None] | None = None,
+    reuse: Mapping[str, Path] | None = None,
 ) -> dict:
     """Run the pipeline's stages in order into ``run_dir``; returns the metrics dict.
 
@@ -294,6 +336,10 @@ def run_pipeline(
         folder is refused, and the run holds the folder's lock throughout (:mod:`workbench.run_claim`).
     force : redo every stage even when its cache key is unchanged.
     on_stage : called as ``on_stage(stage, status, seconds)`` with status "done" or "skipped".
+    reuse : ``{stage: other run folder}``: take the stage from that folder when its finished
+        stage there has this run's key (copied and checked, see the module's docs; even with
+        ``force``, the named folder being the source the caller chose); otherwise the stage is
+        skipped or run here as usual.
 
     Stages may define ``PUBLISH``: names of files in their folder that are also copied to the
     run folder's root (``report.html``).
@@ -331,7 +377,8 @@ def run_pipeline(
         saved = {r: (run_dir / r).read_bytes() if (run_dir / r).is_file() else None for r in root_files}
         replaced: list[tuple[Path, Path | None]] = []  # (stage folder made by this run, its predecessor moved aside)
         try:
-            run = _Run(pipe, modules, run_dir, context, rig_digest, generic_digest, force, on_stage, replaced)
+            keys = pipeline_keys(pipe, modules, rig, rig_digest, generic_digest)
+            run = _Run(pipe, modules, run_dir, context, keys, force, on_stage, replaced, dict(reuse or {}))
             metrics = _run_stages(run, has_ground_truth=bool(getattr(rig.doc, "ground_truth", None)))
         except Exception:
             _roll_back(run_dir, replaced, saved, claim)
@@ -374,11 +421,11 @@ class _Run:
     modules: dict[str, ModuleType]
     run_dir: Path
     context: Callable[[str, Path], StageContext]
-    rig_digest: str
-    generic_digest: str
+    keys: dict[str, str]
     force: bool = False
     on_stage: Callable[[str, str, float], None] | None = None
     replaced: list[tuple[Path, Path | None]] = field(default_factory=list)
+    reuse: dict[str, Path] = field(default_factory=dict)
 
 
 def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
@@ -396,17 +443,16 @@ def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
         except ValueError:
             old_metrics = {}
     metrics: dict[str, Any] = {"workbench": workbench.__version__, "run": pipe.name, "stages": pipe.stages}
-    keys: dict[str, str] = {}
     (run_dir / ".config.yaml.tmp").write_text(pipe.dump(), encoding="utf-8")
     os.replace(run_dir / ".config.yaml.tmp", run_dir / "config.yaml")
 
     for name in pipe.stages:
         stage = run.modules[name]
-        key = stage_key(stage, pipe, run.rig_digest, run.generic_digest, {s: keys[s] for s in inputs_of(stage, pipe.stages) if s in keys})
+        key = run.keys[name]
         final = run_dir / name
         manifest = _read_manifest(final)
-        if not run.force and manifest is not None and manifest.get("key") == key and _intact(name, final, manifest):
-            keys[name] = key
+        redo = run.force and name not in run.reuse
+        if not redo and manifest is not None and manifest.get("key") == key and _intact(name, final, manifest):
             prev = old_metrics.get(name, {}) if isinstance(old_metrics.get(name), dict) else {}
             metrics[name] = {"wall_s": prev.get("wall_s"), "skipped": True, **manifest["figures"]}
             log.info("%s: unchanged, skipped (use --force to redo)", name)
@@ -415,25 +461,58 @@ def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
             write_json(run_dir / "metrics.json", metrics)
             continue
         tmp = run_dir / f".tmp-{name}-{os.getpid()}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
         t0 = time.perf_counter()
         try:
-            log.info("%s: running", name)
-            figures = produce(stage, run.context(name, tmp), pipe.section(name), has_ground_truth)
+            figures = _adopt(run, stage, tmp) if name in run.reuse else None
+            taken = figures is not None
+            if not taken:
+                shutil.rmtree(tmp, ignore_errors=True)
+                tmp.mkdir()
+                log.info("%s: running", name)
+                figures = produce(stage, run.context(name, tmp), pipe.section(name), has_ground_truth)
             write_json(tmp / MANIFEST, _manifest(tmp, key, figures))
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
         wall = time.perf_counter() - t0
         _seal(run, stage, tmp, final)
-        keys[name] = key
-        metrics[name] = {"wall_s": round(wall, 3), "skipped": False, **figures}
+        metrics[name] = {"wall_s": round(wall, 3), "skipped": taken, **figures}
         write_json(run_dir / "metrics.json", metrics)
-        log.info("%s: done in %.2f s", name, wall)
+        log.info("%s: %s in %.2f s", name, f"taken from {run.reuse[name]}" if taken else "done", wall)
         if run.on_stage:
-            run.on_stage(name, "done", wall)
+            run.on_stage(name, "skipped" if taken else "done", wall)
     return metrics
+
+
+def _adopt(run: _Run, stage: ModuleType, tmp: Path) -> dict | None:
+    """Copy stage ``stage`` of the run folder ``run.reuse[stage]`` into the new folder ``tmp`` when
+    its manifest has this run's key and the copies all have the SHA-256 it lists, and let the stage
+    rewrite the paths in it for this run folder (its ``relocate(ctx)``). Returns the stage's figures
+    (from that manifest), or None (``tmp`` absent) when the folder cannot serve: the stage then runs.
+    """
+    name = stage.NAME
+    source = Path(run.reuse[name]) / name
+    manifest = _read_manifest(source)
+    files = manifest.get("files") if manifest is not None else None
+    if manifest is None or manifest.get("key") != run.keys[name] or not isinstance(files, dict):
+        log.info("%s: %s holds no finished %s stage of this run's key; running it here", name, source.parent, name)
+        return None
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        for rel in files:
+            (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source / rel, tmp / rel)
+    except OSError as e:
+        log.warning("%s: cannot copy it from %s (%s); running it here", name, source.parent, e)
+        shutil.rmtree(tmp, ignore_errors=True)
+        return None
+    if not _intact(name, tmp, manifest):  # the source changed since it was made, or while it was copied
+        shutil.rmtree(tmp, ignore_errors=True)
+        return None
+    relocate = getattr(stage, "relocate", None)
+    if relocate is not None:
+        relocate(run.context(name, tmp))
+    return manifest["figures"]
 
 
 def produce(stage: ModuleType, ctx: StageContext, cfg: StageConfig, has_ground_truth: bool) -> dict:

@@ -8,6 +8,11 @@ configured method (:mod:`workbench.calib.solve`), verifies with pycolmap and wri
   paths are rewritten relative to this stage's final folder (``<run>/calibrate``), so the file
   is a valid rig as long as the run folder and the rig keep their relative place; :func:`load`
   reads only the calibration and never needs those files.
+
+The stage's cache key covers what it reads of the rig (:func:`rig_digest`): the rig document and
+the calibration captures, not the face images, masks or landmarks, so that subjects captured with
+one rig calibrate once (``workbench batch``, ``workbench run --calibration-from``); a finished
+stage taken from another run folder gets its ``rig.yaml`` paths rewritten (:func:`relocate`).
 - ``colmap/bin`` and ``colmap/text`` — the calibrated rig and the target corners as a COLMAP
   model (principal points and keypoints + 0.5, COLMAP's pixel convention).
 
@@ -18,6 +23,7 @@ calibration are measured after the rigid alignment of the estimated rig onto the
 
 from __future__ import annotations
 
+import hashlib
 import os
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -35,8 +41,9 @@ from workbench.core.colmap import write_model
 from workbench.core.errors import FieldError
 from workbench.errors import InputError
 from workbench.io.images import read_gray
+from workbench.io.jsonfile import dumps_json
 from workbench.io.yamlfile import parse, read_yaml
-from workbench.pipeline import StageConfig, StageContext
+from workbench.pipeline import StageConfig, StageContext, file_digest
 from workbench.rig.rigfile import RigFile, camera_entry, camera_from_entry, load_rig, write_rig
 
 NAME = "calibrate"
@@ -117,7 +124,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         "corners": {c.name: int(np.sum(obs.cam == i)) for i, c in enumerate(templates)},
     }
     final_dir = ctx.out.parent / NAME  # where the runner renames ctx.out to
-    write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, sol.cameras, final_dir))
+    write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, {c.name: camera_entry(c) for c in sol.cameras}, final_dir))
     write_model(rec, ctx.out / "colmap" / "bin", ctx.out / "colmap" / "text")
     for name, r in sol.rms_px.items():
         ctx.log.info("calibrate: %s RMS %.3f px", name, r)
@@ -144,6 +151,35 @@ def _world_is_object(rig) -> bool:
     yield corners), else the board's first pose."""
     obj = rig.doc.calibration.object
     return obj is not None and bool(obj.images)
+
+
+def rig_digest(rig) -> str:
+    """SHA-256 of what this stage reads of the rig: the parsed rig document (every entry of it
+    goes into the stage's ``rig.yaml``, the calibration captures' description and image paths into
+    its figures and COLMAP model), the calibration images' contents and the ground-truth rig file
+    (``evaluate``'s true cameras). Not the face images, masks or landmark files: they are only
+    named in ``rig.yaml``, so subjects captured with one rig (one rig document, the same
+    calibration images) share one key. A missing image hashes as missing (``check`` reports it)."""
+    h = hashlib.sha256(dumps_json(rig.doc.model_dump(mode="json")).encode())
+    cal = rig.doc.calibration
+    files = list(cal.object.images.values()) if cal.object is not None else []
+    files += [rel for rels in cal.board.images.values() for rel in rels] if cal.board is not None else []
+    if rig.doc.ground_truth:
+        files.append(f"{rig.doc.ground_truth}/rig.yaml")
+    for rel in files:
+        p = rig.resolve(rel)
+        h.update(f"{rel}\0{file_digest(p) if p.is_file() else 'missing'}\0".encode())
+    return h.hexdigest()
+
+
+def relocate(ctx: StageContext) -> None:
+    """Rewrite ``rig.yaml`` of a finished calibrate folder copied into ``ctx.out`` from another run
+    folder with the same key: the same calibration (K, dist, R, t taken as written), this run's rig
+    paths relative to this run's stage folder, so the folder is byte-identical to one calibrated here."""
+    path = ctx.out / "rig.yaml"
+    doc = read_yaml(path)
+    calibrated = {c["name"]: c for c in doc["cameras"] if c.get("role", "capture") == "capture"}
+    write_rig(path, calibrated_rig_doc(ctx.rig, calibrated, ctx.out.parent / NAME))
 
 
 def load(stage_dir: Path) -> list[Camera]:
@@ -227,10 +263,14 @@ def detect_all(rig, templates: list[Camera], cfg: Config, log, progress=None) ->
 
 
 # ---------------------------------------------------------------------------- outputs
-def calibrated_rig_doc(rig, cams: list[Camera], final_dir: Path) -> dict:
-    """The input rig document with the calibration filled in and paths relative to ``final_dir``."""
+def calibrated_rig_doc(rig, calibrated: dict[str, dict], final_dir: Path) -> dict:
+    """The input rig document with the calibration filled in and paths relative to ``final_dir``.
+
+    ``calibrated``: camera name -> its calibrated rig-file entry (``K``, ``dist``, ``R``, ``t``
+    as :func:`~workbench.rig.rigfile.camera_entry` writes them; other keys are ignored).
+    """
     doc = rig.doc.model_dump(mode="json", exclude_none=True)
-    by_name = {c.name: c for c in cams}
+    by_name = calibrated
 
     def rel(p: str) -> str:
         return Path(os.path.relpath(Path(os.path.abspath(rig.root / p)), os.path.abspath(final_dir))).as_posix()
@@ -242,7 +282,7 @@ def calibrated_rig_doc(rig, cams: list[Camera], final_dir: Path) -> dict:
             if key in d:
                 d[key] = rel(d[key])
         if e.name in by_name:
-            entry = camera_entry(by_name[e.name])
+            entry = by_name[e.name]
             d = {k: v for k, v in d.items() if k not in ("K", "dist", "R", "t")} | {k: entry[k] for k in ("K", "dist", "R", "t")}
         out_cams.append(d)
     doc["cameras"] = out_cams
