@@ -58,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a config value (repeatable)")
     r.add_argument("--out", type=Path, help="run folder (default: runs/<name>)")
     r.add_argument("--force", action="store_true", help="redo every stage even if unchanged")
+    r.add_argument("--calibration-from", type=Path, metavar="RUN",
+                   help="take the calibrate stage from run folder RUN when it has this run's key "
+                        "(the same rig document, calibration images and calibrate settings)")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("config", parents=[common], help="print the resolved pipeline config")
@@ -107,6 +110,17 @@ def _overrides_named(args: argparse.Namespace) -> Iterator[None]:
         raise blame_overrides(e, Path(args.pipeline).resolve(), args.overrides) from None
 
 
+def _calibration_source(run: Path | None, pipe) -> dict[str, Path]:
+    """``reuse`` for :func:`~workbench.pipeline.run_pipeline` from ``--calibration-from RUN``."""
+    if run is None:
+        return {}
+    if "calibrate" not in pipe.stages:
+        raise InputError(run, "--calibration-from", "the pipeline has no calibrate stage to take")
+    if not (run / "calibrate" / "manifest.json").is_file():
+        raise InputError(run, "--calibration-from", "no finished calibrate stage here (expected a run folder holding calibrate/manifest.json)")
+    return {"calibrate": run}
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     # Loaded when the command runs, like registry()'s stages.
     from workbench.config import load_pipeline
@@ -116,7 +130,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     with _overrides_named(args):
         pipe = load_pipeline(args.pipeline, stages, args.overrides)
         out = args.out if args.out is not None else Path("runs") / pipe.name
-        metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet))
+        reuse = _calibration_source(args.calibration_from, pipe)
+        metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet), reuse=reuse)
     ran = [s for s in pipe.stages if not metrics[s]["skipped"]]
     skipped = [s for s in pipe.stages if metrics[s]["skipped"]]
     if not args.quiet:

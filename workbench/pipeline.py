@@ -253,23 +253,25 @@ def stage_rig_digest(stage: ModuleType, rig: Rig, whole: str) -> str:
     return own(rig) if own is not None else whole
 
 
-def pipeline_keys(pipe: Pipeline, modules: Mapping[str, ModuleType], rig: Rig, rig_digest: str, generic_digest: str) -> dict[str, str]:
-    """The cache key (:func:`stage_key`) of every stage of ``pipe``, by name, in pipeline order.
-    Keys depend on inputs and code only, never on outputs, so they are known before any stage runs."""
+def pipeline_keys(pipe: Pipeline, modules: Mapping[str, ModuleType], rig: Rig, rig_digest: str, generic_digest: str,
+                  upto: str | None = None) -> dict[str, str]:
+    """The cache key (:func:`stage_key`) of every stage of ``pipe`` (up to and including ``upto``),
+    by name, in pipeline order. Keys depend on inputs and code only, never on outputs, so they are
+    known before any stage runs."""
     keys: dict[str, str] = {}
-    for name in pipe.stages:
+    for name in pipe.stages[: pipe.stages.index(upto) + 1] if upto is not None else pipe.stages:
         stage = modules[name]
         upstream = {s: keys[s] for s in inputs_of(stage, pipe.stages) if s in keys}
         keys[name] = stage_key(stage, pipe, stage_rig_digest(stage, rig, rig_digest), generic_digest, upstream)
     return keys
 
 
-def stage_keys(pipe: Pipeline, registry: tuple[ModuleType, ...]) -> dict[str, str]:
-    """The cache keys a run of ``pipe`` would give its stages (reads the rig and the generic model
-    card, runs nothing): equal keys of two pipelines mean a stage one of them finished can serve
-    the other (``reuse`` of :func:`run_pipeline`)."""
+def stage_keys(pipe: Pipeline, registry: tuple[ModuleType, ...], upto: str | None = None) -> dict[str, str]:
+    """The cache keys a run of ``pipe`` would give its stages (up to and including ``upto``; reads
+    the rig and the generic model card, runs nothing): equal keys of two pipelines mean a stage one
+    of them finished can serve the other (``reuse`` of :func:`run_pipeline`)."""
     modules = {m.NAME: m for m in registry}
-    return pipeline_keys(pipe, modules, load_rig(pipe.rig), document_digest(pipe.rig), document_digest(pipe.generic))
+    return pipeline_keys(pipe, modules, load_rig(pipe.rig), document_digest(pipe.rig), document_digest(pipe.generic), upto)
 
 
 def _read_manifest(folder: Path) -> dict | None:
@@ -494,8 +496,12 @@ def _adopt(run: _Run, stage: ModuleType, tmp: Path) -> dict | None:
     source = Path(run.reuse[name]) / name
     manifest = _read_manifest(source)
     files = manifest.get("files") if manifest is not None else None
-    if manifest is None or manifest.get("key") != run.keys[name] or not isinstance(files, dict):
-        log.info("%s: %s holds no finished %s stage of this run's key; running it here", name, source.parent, name)
+    if manifest is None or not isinstance(files, dict):
+        log.warning("%s: %s holds no finished %s stage; running it here", name, source.parent, name)
+        return None
+    if manifest.get("key") != run.keys[name]:
+        log.warning("%s: the one in %s has other inputs, settings or code (another cache key); running it here",
+                    name, source.parent)
         return None
     shutil.rmtree(tmp, ignore_errors=True)
     try:

@@ -10,11 +10,19 @@ processes (default: the machine's cores), one thread each, or the cluster at ``-
 (``dask scheduler`` and ``dask worker`` on other machines, sharing the filesystem the paths name).
 Workers inherit ``OPENBLAS_NUM_THREADS=1`` as the CLI sets it.
 
+Subjects captured with one rig calibrate once: subjects whose calibrate stage has one cache key
+(:func:`workbench.pipeline.stage_keys`: the same rig document, calibration images and settings,
+whatever their face images) share a calibration run, ``OUT/_shared/calibrate-<key>/``, made by
+one worker before their runs start; each of them then takes its calibrate stage from there
+(copied and checked, :func:`workbench.pipeline.run_pipeline`'s ``reuse``), so its run folder is
+byte-identical to a serial run's and its calibrate stage counts as skipped.
+
 A subject's bad input is its own: its one line is recorded and the others go on (exit 2 at the
 end when any failed). A worker lost mid-run is Dask's to survive: the subject is retried up to
 :data:`RETRIES` times and, its stages being atomic, resumes from the last finished one.
 
-Writes ``OUT/batch.json`` (every subject: status, error line, stage times, key figures),
+Writes ``OUT/batch.json`` (every subject: status, error line, stage times, key figures; the
+shared calibration runs),
 ``OUT/batch.csv`` (the same as one row a subject) and ``OUT/index.html`` (one self-contained page:
 :mod:`workbench.report.batch`).
 """
@@ -26,7 +34,7 @@ import csv
 import glob
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from workbench.errors import EXIT_BAD_INPUT, InputError
@@ -34,6 +42,9 @@ from workbench.io.jsonfile import write_json
 
 RETRIES = 2
 """Times a subject is resubmitted when its worker dies (not when its input is bad)."""
+
+SHARED = "_shared"
+"""Folder of the batch folder holding the run folders of stages shared by several subjects."""
 
 KEY_FIGURES = (
     "calibrate.reproj_rms_px", "triangulate.reproj_rms_px", "triangulate.rmse_mm",
@@ -76,6 +87,8 @@ def expand_rigs(items: list[str], out: Path) -> list[Subject]:
             raise InputError(p, "RIG", "no rig file here (a rig.yaml, or a folder holding one)")
         rig = rig.absolute()  # not resolved: a folder of links to another rig is a subject of its own name
         name = rig.parent.name
+        if name == SHARED:
+            raise InputError(rig, "RIG", f"subject name {SHARED!r} (the rig folder's name) is the batch's folder of shared stages")
         if name in seen:
             raise InputError(rig, "RIG", f"subject name {name!r} (the rig folder's name) is also {seen[name]}")
         seen[name] = rig
@@ -85,17 +98,37 @@ def expand_rigs(items: list[str], out: Path) -> list[Subject]:
     return subjects
 
 
-def run_subject(pipeline: str, subject: Subject, overrides: tuple[str, ...], force: bool) -> dict:
-    """Run the pipeline on one subject (in a worker); its summary row (never raises for bad input)."""
+@dataclass(frozen=True)
+class Share:
+    """A shared calibration run while the batch submits: its run folder and its Dask future."""
+
+    run: Path
+    ready: object
+
+
+def run_subject(pipeline: str, subject: Subject, overrides: tuple[str, ...], force: bool, share: Path | None = None,
+                only_calibrate: bool = False, after: object = None) -> dict:
+    """Run the pipeline on one subject (in a worker); its summary row (never raises for bad input).
+
+    ``share``: the shared calibration run folder to take the calibrate stage from (see the
+    module's docs). ``only_calibrate``: run the pipeline's calibrate stage alone (a shared
+    calibration run). ``after``: unused; a Dask future passed here (the shared calibration's)
+    makes Dask run this subject after it.
+    """
     from workbench.config import load_pipeline
     from workbench.pipeline import run_pipeline
     from workbench.stages import STAGES
 
     t0 = time.perf_counter()
     row = {"subject": subject.name, "rig": str(subject.rig), "run": str(subject.out), "status": "ok", "error": None}
+    if share is not None:
+        row["calibration_from"] = str(share)
     try:
         pipe = load_pipeline(pipeline, STAGES, [*overrides, f"rig={subject.rig}"])
-        metrics = run_pipeline(pipe, STAGES, subject.out, force=force)
+        if only_calibrate:
+            pipe = replace(pipe, config=pipe.config.model_copy(update={"stages": ["calibrate"]}))
+        reuse = {"calibrate": Path(share)} if share is not None else None
+        metrics = run_pipeline(pipe, STAGES, subject.out, force=force, reuse=reuse)
     except InputError as e:
         return row | {"status": "bad input", "error": str(e), "wall_s": round(time.perf_counter() - t0, 3)}
     except Exception as e:  # noqa: BLE001 - a subject's crash is its row, not the batch's end
@@ -131,12 +164,14 @@ def _client(workers: int | None, scheduler: str | None):
 
 @dataclass(frozen=True)
 class BatchOptions:
-    """How a batch runs: ``--set`` overrides, ``--force``, local ``workers`` or a ``scheduler`` address."""
+    """How a batch runs: ``--set`` overrides, ``--force``, local ``workers`` or a ``scheduler``
+    address, and whether subjects of one calibrate key share one calibration run."""
 
     overrides: tuple[str, ...] = ()
     force: bool = False
     workers: int | None = None
     scheduler: str | None = None
+    share_calibration: bool = True
 
 
 def run_batch(pipeline: Path, subjects: list[Subject], out: Path, options: BatchOptions = BatchOptions(),
@@ -150,19 +185,73 @@ def run_batch(pipeline: Path, subjects: list[Subject], out: Path, options: Batch
     client, cluster = _client(options.workers, options.scheduler)
     try:
         say(f"Dask dashboard: {client.dashboard_link}")
-        futures = {client.submit(run_subject, str(pipeline), s, options.overrides, options.force, key=f"subject-{i}-{s.name}",
-                                 pure=False, retries=RETRIES): s for i, s in enumerate(subjects)}
+        shares = _submit_shared_calibrations(client, pipeline, subjects, out, options)
+        futures = {client.submit(run_subject, str(pipeline), s, options.overrides, options.force, *_share_args(shares.get(s.name)),
+                                 key=f"subject-{i}-{s.name}", pure=False, retries=RETRIES): s for i, s in enumerate(subjects)}
         done = as_completed(futures)
         rows = {f.key: _result(f, futures[f]) for f in (progress(done, total=len(futures), description="subjects") if progress else done)}
+        shared = _shared_rows(shares, subjects)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
     ordered = [rows[f.key] for f in futures]
-    write_json(out / "batch.json", {"pipeline": str(pipeline), "subjects": ordered})
+    write_json(out / "batch.json", {"pipeline": str(pipeline), "subjects": ordered, "shared": shared})
     _write_csv(out / "batch.csv", ordered)
     (out / "index.html").write_text(batch_page(ordered, out), encoding="utf-8")
     return ordered
+
+
+def calibration_groups(pipeline: Path, subjects: list[Subject], overrides: tuple[str, ...]) -> list[list[int]]:
+    """The subjects (indices, in order) that share one calibrate key, for each key shared by two or
+    more; a subject whose pipeline or rig does not load is in none (its own run reports why)."""
+    from workbench.config import load_pipeline
+    from workbench.pipeline import stage_keys
+    from workbench.stages import STAGES
+
+    by_key: dict[str, list[int]] = {}
+    for i, s in enumerate(subjects):
+        try:
+            pipe = load_pipeline(pipeline, STAGES, [*overrides, f"rig={s.rig}"])
+            if "calibrate" not in pipe.stages:
+                return []
+            by_key.setdefault(stage_keys(pipe, STAGES, upto="calibrate")["calibrate"], []).append(i)
+        except Exception:  # noqa: BLE001 - the subject's own run reports its bad input
+            continue
+    return [members for members in by_key.values() if len(members) > 1]
+
+
+def _submit_shared_calibrations(client, pipeline: Path, subjects: list[Subject], out: Path, options: BatchOptions) -> dict[str, Share]:
+    """Submit one calibration run per group of :func:`calibration_groups` (into ``out/_shared/``,
+    named for its first subject); the :class:`Share` of each subject in a group, by subject name."""
+    if not options.share_calibration or len(subjects) < 2:
+        return {}
+    shares: dict[str, Share] = {}
+    for members in calibration_groups(pipeline, subjects, options.overrides):
+        first = subjects[members[0]]
+        source = Subject(first.name, first.rig, (out / SHARED / f"calibrate-{first.name}").absolute())
+        ready = client.submit(run_subject, str(pipeline), source, options.overrides, options.force, None, True,
+                              key=f"calibrate-{first.name}", pure=False, retries=RETRIES)
+        for i in members:
+            shares[subjects[i].name] = Share(source.out, ready)
+    return shares
+
+
+def _share_args(share: Share | None) -> tuple:
+    """``run_subject``'s ``share``, ``only_calibrate`` and ``after`` arguments for a subject."""
+    return () if share is None else (share.run, False, share.ready)
+
+
+def _shared_rows(shares: dict[str, Share], subjects: list[Subject]) -> list[dict]:
+    """One entry per shared calibration run: its row (status, error, stage time) and its subjects."""
+    out: dict[Path, dict] = {}
+    for name, share in shares.items():
+        if share.run not in out:
+            first = next(s for s in subjects if s.name == name)
+            row = _result(share.ready, Subject(first.name, first.rig, share.run))
+            out[share.run] = {"stage": "calibrate", "subjects": []} | {k: row.get(k) for k in ("run", "status", "error", "wall_s", "stage_s")}
+        out[share.run]["subjects"].append(name)
+    return list(out.values())
 
 
 def _result(future, subject: Subject) -> dict:
