@@ -1,23 +1,32 @@
 """Benchmark: ``workbench batch`` of 4 subjects on a 2-worker LocalCluster against the same 4 runs in series.
 
 The subjects are the shipped sample rig under four names (folders of symbolic links: the same
-capture, four run folders) and ``pipelines/sample.yaml``. Serial: the four runs one after the
-other in one process (imports paid once). Batch: :func:`workbench.commands.batch.run_batch` with
-``--workers 2`` from a cold start (cluster, worker processes and their imports included). The
-speed-up is serial wall over batch wall; the per-subject overhead is the batch's worker time not
-spent inside the subjects' runs, ``(workers x batch wall - sum of the subjects' own wall) /
-subjects``. Peer: the serial runs (there is no other batch engine in the project). Targets are
-issue 24's.
+capture, four run folders) and ``pipelines/sample.yaml`` (``--stages`` runs a prefix of its
+stages instead, for a quick check). Serial: the four runs one after the other in one process
+(imports paid once), each calibrating on its own, as four ``workbench run``s would. Batch:
+:func:`workbench.commands.batch.run_batch` with 2 workers from a cold start (cluster, worker
+processes and their imports included), twice: with the calibration shared by the four subjects
+(one rig: one calibration run, what ``workbench batch`` does) and without (every subject
+calibrates, the parallel machinery alone). Speed-up = serial wall / batch wall. Per-subject
+overhead of the batch machinery, from the run without sharing: the workers' time not spent
+inside the subjects' runs, ``(workers x batch wall - sum of the subjects' own wall) / subjects``
+(cluster start, imports, scheduling, idle tail). Peer: the serial runs (the project has no other
+batch engine). Targets are issue 24's. The machine must be otherwise idle for the figures to mean
+anything: on 2 shared cores the speed-up measures the neighbours too.
 
-    python -m benchmarks.bench_batch
+    python -m benchmarks.bench_batch [--stages calibrate,landmarks,triangulate]
 """
 
 from __future__ import annotations
 
+import argparse
 import logging
+import os
 import tempfile
 import time
 from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI pins it: one BLAS thread a process, workers included
 
 ROOT = Path(__file__).resolve().parents[1]
 PIPELINE = ROOT / "pipelines" / "sample.yaml"
@@ -38,30 +47,49 @@ def _subjects(tmp: Path) -> list[Path]:
     return out
 
 
-def run() -> list[dict]:
-    from workbench.commands.batch import BatchOptions, expand_rigs, run_batch, run_subject
+def _serial(rigs: list[Path], out: Path, overrides: tuple[str, ...]) -> float:
+    """Wall seconds of the subjects' runs one after the other in this process."""
+    from workbench.commands.batch import expand_rigs, run_subject
 
+    t = time.perf_counter()
+    for s in expand_rigs([str(r) for r in rigs], out):
+        row = run_subject(str(PIPELINE), s, overrides, True)
+        assert row["status"] == "ok", row
+    return time.perf_counter() - t
+
+
+def _batch(rigs: list[Path], out: Path, overrides: tuple[str, ...], share: bool) -> tuple[float, list[dict]]:
+    """Wall seconds of one cold batch of the subjects on ``WORKERS`` local workers, and its rows."""
+    from workbench.commands.batch import BatchOptions, expand_rigs, run_batch
+
+    subjects = expand_rigs([str(r) for r in rigs], out)
+    options = BatchOptions(overrides=overrides, force=True, workers=WORKERS, share_calibration=share)
+    t = time.perf_counter()
+    rows = run_batch(PIPELINE, subjects, out, options, say=lambda s: None)
+    wall = time.perf_counter() - t
+    assert all(r["status"] == "ok" for r in rows), rows
+    return wall, rows
+
+
+def run(stages: list[str] | None = None) -> list[dict]:
     logging.getLogger("workbench").setLevel(logging.ERROR)
+    overrides = (f"stages=[{', '.join(stages)}]",) if stages else ()
+    scope = f"{SUBJECTS} sample-rig subjects" + (f" ({', '.join(stages)})" if stages else "")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         rigs = _subjects(tmp)
-        serial = expand_rigs([str(r) for r in rigs], tmp / "serial")
-        t = time.perf_counter()
-        for s in serial:
-            row = run_subject(str(PIPELINE), s, (), True)
-            assert row["status"] == "ok", row
-        serial_s = time.perf_counter() - t
-        subjects = expand_rigs([str(r) for r in rigs], tmp / "batch")
-        t = time.perf_counter()
-        rows = run_batch(PIPELINE, subjects, tmp / "batch", BatchOptions(force=True, workers=WORKERS), say=lambda s: None)
-        batch_s = time.perf_counter() - t
-        assert all(r["status"] == "ok" for r in rows), rows
-    overhead = (WORKERS * batch_s - sum(r["wall_s"] for r in rows)) / SUBJECTS
+        serial_s = _serial(rigs, tmp / "serial", overrides)
+        shared_s, _ = _batch(rigs, tmp / "shared", overrides, share=True)
+        alone_s, rows = _batch(rigs, tmp / "alone", overrides, share=False)
+    overhead = (WORKERS * alone_s - sum(r["wall_s"] for r in rows)) / SUBJECTS
+    serial = {"peer": round(serial_s, 1), "peer_name": "serial runs, one process"}
     return [
-        {"figure": f"{SUBJECTS} sample-rig subjects, wall", "unit": "s", "ours": round(batch_s, 1), "peer": round(serial_s, 1),
-         "peer_name": "serial runs, one process", "target": None},
-        {"figure": f"speed-up, {WORKERS} workers vs serial", "unit": "x", "ours": round(serial_s / batch_s, 2), "peer": None,
-         "peer_name": None, "target": ">= 1.7"},
+        {"figure": f"{scope}, wall, calibration shared", "unit": "s", "ours": round(shared_s, 1), **serial, "target": None},
+        {"figure": f"speed-up, {WORKERS} workers + shared calibration vs serial", "unit": "x",
+         "ours": round(serial_s / shared_s, 2), "peer": None, "peer_name": None, "target": None},
+        {"figure": f"{scope}, wall, each subject calibrating", "unit": "s", "ours": round(alone_s, 1), **serial, "target": None},
+        {"figure": f"speed-up, {WORKERS} workers vs serial (same work)", "unit": "x", "ours": round(serial_s / alone_s, 2),
+         "peer": None, "peer_name": None, "target": ">= 1.7"},
         {"figure": "batch overhead per subject (cluster, imports, scheduling)", "unit": "s", "ours": round(overhead, 2),
          "peer": None, "peer_name": None, "target": "<= 1"},
     ]
@@ -70,4 +98,7 @@ def run() -> list[dict]:
 if __name__ == "__main__":
     from benchmarks.run import table
 
-    print(table([{"bench": "batch", **r} for r in run()]))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--stages", help="comma-separated prefix of the sample pipeline's stages (default: all)")
+    args = ap.parse_args()
+    print(table([{"bench": "batch", **r} for r in run(args.stages.split(",") if args.stages else None)]))

@@ -149,7 +149,14 @@ def _get(doc: dict, dotted: str):
 
 
 def _client(workers: int | None, scheduler: str | None):
-    """A Dask client: of the cluster at ``scheduler``, else of a new local cluster of processes."""
+    """A Dask client: of the cluster at ``scheduler``, else of a new local cluster of processes.
+
+    The local workers are spawned without the ``MALLOC_TRIM_THRESHOLD_`` Dask sets by default:
+    fixing glibc's trim threshold also fixes its mmap threshold, so every large NumPy temporary is
+    mapped and faulted in afresh, which made a subject's run 1.5-2x slower inside a worker than in
+    ``workbench run`` (``benchmarks/bench_batch.py``; README: the same for ``dask worker``).
+    """
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
@@ -158,7 +165,8 @@ def _client(workers: int | None, scheduler: str | None):
         except OSError as e:
             raise InputError("workbench batch", "--scheduler", f"no Dask scheduler at {scheduler} ({e})") from None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):  # read by each nanny as it is made
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40)
     return Client(cluster), cluster
 
 
@@ -186,6 +194,8 @@ def run_batch(pipeline: Path, subjects: list[Subject], out: Path, options: Batch
     try:
         say(f"Dask dashboard: {client.dashboard_link}")
         shares = _submit_shared_calibrations(client, pipeline, subjects, out, options)
+        if shares:
+            say(f"{len(shares)} subjects share {len({sh.run for sh in shares.values()})} calibration run(s) in {out / SHARED}")
         futures = {client.submit(run_subject, str(pipeline), s, options.overrides, options.force, *_share_args(shares.get(s.name)),
                                  key=f"subject-{i}-{s.name}", pure=False, retries=RETRIES): s for i, s in enumerate(subjects)}
         done = as_completed(futures)
