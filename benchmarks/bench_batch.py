@@ -8,9 +8,11 @@ stages instead, for a quick check). Serial: the four runs one after the other in
 processes and their imports included), twice: with the calibration shared by the four subjects
 (one rig: one calibration run, what ``workbench batch`` does) and without (every subject
 calibrates, the parallel machinery alone). Speed-up = serial wall / batch wall. Per-subject
-overhead of the batch machinery, from the run without sharing: the workers' time not spent
-inside the subjects' runs, ``(workers x batch wall - sum of the subjects' own wall) / subjects``
-(cluster start, imports, scheduling, idle tail). Peer: the serial runs (the project has no other
+overhead of the batch machinery, from the run without sharing: the worker time the batch spends
+beyond the serial runs' work, ``(workers x batch wall - serial wall) / subjects`` (cluster start,
+each worker's imports, scheduling, idle tail, and any slowdown of a run inside a worker), and
+the part of it outside the subjects' runs, ``(workers x batch wall - sum of the subjects' own
+wall) / subjects``. Peer: the serial runs (the project has no other
 batch engine). Targets are issue 24's. The machine must be otherwise idle for the figures to mean
 anything: on 2 shared cores the speed-up measures the neighbours too.
 
@@ -81,7 +83,8 @@ def run(stages: list[str] | None = None) -> list[dict]:
         serial_s = _serial(rigs, tmp / "serial", overrides)
         shared_s, _ = _batch(rigs, tmp / "shared", overrides, share=True)
         alone_s, rows = _batch(rigs, tmp / "alone", overrides, share=False)
-    overhead = (WORKERS * alone_s - sum(r["wall_s"] for r in rows)) / SUBJECTS
+    overhead = (WORKERS * alone_s - serial_s) / SUBJECTS
+    outside = (WORKERS * alone_s - sum(r["wall_s"] for r in rows)) / SUBJECTS
     serial = {"peer": round(serial_s, 1), "peer_name": "serial runs, one process"}
     return [
         {"figure": f"{scope}, wall, calibration shared", "unit": "s", "ours": round(shared_s, 1), **serial, "target": None},
@@ -90,8 +93,10 @@ def run(stages: list[str] | None = None) -> list[dict]:
         {"figure": f"{scope}, wall, each subject calibrating", "unit": "s", "ours": round(alone_s, 1), **serial, "target": None},
         {"figure": f"speed-up, {WORKERS} workers vs serial (same work)", "unit": "x", "ours": round(serial_s / alone_s, 2),
          "peer": None, "peer_name": None, "target": ">= 1.7"},
-        {"figure": "batch overhead per subject (cluster, imports, scheduling)", "unit": "s", "ours": round(overhead, 2),
+        {"figure": "batch overhead per subject (worker time beyond the serial work)", "unit": "s", "ours": round(overhead, 2),
          "peer": None, "peer_name": None, "target": "<= 1"},
+        {"figure": "  of which outside the subjects' runs (cluster, imports, scheduling)", "unit": "s", "ours": round(outside, 2),
+         "peer": None, "peer_name": None, "target": None},
     ]
 
 
