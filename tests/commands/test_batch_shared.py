@@ -113,3 +113,10 @@ def test_a_worker_killed_mid_batch_changes_nothing(project):
     assert [s["status"] for s in doc["subjects"]] == ["ok"] * 3 and doc["shared"][0]["status"] == "ok"
     _same_as_serial(project, "killed")
     assert not list(out.glob("**/.tmp-*")) and not list(out.glob("**/.workbench-lock"))
+
+
+def test_groups_are_the_keys_shared_by_two_or_more():
+    from workbench.commands.batch import calibration_groups
+
+    assert calibration_groups(["a", "b", "a", None, "c", "b", "a"]) == [[0, 2, 6], [1, 5]]
+    assert calibration_groups([None, None]) == [] and calibration_groups(["a"]) == []

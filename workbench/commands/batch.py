@@ -212,32 +212,43 @@ def run_batch(pipeline: Path, subjects: list[Subject], out: Path, options: Batch
     return ordered
 
 
-def calibration_groups(pipeline: Path, subjects: list[Subject], overrides: tuple[str, ...]) -> list[list[int]]:
-    """The subjects (indices, in order) that share one calibrate key, for each key shared by two or
-    more; a subject whose pipeline or rig does not load is in none (its own run reports why)."""
+def calibrate_key(pipeline: str, subject: Subject, overrides: tuple[str, ...]) -> str | None:
+    """The cache key a run of the subject would give its calibrate stage (in a worker, which also
+    warms its imports for the runs), or None: no calibrate stage, or a pipeline or rig that does
+    not load (the subject's own run reports why)."""
     from workbench.config import load_pipeline
     from workbench.pipeline import stage_keys
     from workbench.stages import STAGES
 
+    try:
+        pipe = load_pipeline(pipeline, STAGES, [*overrides, f"rig={subject.rig}"])
+        return stage_keys(pipe, STAGES, upto="calibrate")["calibrate"] if "calibrate" in pipe.stages else None
+    except Exception:  # noqa: BLE001 - the subject's own run reports its bad input
+        return None
+
+
+def calibration_groups(keys: list[str | None]) -> list[list[int]]:
+    """The subjects (indices, in order) of each calibrate key that two or more of them share."""
     by_key: dict[str, list[int]] = {}
-    for i, s in enumerate(subjects):
-        try:
-            pipe = load_pipeline(pipeline, STAGES, [*overrides, f"rig={s.rig}"])
-            if "calibrate" not in pipe.stages:
-                return []
-            by_key.setdefault(stage_keys(pipe, STAGES, upto="calibrate")["calibrate"], []).append(i)
-        except Exception:  # noqa: BLE001 - the subject's own run reports its bad input
-            continue
+    for i, key in enumerate(keys):
+        if key is not None:
+            by_key.setdefault(key, []).append(i)
     return [members for members in by_key.values() if len(members) > 1]
 
 
 def _submit_shared_calibrations(client, pipeline: Path, subjects: list[Subject], out: Path, options: BatchOptions) -> dict[str, Share]:
     """Submit one calibration run per group of :func:`calibration_groups` (into ``out/_shared/``,
-    named for its first subject); the :class:`Share` of each subject in a group, by subject name."""
+    named for its first subject); the :class:`Share` of each subject in a group, by subject name.
+    The keys are computed by the workers, one task a subject."""
     if not options.share_calibration or len(subjects) < 2:
         return {}
+    try:
+        keys = client.gather([client.submit(calibrate_key, str(pipeline), s, options.overrides, key=f"calibrate-key-{i}-{s.name}",
+                                            pure=False, retries=RETRIES) for i, s in enumerate(subjects)])
+    except Exception:  # noqa: BLE001 - workers lost again and again: every subject calibrates in its own run
+        return {}
     shares: dict[str, Share] = {}
-    for members in calibration_groups(pipeline, subjects, options.overrides):
+    for members in calibration_groups(keys):
         first = subjects[members[0]]
         source = Subject(first.name, first.rig, (out / SHARED / f"calibrate-{first.name}").absolute())
         ready = client.submit(run_subject, str(pipeline), source, options.overrides, options.force, None, True,
