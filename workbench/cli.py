@@ -17,6 +17,7 @@ import argparse
 import importlib
 import logging
 import os
+import shlex
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -121,6 +122,16 @@ def _calibration_source(run: Path | None, pipe) -> dict[str, Path]:
     return {"calibrate": run}
 
 
+def _command(args: argparse.Namespace) -> str:
+    """The ``workbench run`` command line that ``args`` stand for (for the run record)."""
+    words = ["workbench", "run", str(args.pipeline)]
+    for o in args.overrides:
+        words += ["--set", o]
+    words += ["--out", str(args.out)] if args.out is not None else []
+    words += ["--calibration-from", str(args.calibration_from)] if args.calibration_from is not None else []
+    return shlex.join(words + (["--force"] if args.force else []))
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     # Loaded when the command runs, like registry()'s stages.
     from workbench.config import load_pipeline
@@ -131,7 +142,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         pipe = load_pipeline(args.pipeline, stages, args.overrides)
         out = args.out if args.out is not None else Path("runs") / pipe.name
         reuse = _calibration_source(args.calibration_from, pipe)
-        metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet), reuse=reuse)
+        metrics = run_pipeline(pipe, stages, out, force=args.force, progress=progress_for(args.quiet), command=_command(args),
+                               reuse=reuse)
     ran = [s for s in pipe.stages if not metrics[s]["skipped"]]
     skipped = [s for s in pipe.stages if metrics[s]["skipped"]]
     if not args.quiet:

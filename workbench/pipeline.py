@@ -39,7 +39,13 @@ the rig file, and holds the folder's lock while it runs (a second run stops with
                  ...the stage's own figures (nested dicts of numbers, lists, strings)...}}
 
 Everything in a run folder is byte-identical between runs with the same inputs, except the
-``wall_s`` and ``skipped`` entries of ``metrics.json``.
+``wall_s`` and ``skipped`` entries of ``metrics.json`` and the run record of a stage that
+describes the run (``DESCRIBES_RUN = True``: the report's date, command and stage times, between
+the markers of :func:`workbench.report.html.without_run_record`). Such a stage runs every time.
+
+Every WARNING the ``workbench`` logger emits while a stage runs is kept in the stage's manifest
+(``"warnings"``), so a skipped stage still reports the warnings of the run that made it; the
+run record (:attr:`StageContext.run_record`) lists them with each stage's time.
 """
 
 from __future__ import annotations
@@ -52,6 +58,7 @@ import shutil
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -65,6 +72,7 @@ from workbench.import_closure import closure_digest
 from workbench.io.images import read_mask
 from workbench.io.jsonfile import dumps_json, write_json
 from workbench.io.yamlfile import read_yaml
+from workbench.progress import no_progress
 from workbench.rig.rigfile import Rig, load_rig
 from workbench.run_claim import MARKER as OWNER_MARKER
 from workbench.run_claim import Claim, RunLayout, claimed_run_folder
@@ -94,11 +102,15 @@ class StageContext:
         The whole resolved pipeline (for stages that need another stage's settings).
     log : logging.Logger
     progress : callable
-        ``progress(iterable, total=None, description="")``: a progress bar on a terminal,
-        silent in non-interactive output.
+        ``progress(iterable, total=None, description="", announce=False)``: a progress bar on a
+        terminal, a line per phase otherwise (:func:`workbench.progress.progress_for`); named
+        steps that are not a loop go through :class:`workbench.progress.Steps`.
     readers : dict[str, callable]
         The one reader (``load(folder)``) of each upstream stage's output, by stage name; the
         registry supplies them, so the runner itself imports no stage.
+    run_record : dict
+        This invocation so far: ``started`` (UTC, ISO 8601), ``command``, and ``stages``
+        ``{name: {"wall_s", "skipped", "warnings": [str]}}`` of the stages before this one.
     """
 
     out: Path
@@ -107,8 +119,9 @@ class StageContext:
     generic_card: Path
     pipeline: Pipeline
     log: logging.Logger = log
-    progress: Callable[..., Iterable] = field(default=lambda it, total=None, description="": it)
+    progress: Callable[..., Iterable] = no_progress
     readers: Mapping[str, Callable[[Path], Any]] = field(default_factory=dict)
+    run_record: dict = field(default_factory=dict)
     _loaded: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def input(self, stage: str) -> Any:
@@ -325,6 +338,7 @@ def run_pipeline(
     force: bool = False,
     progress: Callable[..., Iterable] | None = None,
     on_stage: Callable[[str, str, float], None] | None = None,
+    command: str = "",
     reuse: Mapping[str, Path] | None = None,
 ) -> dict:
     """Run the pipeline's stages in order into ``run_dir``; returns the metrics dict.
@@ -338,6 +352,7 @@ def run_pipeline(
         folder is refused, and the run holds the folder's lock throughout (:mod:`workbench.run_claim`).
     force : redo every stage even when its cache key is unchanged.
     on_stage : called as ``on_stage(stage, status, seconds)`` with status "done" or "skipped".
+    command : the command line that started the run, for the run record (the report shows it).
     reuse : ``{stage: other run folder}``: take the stage from that folder when its finished
         stage there has this run's key (copied and checked, see the module's docs; even with
         ``force``, the named folder being the source the caller chose); otherwise the stage is
@@ -355,13 +370,15 @@ def run_pipeline(
     rig_digest = document_digest(pipe.rig)
     generic_digest = document_digest(pipe.generic)
     run_dir = Path(run_dir)
+    record = {"started": datetime.now(timezone.utc).isoformat(timespec="seconds"), "command": command, "stages": {}}
 
     def context(name: str, out: Path) -> StageContext:
         declared = inputs_of(modules[name], pipe.stages)
         inputs = {s: run_dir / s for s in pipe.stages[: pipe.stages.index(name)] if s in declared}
         return StageContext(out=out, inputs=inputs, rig=rig, generic_card=pipe.generic, pipeline=pipe,
-                            progress=progress or (lambda it, total=None, description="": it),
-                            readers={s: readers[s] for s in inputs if s in readers})
+                            progress=progress or no_progress,
+                            readers={s: readers[s] for s in inputs if s in readers},
+                            run_record={**record, "stages": dict(record["stages"])})
 
     root_files = ("config.yaml", "metrics.json", *(r for m in modules.values() for r in getattr(m, "PUBLISH", ())))
     layout = RunLayout(stages=tuple(modules), root_files=root_files,
@@ -380,7 +397,7 @@ def run_pipeline(
         replaced: list[tuple[Path, Path | None]] = []  # (stage folder made by this run, its predecessor moved aside)
         try:
             keys = pipeline_keys(pipe, modules, rig, rig_digest, generic_digest)
-            run = _Run(pipe, modules, run_dir, context, keys, force, on_stage, replaced, dict(reuse or {}))
+            run = _Run(pipe, modules, run_dir, context, keys, force, on_stage, replaced, record["stages"], dict(reuse or {}))
             metrics = _run_stages(run, has_ground_truth=bool(getattr(rig.doc, "ground_truth", None)))
         except Exception:
             _roll_back(run_dir, replaced, saved, claim)
@@ -427,7 +444,22 @@ class _Run:
     force: bool = False
     on_stage: Callable[[str, str, float], None] | None = None
     replaced: list[tuple[Path, Path | None]] = field(default_factory=list)
+    record: dict[str, dict] = field(default_factory=dict)
     reuse: dict[str, Path] = field(default_factory=dict)
+
+
+class _Warnings(logging.Handler):
+    """Collects the WARNING (and worse) messages of the ``workbench`` logger, the temporary stage
+    folder's path written as the final one (so that a manifest's warnings are reproducible)."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.messages: list[str] = []
+        self.rename = ("", "")
+
+    def emit(self, record: logging.LogRecord) -> None:
+        msg = record.getMessage()
+        self.messages.append(msg.replace(*self.rename) if self.rename[0] else msg)
 
 
 def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
@@ -448,42 +480,61 @@ def _run_stages(run: _Run, has_ground_truth: bool) -> dict:
     (run_dir / ".config.yaml.tmp").write_text(pipe.dump(), encoding="utf-8")
     os.replace(run_dir / ".config.yaml.tmp", run_dir / "config.yaml")
 
-    for name in pipe.stages:
-        stage = run.modules[name]
-        key = run.keys[name]
-        final = run_dir / name
-        manifest = _read_manifest(final)
-        redo = run.force and name not in run.reuse
-        if not redo and manifest is not None and manifest.get("key") == key and _intact(name, final, manifest):
-            prev = old_metrics.get(name, {}) if isinstance(old_metrics.get(name), dict) else {}
-            metrics[name] = {"wall_s": prev.get("wall_s"), "skipped": True, **manifest["figures"]}
-            log.info("%s: unchanged, skipped (use --force to redo)", name)
-            if run.on_stage:
-                run.on_stage(name, "skipped", 0.0)
+    caught = _Warnings()
+    log.addHandler(caught)
+    try:
+        for name in pipe.stages:
+            caught.messages, caught.rename = [], ("", "")
+            _run_stage(run, name, metrics, old_metrics, has_ground_truth, caught)
+            run.record[name] = {"wall_s": metrics[name]["wall_s"], "skipped": metrics[name]["skipped"],
+                                "warnings": caught.messages + run.record.pop(name, {}).get("warnings", [])}
             write_json(run_dir / "metrics.json", metrics)
-            continue
-        tmp = run_dir / f".tmp-{name}-{os.getpid()}"
-        t0 = time.perf_counter()
-        try:
-            figures = _adopt(run, stage, tmp) if name in run.reuse else None
-            taken = figures is not None
-            if not taken:
-                shutil.rmtree(tmp, ignore_errors=True)
-                tmp.mkdir()
-                log.info("%s: running", name)
-                figures = produce(stage, run.context(name, tmp), pipe.section(name), has_ground_truth)
-            write_json(tmp / MANIFEST, _manifest(tmp, key, figures))
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        wall = time.perf_counter() - t0
-        _seal(run, stage, tmp, final)
-        metrics[name] = {"wall_s": round(wall, 3), "skipped": taken, **figures}
-        write_json(run_dir / "metrics.json", metrics)
-        log.info("%s: %s in %.2f s", name, f"taken from {run.reuse[name]}" if taken else "done", wall)
-        if run.on_stage:
-            run.on_stage(name, "skipped" if taken else "done", wall)
+    finally:
+        log.removeHandler(caught)
     return metrics
+
+
+def _run_stage(run: _Run, name: str, metrics: dict, old_metrics: dict, has_ground_truth: bool, caught: _Warnings) -> None:
+    """Skip (when cached and intact), take (from ``run.reuse``) or run one stage, sealing its
+    folder; puts its metrics section into ``metrics``. A skipped stage's manifest warnings go
+    to ``run.record[name]``; those of a stage that runs are in ``caught`` (and its manifest)."""
+    pipe, run_dir, stage = run.pipe, run.run_dir, run.modules[name]
+    key = run.keys[name]
+    final = run_dir / name
+    manifest = _read_manifest(final)
+    fresh = (run.force and name not in run.reuse) or getattr(stage, "DESCRIBES_RUN", False)
+    if not fresh and manifest is not None and manifest.get("key") == key and _intact(name, final, manifest):
+        prev = old_metrics.get(name, {}) if isinstance(old_metrics.get(name), dict) else {}
+        metrics[name] = {"wall_s": prev.get("wall_s"), "skipped": True, **manifest["figures"]}
+        run.record[name] = {"warnings": list(manifest.get("warnings", []))}
+        log.info("%s: unchanged, skipped (use --force to redo)", name)
+        if run.on_stage:
+            run.on_stage(name, "skipped", 0.0)
+        return
+    tmp = run_dir / f".tmp-{name}-{os.getpid()}"
+    t0 = time.perf_counter()
+    try:
+        figures = _adopt(run, stage, tmp) if name in run.reuse else None
+        taken = figures is not None
+        if taken:  # a stage whose run warned is never taken (see _adopt)
+            write_json(tmp / MANIFEST, _manifest(tmp, key, figures) | {"warnings": []})
+        else:
+            shutil.rmtree(tmp, ignore_errors=True)
+            tmp.mkdir()
+            log.info("%s: running", name)
+            caught.rename = (str(tmp), str(final))
+            first = len(caught.messages)
+            figures = produce(stage, run.context(name, tmp), pipe.section(name), has_ground_truth)
+            write_json(tmp / MANIFEST, _manifest(tmp, key, figures) | {"warnings": caught.messages[first:]})
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    wall = time.perf_counter() - t0
+    _seal(run, stage, tmp, final)
+    metrics[name] = {"wall_s": round(wall, 3), "skipped": taken, **figures}
+    log.info("%s: %s in %.2f s", name, f"taken from {run.reuse[name]}" if taken else "done", wall)
+    if run.on_stage:
+        run.on_stage(name, "skipped" if taken else "done", wall)
 
 
 def _adopt(run: _Run, stage: ModuleType, tmp: Path) -> dict | None:
@@ -491,6 +542,7 @@ def _adopt(run: _Run, stage: ModuleType, tmp: Path) -> dict | None:
     its manifest has this run's key and the copies all have the SHA-256 it lists, and let the stage
     rewrite the paths in it for this run folder (its ``relocate(ctx)``). Returns the stage's figures
     (from that manifest), or None (``tmp`` absent) when the folder cannot serve: the stage then runs.
+    A stage whose manifest records warnings is not taken: they may name the other run's files.
     """
     name = stage.NAME
     source = Path(run.reuse[name]) / name
@@ -502,6 +554,9 @@ def _adopt(run: _Run, stage: ModuleType, tmp: Path) -> dict | None:
     if manifest.get("key") != run.keys[name]:
         log.warning("%s: the one in %s has other inputs, settings or code (another cache key); running it here",
                     name, source.parent)
+        return None
+    if manifest.get("warnings"):  # they may name that run's files: running it here words them for this run
+        log.info("%s: the one in %s warned; running it here", name, source.parent)
         return None
     shutil.rmtree(tmp, ignore_errors=True)
     try:

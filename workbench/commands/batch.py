@@ -128,7 +128,8 @@ def run_subject(pipeline: str, subject: Subject, overrides: tuple[str, ...], for
         if only_calibrate:
             pipe = replace(pipe, config=pipe.config.model_copy(update={"stages": ["calibrate"]}))
         reuse = {"calibrate": Path(share)} if share is not None else None
-        metrics = run_pipeline(pipe, STAGES, subject.out, force=force, reuse=reuse)
+        command = f"workbench batch {pipeline} ({'calibration shared by the subjects of' if only_calibrate else 'subject'} {subject.name}, rig {subject.rig})"
+        metrics = run_pipeline(pipe, STAGES, subject.out, force=force, command=command, reuse=reuse)
     except InputError as e:
         return row | {"status": "bad input", "error": str(e), "wall_s": round(time.perf_counter() - t0, 3)}
     except Exception as e:  # noqa: BLE001 - a subject's crash is its row, not the batch's end
