@@ -12,10 +12,10 @@ Workers inherit ``OPENBLAS_NUM_THREADS=1`` as the CLI sets it.
 
 Subjects captured with one rig calibrate once: subjects whose calibrate stage has one cache key
 (:func:`workbench.pipeline.stage_keys`: the same rig document, calibration images and settings,
-whatever their face images) share a calibration run, ``OUT/_shared/calibrate-<key>/``, made by
-one worker before their runs start; each of them then takes its calibrate stage from there
-(copied and checked, :func:`workbench.pipeline.run_pipeline`'s ``reuse``), so its run folder is
-byte-identical to a serial run's and its calibrate stage counts as skipped.
+whatever their face images) share a calibration run, ``OUT/_shared/calibrate-<first subject>/``,
+made by one worker before their runs start; each of them then takes its calibrate stage from
+there (copied and checked, :func:`workbench.pipeline.run_pipeline`'s ``reuse``), so its run
+folder is byte-identical to a serial run's and its calibrate stage counts as skipped.
 
 A subject's bad input is its own: its one line is recorded and the others go on (exit 2 at the
 end when any failed). A worker lost mid-run is Dask's to survive: the subject is retried up to
