@@ -24,9 +24,11 @@ REPO = Path(__file__).resolve().parents[2]
 GENERIC = REPO / "workbench" / "data" / "generic_head"
 
 PIPELINES = {
-    # calibrate from the rig's calibration images, then the whole landmark chain
+    # calibrate from the rig's calibration images, then the whole landmark chain; the toy rig's
+    # 2 board poses at 384 px determine its cameras only to ~10 px / ~5 mm: allow_weak
     "cal": {"rig": "rig/rig.yaml",
             "stages": ["calibrate", "landmarks", "triangulate", "fit"],
+            "calibrate": {"allow_weak": True},
             "triangulate": {"colmap_check": False, "overlays": False},
             "fit": {"heatmap_png": False}},
     # the rig file's prior calibration (no calibrate stage): the fastest full chain

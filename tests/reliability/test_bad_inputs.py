@@ -56,6 +56,8 @@ def corrupt(root: Path, op: dict) -> None:
     path = root / (arg if isinstance(arg, str) else arg["file"])
     if kind == "delete":
         path.unlink()
+    elif kind == "copy":
+        shutil.copyfile(root / arg["from"], path)
     elif kind == "truncate":
         path.write_bytes(path.read_bytes()[: arg["keep"]])
     elif kind == "write":

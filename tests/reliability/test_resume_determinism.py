@@ -23,6 +23,7 @@ from tests.reliability.project import env, make_project, output_hashes, run_cli
 
 ALL_STAGES = {"name": "all", "rig": "rig/rig.yaml", "generic": "generic/generic_head.yaml",
               "stages": ["calibrate", "landmarks", "triangulate", "masks", "fit", "texture", "expressions", "report"],
+              "calibrate": {"allow_weak": True},  # the toy rig's calibration is weak (tests/reliability/project.py)
               "texture": {"bake": {"resolution": 256}},
               "expressions": {"presets": ["neutral", "smile", "jaw_open"], "sheet_px": 128}}
 

@@ -43,13 +43,14 @@ def stage_context(out: Path, rig=None, inputs: dict[str, Path] | None = None, *,
 
 def run_calibrate(rig_path: Path, out: Path, **cfg):
     """Run the calibrate stage (run, then evaluate with ground truth) on a rig file into ``out``;
-    returns (metrics, cameras loaded back)."""
+    returns (metrics, cameras loaded back). The test rigs are small (few board poses, small
+    images), so their cameras are weakly determined: ``allow_weak`` is true unless ``cfg`` says."""
     from workbench.pipeline import produce
     from workbench.rig.rigfile import load_rig
     from workbench.stages import calibrate
 
     ctx = stage_context(out, load_rig(rig_path))
-    c = calibrate.Config(**cfg)
+    c = calibrate.Config(**({"allow_weak": True} | cfg))
     calibrate.check(ctx, c)
     metrics = produce(calibrate, ctx, c, has_ground_truth=bool(ctx.rig.doc.ground_truth))
     return metrics, calibrate.load(out)

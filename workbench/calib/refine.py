@@ -54,6 +54,7 @@ class AdjustResult:
     rms_before, rms_after : reprojection RMS over all observations, px.
     residuals : (M, 2) final reprojection residuals (projected - observed), px.
     weights : (M,) the observations' weights (None = unweighted).
+    free : the unknowns the adjustment freed.
     """
 
     cameras: list[Camera]
@@ -62,6 +63,7 @@ class AdjustResult:
     rms_after: float
     residuals: np.ndarray
     weights: np.ndarray | None = None
+    free: Freedom | None = None
 
 
 def project_observations(cameras: list[Camera], world_from_board: np.ndarray, obs: Observations) -> np.ndarray:
@@ -139,7 +141,7 @@ def bundle_adjust(
     r0 = fun(x0[idx]) / w2
     rms0 = float(np.sqrt(np.mean(r0.reshape(-1, 2) ** 2 @ np.ones(2)))) if len(obs) else 0.0
     if idx.size == 0 or len(obs) == 0:
-        return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2), weights)
+        return AdjustResult(list(cameras), np.array(world_from_board), rms0, rms0, r0.reshape(-1, 2), weights, free)
     if dense:
         schedule = replace(SCHEDULE, cost_rtol=tol, step_rtol=tol, step_atol=tol, max_iter=max_nfev, count_linearizations=True)
         sol = levenberg_marquardt(_Adjustment(fun, jac), x0[idx][None], schedule)
@@ -151,7 +153,7 @@ def bundle_adjust(
     x[idx] = xf
     cams, boards = _unpack(x, cameras, nb)
     r = (rf / w2).reshape(-1, 2)
-    return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r, weights)
+    return AdjustResult(cams, boards, rms0, float(np.sqrt(np.mean(np.sum(r**2, axis=1)))), r, weights, free)
 
 
 SCHEDULE = Schedule(lam0=LAMBDA0, up=4.0, down=10.0, lam_min=1e-12, lam_max=1e16)
@@ -309,7 +311,7 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return S
 
 
-def _left_jacobian(w: np.ndarray) -> np.ndarray:
+def left_jacobian(w: np.ndarray) -> np.ndarray:
     """(N, 3) rotation vectors -> (N, 3, 3) left Jacobians of SO(3): d exp(w) X / dw = -[exp(w) X]x J_l(w)."""
     th = np.linalg.norm(w, axis=1)[:, None, None]
     W = _skew(w)
@@ -325,7 +327,7 @@ def _jacobian(x: np.ndarray, cameras: list[Camera], nb: int, obs: Observations, 
     nc, m = len(cameras), len(obs)
     C = x[: nc * CAM_BLOCK].reshape(nc, CAM_BLOCK)
     Rc = Rotation.from_rotvec(C[:, 8:11]).as_matrix()
-    Jc_rot = _left_jacobian(C[:, 8:11])
+    Jc_rot = left_jacobian(C[:, 8:11])
     ci = obs.cam
     Xw = obs.X.copy()
     on_board = obs.frame >= 0
@@ -371,7 +373,7 @@ def _jacobian(x: np.ndarray, cameras: list[Camera], nb: int, obs: Observations, 
     if nb and np.any(on_board):
         duv_dXw = duv_dXc[on_board] @ Rc[ci[on_board]]
         Jb = np.zeros((int(on_board.sum()), 2, FRAME_BLOCK))
-        Jb[:, :, :3] = duv_dXw @ (-_skew(RbX) @ _left_jacobian(B[:, :3])[f])
+        Jb[:, :, :3] = duv_dXw @ (-_skew(RbX) @ left_jacobian(B[:, :3])[f])
         Jb[:, :, 3:] = duv_dXw
         rb = np.repeat(np.flatnonzero(on_board)[:, None, None] * 2 + np.arange(2)[None, :, None], FRAME_BLOCK, axis=2)
         cb = col_of[(nc * CAM_BLOCK + f * FRAME_BLOCK)[:, None, None] + np.arange(FRAME_BLOCK)[None, None, :]].repeat(2, axis=1)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.calib import poses
+from workbench.calib.determination import Adjusted, camera_sigmas
 from workbench.calib.distortion import adjust_distortion_model
 from workbench.calib.dlt import decompose_projection, dlt_projection, zero_skew
 from workbench.calib.observations import OBJECT, Observations
@@ -33,12 +34,15 @@ from workbench.core.errors import FieldError
 
 @dataclass
 class Solution:
-    """Calibrated rig: cameras, board poses (world_from_board, (K, 4, 4)), per-camera RMS (px)."""
+    """Calibrated rig: cameras, board poses (world_from_board, (K, 4, 4)), per-camera RMS (px),
+    and per camera the standard deviations of its intrinsics and pose (``sigma``:
+    :func:`workbench.calib.determination.camera_sigmas`; empty when not computed)."""
 
     cameras: list[Camera]
     world_from_board: np.ndarray
     rms_px: dict[str, float]
     info: dict = field(default_factory=dict)
+    sigma: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 def per_camera_rms(cams: list[Camera], world_from_board: np.ndarray, obs: Observations) -> dict[str, float]:
@@ -117,7 +121,16 @@ def calibrate(
             s = view_sigmas(res.residuals, obs)
             info["view_sigma_px"] = {"min": float(s.min()), "max": float(s.max())}
         cams, boards = res.cameras, res.world_from_board
-    return Solution(cams, boards, per_camera_rms(cams, boards, obs), info)
+        adjusted = Adjusted(cams, boards, obs, res.residuals, _per_camera(res.free.distortion_terms, len(cams)), res.weights)
+    else:  # no final adjustment: the joint problem linearised at the initial solution, its nonzero distortion terms free
+        r = project_observations(cams, boards, obs) - obs.uv
+        adjusted = Adjusted(cams, boards, obs, r, [tuple(np.flatnonzero(c.dist).tolist()) for c in cams])
+    return Solution(cams, boards, per_camera_rms(cams, boards, obs), info, camera_sigmas(adjusted))
+
+
+def _per_camera(terms: tuple[int, ...] | list[tuple[int, ...]], n: int) -> list[tuple[int, ...]]:
+    """:attr:`Freedom.distortion_terms` as one tuple per camera."""
+    return list(terms) if isinstance(terms, list) else [tuple(terms)] * n
 
 
 def opencv_route(templates: list[Camera], obs: Observations, n_boards: int) -> Solution:

@@ -27,6 +27,7 @@ import numpy as np
 from pydantic import Field
 
 from workbench.calib import targets, verify
+from workbench.calib.determination import principal_point_sigma
 from workbench.calib.dlt import check_non_coplanar
 from workbench.calib.observations import OBJECT, Observations
 from workbench.calib.solve import calibrate, opencv_route
@@ -43,6 +44,22 @@ NAME = "calibrate"
 NEEDS: tuple[str, ...] = ()
 USES: tuple[str, ...] = ()
 
+MAX_SIGMA_PP_PX = 2.0
+"""Default bound on a camera's principal-point standard deviation (px, ``hypot(sigma_cx, sigma_cy)``).
+A camera the rig's views determine well lands far below it (the sample rig: 0.6 px, 1024 px
+images, f ~ 2900 px, the object and 24 board poses), one calibrated from its single view of
+the object alone far above it (the same camera with its board views unusable: 5.6 px, its
+principal point then 10 px off). 2 px is twice the accuracy the calibration aims at (1 px,
+benchmarks/bench_calibrate.py): at f ~ 3000 px and 1 m it tilts the camera's rays by 0.04
+degrees, 0.7 mm at the head, the scale of the triangulated landmarks' own noise; beyond it the
+calibration, not the landmarks, limits the head."""
+
+MAX_SIGMA_CENTER_MM = 1.0
+"""Default bound on a camera centre's standard deviation (mm, root mean square distance).
+The sample rig's cameras: 0.14 mm; the camera without board views: 2.6 mm. 1 mm is twice the
+calibration's accuracy target (0.5 mm) and moves a triangulated landmark at the head by about
+as much as the landmarks' own noise (~1 mm); the same reasoning as :data:`MAX_SIGMA_PP_PX`."""
+
 
 class Config(StageConfig):
     method: Literal["dlt", "zhang"] = Field("dlt", description="intrinsics: DLT + RQ on the 3D object (paper), or Zhang on the board views")
@@ -53,6 +70,9 @@ class Config(StageConfig):
     min_corners: int = Field(12, ge=6, description="fewest corners accepted in an object image / per camera over the board views")
     min_board_views: int = Field(3, ge=1, description="fewest usable board views per camera for method zhang")
     compare_opencv: bool = Field(False, description="evaluate, experiment: also report what OpenCV alone gives (calibrateCamera + stereoCalibrate) on the same detections")
+    max_sigma_pp_px: float = Field(MAX_SIGMA_PP_PX, gt=0, description="fail when a camera's principal point is determined worse than this standard deviation (px; the default's reason: MAX_SIGMA_PP_PX)")
+    max_sigma_center_mm: float = Field(MAX_SIGMA_CENTER_MM, gt=0, description="fail when a camera's centre is determined worse than this standard deviation (mm; the default's reason: MAX_SIGMA_CENTER_MM)")
+    allow_weak: bool = Field(False, description="a camera beyond max_sigma_pp_px / max_sigma_center_mm only gets a warning, and the run goes on")
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
@@ -104,6 +124,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         sol = calibrate(templates, obs, n_boards, cfg.method, cfg.extrinsics, cfg.refine, cfg.distortion)
     except FieldError as e:  # the algorithms name no file; the rig file is the input at fault
         raise InputError(rig.path, e.field, e.message) from None
+    check_determined(rig, sol.sigma, cfg, ctx.log)
     rec = verify.calibration_model(sol.cameras, obs, sol.world_from_board, names)
     reproj = verify.reprojection_errors(rec, sol.cameras)
     metrics: dict = {
@@ -115,6 +136,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
         "reproj_px": reproj,
         "sampson_px": verify.sampson_errors(sol.cameras, obs),
         "corners": {c.name: int(np.sum(obs.cam == i)) for i, c in enumerate(templates)},
+        "sigma": sol.sigma,
     }
     final_dir = ctx.out.parent / NAME  # where the runner renames ctx.out to
     write_rig(ctx.out / "rig.yaml", calibrated_rig_doc(rig, sol.cameras, final_dir))
@@ -122,6 +144,31 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     for name, r in sol.rms_px.items():
         ctx.log.info("calibrate: %s RMS %.3f px", name, r)
     return metrics
+
+
+def check_determined(rig, sigma: dict[str, dict[str, float]], cfg: Config, log) -> None:
+    """Refuse (or, with ``allow_weak``, warn about) a camera the calibration does not determine.
+
+    ``sigma``: per camera the standard deviations of :func:`workbench.calib.determination.camera_sigmas`.
+    A camera fails when its principal point's (``hypot(sigma_cx, sigma_cy)``) exceeds
+    ``max_sigma_pp_px`` or its centre's exceeds ``max_sigma_center_mm``: one
+    :class:`~workbench.errors.InputError` naming the rig file and the camera (``cameras[i]``).
+    """
+    index = {e.name: i for i, e in enumerate(rig.doc.cameras)}
+    for name, sig in sigma.items():
+        pp, centre = principal_point_sigma(sig), sig["center_mm"]
+        weak = []
+        if pp > cfg.max_sigma_pp_px:
+            weak.append(f"its principal point to {pp:.3g} px (calibrate.max_sigma_pp_px: {cfg.max_sigma_pp_px:g})")
+        if centre > cfg.max_sigma_center_mm:
+            weak.append(f"its centre to {centre:.3g} mm (calibrate.max_sigma_center_mm: {cfg.max_sigma_center_mm:g})")
+        if not weak:
+            continue
+        what = (f"camera {name!r} is not determined by the calibration views: they fix " + " and ".join(weak)
+                + " (one standard deviation); give it more usable views of the targets")
+        if not cfg.allow_weak:
+            raise InputError(rig.path, f"cameras[{index[name]}]", what + ", or set calibrate.allow_weak: true")
+        log.warning("calibrate: WEAK CALIBRATION, used because calibrate.allow_weak is true: %s: cameras[%d]: %s", rig.path, index[name], what)
 
 
 def evaluate(ctx: StageContext, cfg: Config) -> dict:

@@ -19,7 +19,7 @@
 # landmarks_on_line {file} (every point moved onto the image diagonal) |
 # fill_image {file, value} (every pixel set to value) | npz_scale {file, key, factor} |
 # png_header_size {file, size: [w, h]} (the PNG header claims that size, the pixels stay) |
-# npz_del {file, key}
+# npz_del {file, key} | copy {file, from} (the file replaced by a copy of another)
 
 # ------------------------------------------------------------------ rig.yaml
 - id: rig_missing_image
@@ -471,3 +471,18 @@
   set: [fit.rbf.smoothing=-1]
   corrupt: []
   expect: {file: "--set fit.rbf.smoothing=-1", field: fit.rbf.smoothing}
+
+# ------------------------------------------------------------------ calibration not determined (calibrate.sigma.*)
+- id: calibrate_toy_rig_not_determined_to_the_default_bounds
+  pipeline: cal
+  set: [calibrate.allow_weak=false]
+  corrupt: []
+  expect: {file: rig/rig.yaml, field: "cameras[0]"}
+- id: calibrate_camera_whose_board_views_show_no_board
+  pipeline: cal
+  via: subprocess
+  set: [calibrate.allow_weak=false, calibrate.max_sigma_pp_px=20, calibrate.max_sigma_center_mm=10]
+  corrupt:
+    - {copy: {file: rig/calib/board_left_00.png, from: rig/images/left.png}}
+    - {copy: {file: rig/calib/board_left_01.png, from: rig/images/left.png}}
+  expect: {file: rig/rig.yaml, field: "cameras[2]"}
