@@ -34,6 +34,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("pipeline runner", ("pipeline",)),
     ("run folders: ownership and locking", ("run_claim",)),
     ("pipeline configuration", ("config",)),
+    ("the rig's capture files checked before work", ("input_checks",)),
     ("synthetic rigs: subjects, captures and landmark conventions made with the domain packages", ("synth",)),
     ("domain: calibration, fitting, dense refinement, texture, expressions, the report",
      ("calib", "expression", "fit", "refine", "report", "texture")),

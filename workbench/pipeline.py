@@ -55,6 +55,7 @@ import workbench
 from workbench.config import Pipeline, StageConfig, inputs_of
 from workbench.core.camera import Camera
 from workbench.import_closure import closure_digest
+from workbench.input_checks import check_rig_files
 from workbench.io.images import read_mask
 from workbench.io.jsonfile import dumps_json, write_json
 from workbench.io.yamlfile import read_yaml
@@ -299,7 +300,10 @@ def run_pipeline(
     run folder's root (``report.html``).
 
     Stages may define ``check(ctx, cfg)``: it runs for every stage of the pipeline before any
-    stage runs, so bad input that can be seen up front stops the run before any work.
+    stage runs, so bad input that can be seen up front stops the run before any work. Before
+    them every camera's image, mask and landmark file is checked
+    (:func:`workbench.input_checks.check_rig_files`); a stage that sets ``COLOUR_IMAGES = True``
+    needs the capture images in colour.
     """
     modules = {m.NAME: m for m in registry}
     readers = {m.NAME: m.load for m in registry if hasattr(m, "load")}
@@ -319,8 +323,9 @@ def run_pipeline(
     layout = RunLayout(stages=tuple(modules), root_files=root_files,
                        inputs={"rig file": Path(pipe.rig), "generic model card": Path(pipe.generic)})
     with claimed_run_folder(run_dir, layout) as claim:  # a folder not ours, or busy, stops before any check
-        try:
-            for name in pipe.stages:  # up-front checks: they write nothing; the claim is undone if they fail
+        try:  # up-front checks: they write nothing; the claim is undone if they fail
+            check_rig_files(rig, colour=any(getattr(modules[n], "COLOUR_IMAGES", False) for n in pipe.stages))
+            for name in pipe.stages:
                 check = getattr(modules[name], "check", None)
                 if check is not None:
                     check(context(name, run_dir / name), pipe.section(name))

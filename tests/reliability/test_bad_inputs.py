@@ -88,6 +88,27 @@ def corrupt(root: Path, op: dict) -> None:
     elif kind == "fill_image":
         img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
         cv2.imwrite(str(path), np.full_like(img, arg["value"]))
+    elif kind == "remap_image":  # pixel values mapped ({from: to}), the others kept
+        img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        out = img.copy()
+        for a, b in arg["values"].items():
+            out[img == int(a)] = int(b)
+        cv2.imwrite(str(path), out)
+    elif kind == "blur_image":
+        img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        cv2.imwrite(str(path), cv2.GaussianBlur(img, (arg["ksize"], arg["ksize"]), 0))
+    elif kind == "to_16bit":
+        img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        cv2.imwrite(str(path), img.astype(np.uint16) * 257)
+    elif kind == "to_grey":
+        cv2.imwrite(str(path), cv2.imread(str(path), cv2.IMREAD_GRAYSCALE))
+    elif kind == "convert_image":  # written to another file (its extension chooses the format), optionally resized
+        img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if "size" in arg:
+            img = cv2.resize(img, tuple(arg["size"]), interpolation=cv2.INTER_AREA)
+        cv2.imwrite(str(root / arg["to"]), img)
+    elif kind == "mkdir":
+        path.mkdir(parents=True)
     elif kind == "png_header_size":  # the IHDR chunk claims another size (its CRC kept valid), the pixels stay
         data = bytearray(path.read_bytes())
         assert data[12:16] == b"IHDR", path

@@ -5,6 +5,7 @@ Images in memory are RGB ``uint8`` arrays of shape (H, W, 3); masks are ``bool``
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -96,6 +97,13 @@ _JPEG_SOF = frozenset(range(0xC0, 0xD0)) - {0xC4, 0xC8, 0xCC}
 def jpeg_header_size(data: bytes) -> tuple[int, int] | None:
     """(width, height) from a JPEG's start-of-frame segment, or None when ``data`` does not start
     like a JPEG or has no such segment before its first scan (the size is read, not the pixels)."""
+    frame = _jpeg_frame(data)
+    return None if frame is None else frame[:2]
+
+
+def _jpeg_frame(data: bytes) -> tuple[int, int, int, int] | None:
+    """(width, height, bits per sample, components) of a JPEG's start-of-frame segment (None: see
+    :func:`jpeg_header_size`)."""
     if data[:2] != b"\xff\xd8":
         return None
     i = 2
@@ -108,11 +116,63 @@ def jpeg_header_size(data: bytes) -> tuple[int, int] | None:
             return None
         length = int.from_bytes(data[i + 2:i + 4], "big")
         if marker in _JPEG_SOF:
-            if i + 9 > len(data):
+            if i + 10 > len(data):
                 return None
-            return int.from_bytes(data[i + 7:i + 9], "big"), int.from_bytes(data[i + 5:i + 7], "big")
+            return (int.from_bytes(data[i + 7:i + 9], "big"), int.from_bytes(data[i + 5:i + 7], "big"),
+                    data[i + 4], data[i + 9])
         i += 2 + length
     return None
+
+
+@dataclass(frozen=True)
+class ImageHeader:
+    """What an image file's header says, read without decoding the pixels (:func:`read_header`).
+
+    Attributes
+    ----------
+    format : ``"PNG"`` or ``"JPEG"``.
+    width, height : px.
+    bit_depth : bits per sample (a palette PNG: 8, its palette's).
+    colour : the pixels have colour channels (PNG colour types 2, 3, 6; a 3-component JPEG),
+        not grey (PNG 0, 4; a 1-component JPEG).
+    complete : the file ends as its format requires (PNG: the IEND chunk; JPEG: the EOI marker),
+        so it was not cut short.
+    """
+
+    format: str
+    width: int
+    height: int
+    bit_depth: int
+    colour: bool
+    complete: bool
+
+
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
+
+
+def read_header(path: str | Path) -> ImageHeader | None:
+    """The header of a PNG or JPEG file (its first 64 KiB and last bytes are read), or None
+    when the file is neither (or its header is cut off)."""
+    with open(path, "rb") as f:
+        head = f.read(1 << 16)
+        f.seek(max(0, f.seek(0, 2) - 64))
+        tail = f.read()
+    size = png_header_size(head)
+    if size is not None and len(head) >= 26:
+        depth, ctype = head[24], head[25]
+        return ImageHeader("PNG", *size, 8 if ctype == 3 else depth, ctype in (2, 3, 6), _PNG_END in tail)
+    frame = _jpeg_frame(head)
+    if frame is not None:
+        return ImageHeader("JPEG", frame[0], frame[1], frame[2], frame[3] >= 3, b"\xff\xd9" in tail[-32:])
+    return None
+
+
+def read_stored(path: str | Path, size: tuple[int, int] | None = None, field: str = "") -> np.ndarray:
+    """An image's pixels as the file stores them: uint8 or uint16, (H, W) grey or (H, W, C) BGR(A)
+    (the header's size is checked before decoding, as by :func:`read_image`)."""
+    img = _decode(path, cv2.IMREAD_UNCHANGED, field, size)
+    _check_size(img, path, size, field)
+    return img
 
 
 def _decode(path: str | Path, flag: int, field: str, size: tuple[int, int] | None = None) -> np.ndarray:
@@ -132,7 +192,9 @@ def _decode(path: str | Path, flag: int, field: str, size: tuple[int, int] | Non
     if claimed is not None and claimed[0] * claimed[1] > MAX_PIXELS:
         raise InputError(path, field, f"the file's header says {claimed[0]}x{claimed[1]}, more than {MAX_PIXELS} pixels "
                                       "(not decoded)")
-    img = cv2.imdecode(data, flag) if data.size else None
+    if data.size == 0:
+        raise InputError(path, field, "the image file is empty (0 bytes)")
+    img = cv2.imdecode(data, flag)
     if img is None:
         raise InputError(path, field, "not a readable image (truncated or unknown format)")
     return img

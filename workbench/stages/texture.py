@@ -54,6 +54,7 @@ from workbench.texture.bake import Bake, BakeOptions, View, bake_variants
 NAME = "texture"
 NEEDS = ("fit",)
 USES = ("calibrate", "masks", "refine")  # the refined head replaces the fitted one
+COLOUR_IMAGES = True  # the texture is blended from the capture images: the run checks up front that they are in colour
 
 TEXTURE_PNG, OBJ, MTL = "texture.png", "head.obj", "head.mtl"
 CONFIDENCE_PNG, SOURCE_PNG, INFO_JSON, HELDOUT_PNG = "confidence.png", "source_view.png", "texture.json", "heldout.png"

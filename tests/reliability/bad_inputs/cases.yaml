@@ -19,7 +19,9 @@
 # landmarks_on_line {file} (every point moved onto the image diagonal) |
 # fill_image {file, value} (every pixel set to value) | npz_scale {file, key, factor} |
 # png_header_size {file, size: [w, h]} (the PNG header claims that size, the pixels stay) |
-# npz_del {file, key} | copy {file, from} (the file replaced by a copy of another)
+# npz_del {file, key} | copy {file, from} (the file replaced by a copy of another) |
+# remap_image {file, values: {from: to}} | blur_image {file, ksize} | to_16bit {file} |
+# to_grey {file} | convert_image {file, to, size (optional)} | mkdir PATH
 
 # ------------------------------------------------------------------ rig.yaml
 - id: rig_missing_image
@@ -486,3 +488,113 @@
     - {copy: {file: rig/calib/board_left_00.png, from: rig/images/left.png}}
     - {copy: {file: rig/calib/board_left_01.png, from: rig/images/left.png}}
   expect: {file: rig/rig.yaml, field: "cameras[2]"}
+
+# ------------------------------------------------------------------ checks before work: every camera's image, mask, landmarks
+- id: mask_all_white
+  pipeline: fast
+  via: subprocess
+  corrupt: [{fill_image: {file: rig/masks/left.png, value: 255}}]
+  expect: {file: rig/masks/left.png, field: "cameras[2].mask"}
+- id: mask_all_black_in_a_run_that_calibrates_first
+  pipeline: cal
+  corrupt: [{fill_image: {file: rig/masks/right.png, value: 0}}]
+  expect: {file: rig/masks/right.png, field: "cameras[0].mask"}
+- id: mask_values_zero_and_one
+  pipeline: fast
+  corrupt: [{remap_image: {file: rig/masks/center.png, values: {255: 1}}}]
+  expect: {file: rig/masks/center.png, field: "cameras[1].mask"}
+- id: mask_zero_bytes
+  pipeline: tex
+  corrupt: [{truncate: {file: rig/masks/left.png, keep: 0}}]
+  expect: {file: rig/masks/left.png, field: "cameras[2].mask"}
+- id: mask_with_grey_edges
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{blur_image: {file: rig/masks/right.png, ksize: 5}}]
+  expect: {file: rig/masks/right.png, field: "cameras[0].mask"}
+- id: mask_16_bit
+  pipeline: fast
+  corrupt: [{to_16bit: {file: rig/masks/center.png}}]
+  expect: {file: rig/masks/center.png, field: "cameras[1].mask"}
+- id: mask_inverted
+  pipeline: fast
+  corrupt: [{remap_image: {file: rig/masks/left.png, values: {0: 255, 255: 0}}}]
+  expect: {file: rig/masks/left.png, field: "cameras[2].mask"}
+- id: mask_of_the_heldout_camera_full
+  pipeline: fast
+  corrupt: [{fill_image: {file: rig/masks/heldout.png, value: 255}}]
+  expect: {file: rig/masks/heldout.png, field: "cameras[3].mask"}
+- id: image_16_bit
+  pipeline: fast
+  corrupt: [{to_16bit: {file: rig/images/right.png}}]
+  expect: {file: rig/images/right.png, field: "cameras[0].image"}
+- id: image_greyscale_for_the_texture
+  pipeline: tex
+  via: subprocess
+  corrupt: [{to_grey: {file: rig/images/left.png}}]
+  expect: {file: rig/images/left.png, field: "cameras[2].image"}
+- id: image_of_the_heldout_camera_truncated
+  pipeline: fast
+  corrupt: [{truncate: {file: rig/images/heldout.png, keep: 5000}}]
+  expect: {file: rig/images/heldout.png, field: "cameras[3].image"}
+- id: image_jpeg_of_the_wrong_size
+  pipeline: fast
+  corrupt:
+    - {convert_image: {file: rig/images/center.png, to: rig/images/center.jpg, size: [300, 300]}}
+    - {yaml_set: {file: rig/rig_prior.yaml, key: cameras.1.image, value: images/center.jpg}}
+  expect: {file: rig/images/center.jpg, field: "cameras[1].image"}
+- id: image_jpeg_truncated
+  pipeline: fast
+  corrupt:
+    - {convert_image: {file: rig/images/center.png, to: rig/images/center.jpg}}
+    - {truncate: {file: rig/images/center.jpg, keep: 4000}}
+    - {yaml_set: {file: rig/rig_prior.yaml, key: cameras.1.image, value: images/center.jpg}}
+  expect: {file: rig/images/center.jpg, field: "cameras[1].image"}
+- id: landmarks_off_the_head
+  pipeline: fast
+  prepopulated: true
+  corrupt: [{json_set: {file: rig/landmarks/left.json, key: "30", value: [6.0, 6.0]}}]
+  expect: {file: rig/landmarks/left.json, field: "30"}
+
+# ------------------------------------------------------------------ more rig, landmark and pipeline values
+- id: rig_nan_distortion
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.dist.0, value: .nan}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].dist"}
+- id: rig_nan_rotation
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.2.R.1.1, value: .nan}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[2].R"}
+- id: rig_unknown_camera_model
+  pipeline: cal
+  corrupt: [{yaml_set: {file: rig/rig.yaml, key: cameras.0.model, value: FISHEYE}}]
+  expect: {file: rig/rig.yaml, field: "cameras[0].model"}
+- id: rig_unknown_camera_role
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.3.role, value: spare}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[3].role"}
+- id: rig_negative_width
+  pipeline: fast
+  corrupt: [{yaml_set: {file: rig/rig_prior.yaml, key: cameras.0.width, value: -384}}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[0].width"}
+- id: rig_board_images_of_an_unknown_camera
+  pipeline: cal
+  corrupt: [{yaml_set: {file: rig/rig.yaml, key: calibration.board.images.nobody, value: [calib/board_left_00.png]}}]
+  expect: {file: rig/rig.yaml, field: "calibration.board.images.nobody"}
+- id: rig_landmarks_path_is_a_folder
+  pipeline: fast
+  corrupt: [{delete: rig/landmarks/left.json}, {mkdir: rig/landmarks/left.json}]
+  expect: {file: rig/rig_prior.yaml, field: "cameras[2].landmarks"}
+- id: landmarks_empty_file
+  pipeline: fast
+  corrupt: [{write: {file: rig/landmarks/center.json, text: ""}}]
+  expect: {file: rig/landmarks/center.json, field: "line 1"}
+- id: landmarks_three_coordinates
+  pipeline: fast
+  corrupt: [{json_set: {file: rig/landmarks/right.json, key: "36", value: [100.0, 120.0, 1.0]}}]
+  expect: {file: rig/landmarks/right.json, field: "36"}
+- id: pipeline_calibration_bound_not_positive
+  pipeline: cal
+  set: [calibrate.max_sigma_pp_px=0]
+  corrupt: []
+  expect: {file: "--set calibrate.max_sigma_pp_px=0", field: calibrate.max_sigma_pp_px}
