@@ -92,3 +92,13 @@ def test_a_camera_without_board_views_is_determined_worse():
     name = cams[2].name
     assert principal_point_sigma(weak[name]) > 3 * principal_point_sigma(full[name])
     assert weak[name]["center_mm"] > 3 * full[name]["center_mm"]
+
+
+def test_without_the_final_adjustment_the_sigmas_are_still_given():
+    """refine: false linearises the joint problem at the initial solution: finite sigmas for every camera."""
+    truth = _truth(3)
+    cams = truth[0]
+    tmpl = [Camera(c.name, c.width, c.height, np.eye(3), np.eye(3), np.zeros(3), np.zeros(4), c.model) for c in cams]
+    sol = calibrate(tmpl, _draw(truth, np.random.default_rng([7, 4])), len(truth[4]), "dlt", "from_target", refine=False)
+    assert set(sol.sigma) == {c.name for c in cams}
+    assert all(np.isfinite(v) and v > 0 for s in sol.sigma.values() for v in s.values())

@@ -50,15 +50,17 @@ A camera the rig's views determine well lands far below it (the sample rig: 0.6 
 images, f ~ 2900 px, the object and 24 board poses), one calibrated from its single view of
 the object alone far above it (the same camera with its board views unusable: 5.6 px, its
 principal point then 10 px off). 2 px is twice the accuracy the calibration aims at (1 px,
-benchmarks/bench_calibrate.py): at f ~ 3000 px and 1 m it tilts the camera's rays by 0.04
-degrees, 0.7 mm at the head, the scale of the triangulated landmarks' own noise; beyond it the
-calibration, not the landmarks, limits the head."""
+benchmarks/bench_calibrate.py): at f ~ 2900 px and 1 m it tilts the camera's rays by 0.04
+degrees, 0.7 mm at the head, about the triangulated landmarks' own noise (0.25 .. 0.55 mm in
+the sample run, more for hand-marked points); beyond it the calibration, not the landmarks,
+limits the head."""
 
 MAX_SIGMA_CENTER_MM = 1.0
 """Default bound on a camera centre's standard deviation (mm, root mean square distance).
 The sample rig's cameras: 0.14 mm; the camera without board views: 2.6 mm. 1 mm is twice the
-calibration's accuracy target (0.5 mm) and moves a triangulated landmark at the head by about
-as much as the landmarks' own noise (~1 mm); the same reasoning as :data:`MAX_SIGMA_PP_PX`."""
+calibration's accuracy target (0.5 mm), and a camera displaced by it moves the landmarks it
+triangulates by up to about as much, beyond their own noise (0.25 .. 0.55 mm in the sample run);
+the same reasoning as :data:`MAX_SIGMA_PP_PX`."""
 
 
 class Config(StageConfig):
