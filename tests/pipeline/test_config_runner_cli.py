@@ -9,12 +9,14 @@ import types
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 import pytest
 from pydantic import Field
 
 from workbench import cli
 from workbench.config import StageConfig, load_pipeline, parse_overrides
 from workbench.errors import InputError
+from workbench.io.images import write_png
 from workbench.pipeline import run_pipeline
 
 CALLS: list[str] = []
@@ -119,10 +121,10 @@ def test_skip_unchanged_and_force(project):
     assert CALLS == ["alpha", "beta", "beta", "alpha", "beta"]
     # a changed rig file redoes everything
     (project / "rig" / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48, image: im.png}\n")
-    (project / "rig" / "im.png").write_bytes(b"one")
+    write_png(project / "rig" / "im.png", np.full((48, 64), 1, np.uint8))  # the run checks the images a rig names
     run_pipeline(load_pipeline(project / "p.yaml", REG, ["beta.gain=4", "alpha.gain=2"]), REG, out)
     assert len(CALLS) == 7
-    (project / "rig" / "im.png").write_bytes(b"two")  # a file the rig names changed
+    write_png(project / "rig" / "im.png", np.full((48, 64), 2, np.uint8))  # a file the rig names changed
     run_pipeline(load_pipeline(project / "p.yaml", REG, ["beta.gain=4", "alpha.gain=2"]), REG, out)
     assert CALLS[-2:] == ["alpha", "beta"] and len(CALLS) == 9
     (project / "rig" / "unrelated.txt").write_text("x")  # a file the rig does not name: no effect

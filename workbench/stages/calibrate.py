@@ -35,6 +35,7 @@ from workbench.core.camera import Camera
 from workbench.core.colmap import write_model
 from workbench.core.errors import FieldError
 from workbench.errors import InputError
+from workbench.input_checks import check_image
 from workbench.io.images import read_gray
 from workbench.io.yamlfile import parse, read_yaml
 from workbench.pipeline import StageConfig, StageContext
@@ -78,17 +79,24 @@ class Config(StageConfig):
 
 
 def check(ctx: StageContext, cfg: Config) -> None:
-    """Up-front validation (before any stage runs): the captures the method needs, every file present."""
+    """Up-front validation (before any stage runs): the captures the method needs, every file
+    present, a complete 8-bit PNG or JPEG of its camera's size by its header
+    (:func:`workbench.input_checks.check_image`)."""
     rig = ctx.rig
     cal = rig.doc.calibration
     if cfg.method == "zhang" and not cfg.use_board:
         raise InputError(ctx.pipeline.source, "calibrate.use_board",
                          "method zhang calibrates from the board views, so use_board: false contradicts it (drop it, or use method dlt)")
     _require_captures(rig, cfg)
+    sizes = {e.name: (e.width, e.height) for e in rig.doc.cameras}
+    for kind, imgs in (("object", cal.object.images if cal.object else {}), ("board", cal.board.images if cal.board else {})):
+        for name in imgs:
+            if name not in sizes:
+                raise InputError(rig.path, f"calibration.{kind}.images.{name}", f"no camera named {name!r} in the rig")
     names = [e.name for e in rig.entries("capture")]
     if cal.object is not None:
         for name, rel in cal.object.images.items():
-            _check_file(rig, rel, f"calibration.object.images.{name}")
+            _check_file(rig, rel, f"calibration.object.images.{name}", sizes[name])
         if cfg.method == "dlt":
             for name in names:
                 if name not in cal.object.images:
@@ -96,12 +104,7 @@ def check(ctx: StageContext, cfg: Config) -> None:
     if cal.board is not None:
         for name, rels in cal.board.images.items():
             for k, rel in enumerate(rels):
-                _check_file(rig, rel, f"calibration.board.images.{name}[{k}]")
-    known = set(e.name for e in rig.doc.cameras)
-    for kind, imgs in (("object", cal.object.images if cal.object else {}), ("board", cal.board.images if cal.board else {})):
-        for name in imgs:
-            if name not in known:
-                raise InputError(rig.path, f"calibration.{kind}.images.{name}", f"no camera named {name!r} in the rig")
+                _check_file(rig, rel, f"calibration.board.images.{name}[{k}]", sizes[name])
 
 
 def _require_captures(rig, cfg: Config) -> None:
@@ -112,9 +115,10 @@ def _require_captures(rig, cfg: Config) -> None:
         raise InputError(rig.path, "calibration.board", "method zhang needs a planar calibration board (calibration.board)")
 
 
-def _check_file(rig, rel: str, field: str) -> None:
+def _check_file(rig, rel: str, field: str, size: tuple[int, int]) -> None:
     if not rig.resolve(rel).is_file():
         raise InputError(rig.path, field, f"calibration image not found: {rig.resolve(rel)}")
+    check_image(rig.resolve(rel), size, field)
 
 
 def run(ctx: StageContext, cfg: Config) -> dict:

@@ -598,3 +598,12 @@
   set: [calibrate.max_sigma_pp_px=0]
   corrupt: []
   expect: {file: "--set calibrate.max_sigma_pp_px=0", field: calibrate.max_sigma_pp_px}
+- id: rig_calibration_object_image_of_the_wrong_size
+  pipeline: cal
+  corrupt: [{resize_image: {file: rig/calib/object_center.png, size: [200, 200]}}]
+  expect: {file: rig/calib/object_center.png, field: "calibration.object.images.center"}
+- id: rig_board_image_16_bit
+  pipeline: cal
+  prepopulated: true
+  corrupt: [{to_16bit: {file: rig/calib/board_right_00.png}}]
+  expect: {file: rig/calib/board_right_00.png, field: "calibration.board.images.right[0]"}
