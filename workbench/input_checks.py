@@ -47,8 +47,12 @@ def check_rig_files(rig: Rig, colour: bool = False) -> None:
 def check_image(path: Path, size: tuple[int, int], field: str, colour: bool = False) -> None:
     """A capture image by its header: PNG or JPEG, ``size`` (width, height), 8-bit, complete, colour if asked."""
     h = read_header(path)
-    if h is None:
-        read_stored(path, size, field)  # neither PNG nor JPEG: the decoder decides (and names the problem)
+    if h is None:  # neither PNG nor JPEG: decoded (rare), the same rules on the pixels
+        img = read_stored(path, size, field)
+        if img.dtype != np.uint8:
+            raise InputError(path, field, f"a {img.dtype.itemsize * 8}-bit image; the workbench reads 8-bit images (convert it to 8 bits per channel)")
+        if colour and img.ndim == 2:
+            raise InputError(path, field, "a greyscale image, but the texture stage needs colour captures (give the colour image)")
         return
     fits = {tuple(size)} if h.format == "PNG" else {tuple(size), tuple(size)[::-1]}
     if (h.width, h.height) not in fits:

@@ -83,3 +83,12 @@ def test_landmarks_mostly_off_the_mask_blame_the_mask(tmp_path):
     with pytest.raises(InputError) as e:
         check_landmarks_on_head(pts, mask, tmp_path / "l.json", tmp_path / "m.png", "cameras[2].mask")
     assert str(e.value).startswith(f"{tmp_path / 'm.png'}: cameras[2].mask: 5 of the 6 landmarks")
+
+
+def test_an_image_neither_png_nor_jpeg_is_decoded_and_held_to_the_same_rules(tmp_path):
+    cv2.imwrite(str(tmp_path / "g.bmp"), np.full((30, 50), 90, np.uint8))
+    check_image(tmp_path / "g.bmp", (50, 30), "cameras[0].image")
+    with pytest.raises(InputError, match="greyscale"):
+        check_image(tmp_path / "g.bmp", (50, 30), "cameras[0].image", colour=True)
+    with pytest.raises(InputError, match="image is 50x30, the rig says 60x30"):
+        check_image(tmp_path / "g.bmp", (60, 30), "cameras[0].image")
