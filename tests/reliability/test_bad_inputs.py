@@ -29,7 +29,7 @@ CASES = yaml.safe_load((Path(__file__).parent / "bad_inputs" / "cases.yaml").rea
 
 def test_the_corpus_is_large_and_well_formed():
     ids = [c["id"] for c in CASES]
-    assert len(ids) >= 30 and len(set(ids)) == len(ids)
+    assert len(ids) >= 110 and len(set(ids)) == len(ids)  # the README's promise
     kinds = {i.split("_")[0] for i in ids}
     assert {"rig", "landmarks", "card", "pipeline"} <= kinds
     assert sum(c.get("via") == "subprocess" for c in CASES) >= 5

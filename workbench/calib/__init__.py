@@ -9,6 +9,7 @@
 - :mod:`~workbench.calib.refine` — joint bundle adjustment (analytic sparse Jacobian, Levenberg-Marquardt).
 - :mod:`~workbench.calib.distortion` — which distortion terms each camera estimates (Wald tests on the joint problem).
 - :mod:`~workbench.calib.weights` — per-view corner noise model (weights of the joint refinement).
+- :mod:`~workbench.calib.determination` — how well the adjustment determines each camera (standard deviations).
 - :mod:`~workbench.calib.solve` — a whole rig calibration from observations (method x extrinsics).
 - :mod:`~workbench.calib.verify` — pycolmap Reconstruction, reprojection / Sampson errors, truth errors.
 - :mod:`~workbench.calib.stereo_photos` — OpenCV's stereo sample photos as input (tests, benchmark).
