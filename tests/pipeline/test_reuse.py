@@ -9,11 +9,13 @@ import types
 from pathlib import Path
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from workbench.cli import _calibration_source
 from workbench.config import StageConfig, load_pipeline
 from workbench.errors import InputError
+from workbench.io.images import write_png
 from workbench.pipeline import file_digest, run_pipeline, stage_keys
 from workbench.rig.rigfile import Rig, RigFile
 from workbench.stages import calibrate
@@ -50,7 +52,7 @@ def _face() -> types.ModuleType:
 
     def run(ctx, cfg):
         CALLS.append("face")
-        (ctx.out / "face.txt").write_text((ctx.rig.root / "face.txt").read_text())
+        (ctx.out / "face.png").write_bytes((ctx.rig.root / "face.png").read_bytes())
         return {}
 
     mod.NAME, mod.NEEDS, mod.Config, mod.run = "face", ("calib",), Config, run
@@ -65,9 +67,9 @@ def project(tmp_path):
     for k in range(2):
         rig = tmp_path / f"rig{k}"
         rig.mkdir()
-        (rig / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48, image: face.txt}\n")
+        (rig / "rig.yaml").write_text("cameras:\n  - {name: c0, width: 64, height: 48, image: face.png}\n")
         (rig / "calib.txt").write_text("the rig's calibration\n")
-        (rig / "face.txt").write_text(f"face {k}\n")
+        write_png(rig / "face.png", np.full((48, 64, 3), 40 * (k + 1), np.uint8))  # a real image: runs check them up front
     (tmp_path / "card.yaml").write_text("mesh: none\n")
     (tmp_path / "p.yaml").write_text("name: t\nrig: rig0/rig.yaml\ngeneric: card.yaml\nstages: [calib, face]\n")
     CALLS.clear()
