@@ -8,6 +8,7 @@ from tests.support.stage_context import stage_context
 
 from workbench.io.images import read_image, write_png  # noqa: E402
 from workbench.io.jsonfile import read_json  # noqa: E402
+from workbench.render.legend import PANEL_W  # noqa: E402
 from workbench.landmarks.scheme import NAMES  # noqa: E402
 from workbench.pipeline import produce  # noqa: E402
 from workbench.rig.rigfile import load_rig  # noqa: E402
@@ -52,7 +53,7 @@ def test_noisy_rig_with_a_misplaced_view(tmp_path):
     # overlays: one per view, marks drawn where the landmarks are
     for cam in ("right", "front", "left"):
         img = read_image(out / "overlays" / f"{cam}.png")
-        assert img.shape == (1024, 1024, 3)
+        assert img.shape == (1024, 1024 + PANEL_W, 3)  # the view, then its legend
         xy = np.round(np.array(read_json(rig.root / "landmarks" / f"{cam}.json")["30"])).astype(int)
         patch = img[xy[1] - 6 : xy[1] + 7, xy[0] - 6 : xy[0] + 7]
         assert (patch != 64).any()

@@ -4,13 +4,16 @@ Colours (RGB): marked landmark = green ring, reprojection of the triangulated po
 cross, residual ``reprojection - marked`` magnified ``magnify`` times = yellow line from the
 marked point. An observation not used (dropped as an outlier, or the point is seen in one view
 only) = magenta ring, with its unmagnified residual in magenta when the point has a 3D
-position. A legend in the top-left corner states the magnification.
+position. A legend on the right (:mod:`workbench.render.legend`) names every colour and states
+the magnification.
 """
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
+
+from workbench.render.legend import legend, with_key
 
 GREEN, RED, YELLOW, MAGENTA, WHITE = (0, 220, 0), (255, 40, 40), (255, 230, 0), (255, 0, 255), (255, 255, 255)
 
@@ -36,7 +39,7 @@ def draw_residuals(
 
     Returns
     -------
-    (H, W, 3) uint8 RGB copy with the overlay.
+    (H, W + PANEL_W, 3) uint8 RGB (:data:`workbench.render.legend.PANEL_W`): a copy with the overlay, and its legend on the right.
     """
     out = np.ascontiguousarray(image.copy())
     H, W = out.shape[:2]
@@ -60,6 +63,5 @@ def draw_residuals(
         if labels is not None:
             at = (int(o[0]) + 5 * s, int(o[1]) - 5 * s)
             cv2.putText(out, labels[n], at, cv2.FONT_HERSHEY_SIMPLEX, 0.3 * s, WHITE, 1, cv2.LINE_AA)
-    legend = f"marked (green), reprojected (red), residual x{magnify:g} (yellow), dropped or single-view (magenta)"
-    cv2.putText(out, legend, (8 * s, 20 * s), cv2.FONT_HERSHEY_SIMPLEX, 0.45 * s, WHITE, s, cv2.LINE_AA)
-    return out
+    key = [("marked", GREEN), ("reprojected", RED), (f"residual x{magnify:g}", YELLOW), ("dropped / 1 view", MAGENTA)]
+    return with_key(out, legend(key, H, "landmarks"))
