@@ -3,6 +3,7 @@ folders stay byte-identical to serial runs, and a worker killed mid-batch change
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import signal
@@ -78,6 +79,8 @@ def test_subjects_of_one_rig_calibrate_once(project):
     for k in (0, 1):  # taken from the shared run, not calibrated again
         assert rows[f"s{k}"]["calibration_from"] == shared["run"] and "calibrate" in rows[f"s{k}"]["skipped"]
     assert "calibration_from" not in rows["s2"] and rows["s2"]["skipped"] == []
+    table = {r["subject"]: r for r in csv.DictReader((project / "batch" / "batch.csv").open())}
+    assert table["s0"]["calibration_from"] == shared["run"] and table["s2"]["calibration_from"] == ""
     _same_as_serial(project, "batch")
     again = subprocess.run(_batch(project, "batch"), cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr  # a second batch resumes: every stage of every subject unchanged
@@ -120,3 +123,14 @@ def test_groups_are_the_keys_shared_by_two_or_more():
 
     assert calibration_groups(["a", "b", "a", None, "c", "b", "a"]) == [[0, 2, 6], [1, 5]]
     assert calibration_groups([None, None]) == [] and calibration_groups(["a"]) == []
+
+
+def test_the_shared_calibration_can_be_turned_off():
+    import argparse
+
+    from workbench.commands import batch
+
+    sub = argparse.ArgumentParser().add_subparsers()
+    p = batch.add_parser(sub)
+    assert p.parse_args(["p.yaml", "r"]).share_calibration is True
+    assert p.parse_args(["p.yaml", "r", "--no-shared-calibration"]).share_calibration is False

@@ -287,12 +287,12 @@ def _result(future, subject: Subject) -> dict:
 
 def _write_csv(path: Path, rows: list[dict]) -> None:
     stages = sorted({k for r in rows for k in r.get("stage_s", {})})
-    head = ["subject", "status", "error", "wall_s"] + [f"{s}_s" for s in stages] + list(KEY_FIGURES)
+    head = ["subject", "status", "error", "calibration_from", "wall_s"] + [f"{s}_s" for s in stages] + list(KEY_FIGURES)
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(head)
         for r in rows:
-            w.writerow([r["subject"], r["status"], r["error"] or "", r.get("wall_s", "")]
+            w.writerow([r["subject"], r["status"], r["error"] or "", r.get("calibration_from") or "", r.get("wall_s", "")]
                        + [r.get("stage_s", {}).get(s, "") for s in stages]
                        + [r.get("figures", {}).get(k, "") for k in KEY_FIGURES])
 
@@ -307,6 +307,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     g.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="STAGE.KEY=VALUE")
     p.add_argument("--force", action="store_true", help="redo every stage of every subject")
+    p.add_argument("--no-shared-calibration", dest="share_calibration", action="store_false",
+                   help="every subject calibrates on its own, even when subjects share a rig's calibration shots")
     p.set_defaults(func=main)
     return p
 
@@ -321,7 +323,7 @@ def main(args: argparse.Namespace) -> int:
     subjects = expand_rigs(args.rigs, args.out)
     quiet = getattr(args, "quiet", False)
     say = (lambda s: None) if quiet else (lambda s: console.print(s))
-    options = BatchOptions(tuple(args.overrides), args.force, args.workers, args.scheduler)
+    options = BatchOptions(tuple(args.overrides), args.force, args.workers, args.scheduler, args.share_calibration)
     rows = run_batch(args.pipeline.resolve(), subjects, args.out, options, say, progress_for(quiet))
     bad = [r for r in rows if r["status"] != "ok"]
     for r in bad:
