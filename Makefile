@@ -54,9 +54,17 @@ browser:
 	  else echo "chromium not found and cannot be installed here: the report rendering test will be skipped" >&2; fi; \
 	fi
 
+# Test-only client: Blender as a Python module (bpy, which pins numpy < 2, so in its own venv);
+# tests/commands/test_blender.py imports the exported .glb in it. Where bpy cannot be installed
+# (no Python 3.11, no network), the test is skipped with the reason.
+BLENDER_VENV := .venv-blender
+$(BLENDER_VENV)/.installed:
+	@{ $(PYTHON) -m venv $(BLENDER_VENV) && $(BLENDER_VENV)/bin/python -m pip install --quiet bpy==5.0.1; } > $(BLENDER_VENV).log 2>&1 \
+	  && touch $@ || echo "bpy could not be installed (see $(BLENDER_VENV).log): the Blender test will be skipped" >&2
+
 # The suite in TEST_WORKERS processes (pytest-xdist); each test is single-threaded (OPENBLAS_NUM_THREADS=1).
 TEST_WORKERS ?= 2
-test: setup $(GLTF_VALIDATOR) browser
+test: setup $(GLTF_VALIDATOR) browser $(BLENDER_VENV)/.installed
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist worksteal
 
 bench: setup
@@ -76,4 +84,4 @@ sample: setup
 	$(BIN)/workbench synth sample_rigs/synthetic_3cam --subject-seed 1 --force
 
 clean:
-	rm -rf $(VENV) $(MP_VENV) runs
+	rm -rf $(VENV) $(MP_VENV) $(BLENDER_VENV) $(BLENDER_VENV).log runs

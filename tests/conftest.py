@@ -1,8 +1,8 @@
 """Shared test fixtures and the suite's two rules: which skips are allowed, and what counts as slow.
 
 Skips. A test may skip only for what a user can legitimately lack: the third-party assets beside
-the clone (``../shared/assets``), npm / the glTF validator, Chromium, or the optional ``detect``
-extra. Any other skip (the project's own module, the shipped generic head, the sample rig or a
+the clone (``../shared/assets``), npm / the glTF validator, Chromium, Blender's ``bpy`` (its own
+venv, which needs Python 3.11 and the network at setup), or the optional ``detect`` extra. Any other skip (the project's own module, the shipped generic head, the sample rig or a
 pipeline file missing or failing to load) is a failure: it would hide a broken checkout.
 
 Slow. A test whose setup + call + teardown uses more than ``SLOW_CPU_S`` seconds of CPU (this
@@ -32,6 +32,7 @@ ALLOWED_SKIPS = (
     "node is not installed",
     "gltf-validator is not installed",
     "no Chromium installed",
+    "bpy is not installed",
     "the 'detect' extra is not installed",
 )
 """Prefixes of the skip reasons a test may give (see the module docstring)."""
