@@ -21,8 +21,10 @@ from workbench.pipeline import run_pipeline
 from workbench.stages import STAGES
 
 ROOT = Path(__file__).resolve().parents[2]
+# The toy rigs calibrate loosely (principal point to ~18 px): the bounds are raised so that no
+# weak-calibration warning stops a stage being shared (a stage whose run warned is not taken).
 PIPELINE = ("name: b\nrig: rigs/s0/rig.yaml\nstages: [calibrate, landmarks, triangulate, fit]\n"
-            "calibrate: {use_board: false}\ntriangulate: {colmap_check: false}\nfit: {silhouette_rounds: 0}\n")
+            "calibrate: {use_board: false, max_sigma_pp_px: 50, max_sigma_center_mm: 20}\ntriangulate: {colmap_check: false}\nfit: {silhouette_rounds: 0}\n")
 
 
 @pytest.fixture(scope="module")

@@ -54,7 +54,7 @@ def _build() -> Path:
         "texture": {"bake": {"resolution": 256}, "evaluate": {"heldout_supersample": 1}},
         "expressions": {"presets": list(PRESETS), "sheet": False, "fps": 2,
                         "timeline": [[0.0, PRESETS[0]], [1.0, PRESETS[1]], [2.0, PRESETS[0]]]},
-        "blendshapes": {"sheet": False, "combinations": 200},
+        "blendshapes": {"sheet": False, "combinations": 0},  # the mixes are the sample run's figure, not these tests'
     })
     run_pipeline(load_pipeline(folder / "pipe.yaml", registry), registry, folder / "run")
     return folder / "run"
