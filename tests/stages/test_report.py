@@ -30,6 +30,7 @@ def picture_stage():
         img = np.zeros((40, 60, 3), np.uint8)
         img[10:30, 20:40] = (255, 0, 0)
         write_png(ctx.out / "overlay.png", img)
+        write_png(ctx.out / "a_wide_picture_with_a_long_name_that_has_no_spaces_at_all.png", np.zeros((200, 1400, 3), np.uint8))
         ctx.log.warning("not triangulated (fewer than 2 views): ear_l, ear_r")
         return {"rms_px": 0.25, "per_landmark_err_mm": [0.1, 0.2, 0.15, 0.3, 0.22, 0.18],
                 "cam": {"left": {"rms": 0.2, "n": 4}, "right": {"rms": 0.3, "n": 5}},
@@ -66,7 +67,7 @@ def test_report_is_self_contained(run_dir):
     shown = _text(re.sub(r"<(style|script|details)>.*?</\1>", "", page, flags=re.S))
     assert "{" not in shown and "'camera'" not in shown  # no figure printed as dict text
     srcs = re.findall(r"src='([^']*)'", page)
-    assert len(srcs) == 2 and all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert len(srcs) == 3 and all(s.startswith("data:image/png;base64,") for s in srcs)
     assert "http://" not in page and "https://" not in page
 
 
@@ -87,7 +88,7 @@ def test_report_renders_in_chromium(run_dir, tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     m = re.search(r'data-images-ok="(\d+)" data-images-bad="(\d+)"', r.stdout)
     assert m, r.stdout[:500]
-    assert (int(m.group(1)), int(m.group(2))) == (2, 0)
+    assert (int(m.group(1)), int(m.group(2))) == (3, 0)
     over = re.search(r'data-overflow="(\d+)" data-overflow-what="([^"]*)"', r.stdout)
     assert over and over.group(1) == "0", over and over.group(2)  # nothing wider than its box at 1280 px
     console = [ln for ln in r.stderr.splitlines() if "CONSOLE" in ln]

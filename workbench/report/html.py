@@ -136,7 +136,7 @@ td.num{text-align:right;font-variant-numeric:tabular-nums}td.key{font-family:mon
 .met{color:#1e7b34;font-weight:600}.unmet{color:#b3261e;font-weight:600}
 .warn li{color:#8a4b00}pre{white-space:pre-wrap;overflow-wrap:anywhere;font-size:12px;background:#f3f3f0;padding:8px}
 .gallery{display:flex;flex-wrap:wrap;gap:12px;margin-top:10px}figure{margin:0;max-width:520px}
-figure img{max-width:100%;border:1px solid #ddd;background:#000}figcaption{font-size:12px;color:#666}
+figure img{max-width:100%;box-sizing:border-box;border:1px solid #ddd;background:#000}figcaption{font-size:12px;color:#666;overflow-wrap:anywhere}
 """
 
 _SCRIPT = """
