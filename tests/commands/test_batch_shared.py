@@ -83,6 +83,8 @@ def test_subjects_of_one_rig_calibrate_once(project):
     assert "calibration_from" not in rows["s2"] and rows["s2"]["skipped"] == []
     table = {r["subject"]: r for r in csv.DictReader((project / "batch" / "batch.csv").open())}
     assert table["s0"]["calibration_from"] == shared["run"] and table["s2"]["calibration_from"] == ""
+    page = (project / "batch" / "index.html").read_text()
+    assert page.count(f"<td>shared: {Path(shared['run']).name}</td>") == 2 and page.count("<td>own</td>") == 1
     _same_as_serial(project, "batch")
     again = subprocess.run(_batch(project, "batch"), cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr  # a second batch resumes: every stage of every subject unchanged

@@ -1,6 +1,7 @@
 """The batch summary page: one self-contained HTML file over every subject of a ``workbench batch``.
 
-A table (one row a subject: status, error line, time, key figures; click a heading to sort), a
+A table (one row a subject: status, error line, time, its calibration (its own, or the shared run it
+took it from), key figures; click a heading to sort), a
 thumbnail of each subject's head (its export preview, else its texture) linking to its report,
 and per key figure its spread over the set: median, the robust spread (1.4826 MAD) and every
 subject whose robust z-score ``|x - median| / (1.4826 MAD)`` exceeds :data:`OUTLIER_Z` flagged
@@ -24,8 +25,8 @@ OUTLIER_Z = 3.5
 THUMB_PX = 160
 
 _SORT_JS = """
-document.querySelectorAll('th').forEach((th, col) => th.addEventListener('click', () => {
-  const body = th.closest('table').tBodies[0], rows = Array.from(body.rows);
+document.querySelectorAll('th').forEach(th => th.addEventListener('click', () => {
+  const col = th.cellIndex, body = th.closest('table').tBodies[0], rows = Array.from(body.rows);
   const up = th.dataset.dir !== 'up'; th.dataset.dir = up ? 'up' : 'down';
   const key = r => { const t = r.cells[col].dataset.v ?? r.cells[col].textContent; const n = parseFloat(t); return isNaN(n) ? t : n; };
   rows.sort((a, b) => (key(a) > key(b) ? 1 : key(a) < key(b) ? -1 : 0) * (up ? 1 : -1));
@@ -52,11 +53,17 @@ def _thumb(run: Path) -> str:
     return ""
 
 
+def _calibration(row: dict) -> str:
+    """Where a subject's calibration came from: the shared run's folder name, or its own run."""
+    src = row.get("calibration_from")
+    return f"shared: {html.escape(Path(src).name)}" if src else "own"
+
+
 def batch_page(rows: list[dict], out: Path) -> str:
     """The page for ``rows`` (the batch's subject rows, :func:`workbench.commands.batch.run_subject`)."""
     keys = sorted({k for r in rows for k in r.get("figures", {})})
     flagged = {k: outliers({r["subject"]: r["figures"][k] for r in rows if k in r.get("figures", {})}) for k in keys}
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in ["subject", "head", "status", "time s", *keys])
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in ["subject", "head", "status", "time s", "calibration", *keys])
     body = []
     for r in rows:
         run = Path(r["run"])
@@ -66,7 +73,8 @@ def batch_page(rows: list[dict], out: Path) -> str:
             name = f'<a href="{html.escape(str(link.relative_to(out.resolve()) if link.is_relative_to(out.resolve()) else link))}">{name}</a>'
         status = html.escape(r["status"]) + (f'<div class="err">{html.escape(r["error"])}</div>' if r.get("error") else "")
         cells = [f"<td>{name}</td>", f"<td>{_thumb(run) if r['status'] == 'ok' else ''}</td>",
-                 f'<td class="{"ok" if r["status"] == "ok" else "bad"}">{status}</td>', f"<td>{r.get('wall_s', '')}</td>"]
+                 f'<td class="{"ok" if r["status"] == "ok" else "bad"}">{status}</td>', f"<td>{r.get('wall_s', '')}</td>",
+                 f"<td>{_calibration(r)}</td>"]
         for k in keys:
             x = r.get("figures", {}).get(k)
             cls = ' class="out"' if r["subject"] in flagged[k][2] else ""
