@@ -23,12 +23,19 @@ from workbench.stages import calibrate
 CALLS: list[str] = []
 
 
-def _calib() -> types.ModuleType:
-    """A stage that reads only the rig's calib.txt and writes where its folder is (a path to relocate)."""
-    mod = types.ModuleType("stage_calib")
+def _stage(name: str, needs: tuple[str, ...], run) -> types.ModuleType:
+    """A stage module named ``name`` without options, running ``run(ctx, cfg)``."""
+    mod = types.ModuleType(f"stage_{name}")
 
     class Config(StageConfig):
         pass
+
+    mod.NAME, mod.NEEDS, mod.Config, mod.run = name, needs, Config, run
+    return mod
+
+
+def _calib() -> types.ModuleType:
+    """A stage that reads only the rig's calib.txt and writes where its folder is (a path to relocate)."""
 
     def run(ctx, cfg):
         CALLS.append("calib")
@@ -39,24 +46,21 @@ def _calib() -> types.ModuleType:
     def relocate(ctx):
         (ctx.out / "where.txt").write_text(ctx.out.parent.name)
 
-    mod.NAME, mod.NEEDS, mod.Config, mod.run, mod.relocate = "calib", (), Config, run, relocate
+    mod = _stage("calib", (), run)
+    mod.relocate = relocate
     mod.rig_digest = lambda rig: file_digest(rig.root / "calib.txt")
     return mod
 
 
 def _face() -> types.ModuleType:
-    mod = types.ModuleType("stage_face")
-
-    class Config(StageConfig):
-        pass
+    """A stage that copies the rig's face image (it reads the whole rig)."""
 
     def run(ctx, cfg):
         CALLS.append("face")
         (ctx.out / "face.png").write_bytes((ctx.rig.root / "face.png").read_bytes())
         return {}
 
-    mod.NAME, mod.NEEDS, mod.Config, mod.run = "face", ("calib",), Config, run
-    return mod
+    return _stage("face", ("calib",), run)
 
 
 REG = (_calib(), _face())

@@ -22,28 +22,17 @@ from workbench.errors import InputError
 
 def head_quaternions(ypr: np.ndarray) -> np.ndarray:
     """(K, 4) x, y, z, w quaternions of head yaw (about +y), pitch (about +x), roll (about +z),
-    radians ``ypr (K, 3)``, applied roll first: q = q_yaw q_pitch q_roll."""
-    def axis_q(angle: np.ndarray, k: int) -> np.ndarray:
-        q = np.zeros((len(angle), 4))
-        q[:, k], q[:, 3] = np.sin(angle / 2), np.cos(angle / 2)
-        return q
+    radians ``ypr (K, 3)``, applied roll first: q = q_yaw q_pitch q_roll (intrinsic Y, X, Z)."""
+    from scipy.spatial.transform import Rotation
 
-    def mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        ax, ay, az, aw = a.T
-        bx, by, bz, bw = b.T
-        return np.column_stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                                aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
-
-    ypr = np.asarray(ypr, dtype=np.float64)
-    return mul(mul(axis_q(ypr[:, 0], 1), axis_q(ypr[:, 1], 0)), axis_q(ypr[:, 2], 2))
+    return Rotation.from_euler("YXZ", np.asarray(ypr, dtype=np.float64)).as_quat()
 
 
 def write_animation(run_dir: Path, take_path: Path, out: Path, fps: float | None = None) -> dict:
     """Write the take on the run's head to ``out`` (.glb); returns what was written."""
     from workbench.expression.livelink import read_take
     from workbench.io.gltf import GlbMesh, write_glb
-    from workbench.io.images import encode_png
-    from workbench.stages import blendshapes
+    from workbench.stages import blendshapes, texture
     from workbench.stages.runfolder import RunFolder
 
     run = RunFolder(run_dir)
@@ -55,7 +44,9 @@ def write_animation(run_dir: Path, take_path: Path, out: Path, fps: float | None
     if shapes.D.shape[1] != len(head.V):
         raise InputError(run.folder("blendshapes"), "deltas", f"{shapes.D.shape[1]} vertices, the run's head has {len(head.V)}")
     tex = run.texture
-    UV, FUV, png = (tex[1], tex[2], encode_png(tex[0])) if tex is not None else (head.UV, head.FUV, None)
+    UV, FUV, png = head.UV, head.FUV, None
+    if tex is not None:  # the texture stage's PNG goes in as it is, not decoded and encoded again
+        UV, FUV, png = tex[1], tex[2], (run.folder("texture") / texture.TEXTURE_PNG).read_bytes()
     targets = {n: shapes.V + d for n, d in zip(shapes.names, shapes.D)}
     rotation = (take.times, head_quaternions(take.head)) if take.head is not None else None
     out.parent.mkdir(parents=True, exist_ok=True)

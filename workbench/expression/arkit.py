@@ -3,7 +3,8 @@
 Each shape of ``arkit.yaml`` (package data; the table's header documents its fields) is posed on
 the fitted head exactly like an expression preset (Waters muscles, jaw, lids, mass-spring
 relaxation: :class:`~workbench.expression.pose.ExpressionRig`), then its corrective is added
-(eye turn, jaw shift, local skin shifts or puffs, or the cancelling of another shape). The result
+(eye turn, jaw turn or shift, local skin shifts or puffs, or closing the lips over another
+shape's gap). The result
 is a linear delta at weight 1: a frame is ``V + sum_k w_k D_k`` (:class:`Blendshapes`), which is
 how ARKit, glTF morph targets and every engine combine them.
 
@@ -43,7 +44,6 @@ NAMES = (
 """ARKit's 52 blendshape names, in Apple's order (ARFaceAnchor.BlendShapeLocation)."""
 
 
-
 class _Eye(BaseModel):
     model_config = ConfigDict(extra="forbid")
     side: Literal["l", "r"]
@@ -51,11 +51,18 @@ class _Eye(BaseModel):
     pitch_deg: float = 0.0
 
 
-class _Local(BaseModel):
+class _Shift(BaseModel):
     model_config = ConfigDict(extra="forbid")
     at: list[str] = Field(min_length=1, description="landmark names; the bump is centred on their mean")
     radius_mm: float = Field(gt=0)
-    mm: float | list[float]
+    mm: list[float] = Field(min_length=3, max_length=3, description="the move at the centre, head frame, mm")
+
+
+class _Puff(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    at: list[str] = Field(min_length=1, description="landmark names; the bump is centred on their mean")
+    radius_mm: float = Field(gt=0)
+    mm: float = Field(description="the push along the outward normal at the centre, mm")
 
 
 class _Close(BaseModel):
@@ -76,8 +83,8 @@ class Shape(BaseModel):
     eye: _Eye | None = None
     jaw_shift_mm: list[float] | None = Field(None, min_length=3, max_length=3)
     jaw_yaw_deg: float = 0.0
-    shift: list[_Local] = Field(default_factory=list)
-    puff: list[_Local] = Field(default_factory=list)
+    shift: list[_Shift] = Field(default_factory=list)
+    puff: list[_Puff] = Field(default_factory=list)
     close: _Close | None = None
 
 
@@ -139,13 +146,18 @@ def side_of(name: str) -> int:
     return 1 if name.endswith("Left") else -1 if name.endswith("Right") else 0
 
 
+def midline_x(model) -> np.ndarray:
+    """(#V,) mm: each vertex's distance from the midline along the head's x (+ the subject's
+    left), measured from the middle of the outer eye corners (landmarks 36, 45)."""
+    mid = 0.5 * (model.V[model.landmarks["36"]] + model.V[model.landmarks["45"]])
+    return (np.asarray(model.V, dtype=np.float64) - mid) @ head_frame(model)[:, 0]
+
+
 def side_fade(model, side: int) -> np.ndarray:
     """(#V,) weight of a one-sided shape's motion (:data:`SIDE_FADE_MM`); ones for ``side`` 0."""
     if side == 0:
         return np.ones(len(model.V))
-    H = head_frame(model)
-    mid = 0.5 * (model.V[model.landmarks["36"]] + model.V[model.landmarks["45"]])
-    x = side * ((np.asarray(model.V, dtype=np.float64) - mid) @ H[:, 0])
+    x = side * midline_x(model)
     full, zero = SIDE_FADE_MM
     t = np.clip((x - zero) / (full - zero), 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
@@ -222,7 +234,7 @@ def corrective(model, shape: Shape, skin: np.ndarray, N: np.ndarray) -> np.ndarr
     for s in shape.shift:
         d += (_bump(V, _center(model, s.at), s.radius_mm) * skin)[:, None] * (H @ np.asarray(s.mm, dtype=np.float64))
     for s in shape.puff:
-        d += (_bump(V, _center(model, s.at), s.radius_mm) * skin * float(np.ravel(s.mm)[0]))[:, None] * N
+        d += (_bump(V, _center(model, s.at), s.radius_mm) * skin * s.mm)[:, None] * N
     return d
 
 

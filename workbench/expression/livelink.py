@@ -62,12 +62,13 @@ def read_take(path: str | Path, fps: float | None = None) -> Take:
     if missing:
         raise InputError(path, "columns", f"missing {len(missing)} column(s): {', '.join(missing[:6])}{' ...' if len(missing) > 6 else ''}")
     has_head = all(h.lower() in header for h in HEAD)
-    stamps, values = [], []
+    cols = [n.lower() for n in NAMES] + ([h.lower() for h in HEAD] if has_head else [])
+    stamps, values, numbers = [], [], []  # numbers: each frame's row in the file
     for r, row in enumerate(rows[1:], start=2):
         if not any(c.strip() for c in row):
             continue
         stamps.append(_timecode(row[header["timecode"]], path, r))
-        cols = [n.lower() for n in NAMES] + ([h.lower() for h in HEAD] if has_head else [])
+        numbers.append(r)
         vals = []
         for c in cols:
             text = row[header[c]] if header[c] < len(row) else ""
@@ -83,6 +84,6 @@ def read_take(path: str | Path, fps: float | None = None) -> Take:
     t = np.array([s + f / rate for s, f in stamps])
     back = np.flatnonzero(np.diff(t) <= 0)
     if back.size:
-        raise InputError(path, f"row {int(back[0]) + 3}: Timecode", "timecodes must increase from row to row")
+        raise InputError(path, f"row {numbers[int(back[0]) + 1]}: Timecode", "timecodes must increase from row to row")
     A = np.asarray(values, dtype=np.float64)
     return Take(t - t[0], np.clip(A[:, :len(NAMES)], 0.0, 1.0), A[:, len(NAMES):] if has_head else None, float(rate))

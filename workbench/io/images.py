@@ -55,6 +55,17 @@ PNG_LEVEL = 4
 atlas in about 40 % of level 6's time for 8 % more bytes (measured on the sample run's texture)."""
 
 
+def shrink(img: np.ndarray, max_px: int, nearest: bool = False) -> np.ndarray:
+    """``img`` scaled down so that its longer side is at most ``max_px`` (aspect kept; area
+    averaging, or ``nearest`` for label images whose values must survive); unchanged when it fits."""
+    h, w = img.shape[:2]
+    if max(h, w) <= max_px:
+        return img
+    s = max_px / max(h, w)
+    size = (max(1, round(w * s)), max(1, round(h * s)))
+    return cv2.resize(img, size, interpolation=cv2.INTER_NEAREST if nearest else cv2.INTER_AREA)
+
+
 def encode_png(img: np.ndarray, who: str = "encode_png") -> bytes:
     """uint8 RGB (H, W, 3), RGBA, grey (H, W) or bool (H, W) as PNG bytes at :data:`PNG_LEVEL`
     (``who`` names the caller in the error for another dtype)."""

@@ -24,7 +24,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from workbench.io.images import encode_png, read_image
+from workbench.io.images import encode_png, read_image, shrink
 from workbench.report.tables import Table, figure_blocks, fmt, unit_of
 from workbench.report.targets import Target
 
@@ -63,11 +63,7 @@ def without_run_record(page: str) -> str:
 
 def png_data_uri(img: np.ndarray, max_px: int = 1024) -> str:
     """RGB/grey uint8 image -> ``data:image/png;base64,...`` (downscaled to fit ``max_px``)."""
-    h, w = img.shape[:2]
-    s = min(1.0, max_px / max(h, w))
-    if s < 1.0:
-        img = cv2.resize(img, (max(1, round(w * s)), max(1, round(h * s))), interpolation=cv2.INTER_AREA)
-    return "data:image/png;base64," + base64.b64encode(encode_png(img)).decode()
+    return "data:image/png;base64," + base64.b64encode(encode_png(shrink(img, max_px))).decode()
 
 
 def histogram_png(values: list[float], title: str) -> np.ndarray:

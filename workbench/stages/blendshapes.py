@@ -65,10 +65,10 @@ def check(ctx: StageContext, cfg: Config) -> None:
 
 def _rig(ctx: StageContext, model) -> ExpressionRig:
     """The expressions stage's rig (its options when the pipeline has it) on ``model``."""
-    options = ctx.pipeline.section("expressions").rig if "expressions" in ctx.pipeline.stages else RigOptions()
-    library = load_presets(ctx.pipeline.section("expressions").presets_file if "expressions" in ctx.pipeline.stages else None)
+    sec = ctx.pipeline.section("expressions") if "expressions" in ctx.pipeline.stages else None
+    library = load_presets(sec.presets_file if sec is not None else None)
     try:
-        return ExpressionRig(model, library.gains, options)
+        return ExpressionRig(model, library.gains, sec.rig if sec is not None else RigOptions())
     except KeyError as e:
         raise InputError(ctx.inputs["fit"], "regions", str(e.args[0])) from None
 
@@ -88,9 +88,10 @@ def run(ctx: StageContext, cfg: Config) -> dict:
     (ctx.out / NPZ).write_bytes(buf.getvalue())
     step("checks")
     inverted = {n: inverted_triangles(bs.V, bs.V + d, rig.F) for n, d in zip(bs.names, bs.D)}
-    write_json(ctx.out / INFO, {"shapes": {n: {"facs": table[n].facs, "max_mm": round_figure(float(np.linalg.norm(d, axis=1).max()), 4),
-                                               "moved_vertices": int((np.linalg.norm(d, axis=1) > 0.1).sum()), "inverted_triangles": inverted[n]}
-                                           for n, d in zip(bs.names, bs.D)}})
+    moved = dict(zip(bs.names, np.linalg.norm(bs.D, axis=2)))  # (#V,) mm per shape
+    write_json(ctx.out / INFO, {"shapes": {n: {"facs": table[n].facs, "max_mm": round_figure(float(m.max()), 4),
+                                               "moved_vertices": int((m > 0.1).sum()), "inverted_triangles": inverted[n]}
+                                           for n, m in moved.items()}})
     figures = {"shapes": len(bs.names), "inverted_triangles_max": max(inverted.values()),
                "random_combinations_inverted": _random_inverted(bs, rig.F, cfg.combinations)}
     figures |= shape_figures(bs, model, load_model(ctx.generic_card), rig.F)
@@ -137,10 +138,10 @@ def shape_figures(bs: arkit.Blendshapes, model, generic, F: np.ndarray) -> dict:
         worst = max(worst, float(e.max()))
     out["mirror_err_mm"] = err | {"max": max(err.values())}
     out["mirror_err_mm_worst_vertex"] = round_figure(worst, 4)
-    side = (bs.V - 0.5 * (bs.V[model.landmarks["36"]] + bs.V[model.landmarks["45"]])) @ x
+    side = arkit.midline_x(model)
     share = {}
     for base in pairs:
-        if base in ("mouth", "jaw"):  # mouthLeft / jawLeft move the whole mouth or jaw sideways
+        if arkit.side_of(base + "Left") == 0:  # mouthLeft / jawLeft move the whole mouth or jaw sideways
             continue
         for suffix, other in (("Left", side < -5.0), ("Right", side > 5.0)):
             m = np.linalg.norm(D[base + suffix], axis=1)

@@ -15,13 +15,12 @@ from functools import cached_property
 from pathlib import Path
 from typing import Sequence
 
-import cv2
 import numpy as np
 
 from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.generic.model import LinearMuscle, SheetMuscle, load_model
-from workbench.io.images import read_image
+from workbench.io.images import read_image, shrink
 from workbench.io.mesh import read_mesh, read_obj
 from workbench.io.yamlfile import read_yaml
 from workbench.render.layers import (COLORS, LAYERS, MUSCLE_XRAY_MM, Item, Layer, LineItem, MeshItem, PointItem, frustum, legend_entries,
@@ -222,10 +221,7 @@ def _cameras(run: RunFolder) -> list[Item]:
     for cam in run.cameras:
         depth = run.frustum_fraction * float(cam.to_camera(centre[None])[0, 2])
         img = run.image(cam.name)
-        if img is not None and max(img.shape[:2]) > run.image_px:
-            s = run.image_px / max(img.shape[:2])
-            img = cv2.resize(img, (max(1, round(img.shape[1] * s)), max(1, round(img.shape[0] * s))), interpolation=cv2.INTER_AREA)
-        items += frustum(cam, depth, img)
+        items += frustum(cam, depth, shrink(img, run.image_px) if img is not None else None)
     return items
 
 

@@ -37,7 +37,6 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from skimage.metrics import structural_similarity
@@ -46,7 +45,7 @@ from workbench.config import StageConfig
 from workbench.core.figures import round_figure
 from workbench.errors import InputError
 from workbench.generic.model import load_model
-from workbench.io.images import read_image, read_mask, write_png
+from workbench.io.images import read_image, read_mask, shrink, write_png
 from workbench.io.jsonfile import write_json
 from workbench.io.mesh import write_mtl, write_obj
 from workbench.pipeline import StageContext
@@ -293,9 +292,9 @@ def _write(out: Path, V, F, UV, FUV, b: Bake, names: list[str], cfg: Config) -> 
     (out / MAPS_NPZ).write_bytes(buf.getvalue())
     pal = np.array([view_colour(k) for k in range(len(names))] + [(0, 0, 0)], dtype=np.uint8)
     lut = CONFIDENCE_SCALE.colours(np.arange(256) / 255.0)
-    write_png(out / CONFIDENCE_PNG, with_key(lut[_shrunk(conf)], CONFIDENCE_SCALE))
+    write_png(out / CONFIDENCE_PNG, with_key(lut[shrink(conf, PICTURE_PX)], CONFIDENCE_SCALE))
     key = legend([*zip(names, map(tuple, pal[:-1])), ("none", (0, 0, 0))], min(PICTURE_PX, conf.shape[0]), "source view")
-    write_png(out / SOURCE_PNG, with_key(pal[_shrunk(source, nearest=True)], key))
+    write_png(out / SOURCE_PNG, with_key(pal[shrink(source, PICTURE_PX, nearest=True)], key))
     write_json(out / INFO_JSON, {
         "views": [{"name": n, "colour": list(map(int, pal[k]))} for k, n in enumerate(names)],
         "resolution": cfg.bake.resolution,
@@ -304,20 +303,10 @@ def _write(out: Path, V, F, UV, FUV, b: Bake, names: list[str], cfg: Config) -> 
     })
 
 
-def _shrunk(img: np.ndarray, nearest: bool = False) -> np.ndarray:
-    """``img`` scaled so that its longer side is at most :data:`PICTURE_PX` (a picture, not data)."""
-    h, w = img.shape[:2]
-    s = PICTURE_PX / max(h, w)
-    if s >= 1:
-        return img
-    size = (max(1, round(w * s)), max(1, round(h * s)))
-    return cv2.resize(img, size, interpolation=cv2.INTER_NEAREST if nearest else cv2.INTER_AREA)
-
-
 def heldout_picture(camera: str, true_rgb: np.ndarray, render_rgb: np.ndarray, diff_rgb: np.ndarray) -> np.ndarray:
     """(h, w, 3) uint8: the three held-out panels side by side, each titled."""
     titles = (f"true image ({camera})", "render of the textured head", "|difference| x 4")
-    return np.hstack([titled(_shrunk(im), t) for im, t in zip((true_rgb, render_rgb, diff_rgb), titles)])
+    return np.hstack([titled(shrink(im, PICTURE_PX), t) for im, t in zip((true_rgb, render_rgb, diff_rgb), titles)])
 
 
 def load(stage_dir: Path) -> TextureOutput:
