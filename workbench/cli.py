@@ -35,7 +35,7 @@ log = logging.getLogger("workbench")
 
 # Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
 PLUGINS = ("workbench.synth.cli", "workbench.commands.check_colmap", "workbench.commands.view", "workbench.capture.cli",
-           "workbench.commands.batch", "workbench.commands.animate")
+           "workbench.commands.batch", "workbench.commands.animate", "workbench.commands.annotate")
 
 
 def _common(top: bool = False) -> argparse.ArgumentParser:

@@ -7,7 +7,6 @@ bit-identical; arrays of scalars stay on one line (``[x, y, z]``), everything el
 from __future__ import annotations
 
 import json
-import os
 import re
 from pathlib import Path
 from typing import Any
@@ -15,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.io.atomic import write_text_atomic
 
 _SCALAR = r'(?:"[^"\\\n]*"|-?[0-9][-+0-9.eE]*|null|true|false)'
 _SCALAR_LIST = re.compile(r"\[\s+(" + _SCALAR + r"(?:,\s+" + _SCALAR + r")*)\s+\]")
@@ -61,7 +61,4 @@ def dumps_json(doc: Any) -> str:
 
 def write_json(path: str | Path, doc: Any) -> None:
     """Write ``doc`` with :func:`dumps_json`: byte-stable, and atomic (temporary file, then rename)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(dumps_json(doc), encoding="utf-8")
-    os.replace(tmp, path)
+    write_text_atomic(path, dumps_json(doc))

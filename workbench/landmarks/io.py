@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.io.atomic import write_text_atomic
 from workbench.io.jsonfile import read_json
 from workbench.landmarks.scheme import NAMES
 
@@ -96,12 +97,13 @@ def write_landmarks(path: str | Path, points: dict[str, np.ndarray | list[float]
     """Write a landmark file: canonical name order, one point per line, ``repr``-exact floats.
 
     The output is byte-identical for the same input and reads back to the same float64 values.
+    The file is replaced atomically (a reader never sees half a file).
     """
     path = Path(path)
     for name in points:
         if name not in _ORDER:
             raise ValueError(f"unknown landmark name {name!r}")
-    path.write_text(dumps_landmarks(points), encoding="utf-8")
+    write_text_atomic(path, dumps_landmarks(points))
 
 
 def dumps_landmarks(points: dict[str, np.ndarray | list[float]]) -> str:
