@@ -8,6 +8,7 @@
     workbench view RUN_DIR [--snapshot OUT.png]    # Open3D viewer of the debug layers, or a headless picture
     workbench batch PIPELINE.yaml RIG... [--workers N | --scheduler ADDR]   # many subjects on a Dask cluster
     workbench animate RUN_DIR TAKE.csv [--out anim.glb]   # a Live Link Face take on the head's ARKit shapes
+    workbench annotate RIG_DIR [--run RUN_DIR]    # mark and correct landmarks in a local web page
 
 Bad input exits with code 2 and one line naming the file and field; ``-v`` adds tracebacks.
 """

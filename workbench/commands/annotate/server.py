@@ -69,6 +69,8 @@ def create_app(session: Session) -> Flask:
             result = save_marks(session, _body().get("marks"))
         except InputError as e:
             return jsonify({"error": str(e)}), 400
+        except OSError as e:  # the disk, not the marks: the files not yet replaced keep their old content
+            return jsonify({"error": f"{e.filename or 'landmark file'}: cannot write ({e.strerror or e})"}), 500
         return jsonify({"written": result.written, "unchanged": result.unchanged, "notes": result.notes})
 
     return app

@@ -219,8 +219,11 @@ def save_marks(session: Session, marks: dict) -> SaveResult:
         if (not path.is_file() and not points) or (path.is_file() and _same(path, points)):
             unchanged.append(str(path))
             continue
-        path.parent.mkdir(parents=True, exist_ok=True)
-        write_landmarks(path, points)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_landmarks(path, points)
+        except OSError as e:
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from None
         view.points = _lists(points)
         written.append(str(path))
         log.info("annotate: wrote %s (%d points)", path, len(points))

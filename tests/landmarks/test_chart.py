@@ -1,0 +1,42 @@
+"""The landmark chart: every name of the scheme once in the SVG, labels apart, and the README's picture current."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from tests.support.paths import REPO
+from workbench.commands.annotate.chart import generic_chart, generic_chart_svg
+from workbench.io.images import read_image
+from workbench.landmarks.chart import chart_picture
+from workbench.landmarks.scheme import NAMES
+
+SVG = "{http://www.w3.org/2000/svg}"
+
+
+def test_the_svg_has_one_point_and_one_label_per_name():
+    root = ET.fromstring(generic_chart_svg())
+    dots = [e.get("data-name") for e in root.iter(f"{SVG}circle") if e.get("class") == "lm"]
+    labels = [e.get("data-name") for e in root.iter(f"{SVG}text") if e.get("class") == "lm-label"]
+    assert dots == list(NAMES) and labels == list(NAMES)
+
+
+def test_the_layout_keeps_the_numbering_readable():
+    chart = generic_chart()
+    w, h = chart.size
+    assert np.all((chart.xy >= 0) & (chart.xy <= [w, h])) and np.all((chart.label_xy >= 0) & (chart.label_xy <= [w, h]))
+    i = {n: k for k, n in enumerate(chart.names)}
+    assert chart.xy[i["0"], 0] < chart.xy[i["16"], 0]  # the subject's right on the left, as in a frontal photo
+    assert chart.xy[i["ear_r_tragus"], 0] < w / 2 < chart.xy[i["ear_l_tragus"], 0]
+    gaps = np.linalg.norm(chart.label_xy[:, None] - chart.label_xy[None], axis=2) + np.eye(len(chart.names)) * 1e9
+    assert gaps.min() > 6.0  # no two labels on top of each other (px, at a 10 px font)
+
+
+def test_the_readme_picture_is_the_generators():
+    """docs/landmark_chart.png against a regeneration: same size, mean difference under 1 grey level
+    (OpenCV's anti-aliased drawing is integer arithmetic, so any CPU gives the same picture)."""
+    committed = read_image(REPO / "docs" / "landmark_chart.png").astype(np.float64)
+    fresh = chart_picture(generic_chart()).astype(np.float64)
+    assert committed.shape == fresh.shape
+    assert np.abs(committed - fresh).mean() < 1.0, "regenerate: python -m workbench.commands.annotate.chart docs/landmark_chart.png"
