@@ -2,7 +2,8 @@
 
 Skips. A test may skip only for what a user can legitimately lack: the third-party assets beside
 the clone (``../shared/assets``), npm / the glTF validator, Chromium, Blender's ``bpy`` (its own
-venv, which needs Python 3.11 and the network at setup), or the optional ``detect`` extra. Any other skip (the project's own module, the shipped generic head, the sample rig or a
+venv, which needs Python 3.11 and the network at setup), Playwright (the dev extra's browser driver, missing from a
+venv set up before it joined the extra), or the optional ``detect`` extra. Any other skip (the project's own module, the shipped generic head, the sample rig or a
 pipeline file missing or failing to load) is a failure: it would hide a broken checkout.
 
 Slow. A test whose setup + call + teardown uses more than ``SLOW_CPU_S`` seconds of CPU (this
@@ -34,6 +35,7 @@ ALLOWED_SKIPS = (
     "no Chromium installed",
     "bpy is not installed",
     "the 'detect' extra is not installed",
+    "playwright is not installed",  # the dev extra's browser driver, in a venv set up before it joined the extra
 )
 """Prefixes of the skip reasons a test may give (see the module docstring)."""
 

@@ -8,6 +8,8 @@ with ~0 error and lie exactly on each other's epipolar curves.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -156,8 +158,16 @@ def test_prefill_by_detection_when_the_extra_is_installed(tmp_path):
         import face_recognition_models  # noqa: F401
     except ImportError:
         pytest.skip("the 'detect' extra is not installed")
-    rig = annotate_rig(tmp_path, declare_landmarks=False)
-    view = open_session(rig).view("center")
+    from workbench.io.yamlfile import read_yaml, write_yaml
+
+    rig = annotate_rig(tmp_path)
+    doc = read_yaml(rig / "rig.yaml")
+    del doc["cameras"][1]["landmarks"]  # center: no file, no run -> detection (the others keep their files)
+    write_yaml(rig / "rig.yaml", doc)
+    (rig / "landmarks" / "center.json").unlink()
+    session = open_session(rig)
+    assert [v.source.split(" (")[0] for v in session.views] == ["file right.json", "detection", "file left.json"]
+    view = session.view("center")
     assert view.source.startswith("detection (dlib") and len(view.points) >= 60
     truth = true_marks()["center"]
     err = [np.hypot(*np.subtract(view.points[n], truth[n])) for n in view.points if n in truth]
@@ -204,3 +214,36 @@ def test_the_landmark_files_are_written_atomically(client, monkeypatch):
     assert r.status_code == 500 and r.get_json()["error"] == f"{rig / 'landmarks' / 'left.json'}: cannot write (disk full)"
     assert (rig / "landmarks" / "left.json").read_bytes() == before
     assert sorted(p.name for p in (rig / "landmarks").iterdir()) == ["center.json", "left.json", "right.json"]
+
+
+def test_the_command_serves_the_page_until_interrupted(tmp_path):
+    """``workbench annotate RIG --port 0 --no-browser`` in a subprocess: it prints each view's source and the
+    URL, answers there, and Ctrl+C (SIGINT) ends it with code 0."""
+    import os
+    import re
+    import signal
+    import subprocess
+    import sys
+    import urllib.request
+
+    from tests.support.paths import REPO
+
+    rig = annotate_rig(tmp_path)
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "workbench", "annotate", str(rig), "--port", "0", "--no-browser"],
+                            cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lines = []
+        while not lines or "serving" not in lines[-1]:
+            line = proc.stdout.readline()
+            assert line, proc.stderr.read()
+            lines.append(line.strip())
+        assert lines[:3] == ["annotate: right: 60 points from file right.json", "annotate: center: 69 points from file center.json",
+                             "annotate: left: 60 points from file left.json"]
+        url = re.search(r"http://127\.0\.0\.1:\d+/", lines[-1]).group(0)
+        with urllib.request.urlopen(url + "api/state", timeout=30) as r:
+            assert [v["name"] for v in json.load(r)["views"]] == ["right", "center", "left"]
+    finally:
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(timeout=30)
+    assert code == 0

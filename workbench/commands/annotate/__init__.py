@@ -14,8 +14,11 @@ Bad input exits with code 2 and one line naming the file and field.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+"""Addresses only this machine reaches."""
 HELP = "mark and correct landmarks in every view in a local web page (Ctrl+S saves the landmark files)"
 
 
@@ -56,6 +59,8 @@ def main(args: argparse.Namespace) -> int:
         for note in session.notes:
             print(f"annotate: {note}")
         print(f"annotate: serving {url} (Ctrl+C stops; unsaved marks are lost)")
+    if args.host not in LOOPBACK:
+        print(f"annotate: warning: --host {args.host} lets other machines open the page and save into the rig", file=sys.stderr)
     if not args.no_browser:
         webbrowser.open(url)
     try:

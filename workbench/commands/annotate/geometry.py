@@ -40,24 +40,35 @@ def epipolar_curve(src: Camera, uv: np.ndarray, dst: Camera, samples: int = EPIP
     """
     C = src.center
     d = src.rays(np.asarray(uv, dtype=np.float64).reshape(1, 2))[0]
-    lo, hi = 1.0 / 1e7, 1.0 / 1.0  # inverse depth, 1/mm: from 10 km to 1 mm in front of src
-    for n in (4096, samples):
-        w = np.linspace(lo, hi, n)
-        px, z = dst.project(C + d * (1.0 / w)[:, None])
-        inside = (z > 0) & _in_frame(dst, px)
-        if not inside.any():
-            return np.zeros((0, 2))
-        k = np.flatnonzero(inside)
-        if n == samples:
-            return px[k[0] : k[-1] + 1][::-1]
-        lo, hi = w[max(k[0] - 1, 0)], w[min(k[-1] + 1, n - 1)]
-    return np.zeros((0, 2))  # not reached
+    coarse = np.linspace(1.0 / 1e7, 1.0, 4096)  # inverse depth, 1/mm: from 10 km to 1 mm in front of src
+    k = np.flatnonzero(_ray_in_frame(C, d, dst, coarse)[1])
+    if not k.size:
+        return np.zeros((0, 2))
+    fine = np.linspace(coarse[max(k[0] - 1, 0)], coarse[min(k[-1] + 1, len(coarse) - 1)], samples)
+    px, inside = _ray_in_frame(C, d, dst, fine)
+    return px[inside][::-1]
+
+
+def _ray_in_frame(C: np.ndarray, d: np.ndarray, dst: Camera, inverse_depth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 2) px in ``dst`` of the ray points ``C + d / w`` and (n,) bool: in front of ``dst`` and in its frame."""
+    px, z = dst.project(C + d * (1.0 / inverse_depth)[:, None])
+    return px, (z > 0) & _in_frame(dst, px)
 
 
 def _in_frame(cam: Camera, px: np.ndarray) -> np.ndarray:
     mx, my = IMAGE_MARGIN * cam.width, IMAGE_MARGIN * cam.height
     with np.errstate(invalid="ignore"):
         return (px[:, 0] >= -mx) & (px[:, 0] <= cam.width + mx) & (px[:, 1] >= -my) & (px[:, 1] <= cam.height + my)
+
+
+def projected_points(camera: Camera, names: list[str], X: np.ndarray) -> dict[str, np.ndarray]:
+    """name -> (2,) px of the 3D points ``X`` (N, 3) mm projected by ``camera`` (distortion applied),
+    for the finite points in front of the camera whose projection lies inside the image."""
+    X = np.asarray(X, dtype=np.float64).reshape(-1, 3)
+    ok = np.all(np.isfinite(X), axis=1)
+    uv, z = camera.project(np.where(ok[:, None], X, 0.0))
+    keep = ok & (z > 0) & camera.in_image(uv)
+    return {n: uv[i] for i, n in enumerate(names) if keep[i]}
 
 
 def reprojection_errors(cameras: list[Camera], obs: np.ndarray, names: list[str]) -> tuple[np.ndarray, str | None]:

@@ -16,6 +16,7 @@ it holds, so the server never has to mirror unsaved edits.
 from __future__ import annotations
 
 from pathlib import Path
+from urllib.parse import quote
 
 import numpy as np
 from flask import Flask, Response, abort, jsonify, request, send_file
@@ -99,7 +100,7 @@ def state_document(session: Session) -> dict:
         "calibrated": session.calibrated,
         "notes": session.notes,
         "views": [{"name": v.name, "width": v.width, "height": v.height,
-                   "image": f"image/{v.name}" if v.image is not None and v.image.is_file() else None,
+                   "image": f"image/{quote(v.name)}" if v.image is not None and v.image.is_file() else None,
                    "source": v.source, "file": str(v.landmarks_path), "declared": v.declared,
                    "points": v.points} for v in session.views],
     }

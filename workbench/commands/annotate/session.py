@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.commands.annotate.geometry import projected_points
 from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.landmarks.io import parse_landmarks, read_landmarks, write_landmarks
@@ -153,16 +154,6 @@ def _prefill(view: View, points3d, detect: bool, notes: list[str]) -> None:
             view.points, view.source = found
             return
     view.source = "none: place the points by hand"
-
-
-def projected_points(camera: Camera, names: list[str], X: np.ndarray) -> dict[str, np.ndarray]:
-    """name -> (2,) px of the 3D points ``X`` (N, 3) mm projected by ``camera`` (distortion applied),
-    for the finite points in front of the camera whose projection lies inside the image."""
-    X = np.asarray(X, dtype=np.float64).reshape(-1, 3)
-    ok = np.all(np.isfinite(X), axis=1)
-    uv, z = camera.project(np.where(ok[:, None], X, 0.0))
-    keep = ok & (z > 0) & camera.in_image(uv)
-    return {n: uv[i] for i, n in enumerate(names) if keep[i]}
 
 
 def _detected(view: View) -> tuple[dict[str, list[float]], str] | None:
