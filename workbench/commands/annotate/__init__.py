@@ -14,6 +14,7 @@ Bad input exits with code 2 and one line naming the file and field.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
@@ -44,6 +45,8 @@ def main(args: argparse.Namespace) -> int:
     from workbench.commands.annotate.session import open_session
     from workbench.errors import InputError
 
+    if not getattr(args, "verbose", False):  # the development server's line per request only with -v
+        logging.getLogger("werkzeug").setLevel(logging.WARNING)
     if not 0 <= args.port <= 65535:
         raise InputError("--port", str(args.port), "expected 0..65535")
     session = open_session(args.rig_dir, args.run)

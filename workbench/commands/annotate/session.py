@@ -104,6 +104,10 @@ def open_session(rig_dir: str | Path, run_dir: str | Path | None = None, detect:
     session = Session(rig, views)
     for v in views:
         _prefill(v, points3d, detect, session.notes)
+        if not v.declared:
+            rel = v.landmarks_path.relative_to(rig.root).as_posix()
+            session.notes.append(f"{v.name}: rig.yaml names no landmark file; saving writes {rel} (then add "
+                                 f"`landmarks: {rel}` to the camera in rig.yaml)")
     return session
 
 
@@ -149,6 +153,7 @@ def _prefill(view: View, points3d, detect: bool, notes: list[str]) -> None:
             view.points, view.source = _lists(uv), f"the run's triangulated points projected ({len(uv)} in the image)"
             return
     if detect and view.image is not None:
+        log.info("annotate: %s: detecting landmarks in %s", view.name, view.image)
         found = _detected(view)
         if found is not None:
             view.points, view.source = found
