@@ -1,7 +1,7 @@
 """The annotation page in real headless Chromium (Playwright): drag a point, save, the landmark file holds it.
 
 The server runs in a thread on a free port; the page is driven with the mouse as a user would.
-Checked: the dropped point is in the file within 0.5 px of where the drag put it (image pixels),
+Checked: the dropped (or clicked) point is in the file within 0.5 px of where the mouse put it (image pixels),
 the browser logged no console error, and the same holds with a 4000x3000 photo.
 """
 
@@ -59,6 +59,13 @@ def page_at(url):
             browser.close()
 
 
+def save(page):
+    """Ctrl+S, then wait for the page to say it saved."""
+    page.evaluate("document.getElementById('status').textContent = ''")
+    page.keyboard.press("Control+s")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('saved')", timeout=10000)
+
+
 def drag_and_save(page, camera: str, name: str, by=(40, -25)) -> list[float]:
     """Drag ``name`` in view ``camera`` by ``by`` screen px, press Ctrl+S; returns where the drag
     put the point, image px (its old position plus the mouse's travel in image pixels)."""
@@ -73,8 +80,7 @@ def drag_and_save(page, camera: str, name: str, by=(40, -25)) -> list[float]:
     page.mouse.up()
     a = page.evaluate(f"annotate.toImage({x0}, {y0})")
     b = page.evaluate(f"annotate.toImage({x0 + by[0]}, {y0 + by[1]})")
-    page.keyboard.press("Control+s")
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('saved')", timeout=10000)
+    save(page)
     return [old[0] + b[0] - a[0], old[1] + b[1] - a[1]]
 
 
@@ -93,6 +99,27 @@ def test_drag_a_point_and_save_in_chromium(tmp_path):
         assert page.locator("#chart circle.lm.current").get_attribute("data-name") == "30"
         assert not errors, errors
     got = read_landmarks(rig / "landmarks" / "left.json")["30"]
+    assert abs(got[0] - want[0]) < 0.5 and abs(got[1] - want[1]) < 0.5, (got, want)
+
+
+@pytest.mark.slow
+def test_mark_unseen_and_place_by_click_in_chromium(tmp_path):
+    """Delete removes the current point (absent from the file, never (0, 0)); a click places an unset one."""
+    rig = annotate_rig(tmp_path)
+    with serving(rig) as url, page_at(url) as (page, errors):
+        page.evaluate("annotate.selectView('center')")
+        page.evaluate("annotate.selectPoint('31')")
+        page.keyboard.press("Delete")
+        assert "31" not in page.evaluate("annotate.marks()['center']")
+        assert page.locator("#points span[data-name='31']").get_attribute("class").split()[0] == "unset"
+        save(page)
+        assert "31" not in read_landmarks(rig / "landmarks" / "center.json")
+        x, y = page.evaluate("annotate.toScreen(600.0, 420.0)")
+        page.mouse.click(round(x), round(y))
+        want = page.evaluate(f"annotate.toImage({round(x)}, {round(y)})")
+        save(page)
+        assert not errors, errors
+    got = read_landmarks(rig / "landmarks" / "center.json")["31"]
     assert abs(got[0] - want[0]) < 0.5 and abs(got[1] - want[1]) < 0.5, (got, want)
 
 
