@@ -97,6 +97,14 @@ def test_save_refuses_a_camera_the_rig_does_not_have(client):
     assert c.post("/api/save", data="[1, 2]", content_type="application/json").status_code == 400
 
 
+def test_posts_from_another_site_are_refused(client):
+    c, rig = client
+    before = (rig / "landmarks" / "left.json").read_bytes()
+    r = c.post("/api/save", json={"marks": {"left": {}}}, headers={"Origin": "http://evil.example"})
+    assert r.status_code == 403 and (rig / "landmarks" / "left.json").read_bytes() == before
+    assert c.post("/api/save", data='{"marks": {}}', content_type="text/plain").status_code == 400  # JSON only
+
+
 def test_retriangulation_errors_are_zero_for_true_marks_and_grow_when_one_moves(client):
     c, _ = client
     marks = true_marks()

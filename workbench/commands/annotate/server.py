@@ -34,6 +34,15 @@ def create_app(session: Session) -> Flask:
     app = Flask(__name__, static_folder=str(STATIC), static_url_path="/static")
     app.json.sort_keys = False
 
+    @app.before_request
+    def same_origin_only():
+        # A page of another site open in the same browser must not post marks here: a cross-site
+        # JSON POST needs a CORS preflight this server never grants, and an Origin that is not this
+        # server's own is refused outright.
+        origin = request.headers.get("Origin")
+        if origin is not None and origin.rstrip("/") != request.host_url.rstrip("/"):
+            abort(403)
+
     @app.get("/")
     def page():
         return send_file(STATIC / "annotate.html", mimetype="text/html", max_age=0)

@@ -32,7 +32,8 @@ async function start() {
   }
   $("notes").textContent = st.notes.join("\n");
   $("calib").textContent = S.calibrated
-    ? "calibrated: epipolar lines of the current point from the other views; under each point its error (px) after re-triangulating every view's marks"
+    ? "calibrated: dashed, the current point's epipolar lines from the other views; each point's colour, its error after " +
+      "re-triangulating every view's marks (blue up to 2 px, yellow up to 5 px, red beyond)"
     : "not calibrated: no epipolar lines or errors (give --run RUN_DIR of a calibrated run)";
   buildTabs(); buildPoints();
   const svg = await (await fetch("chart.svg")).text();
@@ -129,8 +130,19 @@ function refreshSide() {
     el.classList.toggle("current", el.dataset.name === name);
     if (el.classList.contains("lm")) el.classList.toggle("unset", !(el.dataset.name in m));
   }
+  showWorst(v);
   zoomChart();
   updateTabs();
+}
+
+function showWorst(v) {
+  const errs = Object.entries(S.errors[v.name] || {}).sort((a, b) => b[1] - a[1]);
+  const box = $("worst");
+  if (!S.calibrated || !errs.length) { box.textContent = ""; return; }
+  const rms = Math.sqrt(errs.reduce((s, [, e]) => s + e * e, 0) / errs.length);
+  box.innerHTML = `<b>errors in ${escapeHtml(v.name)}</b> (px, RMS ${rms.toFixed(2)}), largest: ` +
+    errs.slice(0, 8).map(([n, e]) => `<a data-name="${escapeHtml(n)}" class="${e > 5 ? "bad" : ""}">${escapeHtml(n)} ${e.toFixed(1)}</a>`).join("");
+  for (const a of box.querySelectorAll("a")) a.addEventListener("click", () => selectPoint(S.names.indexOf(a.dataset.name)));
 }
 
 function zoomChart() {
