@@ -1,6 +1,7 @@
 """What the annotation page edits: the rig's views, their cameras, the pre-filled points, and saving.
 
-Each capture camera of ``rig.yaml`` is one view. Its points are pre-filled from the first source
+Each capture camera of ``rig.yaml`` is one view (held-out cameras, kept for evaluation, are not
+shown). Its points are pre-filled from the first source
 that has them:
 
 1. the view's landmark file: the one ``rig.yaml`` names (``cameras[].landmarks``), else
@@ -24,6 +25,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +34,9 @@ from workbench.core.camera import Camera
 from workbench.errors import InputError
 from workbench.landmarks.io import parse_landmarks, read_landmarks, write_landmarks
 from workbench.rig.rigfile import Rig, load_rig
+
+if TYPE_CHECKING:
+    from workbench.stages.triangulate import Points3D
 
 log = logging.getLogger("workbench.annotate")
 
@@ -116,7 +121,7 @@ def _rig_cameras(rig: Rig) -> dict[str, Camera]:
     return {e.name: rig.camera(e.name) for e in rig.entries() if e.K is not None and e.R is not None and e.t is not None}
 
 
-def _run_geometry(rig: Rig, run_dir: Path) -> tuple[dict[str, Camera], object | None]:
+def _run_geometry(rig: Rig, run_dir: Path) -> tuple[dict[str, Camera], Points3D | None]:
     """(camera name -> calibrated camera, the triangulate stage's points or None) of a run folder."""
     from workbench.stages.runfolder import RunFolder
 
@@ -137,7 +142,7 @@ def _run_geometry(rig: Rig, run_dir: Path) -> tuple[dict[str, Camera], object | 
     return cameras, run.points
 
 
-def _prefill(view: View, points3d, detect: bool, notes: list[str]) -> None:
+def _prefill(view: View, points3d: Points3D | None, detect: bool, notes: list[str]) -> None:
     """Fill ``view.points`` and ``view.source`` from the first source that has points (module notes)."""
     if view.landmarks_path.is_file():
         try:
