@@ -7,9 +7,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from tests.support.paths import REPO
-from workbench.commands.annotate.chart import generic_chart, generic_chart_svg
-from workbench.io.images import read_image
-from workbench.landmarks.chart import chart_picture
+from tests.support.regen import compare_file
+from workbench.commands.annotate.chart import generic_chart, generic_chart_svg, write_chart_png
 from workbench.landmarks.scheme import NAMES
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -33,10 +32,9 @@ def test_the_layout_keeps_the_numbering_readable():
     assert gaps.min() > 6.0  # no two labels on top of each other (px, at a 10 px font)
 
 
-def test_the_readme_picture_is_the_generators():
-    """docs/landmark_chart.png against a regeneration: same size, mean difference under 1 grey level
-    (OpenCV's anti-aliased drawing is integer arithmetic, so any CPU gives the same picture)."""
-    committed = read_image(REPO / "docs" / "landmark_chart.png").astype(np.float64)
-    fresh = chart_picture(generic_chart()).astype(np.float64)
-    assert committed.shape == fresh.shape
-    assert np.abs(committed - fresh).mean() < 1.0, "regenerate: python -m workbench.commands.annotate.chart docs/landmark_chart.png"
+def test_the_readme_picture_is_the_generators(tmp_path):
+    """docs/landmark_chart.png against a regeneration, with the tolerance of every regenerated picture
+    (tests/support/regen.py: a pixel within one grey level, at most 0.1 % of them different)."""
+    write_chart_png(tmp_path / "chart.png")
+    assert compare_file(tmp_path / "chart.png", REPO / "docs" / "landmark_chart.png") == [], \
+        "regenerate: python -m workbench.commands.annotate.chart docs/landmark_chart.png"
