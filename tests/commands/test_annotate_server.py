@@ -59,7 +59,9 @@ def test_save_writes_the_readers_format_byte_for_byte(client):
     marks = {v["name"]: v["points"] for v in c.get("/api/state").get_json()["views"]}
     marks["left"]["30"] = [400.25, 512.125000001]
     marks["left"]["31"] = None  # marked unseen: absent from the file
-    before_center = (rig / "landmarks" / "center.json").read_bytes()
+    center = rig / "landmarks" / "center.json"
+    center.write_text(json.dumps(json.loads(center.read_text())))  # a hand-written layout, same points
+    before_center = center.read_bytes()
     r = c.post("/api/save", json={"marks": marks})
     assert r.status_code == 200, r.get_json()
     doc = r.get_json()

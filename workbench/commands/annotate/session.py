@@ -236,6 +236,10 @@ def save_marks(session: Session, marks: dict) -> SaveResult:
 
 
 def _same(path: Path, points: dict[str, np.ndarray]) -> bool:
-    from workbench.landmarks.io import dumps_landmarks
-
-    return path.read_bytes() == dumps_landmarks(points).encode("utf-8")
+    """The file already holds exactly these points (its own layout is then kept: a hand-written file
+    is not rewritten by a save that changed none of its points)."""
+    try:
+        held = read_landmarks(path)
+    except InputError:
+        return False
+    return list(held) == list(points) and all(np.array_equal(held[n], points[n]) for n in points)
