@@ -35,7 +35,6 @@ ALLOWED_SKIPS = (
     "no Chromium installed",
     "bpy is not installed",
     "the 'detect' extra is not installed",
-    "playwright is not installed",  # the dev extra's browser driver, in a venv set up before it joined the extra
 )
 """Prefixes of the skip reasons a test may give (see the module docstring)."""
 

@@ -18,10 +18,8 @@ from workbench.landmarks.io import read_landmarks
 
 
 def sync_playwright():
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.skip("playwright is not installed (the dev extra: pip install -e '.[dev]')")
+    """Playwright's driver: a dev dependency, so its absence is a broken setup, not a skip."""
+    from playwright.sync_api import sync_playwright
     return sync_playwright
 
 
