@@ -50,7 +50,7 @@ def test_ict_card_loads(ict_card):
     assert m.jaw_weights[m.landmarks["8"]] == 1.0 and m.jaw_weights[m.landmarks["30"]] == 0.0
     assert m.jaw_weights[m.landmarks["57"]] == 1.0 and m.jaw_weights[m.landmarks["51"]] == 0.0
     names = [x.name for x in m.muscles]
-    assert len(names) == 21 and "zygomatic_major_l" in names and "orbicularis_oris" in names and "platysma_r" in names
+    assert len(names) == 29 and "zygomatic_major_l" in names and "buccinator_r" in names and "orbicularis_oris" in names and "platysma_r" in names
     zl = m.muscle("zygomatic_major_l")
     assert isinstance(zl, LinearMuscle) and zl.insertion[0] > 0 and zl.attachment[1] > zl.insertion[1]
     moved = m.warp(lambda P: P + [1.0, 2.0, 3.0])

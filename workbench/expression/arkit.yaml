@@ -45,8 +45,8 @@ shapes:
   mouthSmileRight:    {facs: "AU12", muscles: {zygomatic_major_r: 1.0}}
   mouthFrownLeft:     {facs: "AU15", muscles: {depressor_anguli_oris_l: 1.0}}
   mouthFrownRight:    {facs: "AU15", muscles: {depressor_anguli_oris_r: 1.0}}
-  mouthDimpleLeft:    {facs: "AU14 (buccinator: the corner back)", muscles: {risorius_l: 0.3}, shift: [{at: ["54"], radius_mm: 14, mm: [1, 0, -3]}]}
-  mouthDimpleRight:   {facs: "AU14 (buccinator: the corner back)", muscles: {risorius_r: 0.3}, shift: [{at: ["48"], radius_mm: 14, mm: [-1, 0, -3]}]}
+  mouthDimpleLeft:    {facs: "AU14", muscles: {buccinator_l: 0.3}}
+  mouthDimpleRight:   {facs: "AU14", muscles: {buccinator_r: 0.3}}
   mouthStretchLeft:   {facs: "AU20", muscles: {risorius_l: 1.0, platysma_l: 0.4}}
   mouthStretchRight:  {facs: "AU20", muscles: {risorius_r: 1.0, platysma_r: 0.4}}
   mouthRollLower:     {facs: "AU28 (lower lip)", shift: [{at: ["57", "66"], radius_mm: 12, mm: [0, 2, -3]}]}
@@ -56,18 +56,18 @@ shapes:
                        shift: [{at: ["51"], radius_mm: 14, mm: [0, 1.5, 1.5]}]}
   mouthPressLeft:     {facs: "AU24", muscles: {mentalis_l: 0.3}, shift: [{at: ["55", "65"], radius_mm: 12, mm: [0, 1.5, 0]}]}
   mouthPressRight:    {facs: "AU24", muscles: {mentalis_r: 0.3}, shift: [{at: ["59", "67"], radius_mm: 12, mm: [0, 1.5, 0]}]}
-  mouthLowerDownLeft: {facs: "AU16 (depressor labii inferioris)", shift: [{at: ["55", "56"], radius_mm: 14, mm: [0, -4, 0.5]}]}
-  mouthLowerDownRight: {facs: "AU16 (depressor labii inferioris)", shift: [{at: ["59", "58"], radius_mm: 14, mm: [0, -4, 0.5]}]}
+  mouthLowerDownLeft: {facs: "AU16", muscles: {depressor_labii_inferioris_l: 0.5}}
+  mouthLowerDownRight: {facs: "AU16", muscles: {depressor_labii_inferioris_r: 0.5}}
   mouthUpperUpLeft:   {facs: "AU10", muscles: {levator_labii_superioris_l: 1.0}}
   mouthUpperUpRight:  {facs: "AU10", muscles: {levator_labii_superioris_r: 1.0}}
-  browDownLeft:       {facs: "AU4", muscles: {corrugator_l: 0.5}}
-  browDownRight:      {facs: "AU4", muscles: {corrugator_r: 0.5}}
+  browDownLeft:       {facs: "AU4", muscles: {corrugator_l: 0.5, procerus_l: 0.5}}
+  browDownRight:      {facs: "AU4", muscles: {corrugator_r: 0.5, procerus_r: 0.5}}
   browInnerUp:        {facs: "AU1", muscles: {frontalis_inner_l: 1.0, frontalis_inner_r: 1.0}}
   browOuterUpLeft:    {facs: "AU2", muscles: {frontalis_outer_l: 1.0}}
   browOuterUpRight:   {facs: "AU2", muscles: {frontalis_outer_r: 1.0}}
   cheekPuff:          {facs: "AU34", puff: [{at: ["54", "13"], radius_mm: 26, mm: 6}, {at: ["48", "3"], radius_mm: 26, mm: 6}]}
   cheekSquintLeft:    {facs: "AU6", muscles: {orbicularis_oculi_l: 0.25, zygomatic_major_l: 0.15}}
   cheekSquintRight:   {facs: "AU6", muscles: {orbicularis_oculi_r: 0.25, zygomatic_major_r: 0.15}}
-  noseSneerLeft:      {facs: "AU9", muscles: {levator_labii_superioris_l: 0.6, corrugator_l: 0.15}}
-  noseSneerRight:     {facs: "AU9", muscles: {levator_labii_superioris_r: 0.6, corrugator_r: 0.15}}
+  noseSneerLeft:      {facs: "AU9", muscles: {levator_labii_superioris_alaeque_nasi_l: 0.6, levator_labii_superioris_l: 0.2, corrugator_l: 0.15}}
+  noseSneerRight:     {facs: "AU9", muscles: {levator_labii_superioris_alaeque_nasi_r: 0.6, levator_labii_superioris_r: 0.2, corrugator_r: 0.15}}
   tongueOut:          {facs: "AU19 (the card has no tongue: the jaw opens to let it out)", jaw_deg: 8}

@@ -17,12 +17,17 @@ Choices the paper leaves open (Sec. 3, 3.2):
   rotation alone (:func:`workbench.generic.jaw.jaw_fold_counts`, ``jaw_folds_by_deg``).
 - Muscles: the standard Waters set (zygomatic major, levator labii superioris, depressor
   anguli oris, frontalis inner/outer, corrugator, risorius, mentalis, left and right;
-  orbicularis oris and oculi sphincters) and the platysma as a sheet muscle (parallel fibres
+  orbicularis oris and oculi sphincters), the four that ARKit's shapes need beyond it
+  (depressor labii inferioris: the lower lip down, AU16; buccinator: the mouth corner back,
+  AU14; levator labii superioris alaeque nasi: the nose's wing and the upper lip beside it up,
+  AU9; procerus: the skin between the brows down, AU4), and the platysma as a sheet muscle (parallel fibres
   from the skin below the mouth corner down and out over the neck, 34 mm wide, 45 mm long,
   Rf = 45 + ``falloff_mm``, a 12 mm slab). Insertions sit in the skin at landmark-derived
   points; attachments are moved ``bone_depth_mm`` into the head (towards the head centre) to
   lie on bone. Rs is the attachment-insertion distance (the muscle acts most at its
-  insertion, Eq. (9)), Rf = Rs + ``falloff_mm``.
+  insertion, Eq. (9)), Rf = Rs + ``falloff_mm``; a muscle whose insertion lies a few mm from
+  skin it must leave still (the lower lip's from the upper lip, the nose's wing from the
+  cheek) has its own shorter falloff (:class:`_Linear`).
 """
 
 from __future__ import annotations
@@ -239,10 +244,26 @@ def _inward(p: np.ndarray, centre: np.ndarray, depth: float) -> np.ndarray:
     return p + depth * d / np.linalg.norm(d)
 
 
-def _left_side(P: dict[str, np.ndarray]) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
-    """(name, attachment on the skin, insertion, zone_deg) of the subject's left linear muscles.
+@dataclass(frozen=True)
+class _Linear:
+    """One left linear muscle before placement: skin points (mm, head frame) and its zone.
 
-    iBUG 54 is the left mouth corner, 45 the left outer eye corner (x > 0).
+    ``falloff_mm`` (None: :func:`place_muscles`' own) is Rf - Rs, how far past the insertion the
+    pull reaches.
+    """
+
+    name: str
+    attachment: np.ndarray
+    insertion: np.ndarray
+    zone_deg: float
+    falloff_mm: float | None = None
+
+
+def _left_side(P: dict[str, np.ndarray]) -> list[_Linear]:
+    """The subject's left linear muscles, from the (symmetric) landmarks.
+
+    iBUG 54 is the left mouth corner, 45 the left outer eye corner, 35 the left end of the
+    nostrils' base, 56 the lower lip's left, 22 the left brow's inner end (x > 0).
     """
     corner = P["54"]
     cheekbone = P["45"] + (P["14"] - P["45"]) * 0.45 + np.array([0.0, -4.0, 0.0])
@@ -252,15 +273,25 @@ def _left_side(P: dict[str, np.ndarray]) -> list[tuple[str, np.ndarray, np.ndarr
     fore = np.array([0.0, 45.0, 0.0])
     masseter = P["13"] + (P["12"] - P["13"]) * 0.5 + np.array([-4.0, 0.0, 4.0])
     chin_bone = 0.5 * (P["56"] + P["57"]) + np.array([2.0, -6.0, 0.0])
+    glabella = 0.5 * (P["21"] + P["22"])
     return [
-        ("zygomatic_major", cheekbone, corner + np.array([-2.0, 1.5, 0.0]), 40.0),
-        ("levator_labii_superioris", infraorb, 0.5 * (P["52"] + P["53"]) + np.array([0.0, 1.5, 0.0]), 35.0),
-        ("depressor_anguli_oris", mand, corner + np.array([-2.0, -2.5, 0.0]), 35.0),
-        ("frontalis_inner", brow_in + fore + np.array([0.0, 0.0, -8.0]), brow_in + np.array([0.0, 6.0, 0.0]), 40.0),
-        ("frontalis_outer", brow_out + fore + np.array([-4.0, 0.0, -12.0]), brow_out + np.array([0.0, 6.0, 0.0]), 40.0),
-        ("corrugator", P["27"] + np.array([6.0, 2.0, 0.0]), 0.5 * (P["23"] + P["24"]) + np.array([0.0, 1.0, 0.0]), 40.0),
-        ("risorius", masseter, corner + np.array([-1.0, 0.0, 0.0]), 30.0),
-        ("mentalis", chin_bone, P["9"] + (P["8"] - P["9"]) * 0.35 + np.array([0.0, 8.0, 0.0]), 45.0),
+        _Linear("zygomatic_major", cheekbone, corner + np.array([-2.0, 1.5, 0.0]), 40.0),
+        _Linear("levator_labii_superioris", infraorb, 0.5 * (P["52"] + P["53"]) + np.array([0.0, 1.5, 0.0]), 35.0),
+        _Linear("depressor_anguli_oris", mand, corner + np.array([-2.0, -2.5, 0.0]), 35.0),
+        _Linear("frontalis_inner", brow_in + fore + np.array([0.0, 0.0, -8.0]), brow_in + np.array([0.0, 6.0, 0.0]), 40.0),
+        _Linear("frontalis_outer", brow_out + fore + np.array([-4.0, 0.0, -12.0]), brow_out + np.array([0.0, 6.0, 0.0]), 40.0),
+        _Linear("corrugator", P["27"] + np.array([6.0, 2.0, 0.0]), 0.5 * (P["23"] + P["24"]) + np.array([0.0, 1.0, 0.0]), 40.0),
+        _Linear("risorius", masseter, corner + np.array([-1.0, 0.0, 0.0]), 30.0),
+        _Linear("mentalis", chin_bone, P["9"] + (P["8"] - P["9"]) * 0.35 + np.array([0.0, 8.0, 0.0]), 45.0),
+        # from the mandible below and beside the lower lip up into the lip, short of the lips' parting line
+        _Linear("depressor_labii_inferioris", P["9"] + np.array([4.0, 3.0, 0.0]), P["56"] + np.array([0.0, -3.0, 0.0]), 35.0, 8.0),
+        # from the molars' alveolar bone forwards to the mouth corner (the modiolus), deeper than risorius
+        _Linear("buccinator", corner + np.array([18.0, 2.0, -28.0]), corner + np.array([-1.0, 0.0, 0.0]), 25.0, 10.0),
+        # from the maxilla's frontal process beside the nose's bridge down to the wing of the nose
+        _Linear("levator_labii_superioris_alaeque_nasi", 0.5 * (P["42"] + P["28"]) + np.array([0.0, -3.0, 0.0]),
+                P["35"] + np.array([3.0, 2.0, -3.0]), 25.0, 8.0),
+        # from the nasal bone up to the skin between the brows (a slip each side of the midline)
+        _Linear("procerus", 0.5 * (P["27"] + P["28"]) + np.array([3.0, 0.0, 0.0]), glabella + np.array([3.0, 4.0, 0.0]), 20.0, 10.0),
     ]
 
 
@@ -324,13 +355,14 @@ def place_muscles(L: dict[str, np.ndarray], head_centre: np.ndarray, bone_depth_
     P = symmetric_landmarks(L)
     centre = np.asarray(head_centre, dtype=np.float64) * [0.0, 1.0, 1.0]
     muscles: list[LinearMuscle | Sphincter] = []
-    for name, a, b, zone in _left_side(P):
+    for row in _left_side(P):
+        a, b = row.attachment, row.insertion
         if surface is not None:
             a, b = np.asarray(surface(np.stack([a, b])), dtype=np.float64)
         a = _inward(a, centre, bone_depth_mm)
         rs = float(np.linalg.norm(b - a))
-        left = LinearMuscle(f"{name}_l", a, b, zone, rs, rs + falloff_mm)
-        muscles += [left, mirror_muscle(left, f"{name}_r")]
+        left = LinearMuscle(f"{row.name}_l", a, b, row.zone_deg, rs, rs + (falloff_mm if row.falloff_mm is None else row.falloff_mm))
+        muscles += [left, mirror_muscle(left, f"{row.name}_r")]
     # platysma (a sheet): from the skin below the mouth corner and the jaw line down and out over the neck
     top = P["54"] + 0.15 * (P["11"] - P["54"])
     if surface is not None:

@@ -127,6 +127,62 @@ muscles:
   zone_deg: 45.0
   rs_mm: 23.495369
   rf_mm: 41.495369
+- name: depressor_labii_inferioris_l
+  type: linear
+  attachment: [17.72205, -98.332136, 87.147929]
+  insertion: [9.945674, -78.883446, 102.818748]
+  zone_deg: 35.0
+  rs_mm: 26.159093
+  rf_mm: 34.159093
+- name: depressor_labii_inferioris_r
+  type: linear
+  attachment: [-17.72205, -98.332136, 87.147929]
+  insertion: [-9.945674, -78.883446, 102.818748]
+  zone_deg: 35.0
+  rs_mm: 26.159093
+  rf_mm: 34.159093
+- name: buccinator_l
+  type: linear
+  attachment: [47.9989, -66.538119, 63.323571]
+  insertion: [23.809353, -69.184135, 91.900055]
+  zone_deg: 25.0
+  rs_mm: 37.533332
+  rf_mm: 47.533332
+- name: buccinator_r
+  type: linear
+  attachment: [-47.9989, -66.538119, 63.323571]
+  insertion: [-23.809353, -69.184135, 91.900055]
+  zone_deg: 25.0
+  rs_mm: 37.533332
+  rf_mm: 47.533332
+- name: levator_labii_superioris_alaeque_nasi_l
+  type: linear
+  attachment: [8.569862, -8.44826, 92.118179]
+  insertion: [17.451082, -44.321857, 99.913658]
+  zone_deg: 25.0
+  rs_mm: 37.769837
+  rf_mm: 45.769837
+- name: levator_labii_superioris_alaeque_nasi_r
+  type: linear
+  attachment: [-8.569862, -8.44826, 92.118179]
+  insertion: [-17.451082, -44.321857, 99.913658]
+  zone_deg: 25.0
+  rs_mm: 37.769837
+  rf_mm: 45.769837
+- name: procerus_l
+  type: linear
+  attachment: [2.628448, -4.775117, 97.999922]
+  insertion: [3.003847, 27.942133, 96.493782]
+  zone_deg: 20.0
+  rs_mm: 32.754051
+  rf_mm: 42.754051
+- name: procerus_r
+  type: linear
+  attachment: [-2.628448, -4.775117, 97.999922]
+  insertion: [-3.003847, 27.942133, 96.493782]
+  zone_deg: 20.0
+  rs_mm: 32.754051
+  rf_mm: 42.754051
 - name: platysma_l
   type: sheet
   attachment: [43.517381, -114.754285, 78.070956]
