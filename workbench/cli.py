@@ -8,6 +8,7 @@
     workbench view RUN_DIR [--snapshot OUT.png]    # Open3D viewer of the debug layers, or a headless picture
     workbench batch PIPELINE.yaml RIG... [--workers N | --scheduler ADDR]   # many subjects on a Dask cluster
     workbench animate RUN_DIR TAKE.csv [--out anim.glb]   # a Live Link Face take on the head's ARKit shapes
+    workbench card MESH --landmarks FILE --out CARD_DIR   # a generic-model card from your own head mesh
 
 Bad input exits with code 2 and one line naming the file and field; ``-v`` adds tracebacks.
 """
@@ -35,7 +36,7 @@ log = logging.getLogger("workbench")
 
 # Subcommands that live with their subpackage: name -> module with add_parser(sub) and main(args).
 PLUGINS = ("workbench.synth.cli", "workbench.commands.check_colmap", "workbench.commands.view", "workbench.capture.cli",
-           "workbench.commands.batch", "workbench.commands.animate")
+           "workbench.commands.batch", "workbench.commands.animate", "workbench.generic.cli")
 
 
 def _common(top: bool = False) -> argparse.ArgumentParser:

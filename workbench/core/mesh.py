@@ -102,3 +102,29 @@ def triangle_quality(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     E = np.roll(P, -1, axis=1) - P  # edge k runs from corner k to corner k + 1
     L2 = np.einsum("ijk,ijk->ij", E, E)
     return 2.0 * np.sqrt(3.0) * np.linalg.norm(np.cross(E[:, 0], E[:, 1]), axis=1) / np.maximum(L2.sum(axis=1), 1e-300)
+
+
+def unit_square_uv(UV: np.ndarray, FUV: np.ndarray, rescale: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The texture coordinates the faces use, and (``rescale``) a multi-tile atlas fitted into the unit square.
+
+    Parameters
+    ----------
+    UV : (#T, 2) texture coordinates; FUV : (#F, 3) their indices per face corner.
+    rescale : when the used coordinates leave [0, 1]^2, shift them by the whole tiles below the
+        lowest one and scale by the largest tile extent (the tiles keep their layout and aspect;
+        the texture stages bake into the unit square only).
+
+    Returns
+    -------
+    UV' (#T', 2) float64, the used coordinates in index order; FUV' (#F, 3) int32 into them.
+    """
+    FUV = np.asarray(FUV)
+    used = np.unique(FUV)
+    remap = np.full(len(UV), -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    UV = np.asarray(UV, dtype=np.float64)[used]
+    lo = np.floor(UV.min(axis=0))
+    ext = np.ceil(UV.max(axis=0)) - lo
+    if rescale and (np.any(lo != 0) or np.any(ext > 1)):
+        UV = (UV - lo) / ext.max()
+    return UV, remap[FUV].astype(np.int32)

@@ -1,4 +1,4 @@
-"""Triangle meshes on disk: OBJ (with UVs and material) and binary PLY, read and written.
+"""Triangle meshes on disk: OBJ (with UVs and material) and binary PLY, read and written; GLB read.
 
 Meshes in memory are libigl-style arrays: ``V`` (#V, 3) float64 in mm, ``F`` (#F, 3) int32.
 Writers format numbers deterministically, so the same arrays give byte-identical files.
@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +54,76 @@ def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
                                        f"faces read{why}; truncated, malformed, or a point cloud")
         return check_mesh(np.asarray(m.vertices), np.asarray(m.triangles), path)
     raise InputError(path, "", f"unsupported mesh format {suffix!r} (expected .obj or .ply)")
+
+
+@dataclass(frozen=True)
+class TexturedMesh:
+    """A mesh as read from a file, in the file's units.
+
+    Attributes
+    ----------
+    V : (#V, 3) float64.  F : (#F, 3) int32.
+    UV : (#T, 2) float64 or None.  FUV : (#F, 3) int32 or None (OBJ-style UVs: v up).
+    file_vertex : (#V_file,) int64, the vertex of ``V`` each vertex of the file became
+        (the identity unless vertices were merged).
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    UV: np.ndarray | None
+    FUV: np.ndarray | None
+    file_vertex: np.ndarray
+
+
+def read_textured_mesh(path: str | Path) -> TexturedMesh:
+    """Read an OBJ, PLY or glTF binary (GLB) triangle mesh with its texture coordinates when it has them.
+
+    OBJ goes through :func:`read_obj`; PLY and GLB through Open3D. A glTF file stores one vertex
+    per UV-seam corner, so GLB vertices at exactly the same position are merged into one (the
+    first in file order; :func:`weld`), and the texture coordinates stay per corner; OBJ and PLY
+    vertices are kept as the file numbers them. UVs are OBJ-style (v up; Open3D turns glTF's
+    top-left origin around).
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".obj":
+        V, F, UV, FUV = read_obj(path)
+        return TexturedMesh(V, F, UV, FUV, np.arange(len(V)))
+    if suffix not in (".ply", ".glb"):
+        raise InputError(path, "", f"unsupported mesh format {suffix!r} (expected .obj, .ply or .glb)")
+    if not path.is_file():
+        raise InputError(path, "", "mesh file not found")
+    m, chatter = _read_ply_quietly(path)
+    if len(m.vertices) == 0 or len(m.triangles) == 0:
+        why = f" ({chatter})" if chatter else ""
+        raise InputError(path, "", f"not a readable triangle mesh: {len(m.vertices)} vertices, {len(m.triangles)} "
+                                   f"faces read{why}; truncated, malformed, or a point cloud")
+    V, F = check_mesh(np.asarray(m.vertices), np.asarray(m.triangles), path)
+    UV = FUV = None
+    if m.has_triangle_uvs() and len(m.triangle_uvs) == 3 * len(F):
+        corners = np.asarray(m.triangle_uvs, dtype=np.float64)  # Open3D gives glTF's UVs OBJ-style (v up)
+        UV, inverse = np.unique(corners, axis=0, return_inverse=True)
+        FUV = inverse.reshape(-1, 3).astype(np.int32)
+    file_vertex = np.arange(len(V))
+    if suffix == ".glb":
+        keep, file_vertex = weld(V)
+        V, F = V[keep], file_vertex[F].astype(np.int32)
+    return TexturedMesh(V, F, UV, FUV, file_vertex)
+
+
+def weld(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices at exactly the same position, keeping file order.
+
+    Returns
+    -------
+    keep : (#V',) int64, the first vertex of each distinct position, in file order.
+    new : (#V,) int64, the index into ``V[keep]`` of every vertex.
+    """
+    _, first, inverse = np.unique(np.asarray(V), axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return first[order].astype(np.int64), rank[inverse.reshape(-1)].astype(np.int64)
 
 
 def _read_ply_quietly(path: Path):

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.core.mesh import unit_square_uv
+from workbench.core.topology import compact
 from workbench.errors import InputError
 from workbench.generic.builder import SUBJECT_TESSELLATION, build_head, random_subject
 from workbench.generic.model import default_card_path, load_model
@@ -114,7 +116,7 @@ def mesh_subject(
             raise InputError(mesh, "vt", "--subject-texture needs a mesh with texture coordinates (an OBJ with vt on every face)")
         tex = read_image(texture, field="--subject-texture")
     if UV is not None:
-        UV, FUV = _unit_uv(UV, FUV, rescale=tex is None)
+        UV, FUV = unit_square_uv(UV, FUV, rescale=tex is None)
     return Subject(mesh.stem, V, F, L, UV=UV, FUV=FUV, texture=tex, skin=random_skin(seed))
 
 
@@ -153,23 +155,8 @@ def _ranges(spec: str, n: int) -> np.ndarray:
 
 def _compact(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Drop vertices no face uses (ground-truth files hold only the captured surface)."""
-    used = np.unique(F)
-    remap = np.full(len(V), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    return V[used], remap[F].astype(np.int32)
-
-
-def _unit_uv(UV: np.ndarray, FUV: np.ndarray, rescale: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """Keep the used UVs; unless a texture comes with them, fit multi-tile atlases into the unit square."""
-    used = np.unique(FUV)
-    remap = np.full(len(UV), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    UV = UV[used]
-    lo = np.floor(UV.min(axis=0))
-    ext = np.ceil(UV.max(axis=0)) - lo
-    if rescale and (np.any(lo != 0) or np.any(ext > 1)):
-        UV = (UV - lo) / ext.max()
-    return UV, remap[FUV].astype(np.int32)
+    used, F = compact(F, len(V))
+    return V[used], F
 
 
 def built_subject(seed: int) -> Subject:
