@@ -16,8 +16,11 @@ serves as a pipeline's ``generic:``. What the card holds and the rule for each:
   (:func:`workbench.generic.builder.uv_atlas`, as the shipped head's);
 - the regions (:func:`~workbench.generic.card_regions.skin_regions`);
 - the jaw axis from the jaw line (:func:`~workbench.generic.rigging.estimate_jaw_axis`), the jaw
-  weights of the skin as the shipped head's (:func:`~workbench.generic.rigging.jaw_weights` with
-  the skin's triangles, so the fold repair runs), eyeballs and mouth parts rigid;
+  weights of the skin as the shipped head's (:func:`~workbench.generic.rigging.jaw_weights`),
+  eyeballs and mouth parts rigid, then the fold repair
+  (:func:`~workbench.generic.rigging.even_out_folds`) on the float32 weights the card stores, at
+  :data:`FOLD_FREE_DEG` (an artist's mesh has slivers at the lip corners that a repair before
+  the rounding leaves folding);
 - the muscles placed from the landmarks as the shipped head's
   (:func:`~workbench.generic.rigging.place_muscles` with the skin as the surface), about the
   centre of the skin's bounding box above the chin.
@@ -47,10 +50,12 @@ from workbench.errors import InputError
 from workbench.generic import card_landmarks as cl
 from workbench.generic.card_regions import Parts, part_jaw_weights, skin_regions, sort_parts
 from workbench.generic.model import GenericModel, load_model, save_model
-from workbench.generic.rigging import estimate_jaw_axis, jaw_weights, place_muscles
+from workbench.generic.rigging import estimate_jaw_axis, even_out_folds, jaw_weights, place_muscles
 from workbench.io.mesh import TexturedMesh, read_textured_mesh
 
 CARD_NAME = "model.yaml"
+FOLD_FREE_DEG = (5.0, 10.0, 15.0, 20.0, 25.0)
+"""Jaw angles (degrees) at which the weighted jaw rotation alone must fold no triangle of the card."""
 
 
 @dataclass(frozen=True)
@@ -173,7 +178,8 @@ def card_model(tm: TexturedMesh, entries: dict, s: float, source, report: CardRe
     if len(parts.eyeballs) == 0:
         report.warnings.append("no eyeballs found (a sphere-like part at each eye): the lids will not blink")
     axis = estimate_jaw_axis(L)
-    w = part_jaw_weights(jaw_weights(V, L, axis, F=skin_F), V, parts, L).astype(np.float32).astype(np.float64)
+    w = _f32(part_jaw_weights(jaw_weights(V, L, axis), V, parts, L))
+    w = _f32(even_out_folds(V, F, w, axis, angles_deg=FOLD_FREE_DEG, max_rounds=100))
     above = parts.skin[V[parts.skin, 1] > L["8"][1]]
     centre = 0.5 * (V[above].min(axis=0) + V[above].max(axis=0)) * [0.0, 1.0, 1.0]
     scene = RayScene(V, skin_F)
@@ -181,6 +187,11 @@ def card_model(tm: TexturedMesh, entries: dict, s: float, source, report: CardRe
     report.lines.append("regions: " + ", ".join(f"{k} {len(v)}" for k, v in regions.items()))
     return GenericModel(V=V, F=F.astype(np.int32), UV=UV, FUV=FUV.astype(np.int32), landmarks=idx, jaw_weights=w,
                         jaw_axis=axis, regions=regions, muscles=muscles)
+
+
+def _f32(a: np.ndarray) -> np.ndarray:
+    """``a`` rounded to float32, as the card's arrays store it."""
+    return np.asarray(a, dtype=np.float32).astype(np.float64)
 
 
 def write_card_dir(model: GenericModel, out: Path) -> None:

@@ -23,7 +23,11 @@ Regions of the skin, with the ray test "enclosed": a skin vertex is enclosed whe
 mesh (outer skin sees open space, the inside of the mouth and the eye sockets do not):
 
 - ``mouth_cavity``: the enclosed skin's connected patches whose centroid lies behind the lips'
-  parting line within the mouth box above, plus the mouth parts;
+  parting line within the mouth box above, from ``0.07 ex`` (about 6 mm, where the shipped head's
+  starts) behind the line, plus the mouth parts: the expressions' fold test leaves it free;
+- ``mouth_slit``: the rest of those patches, the lips' inner faces of the slit: no surface error
+  is measured on them (:data:`workbench.generic.skin.INTERIOR_REGIONS`), but they bend with the
+  lips, so the fold test watches them;
 - ``eye_sockets``: the enclosed patches whose centroid lies within ``0.3 ex`` of an eye's
   landmark centre;
 - ``face``: the other skin in front of the jaw line's top (z above the mean z of iBUG 0 and 16
@@ -52,6 +56,9 @@ from workbench.generic.rigging import mouth_line_depth, mouth_line_height
 
 RAYS = 16
 """Rays per skin vertex in the enclosed test."""
+SLIT_SHARE = 0.07
+"""Depth behind the lips' parting line where the mouth cavity starts, as a share of ex (about 6 mm,
+where the shipped head's starts)."""
 
 
 @dataclass(frozen=True)
@@ -168,7 +175,7 @@ def _patches(F: np.ndarray, mask: np.ndarray) -> tuple[int, np.ndarray]:
 
 
 def inner_skin(V: np.ndarray, F: np.ndarray, parts: Parts, L: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """(#V,) bool masks (mouth cavity skin, eye socket skin): the enclosed skin patches by where they lie."""
+    """(#V,) bool masks (mouth skin, eye socket skin): the enclosed skin patches by where they lie."""
     ex, _ = _sizes(L)
     inside = np.zeros(len(V), bool)
     inside[parts.skin[enclosed(V, F, parts.skin)]] = True
@@ -202,8 +209,10 @@ def skin_regions(V: np.ndarray, F: np.ndarray, parts: Parts, L: dict[str, np.nda
     ex, h = _sizes(L)
     skin = np.zeros(len(V), bool)
     skin[parts.skin] = True
-    cavity, sockets = inner_skin(V, F, parts, L)
-    outer = skin & ~cavity & ~sockets
+    mouth_skin, sockets = inner_skin(V, F, parts, L)
+    deep = mouth_line_depth(V, L) > SLIT_SHARE * ex
+    cavity, slit = mouth_skin & deep, mouth_skin & ~deep
+    outer = skin & ~mouth_skin & ~sockets
     ears = _ears(V, outer, L, ex)
     eye_y = float(np.mean([L[str(i)][1] for i in range(36, 48)]))
     chin_y = float(L["8"][1])
@@ -218,7 +227,7 @@ def skin_regions(V: np.ndarray, F: np.ndarray, parts: Parts, L: dict[str, np.nda
     mouth[parts.mouth] = True
     ids = lambda m: np.flatnonzero(m).astype(np.int64)  # noqa: E731
     regions = {"face": ids(face), "skull": ids(outer & ~face), "mouth_cavity": ids(cavity | mouth),
-               "eye_sockets": ids(sockets), "eyeballs": parts.eyeballs, "teeth": parts.mouth,
+               "mouth_slit": ids(slit), "eye_sockets": ids(sockets), "eyeballs": parts.eyeballs, "teeth": parts.mouth,
                "neck": ids(outer & (V[:, 1] < chin_y - 0.35 * h)), "lips": ids(lips)}
     if ears.any():
         regions["ears"] = ids(ears)

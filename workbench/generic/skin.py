@@ -1,6 +1,6 @@
 """The generic head's outer skin and its inner face: the vertex sets surface errors are measured on.
 
-The card's interior regions (eyeballs, mouth cavity, teeth, eye sockets) have no counterpart on
+The card's interior regions (eyeballs, mouth cavity and slit, teeth, eye sockets) have no counterpart on
 a true skin surface (a scan, a synthetic subject's skin), so a distance from them to that surface
 measures nothing: they are left out of every error set. The inner face is the skin within a
 radius of the face landmarks (iBUG-68): the shape between the landmarks, where the fit is judged.
@@ -14,14 +14,18 @@ from scipy.spatial import cKDTree
 
 from workbench.landmarks.scheme import IBUG68
 
-INTERIOR_REGIONS = ("eyeballs", "mouth_cavity", "teeth", "eye_sockets")
+INTERIOR_REGIONS = ("eyeballs", "mouth_cavity", "mouth_slit", "teeth", "eye_sockets")
 """Card regions without a counterpart on a true skin surface."""
+MOVED_WITH_SKIN = ("mouth_slit",)
+"""Interior regions the dense refinement moves as skin: the lips' inner faces in the slit lie
+against the lips (a crease at the mouth corners), and moved apart from them the crease folds."""
 
 
-def skin_mask(model) -> np.ndarray:
-    """(#V,) bool: the model's vertices outside every :data:`INTERIOR_REGIONS` region it has."""
+def skin_mask(model, keep_regions: tuple[str, ...] = ()) -> np.ndarray:
+    """(#V,) bool: the model's vertices outside every :data:`INTERIOR_REGIONS` region it has,
+    but those of ``keep_regions`` (e.g. :data:`MOVED_WITH_SKIN`)."""
     keep = np.ones(len(model.V), dtype=bool)
-    for name in INTERIOR_REGIONS:
+    for name in (r for r in INTERIOR_REGIONS if r not in keep_regions):
         idx = model.regions.get(name) if getattr(model, "regions", None) else None
         if idx is not None:
             keep[np.asarray(idx, dtype=np.int64)] = False

@@ -3,7 +3,8 @@
 A fitted card is more than its vertices: the expressions need its muscle attachments and
 insertions, sphincter centres and jaw axis where the refined skin puts them.
 :func:`refine_model` refines the card's skin (:func:`workbench.generic.skin.skin_mask`: every
-vertex outside the eyeballs, mouth cavity, teeth and sockets, less the lids next to the eyeballs
+vertex outside the eyeballs, mouth cavity, teeth and sockets, the slit's walls included (they lie
+against the lips: :data:`~workbench.generic.skin.MOVED_WITH_SKIN`), less the lids next to the eyeballs
 (:func:`near_eyeballs`); :func:`~workbench.refine.surface.refine_surface`,
 the landmark vertices as anchors) and moves the rest with the card's own
 :meth:`~workbench.generic.model.GenericModel.warp`: the vertices take the refined positions
@@ -20,7 +21,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from workbench.generic.model import GenericModel
-from workbench.generic.skin import skin_mask
+from workbench.generic.skin import MOVED_WITH_SKIN, skin_mask
 from workbench.progress import no_progress
 from workbench.refine.extend import skin_field
 from workbench.refine.surface import OffsetTargets, Refined, RefineOptions, refine_surface
@@ -60,7 +61,7 @@ def refine_model(model: GenericModel, views: Views, options: RefineOptions = Ref
     The refined card (same topology, UVs, landmarks, regions; moved muscles and jaw axis) and the
     :class:`~workbench.refine.surface.Refined` record (confidence, views, info).
     """
-    skin = skin_mask(model) & ~near_eyeballs(model, options.eyelid_margin_mm)
+    skin = skin_mask(model, MOVED_WITH_SKIN) & ~near_eyeballs(model, options.eyelid_margin_mm)
     anchors = np.unique(np.fromiter(model.landmarks.values(), dtype=np.int64, count=len(model.landmarks)))
     r = refine_surface(model.V, model.F, skin, views, anchors, options, extra, progress)
     field = skin_field(model.V, r.displacement, skin, options.rbf_spacing_mm)
