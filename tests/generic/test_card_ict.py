@@ -86,7 +86,7 @@ def test_sample_pipeline_runs_with_the_ict_card(ict_made, tmp_path, capsys):
     out = tmp_path / "run"
     code = main(["-q", "run", str(REPO / "pipelines" / "sample.yaml"), "--set", f"generic={ict_made[0]}",
                  "--set", "texture.bake.resolution=512", "--set", "texture.evaluate.compare_warp=false",
-                 "--set", "texture.evaluate.misfit_scale=null", "--out", str(out)])
+                 "--set", "texture.evaluate.misfit_scale=0", "--out", str(out)])
     assert code == 0, capsys.readouterr().err
     metrics = json.loads((out / "metrics.json").read_text())
     e, b = metrics["expressions"], metrics["blendshapes"]
