@@ -11,7 +11,7 @@ import pytest
 from tests.support.paths import ASSETS, REPO
 
 from workbench.cli import main
-from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68, inner_face_distances
+from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68, eye_proportions, eyeball_centres, inner_face_distances
 from workbench.generic.card_maker import CardRequest, make_card
 from workbench.generic.model import LinearMuscle, load_model
 from workbench.io.mesh import read_obj
@@ -79,6 +79,37 @@ def test_ict_anthropometric_figure_is_the_same_through_the_card(ict_made, generi
           f"card {np.median(ours):.3f} / {np.percentile(ours, 95):.3f} mm")
     assert len(ours) == len(raw)
     assert abs(np.median(ours) - np.median(raw)) < 0.01 and abs(np.percentile(ours, 95) - np.percentile(raw, 95)) < 0.01
+
+
+def test_ict_eye_figures_are_the_same_through_the_card(ict_made):
+    """The anthropometric benchmark's eye proportions of an ICT head (eyeball centres from ICT's
+    eyeball range) from the card's eyeballs region and landmarks."""
+    m = load_model(ict_made[0])
+    V = read_obj(MESH)[0] * 10.0
+    raw = eye_proportions(V[list(ICT_FACEKIT_IBUG68)], eyeball_centres(V, HAND["eyeballs"]))
+    ours = eye_proportions(m.landmark_positions(list(IBUG68))[1], eyeball_centres(m.V, m.regions["eyeballs"]))
+    assert ours == pytest.approx(raw, abs=1e-3)  # the card only moved x by the landmarks' midline offset
+
+
+def test_the_hand_made_ict_heads_expression_checks_hold_on_the_card(ict_made):
+    """tests/expression/test_ict_head_expressions.py's figures, on the card instead of the hand-rigged head."""
+    from workbench.expression.pose import ExpressionRig, RigOptions, SpringSettings, inverted_triangles
+    from workbench.expression.presets import Expression
+
+    m = load_model(ict_made[0])
+    rig = ExpressionRig(m, options=RigOptions(springs=SpringSettings(fold_guard=False, ke_tol=1e-4)))
+    jaw = Expression("jaw20", {}, 20.0)
+    without = np.percentile(rig.lip_corner_strain(rig.pose(jaw, springs=False).X), 95)
+    posed = rig.pose(jaw)
+    cut = 1.0 - np.percentile(rig.lip_corner_strain(posed.X), 95) / without
+    print(f"ICT card: lip-corner p95 strain at 20 deg {without:.2f} without springs, cut {cut:.0%} by them")
+    assert posed.relaxation.converged and without > 1.0 and cut >= 0.5
+    rig = ExpressionRig(m)
+    for acts in ({"zygomatic_major": 0.8}, {"frontalis_inner": 1.0, "frontalis_outer": 1.0},
+                 {"depressor_anguli_oris": 1.0}, {"orbicularis_oris": 0.9}):
+        p = rig.pose(Expression("e", acts))
+        assert np.abs(p.X - rig.V).max() > 2.0
+        assert inverted_triangles(rig.V, p.X, rig.F) == 0, acts
 
 
 @pytest.mark.slow  # the whole sample pipeline (texture at 512^2, no extra bakes): ~2 min

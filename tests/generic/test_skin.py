@@ -1,10 +1,10 @@
-"""generic.skin: the skin leaves out the interior regions (teeth too); the inner face is skin near the landmarks."""
+"""generic.skin: the skin leaves out the interior regions (teeth too; the slit but for the refinement); the inner face is skin near the landmarks."""
 
 from types import SimpleNamespace
 
 import numpy as np
 
-from workbench.generic.skin import INTERIOR_REGIONS, inner_face, near_landmarks, skin_mask
+from workbench.generic.skin import INTERIOR_REGIONS, MOVED_WITH_SKIN, inner_face, near_landmarks, skin_mask
 
 
 def _model():
@@ -13,8 +13,15 @@ def _model():
 
 
 def test_interior_regions_include_teeth():
-    assert set(INTERIOR_REGIONS) == {"eyeballs", "mouth_cavity", "teeth", "eye_sockets"}
+    assert set(INTERIOR_REGIONS) == {"eyeballs", "mouth_cavity", "mouth_slit", "teeth", "eye_sockets"}
     assert skin_mask(_model()).tolist() == [True, True, True, False, False, True]
+
+
+def test_regions_kept_as_skin_are_skin():
+    m = _model()
+    m.regions["mouth_slit"] = [5]
+    assert skin_mask(m).tolist() == [True, True, True, False, False, False]
+    assert skin_mask(m, MOVED_WITH_SKIN).tolist() == [True, True, True, False, False, True]
 
 
 def test_inner_face_is_skin_within_the_radius_of_present_landmarks():
