@@ -29,14 +29,15 @@ def _landmark_file(path: Path, landmarks: dict) -> Path:
 
 
 @pytest.mark.slow  # xatlas on 24k vertices: ~10 s
-def test_card_of_the_shipped_head_as_ply_matches_its_card(tmp_path, generic_model):
+def test_card_of_the_shipped_head_as_ply_matches_its_card(tmp_path, capsys, generic_model):
     g = generic_model
     lm = _landmark_file(tmp_path / "lm.json", g.landmarks)
-    report = make_card(CardRequest(PLY, lm, tmp_path / "card"))
+    assert main(["card", str(PLY), "--landmarks", str(lm), "--out", str(tmp_path / "card")]) == 0
+    out = capsys.readouterr().out
     m = load_model(tmp_path / "card" / "model.yaml")
     assert np.array_equal(m.V, g.V) and np.array_equal(m.F, g.F) and m.landmarks == g.landmarks
-    assert any("xatlas" in line for line in report.lines) and m.UV.min() >= 0 and m.UV.max() <= 1
-    assert not report.warnings  # closed, nothing left out
+    assert "made the xatlas atlas" in out and m.UV.min() >= 0 and m.UV.max() <= 1
+    assert "warning" not in out and f"generic: {tmp_path / 'card' / 'model.yaml'}" in out  # closed, nothing left out
     # regions derived from landmarks and connectivity agree with the ones read off the sculpture
     for name, least in (("eyeballs", 1.0), ("face", 0.9), ("skull", 0.9), ("mouth_cavity", 0.85), ("eye_sockets", 0.85),
                         ("neck", 0.95), ("ears", 0.75), ("lips", 0.65)):
@@ -103,6 +104,8 @@ def _flip_half(F):
 CASES = {
     "nan vertex": (lambda V, F, L: (np.vstack([V, [[np.nan, 0, 0]]]), F, L), "NaN"),
     "no faces": (lambda V, F, L: (V, F[:0], L), "faces"),
+    "empty mesh": (lambda V, F, L: (V[:0], F[:0], L), "vertices"),
+    "unknown landmark name": (lambda V, F, L: (V, F, L | {"nose_tip": 5}), "unknown landmark name"),
     "missing landmark": (lambda V, F, L: (V, F, {k: v for k, v in L.items() if k != "30"}), "30: missing"),
     "index out of range": (lambda V, F, L: (V, F, L | {"8": len(V) + 5}), "out of range"),
     "two on one vertex": (lambda V, F, L: (V, F, L | {"9": L["8"]}), "two landmarks need two vertices"),
@@ -125,6 +128,21 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, head, case):
     assert code == 2, err
     assert len(err.splitlines()) == 1 and err.startswith("error: ") and needle in err, err
     assert not out.exists() and not list(tmp_path.glob(".card.tmp-*"))
+
+
+def test_unreadable_files_are_one_line(tmp_path, capsys, head):
+    V, F, L = head
+    lm = _landmark_file(tmp_path / "lm.json", L)
+    (tmp_path / "bad.ply").write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n")
+    (tmp_path / "head.stl").write_text("solid x\n")
+    (tmp_path / "bad.json").write_text("{not json")
+    write_obj(tmp_path / "head.obj", V, F)
+    for mesh, marks, needle in (("bad.ply", lm, "not a readable triangle mesh"), ("head.stl", lm, "unsupported mesh format"),
+                                ("missing.obj", lm, "not found"), ("head.obj", tmp_path / "bad.json", "not valid JSON")):
+        code = main(["card", str(tmp_path / mesh), "--landmarks", str(marks), "--out", str(tmp_path / "card")])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and len(err.splitlines()) == 1 and needle in err, err
+    assert not (tmp_path / "card").exists()
 
 
 def test_a_non_empty_out_folder_is_refused(tmp_path, capsys, head):

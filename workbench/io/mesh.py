@@ -47,7 +47,7 @@ def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         V, F, _, _ = read_obj(path)
         return V, F
     if suffix == ".ply":
-        m, chatter = _read_ply_quietly(path)
+        m, chatter = _read_open3d_quietly(path)
         if len(m.vertices) == 0 or len(m.triangles) == 0 or chatter:
             why = f" ({chatter})" if chatter else ""
             raise InputError(path, "", f"not a readable triangle mesh: {len(m.vertices)} vertices, {len(m.triangles)} "
@@ -93,7 +93,7 @@ def read_textured_mesh(path: str | Path) -> TexturedMesh:
         raise InputError(path, "", f"unsupported mesh format {suffix!r} (expected .obj, .ply or .glb)")
     if not path.is_file():
         raise InputError(path, "", "mesh file not found")
-    m, chatter = _read_ply_quietly(path)
+    m, chatter = _read_open3d_quietly(path)
     if len(m.vertices) == 0 or len(m.triangles) == 0:
         why = f" ({chatter})" if chatter else ""
         raise InputError(path, "", f"not a readable triangle mesh: {len(m.vertices)} vertices, {len(m.triangles)} "
@@ -126,8 +126,8 @@ def weld(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first[order].astype(np.int64), rank[inverse.reshape(-1)].astype(np.int64)
 
 
-def _read_ply_quietly(path: Path):
-    """Open3D's PLY reader with its C-level stderr messages (RPly's) captured: (mesh, first message)."""
+def _read_open3d_quietly(path: Path):
+    """Open3D's triangle-mesh reader (PLY, GLB) with its C-level stderr messages (RPly's) captured: (mesh, first message)."""
     import open3d as o3d  # Open3D (seconds to import) only for PLY: OBJ files and the writers do without it
 
     sys.stderr.flush()
