@@ -60,7 +60,7 @@ def test_ict_card_by_the_command_is_sane(ict_made):
     assert _share_in(inner, np.union1d(HAND["mouth_cavity"], HAND["face"])) == 1.0 and _share_in(inner, HAND["mouth_cavity"]) > 0.75
     assert _share_in(HAND["eye_sockets"], m.regions["eye_sockets"]) == 1.0 and _share_in(m.regions["eye_sockets"], HAND["eye_sockets"]) > 0.8
     names = [x.name for x in m.muscles]
-    assert len(names) == 21 and "platysma_r" in names
+    assert len(names) == 29 and "platysma_r" in names and "procerus_l" in names
     zl = m.muscle("zygomatic_major_l")
     assert isinstance(zl, LinearMuscle) and zl.insertion[0] > 0 and zl.attachment[1] > zl.insertion[1]
 
@@ -126,10 +126,10 @@ def test_sample_pipeline_runs_with_the_ict_card(ict_made, tmp_path, capsys):
           "blendshapes", b["inverted_triangles_max"], "lid gap", e["lid_gap_mm"]["blink"])
     assert set(metrics["stages"]) == {"calibrate", "landmarks", "triangulate", "fit", "refine", "texture", "expressions",
                                       "blendshapes", "export", "report"}
-    # jaw_open: the fit onto the sample subject squeezes ICT's mouth-corner crease (slivers), and the
-    # jaw's turn alone then folds a few of its triangles (the card itself folds none up to 25 degrees)
-    assert all(v == 0 for k, v in e["inverted_triangles"].items() if k != "jaw_open"), e["inverted_triangles"]
-    assert e["inverted_triangles"]["jaw_open"] <= 2
+    # the fit onto the sample subject squeezes ICT's mouth-corner crease (slivers) until the jaw's turn
+    # alone folds a few of them; the rig evens those weights out (pose.fold_free_jaw), so no preset folds
+    assert e["inverted_triangles_max"] == 0, e["inverted_triangles"]
+    assert sum(e["jaw_folds_by_deg"].values()) == 0 or e["jaw_weights_evened"] > 0
     assert b["inverted_triangles_max"] == 0
     assert metrics["fit"]["surface_err_mm"]["median"] < 1.5  # the ICT card fitted to the sample subject
     assert e["lip_corner_strain"]["p95_cut"] >= 0.5  # the springs' target, as on the shipped head

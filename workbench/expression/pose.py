@@ -27,6 +27,10 @@ Slivers (``sliver_quality``, default 0.13). The mesh's nearly collinear triangle
     squeezed flat at closure makes the guard hold that corner or that lid.
 Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (the eyeballs:
     they are rigid and turn, they do not stretch). The jaw moves every vertex with a weight > 0.
+The jaw's own folds. A fit can squeeze a card's triangles (a mouth-corner crease) until the
+    weighted turn alone folds slivers there. The rig poses with the weights evened out where the
+    turn at ``jaw.CHECK_DEG`` folds a triangle (:func:`fold_free_jaw`); the card's weights are
+    kept where it folds none (every weight, on the sample fit).
 Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
     rigidly (weight >= ``pin_jaw_weight``), the vertices a muscle moved (``pin_muscle_driven``:
     the springs then spread their pull into the skin around them instead of undoing it), and
@@ -72,7 +76,7 @@ Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an e
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -86,8 +90,8 @@ from workbench.expression.lids import LidOptions, lid_displacement, lid_rigs
 from workbench.expression.muscles import DEFAULT_FORM, muscle_displacement, muscle_support
 from workbench.expression.presets import Expression, Gains, activations_for, contractions, load_presets
 from workbench.expression.springs import Relaxation, SpringOptions, relax_many, spring_network
-from workbench.generic.jaw import jaw_displacement
-from workbench.generic.rigging import mouth_line_depth
+from workbench.generic.jaw import CHECK_DEG, jaw_displacement
+from workbench.generic.rigging import even_out_folds, mouth_line_depth
 
 MOUTH_CORNERS = ("48", "54")
 LID_MUSCLE = "orbicularis_oculi"
@@ -147,6 +151,18 @@ def edge_strain(X: np.ndarray, E: np.ndarray, rest: np.ndarray) -> np.ndarray:
     return np.abs(edge_lengths(X, E) - rest) / rest
 
 
+def fold_free_jaw(model):
+    """``model`` with jaw weights the turn alone cannot fold at ``CHECK_DEG`` (itself when they are).
+
+    The weights of triangles that fold are evened out (:func:`~workbench.generic.rigging.even_out_folds`):
+    the jaw still opens by the full angle, only the slivers between moving and still skin turn
+    with one weight.
+    """
+    w = np.asarray(model.jaw_weights, dtype=np.float64)
+    even = even_out_folds(model.V, model.F, w, model.jaw_axis, angles_deg=CHECK_DEG, max_rounds=100)
+    return model if np.array_equal(even, w) else replace(model, jaw_weights=even)
+
+
 def inverted_triangles(V0: np.ndarray, X: np.ndarray, F: np.ndarray) -> int:
     """Number of triangles whose normal on X points away (> 90 deg) from its normal on V0."""
     return int(np.count_nonzero(flipped(face_cross(V0, F), X, F)))
@@ -170,7 +186,7 @@ class ExpressionRig:
         form, excluded_regions, sphincter_depth_mm, springs = o.form, o.excluded_regions, o.sphincter_depth_mm, o.springs
         corner_radius_mm, lids, cavity_fade_mm, sliver_quality = o.corner_radius_mm, o.lids, o.cavity_fade_mm, o.sliver_quality
         self.options = o
-        self.model = model
+        self.model = model = fold_free_jaw(model)
         self.V = np.asarray(model.V, dtype=np.float64)
         self.F = np.asarray(model.F, dtype=np.int64)
         self.gains = gains or load_presets().gains

@@ -80,8 +80,13 @@ def jaw_displacement(V: np.ndarray, weights: np.ndarray, jaw_axis: np.ndarray, a
     return dV
 
 
+CHECK_DEG = (5.0, 10.0, 15.0, 20.0)
+"""Opening angles (deg) at which the jaw's own folds are counted and repaired: the presets' and
+ARKit's jaw angles lie within them (jaw_open 20, jawOpen 18)."""
+
+
 def jaw_fold_counts(V: np.ndarray, F: np.ndarray, weights: np.ndarray, jaw_axis: np.ndarray,
-                    angles_deg=(5.0, 10.0, 15.0, 20.0)) -> dict[str, int]:
+                    angles_deg=CHECK_DEG) -> dict[str, int]:
     """Triangles the jaw rotation alone turns over at each opening angle: a check of the jaw weights.
 
     The weighted rotation folds the skin where the weight drops from 1 to 0 over less than about

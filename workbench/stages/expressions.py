@@ -16,7 +16,9 @@ around the mouth corners at ``strain_jaw_deg`` of jaw opening, with and without 
 the fraction of p95 the springs remove), ``inverted_triangles`` per preset and their max,
 ``relaxation`` (converged and steps per preset, all converged), the time step bound, and
 ``jaw_folds_by_deg``: the triangles the model's jaw rotation alone turns over at 5/10/15/20
-degrees (a check on the model card's jaw weights, before any muscle or spring).
+degrees (a check on the model card's jaw weights, before any muscle or spring) and
+``jaw_weights_evened``, how many of those weights the rig evened out to pose without them
+(``pose.fold_free_jaw``).
 
 Fold-free by construction (``pose.py``): the muscle field is guarded on the jaw-turned skin (the
 combined shape; the jaw rotation itself is never scaled), every relaxation step is kept
@@ -180,6 +182,7 @@ def run(ctx: StageContext, cfg: Config) -> dict:
                "relaxation": {"all_converged": all(v["converged"] for v in relaxation.values()),
                               "steps_max": max(v["steps"] for v in relaxation.values()), "per_preset": relaxation},
                "jaw_folds_by_deg": jaw_fold_counts(rig.V, rig.F, model.jaw_weights, model.jaw_axis),
+               "jaw_weights_evened": int(np.count_nonzero(rig.model.jaw_weights != model.jaw_weights)),
                "missing_muscles": sorted(missing),
                "lid_gap_mm": lid_gap, "lip_protrusion_mm": protrusion}
     springs = cfg.rig.springs
