@@ -32,6 +32,8 @@ from __future__ import annotations
 import argparse
 import csv
 import glob
+import importlib
+import multiprocessing
 import os
 import time
 from dataclasses import dataclass, replace
@@ -42,6 +44,9 @@ from workbench.io.jsonfile import write_json
 
 RETRIES = 2
 """Times a subject is resubmitted when its worker dies (not when its input is bad)."""
+WARM_MODULES = ("workbench.stages", "workbench.pipeline", "workbench.config")
+"""What a subject's run imports (the stages pull in NumPy, SciPy, Open3D, OpenCV, pycolmap):
+imported before the local workers are forked, so they start with it."""
 
 SHARED = "_shared"
 """Folder of the batch folder holding the run folders of stages shared by several subjects."""
@@ -152,10 +157,14 @@ def _get(doc: dict, dotted: str):
 def _client(workers: int | None, scheduler: str | None):
     """A Dask client: of the cluster at ``scheduler``, else of a new local cluster of processes.
 
-    The local workers are spawned without the ``MALLOC_TRIM_THRESHOLD_`` Dask sets by default:
+    The local workers are started without the ``MALLOC_TRIM_THRESHOLD_`` Dask sets by default:
     fixing glibc's trim threshold also fixes its mmap threshold, so every large NumPy temporary is
     mapped and faulted in afresh, which made a subject's run 1.5-2x slower inside a worker than in
     ``workbench run`` (``benchmarks/bench_batch.py``; README: the same for ``dask worker``).
+    Where the OS can fork, they are forked from this process after it has imported the stages
+    (:data:`WARM_MODULES`), so no worker pays the ~3 s of imports again (a spawned worker starts a
+    fresh interpreter); this process runs no ray casting or BLAS before, so the workers inherit
+    no thread pool.
     """
     import dask
     from dask.distributed import Client, LocalCluster
@@ -166,7 +175,12 @@ def _client(workers: int | None, scheduler: str | None):
         except OSError as e:
             raise InputError("workbench batch", "--scheduler", f"no Dask scheduler at {scheduler} ({e})") from None
     n = workers or os.cpu_count() or 1
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):  # read by each nanny as it is made
+    settings = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}  # read by each nanny as it is made
+    if "fork" in multiprocessing.get_all_start_methods():
+        for name in WARM_MODULES:
+            importlib.import_module(name)
+        settings["distributed.worker.multiprocessing-method"] = "fork"
+    with dask.config.set(settings):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40)
     return Client(cluster), cluster
 
