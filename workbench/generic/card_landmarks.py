@@ -48,9 +48,10 @@ RIGHT_SIDE = tuple(str(i) for i in (*range(0, 8), *range(17, 22), 31, 32, *range
 """iBUG points on the subject's right, one of each mirror pair (:data:`~workbench.landmarks.scheme.MIRROR`)."""
 
 
-def read_landmark_file(path: str | Path) -> dict[str, int | np.ndarray]:
-    """Name -> vertex index (int) or point ((3,) float64, mesh file units), every name known and
-    every iBUG-68 point present."""
+def read_landmark_file(path: str | Path, complete: bool = True) -> dict[str, int | np.ndarray]:
+    """Name -> vertex index (int) or point ((3,) float64, mesh file units), every name known and,
+    with ``complete``, every iBUG-68 point present (a card needs them all; the annotation page
+    also reads a file it is still filling in)."""
     data = read_json(path)
     if not isinstance(data, dict) or not data:
         raise InputError(path, "", "expected a JSON object {name: vertex_index} or {name: [x, y, z]}")
@@ -66,7 +67,7 @@ def read_landmark_file(path: str | Path) -> dict[str, int | np.ndarray]:
         else:
             raise InputError(path, name, f"expected a vertex index or a finite point [x, y, z], got {v!r}")
     missing = [n for n in IBUG68 if n not in out]
-    if missing:
+    if missing and complete:
         raise InputError(path, missing[0], f"missing: every iBUG-68 point is required ({len(missing)} absent: "
                                            f"{', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''})")
     return out

@@ -6,11 +6,12 @@ it holds, so the server never has to mirror unsaved edits.
 
     GET  /                 the page
     GET  /api/state        the views: size, image URL, pre-filled points and their source, calibrated or not
-    GET  /image/<camera>   the view's capture image, as stored
+    GET  /image/<camera>   the view's capture image, as stored (a mesh's view: its rendering, PNG)
     GET  /chart.svg        the landmark chart of the generic head (one element per name)
     POST /api/triangulate  {marks: {camera: {name: [x, y]}}} -> {errors: {camera: {name: px}}, message}
     POST /api/epipolar     {target, marks: {camera: [x, y]}} -> {curves: {camera: [[x, y], ...]}}
     POST /api/save         {marks: {camera: {name: [x, y] | null}}} -> {written, unchanged, notes} or 400 {error}
+                           (a rig: its landmark files; a mesh: the surface points' file)
 """
 
 from __future__ import annotations
@@ -54,6 +55,8 @@ def create_app(session: Session) -> Flask:
     @app.get("/image/<camera>")
     def image(camera: str):
         view = _view_or_404(session, camera)
+        if view.png is not None:
+            return Response(view.png, mimetype="image/png")
         if view.image is None or not view.image.is_file():
             abort(404)
         return send_file(view.image, max_age=0)
@@ -76,7 +79,13 @@ def create_app(session: Session) -> Flask:
     @app.post("/api/save")
     def save():
         try:
-            result = save_marks(session, _body().get("marks"))
+            marks = _body().get("marks")
+            if session.mesh is None:
+                result = save_marks(session, marks)
+            else:
+                from workbench.commands.annotate.mesh_points import save_surface_points
+
+                result = save_surface_points(session, marks)
         except InputError as e:
             return jsonify({"error": str(e)}), 400
         except OSError as e:  # the disk, not the marks: the files not yet replaced keep their old content
@@ -103,13 +112,13 @@ def _view_or_404(session: Session, camera: str):
 def state_document(session: Session) -> dict:
     """The page's start: landmark names and groups, every view, calibration, startup notes."""
     return {
-        "rig": str(session.rig.path),
+        "rig": str(session.path),
         "names": list(NAMES),
         "groups": {g: list(n) for g, n in GROUPS.items()},
         "calibrated": session.calibrated,
         "notes": session.notes,
         "views": [{"name": v.name, "width": v.width, "height": v.height,
-                   "image": f"image/{quote(v.name)}" if v.image is not None and v.image.is_file() else None,
+                   "image": f"image/{quote(v.name)}" if v.png is not None or (v.image is not None and v.image.is_file()) else None,
                    "source": v.source, "file": str(v.landmarks_path), "declared": v.declared,
                    "points": v.points} for v in session.views],
     }

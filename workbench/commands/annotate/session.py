@@ -36,6 +36,7 @@ from workbench.landmarks.io import parse_landmarks, read_landmarks, write_landma
 from workbench.rig.rigfile import Rig, load_rig
 
 if TYPE_CHECKING:
+    from workbench.commands.annotate.mesh_views import MeshTarget
     from workbench.stages.triangulate import Points3D
 
 log = logging.getLogger("workbench.annotate")
@@ -54,6 +55,7 @@ class View:
     camera : the calibrated camera, or None (no epipolar lines, no re-triangulation).
     points : name -> [x, y] px, the pre-filled points.
     source : where ``points`` came from, for the page.
+    png : the view's image as PNG bytes when it is made in memory (a rendering), else None.
     """
 
     name: str
@@ -65,15 +67,29 @@ class View:
     camera: Camera | None = None
     points: dict[str, list[float]] = field(default_factory=dict)
     source: str = "none: place the points by hand"
+    png: bytes | None = None
 
 
 @dataclass
 class Session:
-    """The rig being annotated: its views (capture cameras, rig order) and startup notes."""
+    """What is being annotated: its views (a rig's capture cameras in rig order, or a mesh's
+    virtual cameras) and startup notes.
 
-    rig: Rig
+    Attributes
+    ----------
+    path : the rig's rig.yaml, or the mesh file.
+    views : the views, each with its camera or None.
+    notes : lines for the console and the page.
+    rig : the rig (saving writes its landmark files), or None.
+    mesh : the mesh whose surface points saving writes
+        (:class:`~workbench.commands.annotate.mesh_views.MeshTarget`), or None.
+    """
+
+    path: Path
     views: list[View]
     notes: list[str] = field(default_factory=list)
+    rig: Rig | None = None
+    mesh: MeshTarget | None = None
 
     @property
     def calibrated(self) -> bool:
@@ -84,7 +100,7 @@ class Session:
         for v in self.views:
             if v.name == name:
                 return v
-        raise InputError(self.rig.path, "cameras", f"no capture camera named {name!r}")
+        raise InputError(self.path, "cameras", f"no capture camera named {name!r}")
 
 
 def open_session(rig_dir: str | Path, run_dir: str | Path | None = None, detect: bool = True) -> Session:
@@ -106,7 +122,7 @@ def open_session(rig_dir: str | Path, run_dir: str | Path | None = None, detect:
         declared = entry.landmarks is not None
         path = rig.resolve(entry.landmarks) if declared else rig.root / "landmarks" / f"{entry.name}.json"
         views.append(View(entry.name, entry.width, entry.height, rig.resolve(entry.image), path, declared, cameras.get(entry.name)))
-    session = Session(rig, views)
+    session = Session(rig.path, views, rig=rig)
     for v in views:
         _prefill(v, points3d, detect, session.notes)
         if not v.declared:
@@ -148,14 +164,14 @@ def _prefill(view: View, points3d: Points3D | None, detect: bool, notes: list[st
         try:
             pts = read_landmarks(view.landmarks_path, view.width, view.height)
             named = "" if view.declared else " (rig.yaml does not name it)"
-            view.points, view.source = _lists(pts), f"file {view.landmarks_path.name}{named}"
+            view.points, view.source = point_lists(pts), f"file {view.landmarks_path.name}{named}"
             return
         except InputError as e:
             notes.append(f"{view.name}: not pre-filled from its landmark file: {e}")
     if points3d is not None and view.camera is not None and len(points3d.names):
         uv = projected_points(view.camera, points3d.names, points3d.X)
         if uv:
-            view.points, view.source = _lists(uv), f"the run's triangulated points projected ({len(uv)} in the image)"
+            view.points, view.source = point_lists(uv), f"the run's triangulated points projected ({len(uv)} in the image)"
             return
     if detect and view.image is not None:
         log.info("annotate: %s: detecting landmarks in %s", view.name, view.image)
@@ -178,10 +194,11 @@ def _detected(view: View) -> tuple[dict[str, list[float]], str] | None:
     if found is None:
         return None
     inside = {str(k): p for k, p in enumerate(found.points) if -0.5 <= p[0] <= view.width - 0.5 and -0.5 <= p[1] <= view.height - 0.5}
-    return _lists(inside), f"detection ({found.backend}, {len(inside)} points: check every one)"
+    return point_lists(inside), f"detection ({found.backend}, {len(inside)} points: check every one)"
 
 
-def _lists(points: dict[str, np.ndarray]) -> dict[str, list[float]]:
+def point_lists(points: dict[str, np.ndarray]) -> dict[str, list[float]]:
+    """name -> [x, y] (JSON-ready floats) of name -> (2,) px."""
     return {n: [float(p[0]), float(p[1])] for n, p in points.items()}
 
 
@@ -225,7 +242,7 @@ def save_marks(session: Session, marks: dict) -> SaveResult:
             write_landmarks(path, points)
         except OSError as e:
             raise OSError(e.errno, e.strerror or str(e), str(path)) from None
-        view.points = _lists(points)
+        view.points = point_lists(points)
         written.append(str(path))
         log.info("annotate: wrote %s (%d points)", path, len(points))
         if not view.declared:
