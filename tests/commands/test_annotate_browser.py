@@ -23,14 +23,19 @@ def sync_playwright():
     return sync_playwright
 
 
-@contextmanager
 def serving(rig, run=None):
+    from workbench.commands.annotate.session import open_session
+
+    return serving_session(open_session(rig, run, detect=False))
+
+
+@contextmanager
+def serving_session(session):
     from werkzeug.serving import make_server
 
     from workbench.commands.annotate.server import create_app
-    from workbench.commands.annotate.session import open_session
 
-    server = make_server("127.0.0.1", 0, create_app(open_session(rig, run, detect=False)), threaded=True)
+    server = make_server("127.0.0.1", 0, create_app(session), threaded=True)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     try:

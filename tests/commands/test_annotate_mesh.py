@@ -177,3 +177,23 @@ def test_workbench_card_takes_the_saved_file(tmp_path, generic_model):
     from workbench.generic.model import load_model
 
     assert load_model(tmp_path / "card" / "model.yaml").landmarks == generic_model.landmarks
+
+
+@pytest.mark.slow  # Chromium: ~5 s
+def test_drag_a_point_on_the_mesh_and_save_in_chromium(tmp_path, generic_model):
+    from tests.commands.test_annotate_browser import drag_and_save, page_at, serving_session
+
+    out = tmp_path / "head_landmarks.json"
+    out.write_text(json.dumps(generic_model.landmarks))
+    s = mesh_session(tmp_path)
+    with serving_session(s) as url, page_at(url) as (page, errors):
+        view = next(name for name, p in page.evaluate("annotate.marks()").items() if "30" in p)
+        assert "front (+z" in page.locator("#notes").text_content()  # which way is front, said in the page
+        want = drag_and_save(page, view, "30", by=(30, -20))
+        assert not errors, errors
+    got = json.loads(out.read_text())
+    assert {n: v for n, v in got.items() if n != "30"} == {n: v for n, v in generic_model.landmarks.items() if n != "30"}
+    cam = s.view(view).camera
+    uv, _ = cam.project(np.array([got["30"]]))
+    assert np.hypot(*(uv[0] - want)) < 0.5, (uv, want)  # the surface point under the dropped mark
+    assert s.mesh.scene.distance(np.array([got["30"]]))[0] < 1e-3
