@@ -145,6 +145,22 @@ def test_partial_marks_save_with_what_card_would_refuse(tmp_path, generic_model)
     assert all(len(v.points) for v in mesh_session(tmp_path).views[:3])  # an unfinished file pre-fills too
 
 
+def test_a_mesh_in_metres_is_marked_in_mm_and_saved_in_metres(tmp_path, generic_model):
+    from workbench.commands.annotate.server import epipolar_document
+    from workbench.io.mesh import write_ply
+
+    write_ply(tmp_path / "head_m.ply", generic_model.V / 1000.0, generic_model.F)
+    s = open_mesh_session(MeshRequest(tmp_path / "head_m.ply", tmp_path / "lm.json", **SMALL))
+    assert s.mesh.scale == 1000.0 and s.notes[-1].startswith("units: m (auto, from the mesh's size")
+    names, X = truth(generic_model)
+    marks = projected_marks(s, names, X)
+    assert epipolar_document(s, "left45", {"front": marks["front"]["30"]})["curves"]["front"]  # the page's frame is mm
+    doc = saved(create_app(s).test_client(), marks)
+    assert doc["notes"] == []  # workbench card's units rule: ex-ex plausible in m
+    got = json.loads((tmp_path / "lm.json").read_text())
+    assert np.linalg.norm(np.array([got[n] for n in names]) * 1000.0 - X, axis=1).max() < 0.5
+
+
 def one_line_error(capsys, argv) -> str:
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()

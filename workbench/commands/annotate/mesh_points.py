@@ -98,11 +98,13 @@ def surface_points(target: MeshTarget, cameras: list[Camera], obs: np.ndarray, n
             tri = triangulate(cameras, obs[:, many], pixel_sigma=1.0, outlier_px=None, names=[names[i] for i in many],
                               sources=[c.name for c in cameras])
         except FieldError as e:
-            raise InputError(target.out, e.field, f"not saved: {e.message} (view {e.where})") from None
-        q, _, dist = target.scene.closest(tri.X)
-        X[many] = q
+            raise InputError(target.out, e.field, f"not saved: {e.message}" + (f" (view {e.where})" if e.where else "")) from None
+        ok = np.all(np.isfinite(tri.X), axis=1)
+        q, _, dist = target.scene.closest(np.where(ok[:, None], tri.X, 0.0))
+        X[many[ok]] = q[ok]
+        missed += [f"{names[i]} (its marks' rays do not meet)" for i in many[~ok]]
         far += [f"{names[i]}: its marks triangulate {dist[k]:.1f} mm from the surface (moved onto it): check its marks"
-                for k, i in enumerate(many) if dist[k] > cl.SNAP_MAX_MM]
+                for k, i in enumerate(many) if ok[k] and dist[k] > cl.SNAP_MAX_MM]
     return Picked(X, missed, far)
 
 
@@ -170,13 +172,13 @@ def save_surface_points(session: Session, marks: dict) -> SaveResult:
     if not isinstance(marks, dict):
         raise InputError("save", "marks", "expected {camera: {name: [x, y]}}")
     obs = np.full((len(session.views), len(NAMES), 2), np.nan)
+    order = {v.name: k for k, v in enumerate(session.views)}
     parsed = {}
     for cam, doc in marks.items():
         view = session.view(str(cam))
         parsed[view.name] = parse_landmarks(doc, f"view {view.name}", view.width, view.height)
-        v = session.views.index(view)
         for n, p in parsed[view.name].items():
-            obs[v, NAMES.index(n)] = p
+            obs[order[view.name], NAMES.index(n)] = p
     picked = surface_points(target, [v.camera for v in session.views], obs, list(NAMES))
     if picked.missed:
         raise InputError(target.out, picked.missed[0].split()[0],
