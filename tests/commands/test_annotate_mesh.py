@@ -213,3 +213,17 @@ def test_drag_a_point_on_the_mesh_and_save_in_chromium(tmp_path, generic_model):
     uv, _ = cam.project(np.array([got["30"]]))
     assert np.hypot(*(uv[0] - want)) < 0.5, (uv, want)  # the surface point under the dropped mark
     assert s.mesh.scene.distance(np.array([got["30"]]))[0] < 1e-3
+
+
+def test_ict_facekit_round_trip(tmp_path):
+    """ICT-FaceKit's neutral head (cm, lashes and lid shells before the lid margins): its iBUG-68
+    vertex indices pre-fill the page and a save that moves nothing keeps the file as it is."""
+    from tests.support.paths import asset
+    from workbench.generic.anthropometry import ICT_FACEKIT_IBUG68
+
+    mesh = asset("ict_facekit", "generic_neutral_mesh.obj")
+    out = tmp_path / "lm.json"
+    out.write_text(json.dumps({str(i): k for i, k in enumerate(ICT_FACEKIT_IBUG68)}))
+    s = open_mesh_session(MeshRequest(mesh, out, **SMALL))
+    assert "units: cm (auto, from lm.json's outer eye corners)" in s.notes
+    assert saved(create_app(s).test_client(), {v.name: v.points for v in s.views})["unchanged"] == [str(out)]

@@ -145,13 +145,20 @@ def check_orientation(V: np.ndarray, F: np.ndarray, ids: np.ndarray, what: str, 
         raise InputError(source, "faces", f"the {what} is inside out (its triangles wind clockwise seen from outside): flip the faces")
 
 
+def skin_part(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(n,) connected-component label of every vertex, the skin's vertex ids and its (k, 3) triangles
+    of a mesh with ``n`` vertices and triangles ``F`` (#F, 3): the skin is the largest connected part."""
+    F = np.asarray(F, dtype=np.int64)
+    labels = components(F, n)
+    skin = np.flatnonzero(labels == np.argmax(np.bincount(labels)))
+    return labels, skin, F[np.isin(F[:, 0], skin)]
+
+
 def card_model(tm: TexturedMesh, entries: dict, s: float, source, report: CardReport) -> GenericModel:
     """The card's model (mm, head frame) from a mesh read in file units, its landmark entries and ``s`` mm per unit."""
     V = tm.V * s
     F = np.asarray(tm.F, dtype=np.int64)
-    labels = components(F, len(V))
-    skin = np.flatnonzero(labels == np.argmax(np.bincount(labels)))
-    skin_F = F[np.isin(F[:, 0], skin)]
+    labels, skin, skin_F = skin_part(F, len(V))
     idx = _landmark_vertices(entries, V, tm.file_vertex, s, skin_F, skin, source, report)
     V = V - [cl.midline_x({n: V[i] for n, i in idx.items()}), 0.0, 0.0]
     V = V.astype(np.float32).astype(np.float64)  # the card's PLY holds float32: derive from what it will hold

@@ -44,6 +44,7 @@ from workbench.core.camera import Camera
 from workbench.core.rayscene import RayScene
 from workbench.errors import InputError
 from workbench.generic import card_landmarks as cl
+from workbench.generic.card_maker import skin_part
 from workbench.io.images import encode_png
 from workbench.io.mesh import read_textured_mesh
 from workbench.render.raycast import render
@@ -88,7 +89,9 @@ class MeshTarget:
     path : the mesh file.  out : the landmark file saving writes.
     V : (#V, 3) vertices, mm (the file's times ``scale``).  F : (#F, 3) triangles.
     scale : page units (mm) per mesh unit.  units : ``--units`` as given (``auto``, mm, cm, m).
-    scene : the mesh's ray scene (ray hits and closest points of the save).
+    scene : the ray scene of the skin (the largest connected part, as ``workbench card`` takes it):
+        the save's ray hits, closest points and the pre-fill's visibility. Landmarks lie on the
+        skin, so a mark picks the skin through lashes or lid shells drawn in front of it.
     file_vertex : (#V_file,) the vertex of ``V`` each vertex of the file became (its vertex indices).
     """
 
@@ -100,7 +103,6 @@ class MeshTarget:
     units: str
     scene: RayScene
     file_vertex: np.ndarray
-
 
 
 def virtual_cameras(V: np.ndarray, size: int = VIEW_PX) -> list[Camera]:
@@ -149,8 +151,8 @@ def open_mesh_session(req: MeshRequest) -> Session:
     prior = cl.file_positions(entries, tm.V, tm.file_vertex, out) if entries else None
     scale, how = _page_scale(tm.V, req.units, prior, out)
     V = tm.V * scale
-    target = MeshTarget(Path(req.mesh), out, V, np.asarray(tm.F, dtype=np.int64), scale, req.units, RayScene(V, tm.F),
-                        tm.file_vertex)
+    F = np.asarray(tm.F, dtype=np.int64)
+    target = MeshTarget(Path(req.mesh), out, V, F, scale, req.units, RayScene(V, skin_part(F, len(V))[2]), tm.file_vertex)
     cameras = virtual_cameras(V, req.size)
     views = [View(cam.name, cam.width, cam.height, None, out, True, cam,
                   png=render_png(target, cam, az, req.supersample)) for cam, (_, az) in zip(cameras, VIEWS)]
