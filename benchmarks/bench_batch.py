@@ -14,9 +14,11 @@ each worker's imports, scheduling, idle tail, and any slowdown of a run inside a
 the part of it outside the subjects' runs, ``(workers x batch wall - sum of the subjects' own
 wall) / subjects``. Peer: the serial runs (the project has no other
 batch engine). Targets are issue 24's. The machine must be otherwise idle for the figures to mean
-anything: on 2 shared cores the speed-up measures the neighbours too.
+anything: on 2 shared cores the speed-up measures the neighbours too; and a virtual machine's
+speed drifts (the same run took 15 s and 31 s within ten minutes here), so the three
+measurements are taken in turn ``--rounds`` times and each figure uses its best round.
 
-    python -m benchmarks.bench_batch [--stages calibrate,landmarks,triangulate]
+    python -m benchmarks.bench_batch [--stages calibrate,landmarks,triangulate] [--rounds 2]
 """
 
 from __future__ import annotations
@@ -73,16 +75,20 @@ def _batch(rigs: list[Path], out: Path, overrides: tuple[str, ...], share: bool)
     return wall, rows
 
 
-def run(stages: list[str] | None = None) -> list[dict]:
+def run(stages: list[str] | None = None, rounds: int = 2) -> list[dict]:
     logging.getLogger("workbench").setLevel(logging.ERROR)
     overrides = (f"stages=[{', '.join(stages)}]",) if stages else ()
     scope = f"{SUBJECTS} sample-rig subjects" + (f" ({', '.join(stages)})" if stages else "")
+    serial_s = shared_s = alone_s = float("inf")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         rigs = _subjects(tmp)
-        serial_s = _serial(rigs, tmp / "serial", overrides)
-        shared_s, _ = _batch(rigs, tmp / "shared", overrides, share=True)
-        alone_s, rows = _batch(rigs, tmp / "alone", overrides, share=False)
+        for _ in range(rounds):  # in turn, so that a slow spell of the machine cannot favour one
+            serial_s = min(serial_s, _serial(rigs, tmp / "serial", overrides))
+            shared_s = min(shared_s, _batch(rigs, tmp / "shared", overrides, share=True)[0])
+            wall, these = _batch(rigs, tmp / "alone", overrides, share=False)
+            if wall < alone_s:
+                alone_s, rows = wall, these
     overhead = (WORKERS * alone_s - serial_s) / SUBJECTS
     outside = (WORKERS * alone_s - sum(r["wall_s"] for r in rows)) / SUBJECTS
     serial = {"peer": round(serial_s, 1), "peer_name": "serial runs, one process"}
@@ -105,5 +111,6 @@ if __name__ == "__main__":
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stages", help="comma-separated prefix of the sample pipeline's stages (default: all)")
+    ap.add_argument("--rounds", type=int, default=2, help="measurements of each kind, taken in turn; the best counts")
     args = ap.parse_args()
-    print(table([{"bench": "batch", **r} for r in run(args.stages.split(",") if args.stages else None)]))
+    print(table([{"bench": "batch", **r} for r in run(args.stages.split(",") if args.stages else None, args.rounds)]))

@@ -21,7 +21,9 @@ import importlib
 import logging
 import os
 import shlex
+import signal
 import sys
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -156,10 +158,25 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _quiet_sigterm() -> None:
+    """Give SIGTERM back its default action (end the process, print nothing).
+
+    pycolmap's glog replaces the handler when pycolmap is first imported with one that prints a
+    30-line stack trace, so ``kill`` of a run or of the annotate server looked like a crash; it is
+    imported once here, first, and the default restored. Stages are atomic, so a run ended this
+    way leaves no half-written file.
+    """
+    import pycolmap  # noqa: F401  (the import installs glog's handlers)
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     setup_logging(verbose=args.verbose, quiet=args.quiet)
+    if threading.current_thread() is threading.main_thread():
+        _quiet_sigterm()
     try:
         return int(args.func(args) or 0)
     except InputError as e:

@@ -161,6 +161,9 @@ def _client(workers: int | None, scheduler: str | None):
     fixing glibc's trim threshold also fixes its mmap threshold, so every large NumPy temporary is
     mapped and faulted in afresh, which made a subject's run 1.5-2x slower inside a worker than in
     ``workbench run`` (``benchmarks/bench_batch.py``; README: the same for ``dask worker``).
+    Dask's statistical profiler is off in them: sampling the running task's stack every 10 ms
+    takes the interpreter lock from a run that is Python between its NumPy calls (about 3 % of a
+    subject's time in ``bench_batch.py``).
     Where the OS can fork, they are forked from this process after it has imported the stages
     (:data:`WARM_MODULES`), so no worker pays the ~3 s of imports again (a spawned worker starts a
     fresh interpreter); this process runs no ray casting or BLAS before, so the workers inherit
@@ -175,7 +178,8 @@ def _client(workers: int | None, scheduler: str | None):
         except OSError as e:
             raise InputError("workbench batch", "--scheduler", f"no Dask scheduler at {scheduler} ({e})") from None
     n = workers or os.cpu_count() or 1
-    settings = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}  # read by each nanny as it is made
+    settings = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,  # read by each nanny as it is made
+                "distributed.worker.profile.enabled": False}
     if "fork" in multiprocessing.get_all_start_methods():
         for name in WARM_MODULES:
             importlib.import_module(name)
