@@ -76,7 +76,9 @@ Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an e
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import copy
+
+from dataclasses import dataclass, field, is_dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -160,7 +162,13 @@ def fold_free_jaw(model):
     """
     w = np.asarray(model.jaw_weights, dtype=np.float64)
     even = even_out_folds(model.V, model.F, w, model.jaw_axis, angles_deg=CHECK_DEG, max_rounds=100)
-    return model if np.array_equal(even, w) else replace(model, jaw_weights=even)
+    if np.array_equal(even, w):
+        return model
+    if is_dataclass(model):
+        return replace(model, jaw_weights=even)
+    out = copy.copy(model)  # any object with the model's attributes (the module docstring)
+    out.jaw_weights = even
+    return out
 
 
 def inverted_triangles(V0: np.ndarray, X: np.ndarray, F: np.ndarray) -> int:
