@@ -77,7 +77,6 @@ Metrics. Edge strain ``|l - l0| / l0``; the lip-corner edges are those with an e
 from __future__ import annotations
 
 import copy
-
 from dataclasses import dataclass, field, is_dataclass, replace
 from typing import Literal
 
