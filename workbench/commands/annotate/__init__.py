@@ -97,10 +97,12 @@ def _session(args: argparse.Namespace):
         if args.out is not None:
             raise InputError("annotate", "--out", "goes with --mesh (a rig's landmark files are named in its rig.yaml)")
         return open_session(args.rig_dir, args.run)
-    from workbench.commands.annotate.mesh_views import MeshRequest, open_mesh_session
+    from workbench.commands.annotate.mesh_views import VIEWS, MeshRequest, open_mesh_session
 
     if args.out is None:
         raise InputError(args.mesh, "--out", "give --out LANDMARKS.json, the file saving writes")
     if args.run is not None:
         raise InputError(args.mesh, "--run", "goes with a rig folder, not --mesh")
+    if not getattr(args, "quiet", False):  # the renders take some seconds: say so before them
+        print(f"annotate: rendering {args.mesh} from {len(VIEWS)} views", flush=True)
     return open_mesh_session(MeshRequest(args.mesh, args.out, args.units))
