@@ -13,6 +13,7 @@ import json
 import numpy as np
 import pytest
 
+from tests.support.cli import one_line_error
 from workbench.cli import main
 from workbench.commands.annotate.mesh_views import VIEWS, MeshRequest, open_mesh_session, visible
 from workbench.commands.annotate.server import create_app, state_document
@@ -159,13 +160,6 @@ def test_a_mesh_in_metres_is_marked_in_mm_and_saved_in_metres(tmp_path, generic_
     assert doc["notes"] == []  # workbench card's units rule: ex-ex plausible in m
     got = json.loads((tmp_path / "lm.json").read_text())
     assert np.linalg.norm(np.array([got[n] for n in names]) * 1000.0 - X, axis=1).max() < 0.5
-
-
-def one_line_error(capsys, argv) -> str:
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and err.startswith("error: ")
-    return err
 
 
 def test_bad_input_is_one_line(tmp_path, capsys):

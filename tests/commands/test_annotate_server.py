@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from tests.support.annotate_rig import annotate_rig, annotate_run, true_cameras, true_points
+from tests.support.cli import one_line_error
 from workbench.cli import main
 from workbench.commands.annotate.server import create_app
 from workbench.commands.annotate.session import open_session
@@ -182,13 +183,6 @@ def test_prefill_by_detection_when_the_extra_is_installed(tmp_path):
     truth = true_marks()["center"]
     err = [np.hypot(*np.subtract(view.points[n], truth[n])) for n in view.points if n in truth]
     assert np.median(err) < 15  # detection lands on the face (the page's user corrects the rest)
-
-
-def one_line_error(capsys, argv) -> str:
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and err.startswith("error: ")
-    return err
 
 
 def test_bad_input_is_one_line_naming_the_file(tmp_path, capsys):
