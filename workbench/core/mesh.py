@@ -15,6 +15,8 @@ import igl
 import numpy as np
 import scipy.sparse as sp
 
+from workbench.core.topology import compact
+
 UNDEFINED_NORMAL = np.array([0.0, 0.0, 1.0])
 """The normal of a vertex whose area-weighted sum is zero."""
 
@@ -118,13 +120,10 @@ def unit_square_uv(UV: np.ndarray, FUV: np.ndarray, rescale: bool = True) -> tup
     -------
     UV' (#T', 2) float64, the used coordinates in index order; FUV' (#F, 3) int32 into them.
     """
-    FUV = np.asarray(FUV)
-    used = np.unique(FUV)
-    remap = np.full(len(UV), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
+    used, FUV = compact(FUV, len(UV))
     UV = np.asarray(UV, dtype=np.float64)[used]
     lo = np.floor(UV.min(axis=0))
     ext = np.ceil(UV.max(axis=0)) - lo
     if rescale and (np.any(lo != 0) or np.any(ext > 1)):
         UV = (UV - lo) / ext.max()
-    return UV, remap[FUV].astype(np.int32)
+    return UV, FUV

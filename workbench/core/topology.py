@@ -20,10 +20,16 @@ def components(F: np.ndarray, n: int) -> np.ndarray:
     j = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
     A = sp.coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(n, n))
     _, labels = connected_components(A, directed=False)
-    _, first = np.unique(labels, return_index=True)  # relabel by the lowest vertex, whatever SciPy's order
+    return in_order_of_appearance(labels)  # by the lowest vertex, whatever SciPy's order
+
+
+def in_order_of_appearance(labels: np.ndarray) -> np.ndarray:
+    """(n,) int64 ``labels`` renumbered 0, 1, ... in the order each first appears (ids that name
+    the same groups, independent of how the labels were numbered)."""
+    _, first, inverse = np.unique(np.asarray(labels), return_index=True, return_inverse=True)
     rank = np.empty(len(first), dtype=np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(len(first))
-    return rank[labels]
+    return rank[inverse.reshape(-1)]
 
 
 def _directed_edges(F: np.ndarray) -> np.ndarray:
@@ -40,7 +46,7 @@ def boundary_loops(F: np.ndarray, n: int) -> tuple[int, int]:
     if len(B) == 0:
         return 0, 0
     A = sp.coo_matrix((np.ones(len(B), dtype=np.int8), (B[:, 0], B[:, 1])), shape=(n, n))
-    k, labels = connected_components(A, directed=False)
+    _, labels = connected_components(A, directed=False)
     return int(len(np.unique(labels[B[:, 0]]))), int(len(B))
 
 

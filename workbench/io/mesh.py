@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.core.topology import in_order_of_appearance
 from workbench.errors import InputError
 
 
@@ -120,10 +121,7 @@ def weld(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     new : (#V,) int64, the index into ``V[keep]`` of every vertex.
     """
     _, first, inverse = np.unique(np.asarray(V), axis=0, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return first[order].astype(np.int64), rank[inverse.reshape(-1)].astype(np.int64)
+    return np.sort(first).astype(np.int64), in_order_of_appearance(inverse)
 
 
 def _read_open3d_quietly(path: Path):
