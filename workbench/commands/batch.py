@@ -162,11 +162,10 @@ def _client(workers: int | None, scheduler: str | None):
     mapped and faulted in afresh, which made a subject's run 1.5-2x slower inside a worker than in
     ``workbench run`` (``benchmarks/bench_batch.py``; README: the same for ``dask worker``).
     Dask's statistical profiler is off in them: sampling the running task's stack every 10 ms
-    takes the interpreter lock from a run that is Python between its NumPy calls (about 3 % of a
-    subject's time in ``bench_batch.py``).
+    takes the interpreter lock from a run that is Python between its NumPy calls.
     Where the OS can fork, they are forked from this process after it has imported the stages
-    (:data:`WARM_MODULES`), so no worker pays the ~3 s of imports again (a spawned worker starts a
-    fresh interpreter); this process runs no ray casting or BLAS before, so the workers inherit
+    (:data:`WARM_MODULES`), so no worker pays those seconds of imports again (a spawned worker
+    starts a fresh interpreter); this process runs no ray casting or BLAS before, so the workers inherit
     no thread pool.
     """
     import dask

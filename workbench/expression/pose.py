@@ -29,8 +29,8 @@ Which vertices move. Muscles act on every vertex outside ``excluded_regions`` (t
     they are rigid and turn, they do not stretch). The jaw moves every vertex with a weight > 0.
 The jaw's own folds. A fit can squeeze a card's triangles (a mouth-corner crease) until the
     weighted turn alone folds slivers there. The rig poses with the weights evened out where the
-    turn at ``jaw.CHECK_DEG`` folds a triangle (:func:`fold_free_jaw`); the card's weights are
-    kept where it folds none (every weight, on the sample fit).
+    turn at ``jaw.CHECK_DEG`` folds a triangle (:func:`fold_free_jaw`); a model whose turn folds
+    none keeps its weights as they are.
 Pinned in the relaxation. The ``pinned_regions`` (skull, eyeballs), the vertices the jaw carries
     rigidly (weight >= ``pin_jaw_weight``), the vertices a muscle moved (``pin_muscle_driven``:
     the springs then spread their pull into the skin around them instead of undoing it), and
